@@ -1,0 +1,40 @@
+//! Rendering speed of the simulated camera: one 512×480 frame of wood grain with the
+//! realistic defaults (motion blur at cruise speed, noise, fall-off, distortion, jitter).
+//! Budget: ≥ 700 frames/s on one core, so the whole pipeline can run ≥ 10× real time.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use groundtrack_vehicle::sim::{CameraConfig, CameraRenderer, Floor, Material, Phase};
+use groundtrack_vehicle::{Frame, Pose2};
+
+fn render(c: &mut Criterion) {
+    let mut group = c.benchmark_group("sim_render");
+    group.throughput(Throughput::Elements(1));
+    for (name, material) in [("wood", Material::WoodGrain), ("gravel", Material::Gravel)] {
+        let floor = Floor::uniform(material.generate(7, 2048).expect("texture"));
+        for speed_mps in [0.26, 0.9] {
+            let config = CameraConfig::default();
+            let mut renderer = CameraRenderer::new(config.clone(), 3);
+            let blur_px = speed_mps * config.exposure_ms / config.mm_per_px;
+            let n = (blur_px / config.blur_step_px).ceil().max(1.0) as usize;
+            let mut frame = Frame::new(config.width, config.height);
+            let mut seq = 0u64;
+            group.bench_function(format!("{name}_{speed_mps}mps"), |b| {
+                b.iter(|| {
+                    seq += 1;
+                    let x0 = seq as f64 * speed_mps / 70.0;
+                    let exposure: Vec<Pose2> = (0..n)
+                        .map(|k| {
+                            let dt = ((k as f64 + 0.5) / n as f64 - 0.5) * config.exposure_ms / 1000.0;
+                            Pose2::new(x0 + speed_mps * dt, 0.3, 0.2)
+                        })
+                        .collect();
+                    renderer.render(&floor, Phase::Teach, &exposure, 1.002, seq, &mut frame);
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, render);
+criterion_main!(benches);

@@ -1,0 +1,159 @@
+//! The command line of DESIGN.md: every subcommand is listed here, including those that
+//! later issues implement (they answer "not implemented yet" with exit 2 for now).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Teach-and-repeat path tracking with only a downward-facing camera.
+#[derive(Debug, Parser)]
+#[command(name = "groundtrack", version, about)]
+pub struct Cli {
+    /// What to do (default: `sim`, the simulated demo).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate a scenario: teach it with the virtual pilot, then repeat it.
+    Sim(SimArgs),
+    /// Run the relative search on a directory of frames and write the trajectory as CSV.
+    Track(TrackArgs),
+    /// Run the pipeline on a recorded MCAP log.
+    Replay(ReplayArgs),
+    /// Run on the vehicle (V4L2 camera, serial microcontroller).
+    Run(RunArgs),
+    /// A virtual microcontroller on a serial port.
+    McuSim(PassArgs),
+    /// Calibrate the camera: `flat-field` or `scale`.
+    Calibrate(PassArgs),
+    /// Inspect a recorded path: `info FILE`.
+    Path(PassArgs),
+    /// Run the paper's experiments and write a report with figures.
+    Eval(EvalArgs),
+    /// Will this floor work? Assess a photograph of it.
+    Assess(AssessArgs),
+}
+
+/// `groundtrack sim`.
+#[derive(Debug, Args, Default)]
+pub struct SimArgs {
+    /// Scenario: straight, indoor, outdoor or carpet.
+    #[arg(long, default_value = "indoor")]
+    pub scenario: String,
+    /// A floor texture image (may repeat): replaces the scenario's textures in order; one
+    /// alone covers the whole floor.
+    #[arg(long = "texture", value_name = "PNG")]
+    pub textures: Vec<PathBuf>,
+    /// Scale of the `--texture` images.
+    #[arg(long, default_value_t = 0.390625, value_name = "F")]
+    pub texture_mm_per_px: f64,
+    /// Round trips to repeat.
+    #[arg(long, default_value_t = 2)]
+    pub trips: u32,
+    /// Seed of the simulated world.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the report JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Keep the taught path in this file.
+    #[arg(long, value_name = "FILE")]
+    pub save_path: Option<PathBuf>,
+    /// Skip teaching and repeat this saved path.
+    #[arg(long, value_name = "FILE")]
+    pub path: Option<PathBuf>,
+    /// Log the run to an MCAP file.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub log: Option<PathBuf>,
+    /// Log every Nth frame's image (0: none).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub log_images: u32,
+    /// Show the live UI.
+    #[arg(long)]
+    pub ui: bool,
+    /// Only drive the route with the virtual pilot (no localization, no repeat).
+    #[arg(long)]
+    pub drive_only: bool,
+    /// Write PNG frames and a CSV of the true poses into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub dump_frames: Option<PathBuf>,
+    /// With --dump-frames: write every Nth frame.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub every: u32,
+}
+
+/// `groundtrack track`.
+#[derive(Debug, Args)]
+pub struct TrackArgs {
+    /// Directory of PNG frames, read in name order.
+    #[arg(long)]
+    pub frames: PathBuf,
+    /// Ground size of a pixel.
+    #[arg(long, default_value_t = 0.390625, value_name = "F")]
+    pub mm_per_px: f64,
+    /// Output CSV (standard output when absent).
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: Option<PathBuf>,
+}
+
+/// `groundtrack replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The log.
+    pub file: PathBuf,
+    /// Compare every output with the logged one; exit 1 at the first difference.
+    #[arg(long)]
+    pub check: bool,
+    /// Write the report JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Show the UI.
+    #[arg(long)]
+    pub ui: bool,
+}
+
+/// `groundtrack run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The vehicle's configuration.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: PathBuf,
+    /// Log the run to an MCAP file.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub log: Option<PathBuf>,
+    /// Show the UI.
+    #[arg(long)]
+    pub ui: bool,
+}
+
+/// `groundtrack eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A shorter run of every experiment.
+    #[arg(long)]
+    pub quick: bool,
+    /// Directory for the report and figures.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `groundtrack assess`.
+#[derive(Debug, Args)]
+pub struct AssessArgs {
+    /// A photograph of the floor.
+    pub floor: PathBuf,
+    /// Its scale.
+    #[arg(long, value_name = "F")]
+    pub mm_per_px: f64,
+}
+
+/// Arguments of a subcommand still to come, taken as they are.
+#[derive(Debug, Args)]
+pub struct PassArgs {
+    /// Its arguments.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    pub args: Vec<String>,
+}

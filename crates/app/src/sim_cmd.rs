@@ -1,0 +1,156 @@
+//! `groundtrack sim`: builds the simulated world of a scenario and runs it. For now it
+//! drives the route with the virtual pilot (`--drive-only`), optionally writing what the
+//! camera sees (`--dump-frames`); teach and repeat arrive with the pipeline.
+
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use groundtrack_vehicle::sim::{
+    PilotStage, Scenario, SimConfig, SimWorld, Texture, Truth, expected_image_motion,
+};
+use groundtrack_vehicle::{Camera, Frame};
+
+use crate::cli::SimArgs;
+
+/// What a drive-only run measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriveSummary {
+    /// True distance driven.
+    pub distance_m: f64,
+    /// Frames rendered.
+    pub frames: u64,
+    /// Simulated seconds.
+    pub sim_seconds: f64,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+    /// Times the body started touching a pole.
+    pub pole_contacts: u32,
+}
+
+/// `groundtrack` with no arguments: the default scenario. Until the teach-and-repeat
+/// pipeline exists this is the drive-only run of `indoor`.
+pub fn run_default() -> Result<()> {
+    println!("groundtrack: teach and repeat is still to come; driving `indoor` with the pilot");
+    run(&SimArgs {
+        scenario: "indoor".into(),
+        texture_mm_per_px: 0.390625,
+        drive_only: true,
+        every: 1,
+        ..SimArgs::default()
+    })
+}
+
+/// `groundtrack sim`.
+pub fn run(args: &SimArgs) -> Result<()> {
+    let scenario = build_scenario(args)?;
+    if !args.drive_only {
+        bail!("teach and repeat is not implemented yet (use --drive-only)");
+    }
+    if args.every == 0 {
+        bail!("--every must be at least 1");
+    }
+    let config = SimConfig { seed: args.seed, ..SimConfig::default() };
+    let mut world = SimWorld::new(scenario, config);
+    let summary = match &args.dump_frames {
+        Some(dir) => drive(&mut world, Some((dir, args.every)))?,
+        None => drive(&mut world, None)?,
+    };
+    println!(
+        "{}: drove {:.2} m in {} frames ({:.1} s simulated), {:.0} frames/s, poles touched: {}",
+        world.scenario().name,
+        summary.distance_m,
+        summary.frames,
+        summary.sim_seconds,
+        summary.frames as f64 / summary.wall_seconds.max(1e-9),
+        summary.pole_contacts
+    );
+    Ok(())
+}
+
+/// The scenario of `args` with any `--texture` files in place of its floor.
+pub fn build_scenario(args: &SimArgs) -> Result<Scenario> {
+    let textures = args
+        .textures
+        .iter()
+        .map(|p| Texture::load_png(p, args.texture_mm_per_px))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut scenario = Scenario::build(&args.scenario, args.seed)?;
+    if !textures.is_empty() {
+        scenario.replace_textures(textures);
+    }
+    Ok(scenario)
+}
+
+/// Lets the pilot drive the route once, rendering every frame; with `dump`, writes every
+/// Nth frame as PNG and the true poses as `truth.csv` into the directory.
+pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSummary> {
+    let mut csv = match dump {
+        Some((dir, _)) => {
+            fs::create_dir_all(dir).with_context(|| format!("frame directory {}", dir.display()))?;
+            let path = dir.join("truth.csv");
+            let file = fs::File::create(&path).with_context(|| format!("{}", path.display()))?;
+            let mut w = BufWriter::new(file);
+            writeln!(
+                w,
+                "frame,t_s,x_px,y_px,theta_deg,camera_x_m,camera_y_m,camera_theta_deg,\
+                 vehicle_x_m,vehicle_y_m,vehicle_theta_deg,speed_mps,scale"
+            )?;
+            Some(w)
+        }
+        None => None,
+    };
+    let mm_per_px = world.config().camera.mm_per_px;
+    // A generous limit: the route at a tenth of cruise speed.
+    let limit_frames = (world.scenario().route.length_m() / 0.026
+        * world.config().camera.frame_rate_hz) as u64
+        + 1000;
+    let mut frame = Frame::new(world.width(), world.height());
+    let mut first: Option<Truth> = None;
+    let start = Instant::now();
+    let mut frames = 0;
+    while world.pilot_stage() != PilotStage::Done && frames < limit_frames {
+        world.capture(&mut frame)?;
+        frames += 1;
+        let (Some((dir, every)), Some(w)) = (dump, csv.as_mut()) else { continue };
+        if frame.seq % u64::from(every) != 0 {
+            continue;
+        }
+        let truth = world.truth();
+        let origin = *first.get_or_insert(truth);
+        let (x_px, y_px, theta) = expected_image_motion(&origin.camera, &truth.camera, mm_per_px);
+        writeln!(
+            w,
+            "{},{:.6},{:.4},{:.4},{:.5},{:.6},{:.6},{:.5},{:.6},{:.6},{:.5},{:.4},{:.6}",
+            frame.seq,
+            truth.t_s,
+            x_px,
+            y_px,
+            theta.to_degrees(),
+            truth.camera.x_m,
+            truth.camera.y_m,
+            truth.camera.theta_rad.to_degrees(),
+            truth.vehicle.x_m,
+            truth.vehicle.y_m,
+            truth.vehicle.theta_rad.to_degrees(),
+            truth.speed_mps,
+            truth.scale
+        )?;
+        let path = dir.join(format!("frame_{:06}.png", frame.seq));
+        image::save_buffer(&path, &frame.data, frame.width, frame.height, image::ColorType::L8)
+            .with_context(|| format!("{}", path.display()))?;
+    }
+    if let Some(mut w) = csv {
+        w.flush()?;
+    }
+    let truth = world.truth();
+    Ok(DriveSummary {
+        distance_m: truth.distance_m,
+        frames,
+        sim_seconds: truth.t_s,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        pole_contacts: world.pole_contacts(),
+    })
+}

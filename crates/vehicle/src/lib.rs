@@ -1,0 +1,19 @@
+//! Everything that touches the vehicle's hardware, behind small traits, and the simulated
+//! world that implements the same traits.
+//!
+//! The algorithm crates (tracker, registry, control) never depend on this crate; the app
+//! wires a [`Camera`], a [`Drive`] and an [`Inputs`] to them. On the robot these are a V4L2
+//! camera and a serial link to the microcontroller (later issues); in simulation they are
+//! [`sim::SimWorld`], which renders the floor under a simulated camera, moves a
+//! four-wheel-steering vehicle and plays the person holding the RC transmitter.
+
+pub mod camera;
+pub mod drive;
+pub mod inputs;
+pub mod pose;
+pub mod sim;
+
+pub use camera::{Camera, CameraError, Frame};
+pub use drive::{Drive, DriveCommand, DriveError, SERVO_MAX};
+pub use inputs::{Buttons, InputError, InputState, Inputs, RcChannels};
+pub use pose::Pose2;

@@ -1,0 +1,64 @@
+//! A planar pose (position and heading) in metres and radians, world frame x forward at
+//! the start, y left, θ counter-clockwise (ROS REP-103).
+
+use glam::DVec2;
+
+/// Position in metres and heading in radians.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose2 {
+    /// x in metres.
+    pub x_m: f64,
+    /// y in metres.
+    pub y_m: f64,
+    /// Heading in radians, counter-clockwise from +x.
+    pub theta_rad: f64,
+}
+
+impl Pose2 {
+    /// A pose from its parts.
+    pub const fn new(x_m: f64, y_m: f64, theta_rad: f64) -> Self {
+        Pose2 { x_m, y_m, theta_rad }
+    }
+
+    /// The position as a vector.
+    pub fn position(&self) -> DVec2 {
+        DVec2::new(self.x_m, self.y_m)
+    }
+
+    /// Maps a point given in this pose's frame into the outer frame.
+    pub fn transform_point(&self, local: DVec2) -> DVec2 {
+        self.position() + DVec2::from_angle(self.theta_rad).rotate(local)
+    }
+
+    /// Maps a point of the outer frame into this pose's frame.
+    pub fn inverse_transform_point(&self, outer: DVec2) -> DVec2 {
+        DVec2::from_angle(-self.theta_rad).rotate(outer - self.position())
+    }
+
+    /// `self ⊕ other`: `other` expressed in this pose's frame, mapped to the outer frame.
+    pub fn compose(&self, other: &Pose2) -> Pose2 {
+        let p = self.transform_point(other.position());
+        Pose2::new(p.x, p.y, self.theta_rad + other.theta_rad)
+    }
+
+    /// Moves along a constant twist for `dt_s` seconds: body-frame velocity `(vx, vy)` in
+    /// m/s and yaw rate `omega` in rad/s, integrated exactly (an arc).
+    pub fn advanced(&self, vx: f64, vy: f64, omega: f64, dt_s: f64) -> Pose2 {
+        let dtheta = omega * dt_s;
+        // Body-frame displacement of a constant twist: V(dθ)·v·dt.
+        let (a, b) = if dtheta.abs() < 1e-9 {
+            (1.0 - dtheta * dtheta / 6.0, dtheta / 2.0)
+        } else {
+            (dtheta.sin() / dtheta, (1.0 - dtheta.cos()) / dtheta)
+        };
+        let local = DVec2::new(a * vx - b * vy, b * vx + a * vy) * dt_s;
+        let p = self.transform_point(local);
+        Pose2::new(p.x, p.y, self.theta_rad + dtheta)
+    }
+}
+
+/// Wraps an angle into (−π, π].
+pub fn wrap_angle(angle_rad: f64) -> f64 {
+    let a = angle_rad.rem_euclid(std::f64::consts::TAU);
+    if a > std::f64::consts::PI { a - std::f64::consts::TAU } else { a }
+}

@@ -1,0 +1,461 @@
+//! The simulated downward camera (SPEC §1): bilinear sampling of the floor under the
+//! camera pose, barrel distortion, camera-height jitter (scale), motion blur over the
+//! exposure, LED fall-off with its flat-field reference, sensor read and shot noise, 8-bit
+//! output.
+//!
+//! Image geometry: pixel `(u, v)` is sampled at image coordinates `(u, v)`; the optical axis
+//! is at `c = (W/2, H/2)`. The floor point seen at image offset `q = p − c` (pixels) lies
+//! at `(−q_x, +q_y) · mm_per_px` in the camera's (vehicle-aligned) frame: the image's −X
+//! axis is the vehicle's forward direction and image +Y is the vehicle's left (a
+//! reflection, because the camera looks down). [`expected_image_motion`] turns two camera
+//! poses into the image motion of DESIGN.md's `track` convention.
+
+use glam::DVec2;
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+
+use super::floor::{Blob, Floor, Phase, Region};
+use super::texture::Texture;
+use crate::camera::Frame;
+use crate::pose::Pose2;
+
+/// Everything about the simulated camera. [`CameraConfig::default`] is realistic (SPEC §1
+/// chosen values); [`CameraConfig::ideal`] turns every imperfection off.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraConfig {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Ground size of one pixel at the nominal camera height.
+    pub mm_per_px: f64,
+    /// Frames per second.
+    pub frame_rate_hz: f64,
+    /// Exposure time; the motion during it blurs the image.
+    pub exposure_ms: f64,
+    /// Largest spacing, in pixels, between the sub-images averaged for motion blur.
+    pub blur_step_px: f64,
+    /// Signal gain: digital numbers per texel unit at the image centre.
+    pub gain: f32,
+    /// Read noise, standard deviation in digital numbers.
+    pub read_noise_dn: f32,
+    /// Shot noise: variance in DN² per DN of signal.
+    pub shot_noise_dn2_per_dn: f32,
+    /// LED fall-off: fraction of the centre's illumination lost at the corners.
+    pub led_falloff: f32,
+    /// Barrel distortion: relative radial stretch at the corners.
+    pub barrel_distortion: f32,
+    /// Camera-height jitter: peak relative scale change.
+    pub height_jitter: f64,
+    /// The two frequencies of the height jitter, Hz (the floor's unevenness at speed).
+    pub height_jitter_hz: [f64; 2],
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        CameraConfig {
+            width: 512,
+            height: 480,
+            mm_per_px: 0.390625,
+            frame_rate_hz: 70.0,
+            exposure_ms: 2.0,
+            blur_step_px: 0.75,
+            gain: 1.0,
+            read_noise_dn: 2.0,
+            shot_noise_dn2_per_dn: 0.05,
+            led_falloff: 0.25,
+            barrel_distortion: 0.005,
+            height_jitter: 0.005,
+            height_jitter_hz: [1.3, 2.7],
+        }
+    }
+}
+
+impl CameraConfig {
+    /// A perfect camera: no noise, blur, fall-off, distortion or jitter.
+    pub fn ideal() -> Self {
+        CameraConfig {
+            exposure_ms: 0.0,
+            read_noise_dn: 0.0,
+            shot_noise_dn2_per_dn: 0.0,
+            led_falloff: 0.0,
+            barrel_distortion: 0.0,
+            height_jitter: 0.0,
+            ..CameraConfig::default()
+        }
+    }
+
+    /// Time between frames.
+    pub fn frame_period_s(&self) -> f64 {
+        1.0 / self.frame_rate_hz
+    }
+
+    /// Relative scale (1 = nominal height) at time `t_s`, for a jitter phase `phase`.
+    pub fn height_scale(&self, t_s: f64, phase: f64) -> f64 {
+        let [f1, f2] = self.height_jitter_hz;
+        let tau = std::f64::consts::TAU;
+        1.0 + self.height_jitter
+            * (0.6 * (tau * f1 * t_s + phase).sin() + 0.4 * (tau * f2 * t_s + 2.0 * phase).sin())
+    }
+
+    /// The LED illumination at pixel `(u, v)`, relative to the centre.
+    pub fn illumination(&self, u: u32, v: u32) -> f32 {
+        let (cx, cy) = (self.width as f32 / 2.0, self.height as f32 / 2.0);
+        let r2 = ((u as f32 - cx).powi(2) + (v as f32 - cy).powi(2)) / (cx * cx + cy * cy);
+        1.0 - self.led_falloff * r2
+    }
+
+    /// The flat-field reference image: what the camera shows, noise averaged out, of a
+    /// uniform gray card of `level` DN at the centre. The tracker divides by it.
+    pub fn flat_field(&self, level: f32) -> Frame {
+        let mut frame = Frame::new(self.width, self.height);
+        for v in 0..self.height {
+            for u in 0..self.width {
+                let i = (v * self.width + u) as usize;
+                frame.data[i] = (level * self.gain * self.illumination(u, v)).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+        frame
+    }
+}
+
+/// The image motion between two camera poses in DESIGN.md's `track` convention: a point
+/// `p_f` of the image taken at `camera_f` lies at `R(θ)·(p_f − c) + c + (x_px, y_px)` in the
+/// image taken at `camera_0`. Returns `(x_px, y_px, θ_rad)`.
+pub fn expected_image_motion(camera_0: &Pose2, camera_f: &Pose2, mm_per_px: f64) -> (f64, f64, f64) {
+    let d = DVec2::from_angle(-camera_0.theta_rad).rotate(camera_f.position() - camera_0.position());
+    let px_per_m = 1000.0 / mm_per_px;
+    (-d.x * px_per_m, d.y * px_per_m, -(camera_f.theta_rad - camera_0.theta_rad))
+}
+
+/// Number of standard-normal samples in the noise table (a power of two).
+const NORMALS: usize = 4096;
+
+/// Renders frames; owns its scratch buffers so that rendering allocates nothing.
+pub struct CameraRenderer {
+    config: CameraConfig,
+    /// Gain × illumination per pixel.
+    gain_map: Vec<f32>,
+    /// Standard-normal samples, drawn once.
+    normals: Vec<f32>,
+    /// Scene radiance of the current frame before illumination and noise.
+    radiance: Vec<f32>,
+    regions: Vec<Region>,
+    blobs: Vec<Blob>,
+    sub_maps: Vec<SubMap>,
+    seed: u64,
+}
+
+/// The affine map of one exposure sub-step: undistorted pixel offset `(xu, yu)` to world
+/// millimetres relative to the frame's origin.
+#[derive(Clone, Copy, Debug, Default)]
+struct SubMap {
+    ox: f32,
+    oy: f32,
+    xx: f32,
+    xy: f32,
+    yx: f32,
+    yy: f32,
+}
+
+impl SubMap {
+    #[inline(always)]
+    fn apply(&self, xu: f32, yu: f32) -> (f32, f32) {
+        (self.ox + self.xx * xu + self.xy * yu, self.oy + self.yx * xu + self.yy * yu)
+    }
+}
+
+/// A texture prepared for one frame: texel coordinates = `b + world_rel_mm × inv`.
+#[derive(Clone, Copy)]
+struct TexView<'a> {
+    texture: &'a Texture,
+    bx: f32,
+    by: f32,
+    inv_mm: f32,
+    mask_x: Option<u32>,
+    mask_y: Option<u32>,
+}
+
+impl<'a> TexView<'a> {
+    /// Prepares `texture` for a frame whose origin is `origin_mm` and whose points lie within
+    /// `reach_mm` of it: the offset is reduced modulo the tile and lifted so that every
+    /// texel coordinate of the frame is positive (truncation is then flooring).
+    fn new(texture: &'a Texture, origin_mm: DVec2, reach_mm: f64) -> Self {
+        let inv = 1.0 / texture.mm_per_texel();
+        let (w, h) = (texture.width() as f64, texture.height() as f64);
+        let reach = reach_mm * inv + 2.0;
+        let lift = |size: f64| size * (reach / size).ceil();
+        let bx = (origin_mm.x * inv - 0.5).rem_euclid(w) + lift(w);
+        let by = (origin_mm.y * inv - 0.5).rem_euclid(h) + lift(h);
+        let pow2 = |n: usize| n.is_power_of_two().then(|| n as u32 - 1);
+        TexView {
+            texture,
+            bx: bx as f32,
+            by: by as f32,
+            inv_mm: inv as f32,
+            mask_x: pow2(texture.width()),
+            mask_y: pow2(texture.height()),
+        }
+    }
+
+    #[inline(always)]
+    fn sample_world(&self, wx: f32, wy: f32) -> f32 {
+        self.sample(self.bx + wx * self.inv_mm, self.by + wy * self.inv_mm)
+    }
+
+    /// Bilinear sample at positive texel coordinates.
+    #[inline(always)]
+    fn sample(&self, tx: f32, ty: f32) -> f32 {
+        let (ix, iy) = (tx as u32, ty as u32);
+        let (ax, ay) = (tx - ix as f32, ty - iy as f32);
+        let ix = match self.mask_x {
+            Some(m) => ix & m,
+            None => ix % self.texture.width() as u32,
+        } as usize;
+        let iy = match self.mask_y {
+            Some(m) => iy & m,
+            None => iy % self.texture.height() as u32,
+        } as usize;
+        let stride = self.texture.padded_stride();
+        let p = self.texture.padded();
+        let i = iy * stride + ix;
+        let (t0, t1) = match (p.get(i..i + 2), p.get(i + stride..i + stride + 2)) {
+            (Some(a), Some(b)) => (a, b),
+            _ => return 0.0,
+        };
+        let top = f32::from(t0[0]) + ax * (f32::from(t0[1]) - f32::from(t0[0]));
+        let bottom = f32::from(t1[0]) + ax * (f32::from(t1[1]) - f32::from(t1[0]));
+        top + ay * (bottom - top)
+    }
+}
+
+impl CameraRenderer {
+    /// A renderer for `config`; `seed` decides the sensor noise of every frame.
+    pub fn new(config: CameraConfig, seed: u64) -> Self {
+        let (w, h) = (config.width, config.height);
+        let mut gain_map = Vec::with_capacity((w * h) as usize);
+        for v in 0..h {
+            for u in 0..w {
+                gain_map.push(config.gain * config.illumination(u, v));
+            }
+        }
+        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x6e6f_6973_65);
+        let normals = (0..NORMALS).map(|_| rng.sample::<f32, _>(StandardNormal)).collect();
+        CameraRenderer {
+            config,
+            gain_map,
+            normals,
+            radiance: vec![0.0; (w * h) as usize],
+            regions: Vec::new(),
+            blobs: Vec::new(),
+            sub_maps: Vec::new(),
+            seed,
+        }
+    }
+
+    /// The configuration it renders with.
+    pub fn config(&self) -> &CameraConfig {
+        &self.config
+    }
+
+    /// Renders the floor seen along `exposure` (camera poses evenly spread over the
+    /// exposure, in order; one pose for no blur) at relative scale `scale` into `out`.
+    /// `seq` seeds this frame's noise.
+    pub fn render(
+        &mut self,
+        floor: &Floor,
+        phase: Phase,
+        exposure: &[Pose2],
+        scale: f64,
+        seq: u64,
+        out: &mut Frame,
+    ) {
+        let cfg = &self.config;
+        let (w, h) = (cfg.width as usize, cfg.height as usize);
+        if out.width != cfg.width || out.height != cfg.height || out.data.len() < w * h {
+            *out = Frame::new(cfg.width, cfg.height);
+        }
+        out.stride = cfg.width;
+        let Some(mid) = exposure.get(exposure.len() / 2) else {
+            out.data.fill(0);
+            return;
+        };
+        let origin_mm = mid.position() * 1000.0;
+        let mm_per_px = cfg.mm_per_px * scale;
+        let k = cfg.barrel_distortion / ((w * w + h * h) as f32 / 4.0);
+        let corner_px = ((w * w + h * h) as f64).sqrt() / 2.0 * (1.0 + f64::from(cfg.barrel_distortion));
+        let travel_mm = exposure
+            .iter()
+            .map(|p| (p.position() - mid.position()).length() * 1000.0)
+            .fold(0.0, f64::max);
+        let reach_mm = corner_px * mm_per_px + travel_mm + 1.0;
+
+        self.sub_maps.clear();
+        for pose in exposure {
+            let (s, c) = (pose.theta_rad.sin(), pose.theta_rad.cos());
+            let o = pose.position() * 1000.0 - origin_mm;
+            self.sub_maps.push(SubMap {
+                ox: o.x as f32,
+                oy: o.y as f32,
+                xx: (-mm_per_px * c) as f32,
+                xy: (-mm_per_px * s) as f32,
+                yx: (-mm_per_px * s) as f32,
+                yy: (mm_per_px * c) as f32,
+            });
+        }
+
+        let look = floor.look(phase);
+        let single = floor.textures_near(mid.position(), reach_mm / 1000.0, phase, &mut self.regions);
+        let geometry = Geometry { width: w, height: h, k };
+        match single {
+            Some(t) => {
+                let view = TexView::new(&floor.textures[t], origin_mm, reach_mm);
+                sample_floor(&geometry, &self.sub_maps, &mut self.radiance, |_, _| view);
+            }
+            None => {
+                let base = TexView::new(&floor.textures[0], origin_mm, reach_mm);
+                let views: Vec<(Region, TexView)> = self
+                    .regions
+                    .iter()
+                    .map(|r| (r.clone(), TexView::new(&floor.textures[r.texture], origin_mm, reach_mm)))
+                    .collect();
+                sample_floor(&geometry, &self.sub_maps, &mut self.radiance, |wx, wy| {
+                    let p = origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
+                    views
+                        .iter()
+                        .rev()
+                        .find(|(r, _)| r.area.contains(p / 1000.0))
+                        .map_or(base, |(_, v)| *v)
+                });
+            }
+        }
+        if look != super::floor::Appearance::default() {
+            for r in &mut self.radiance {
+                *r = *r * look.gain + look.offset;
+            }
+        }
+
+        floor.blobs_near(mid.position(), reach_mm / 1000.0 + 0.04, phase, &mut self.blobs);
+        for blob in &self.blobs {
+            paint_blob(&geometry, &self.sub_maps, origin_mm, mm_per_px, mid, blob, &mut self.radiance);
+        }
+
+        self.finish(seq, out);
+    }
+
+    /// Illumination, noise and quantization: radiance → 8-bit frame.
+    fn finish(&self, seq: u64, out: &mut Frame) {
+        let cfg = &self.config;
+        let mut rng = Pcg64Mcg::seed_from_u64(self.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ seq);
+        let (read2, shot) = (cfg.read_noise_dn * cfg.read_noise_dn, cfg.shot_noise_dn2_per_dn);
+        let noisy = read2 > 0.0 || shot > 0.0;
+        let mut bits = 0u64;
+        let mut left = 0u32;
+        for ((o, &r), &g) in out.data.iter_mut().zip(&self.radiance).zip(&self.gain_map) {
+            let signal = (r * g).max(0.0);
+            let mut value = signal;
+            if noisy {
+                if left == 0 {
+                    bits = rng.random::<u64>();
+                    left = 5;
+                }
+                let z = self.normals[(bits as usize) & (NORMALS - 1)];
+                bits >>= 12;
+                left -= 1;
+                value += z * (read2 + shot * signal).sqrt();
+            }
+            *o = (value + 0.5).clamp(0.0, 255.0) as u8;
+        }
+    }
+}
+
+/// Frame size and distortion coefficient, shared by the sampling loops.
+struct Geometry {
+    width: usize,
+    height: usize,
+    /// Radial distortion: undistorted = distorted × (1 + k·r²), r in pixels.
+    k: f32,
+}
+
+impl Geometry {
+    /// Undistorted pixel offset from the optical axis for pixel `(u, v)`.
+    #[inline(always)]
+    fn undistort(&self, u: usize, v: usize) -> (f32, f32) {
+        let xc = u as f32 - (self.width / 2) as f32;
+        let yc = v as f32 - (self.height / 2) as f32;
+        let f = 1.0 + self.k * (xc * xc + yc * yc);
+        (xc * f, yc * f)
+    }
+}
+
+/// Averages the floor over the exposure's sub-steps into `radiance`. `view_at` picks the
+/// texture at a world point (relative millimetres); for a single texture it ignores it.
+fn sample_floor<'a>(
+    g: &Geometry,
+    maps: &[SubMap],
+    radiance: &mut [f32],
+    view_at: impl Fn(f32, f32) -> TexView<'a>,
+) {
+    let inv_n = 1.0 / maps.len() as f32;
+    for (v, row) in radiance.chunks_exact_mut(g.width).enumerate().take(g.height) {
+        for (u, out) in row.iter_mut().enumerate() {
+            let (xu, yu) = g.undistort(u, v);
+            let mut sum = 0.0;
+            for m in maps {
+                let (wx, wy) = m.apply(xu, yu);
+                sum += view_at(wx, wy).sample_world(wx, wy);
+            }
+            *out = sum * inv_n;
+        }
+    }
+}
+
+/// Paints one scattered object over `radiance`, with its coverage averaged over the
+/// exposure so that its edges blur like the floor's.
+fn paint_blob(
+    g: &Geometry,
+    maps: &[SubMap],
+    origin_mm: DVec2,
+    mm_per_px: f64,
+    mid: &Pose2,
+    blob: &Blob,
+    radiance: &mut [f32],
+) {
+    // Where its centre appears (inverse of the pixel → floor map, without distortion).
+    let local = mid.inverse_transform_point(blob.center) * 1000.0 / mm_per_px;
+    let (cu, cv) = (-local.x + (g.width / 2) as f64, local.y + (g.height / 2) as f64);
+    let r_px = blob.semi_major_m * 1000.0 / mm_per_px * 1.01 + 4.0;
+    let u0 = (cu - r_px).floor().max(0.0) as usize;
+    let v0 = (cv - r_px).floor().max(0.0) as usize;
+    let u1 = ((cu + r_px).ceil().max(0.0) as usize).min(g.width);
+    let v1 = ((cv + r_px).ceil().max(0.0) as usize).min(g.height);
+    let c_mm = blob.center * 1000.0 - origin_mm;
+    let (sa, ca) = blob.angle_rad.sin_cos();
+    let (ia, ib) = (1.0 / (blob.semi_major_m * 1000.0), 1.0 / (blob.semi_minor_m * 1000.0));
+    let inv_n = 1.0 / maps.len() as f32;
+    for v in v0..v1 {
+        for u in u0..u1 {
+            let (xu, yu) = g.undistort(u, v);
+            let mut cover = 0.0f32;
+            let mut shade = 0.0f32;
+            for m in maps {
+                let (wx, wy) = m.apply(xu, yu);
+                let (dx, dy) = (f64::from(wx) - c_mm.x, f64::from(wy) - c_mm.y);
+                let (a, b) = ((ca * dx + sa * dy) * ia, (-sa * dx + ca * dy) * ib);
+                let rho2 = a * a + b * b;
+                if rho2 <= 1.0 {
+                    cover += 1.0;
+                    let rib = if blob.midrib && (b / ib).abs() < 0.6 { 0.75 } else { 1.0 };
+                    shade += (rib * (1.0 - 0.2 * rho2)) as f32;
+                }
+            }
+            if cover > 0.0 {
+                let i = v * g.width + u;
+                let value = blob.value * shade / cover;
+                let alpha = blob.opacity * cover * inv_n;
+                radiance[i] += alpha * (value - radiance[i]);
+            }
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! The simulated world: the stand-in for the physical world only (floor, camera, vehicle,
+//! and the person with the RC transmitter), deterministic from a seed.
+//!
+//! - [`procedural`] and [`texture`]: floor textures, made or loaded from PNG;
+//! - [`floor`]: regions, scattered leaves and dirt, and changes between teach and repeat;
+//! - [`camera`]: the camera model and its renderer;
+//! - [`kinematics`]: the four-wheel-steering vehicle;
+//! - [`route`], [`scenario`] and [`pilot`]: the paper's routes and a virtual driver;
+//! - [`world`]: all of it in lock-step, behind the crate's hardware traits.
+
+pub mod camera;
+pub mod floor;
+pub mod kinematics;
+pub mod pilot;
+pub mod procedural;
+pub mod route;
+pub mod scenario;
+pub mod stats;
+pub mod texture;
+pub mod world;
+
+pub use camera::{CameraConfig, CameraRenderer, expected_image_motion};
+pub use floor::{Floor, Phase};
+pub use kinematics::{Vehicle, VehicleParams};
+pub use pilot::{Pilot, PilotConfig, PilotStage};
+pub use procedural::Material;
+pub use route::{Route, Segment};
+pub use scenario::{SCENARIOS, Scenario};
+pub use stats::{TextureStats, texture_stats};
+pub use texture::Texture;
+pub use world::{SimConfig, SimWorld, Truth};
+
+/// What can go wrong building a simulated world.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A texture could not be made or loaded.
+    #[error("texture {name}: {reason}")]
+    Texture {
+        /// File path or generator name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// The scenario name is not one of [`SCENARIOS`].
+    #[error("unknown scenario '{0}' (expected one of: straight, indoor, outdoor, carpet)")]
+    UnknownScenario(String),
+}

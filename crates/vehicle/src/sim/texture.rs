@@ -1,0 +1,112 @@
+//! Floor textures: a periodic tile of 8-bit texels with a physical scale, sampled
+//! bilinearly, loaded from PNG files or made by [`super::procedural`].
+
+use std::path::Path;
+
+use super::SimError;
+
+/// A periodic grayscale tile covering the floor: texel `(i, j)` spans
+/// `[i, i+1) × [j, j+1)` texels, `mm_per_texel` millimetres a side, and the tile repeats.
+#[derive(Clone, Debug)]
+pub struct Texture {
+    name: String,
+    width: usize,
+    height: usize,
+    mm_per_texel: f64,
+    /// `(width + 1) × (height + 1)` texels: the tile plus a copy of its first column and
+    /// row, so that bilinear sampling reads its four neighbours without wrapping twice.
+    padded: Vec<u8>,
+}
+
+impl Texture {
+    /// A texture from `width × height` texels in row order.
+    pub fn from_texels(
+        name: impl Into<String>,
+        width: usize,
+        height: usize,
+        mm_per_texel: f64,
+        texels: &[u8],
+    ) -> Result<Self, SimError> {
+        let name = name.into();
+        if width < 2 || height < 2 || texels.len() != width * height {
+            return Err(SimError::Texture {
+                name,
+                reason: format!("needs at least 2x2 texels, got {width}x{height}"),
+            });
+        }
+        if !(mm_per_texel.is_finite() && mm_per_texel > 0.0) {
+            return Err(SimError::Texture {
+                name,
+                reason: format!("scale must be positive, got {mm_per_texel} mm per texel"),
+            });
+        }
+        let pw = width + 1;
+        let mut padded = vec![0u8; pw * (height + 1)];
+        for y in 0..=height {
+            let src = &texels[(y % height) * width..][..width];
+            padded[y * pw..y * pw + width].copy_from_slice(src);
+            padded[y * pw + width] = src[0];
+        }
+        Ok(Texture { name, width, height, mm_per_texel, padded })
+    }
+
+    /// Loads an image file (any bit depth or colour; converted to 8-bit luma).
+    pub fn load_png(path: &Path, mm_per_texel: f64) -> Result<Self, SimError> {
+        let name = path.display().to_string();
+        let img = image::open(path)
+            .map_err(|e| SimError::Texture { name: name.clone(), reason: e.to_string() })?
+            .into_luma8();
+        let (w, h) = img.dimensions();
+        Texture::from_texels(name, w as usize, h as usize, mm_per_texel, img.as_raw())
+    }
+
+    /// The name it was made or loaded with (a generator name or a file path).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Tile width in texels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Tile height in texels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Physical size of one texel.
+    pub fn mm_per_texel(&self) -> f64 {
+        self.mm_per_texel
+    }
+
+    /// The tile's texels in row order (without padding).
+    pub fn texels(&self) -> Vec<u8> {
+        let pw = self.width + 1;
+        (0..self.height).flat_map(|y| self.padded[y * pw..y * pw + self.width].to_vec()).collect()
+    }
+
+    /// Row stride of [`Self::padded`].
+    pub(crate) fn padded_stride(&self) -> usize {
+        self.width + 1
+    }
+
+    /// The padded texel array (see the field's documentation).
+    pub(crate) fn padded(&self) -> &[u8] {
+        &self.padded
+    }
+
+    /// Bilinear sample at texel coordinates `(tx, ty)` (texel centres at `i + 0.5`), wrapped.
+    pub fn sample(&self, tx: f64, ty: f64) -> f32 {
+        let x = (tx - 0.5).rem_euclid(self.width as f64);
+        let y = (ty - 0.5).rem_euclid(self.height as f64);
+        let (ix, iy) = (x.floor() as usize, y.floor() as usize);
+        let (ax, ay) = ((x - ix as f64) as f32, (y - iy as f64) as f32);
+        let pw = self.width + 1;
+        let i = iy.min(self.height - 1) * pw + ix.min(self.width - 1);
+        let p = &self.padded;
+        let top = f32::from(p[i]) + ax * (f32::from(p[i + 1]) - f32::from(p[i]));
+        let bottom = f32::from(p[i + pw]) + ax * (f32::from(p[i + pw + 1]) - f32::from(p[i + pw]));
+        top + ay * (bottom - top)
+    }
+}
