@@ -16,6 +16,7 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
 use super::floor::{Blob, Floor, Phase, Region};
+use super::render_simd::{RowJob, accumulate_row_avx2};
 use super::texture::Texture;
 use crate::camera::Frame;
 use crate::pose::Pose2;
@@ -144,6 +145,8 @@ pub struct CameraRenderer {
     regions: Vec<Region>,
     blobs: Vec<Blob>,
     sub_maps: Vec<SubMap>,
+    rows: RowScratch,
+    noise_row: Vec<f32>,
     seed: u64,
 }
 
@@ -250,6 +253,8 @@ impl CameraRenderer {
             regions: Vec::new(),
             blobs: Vec::new(),
             sub_maps: Vec::new(),
+            rows: RowScratch::default(),
+            noise_row: Vec::new(),
             seed,
         }
     }
@@ -311,7 +316,7 @@ impl CameraRenderer {
         match single {
             Some(t) => {
                 let view = TexView::new(&floor.textures[t], origin_mm, reach_mm);
-                sample_floor(&geometry, &self.sub_maps, &mut self.radiance, |_, _| view);
+                sample_floor_single(&geometry, &self.sub_maps, &view, &mut self.rows, &mut self.radiance);
             }
             None => {
                 let base = TexView::new(&floor.textures[0], origin_mm, reach_mm);
@@ -320,7 +325,7 @@ impl CameraRenderer {
                     .iter()
                     .map(|r| (r.clone(), TexView::new(&floor.textures[r.texture], origin_mm, reach_mm)))
                     .collect();
-                sample_floor(&geometry, &self.sub_maps, &mut self.radiance, |wx, wy| {
+                sample_floor_regions(&geometry, &self.sub_maps, &mut self.radiance, |wx, wy| {
                     let p = origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
                     views
                         .iter()
@@ -345,29 +350,44 @@ impl CameraRenderer {
     }
 
     /// Illumination, noise and quantization: radiance → 8-bit frame.
-    fn finish(&self, seq: u64, out: &mut Frame) {
+    fn finish(&mut self, seq: u64, out: &mut Frame) {
         let cfg = &self.config;
         let mut rng = Pcg64Mcg::seed_from_u64(self.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ seq);
         let (read2, shot) = (cfg.read_noise_dn * cfg.read_noise_dn, cfg.shot_noise_dn2_per_dn);
-        let noisy = read2 > 0.0 || shot > 0.0;
-        let mut bits = 0u64;
-        let mut left = 0u32;
-        for ((o, &r), &g) in out.data.iter_mut().zip(&self.radiance).zip(&self.gain_map) {
-            let signal = (r * g).max(0.0);
-            let mut value = signal;
-            if noisy {
-                if left == 0 {
-                    bits = rng.random::<u64>();
-                    left = 5;
+        let w = cfg.width as usize;
+        self.noise_row.resize(w, 0.0);
+        if read2 == 0.0 && shot == 0.0 {
+            self.noise_row.fill(0.0);
+        }
+        let rows = out.data.chunks_exact_mut(w).zip(self.radiance.chunks_exact(w));
+        for (row, (out_row, radiance)) in rows.enumerate() {
+            if read2 > 0.0 || shot > 0.0 {
+                // Five 12-bit table indices from each 64-bit draw.
+                for chunk in self.noise_row.chunks_mut(5) {
+                    let mut bits = rng.random::<u64>();
+                    for z in chunk {
+                        *z = self.normals[(bits as usize) & (NORMALS - 1)];
+                        bits >>= 12;
+                    }
                 }
-                let z = self.normals[(bits as usize) & (NORMALS - 1)];
-                bits >>= 12;
-                left -= 1;
-                value += z * (read2 + shot * signal).sqrt();
             }
-            *o = (value + 0.5).clamp(0.0, 255.0) as u8;
+            let gains = &self.gain_map[row * w..][..w];
+            for (((o, &r), &g), &z) in out_row.iter_mut().zip(radiance).zip(gains).zip(&self.noise_row) {
+                let signal = (r * g).max(0.0);
+                let value = signal + z * (read2 + shot * signal).sqrt();
+                *o = to_fixed_8(value.clamp(0.0, 255.0) / 256.0) as u8;
+            }
         }
     }
+}
+
+/// Rounds `x × 256` to an integer without a float-to-int conversion instruction, so that
+/// loops over it vectorize: adding 1.5·2²³ puts the rounded value in the low mantissa bits.
+/// Exact for |x × 256| < 2²².
+#[inline(always)]
+fn to_fixed_8(x: f32) -> i32 {
+    const MAGIC: f32 = 12_582_912.0;
+    ((x * 256.0 + MAGIC).to_bits() as i32) - MAGIC.to_bits() as i32
 }
 
 /// Frame size and distortion coefficient, shared by the sampling loops.
@@ -390,8 +410,9 @@ impl Geometry {
 }
 
 /// Averages the floor over the exposure's sub-steps into `radiance`. `view_at` picks the
-/// texture at a world point (relative millimetres); for a single texture it ignores it.
-fn sample_floor<'a>(
+/// texture at a world point (relative millimetres): the general path, for frames that
+/// straddle a region's edge.
+fn sample_floor_regions<'a>(
     g: &Geometry,
     maps: &[SubMap],
     radiance: &mut [f32],
@@ -408,6 +429,115 @@ fn sample_floor<'a>(
             }
             *out = sum * inv_n;
         }
+    }
+}
+
+/// Row buffers of the single-texture fast path.
+#[derive(Default)]
+struct RowScratch {
+    xu: Vec<f32>,
+    yu: Vec<f32>,
+    tx: Vec<i32>,
+    ty: Vec<i32>,
+    acc: Vec<u32>,
+}
+
+/// The fast path: the whole frame on one texture. Row by row, the texel coordinates of each
+/// exposure sub-step are computed in bulk (the compiler vectorizes these loops), converted
+/// to 16.16 fixed point, and sampled with integer bilinear weights.
+fn sample_floor_single(
+    g: &Geometry,
+    maps: &[SubMap],
+    view: &TexView,
+    scratch: &mut RowScratch,
+    radiance: &mut [f32],
+) {
+    let w = g.width;
+    for buf in [&mut scratch.xu, &mut scratch.yu] {
+        buf.resize(w, 0.0);
+    }
+    scratch.tx.resize(w, 0);
+    scratch.ty.resize(w, 0);
+    scratch.acc.resize(w, 0);
+    let norm = 1.0 / (maps.len() as f32 * 65536.0);
+    let xc0 = -((w / 2) as f32);
+    let inv = view.inv_mm;
+    for (v, row) in radiance.chunks_exact_mut(w).enumerate().take(g.height) {
+        let yc = v as f32 - (g.height / 2) as f32;
+        let mut xc = xc0;
+        for (xu, yu) in scratch.xu.iter_mut().zip(scratch.yu.iter_mut()) {
+            let f = 1.0 + g.k * (xc * xc + yc * yc);
+            (*xu, *yu) = (xc * f, yc * f);
+            xc += 1.0;
+        }
+        scratch.acc.fill(0);
+        for m in maps {
+            // World millimetres → texel coordinates, folded into one affine map.
+            let (ox, oy) = (view.bx + m.ox * inv, view.by + m.oy * inv);
+            let (xx, xy, yx, yy) = (m.xx * inv, m.xy * inv, m.yx * inv, m.yy * inv);
+            let done = match (view.mask_x, view.mask_y) {
+                (Some(mx), Some(my)) => {
+                    let job = RowJob {
+                        xu: &scratch.xu,
+                        yu: &scratch.yu,
+                        map: [ox, xx, xy, oy, yx, yy],
+                        mask: (mx, my),
+                        texels: view.texture.padded(),
+                        stride: view.texture.padded_stride(),
+                    };
+                    accumulate_row_avx2(&job, &mut scratch.acc)
+                }
+                _ => 0,
+            };
+            for (((tx, ty), &xu), &yu) in scratch.tx[done..]
+                .iter_mut()
+                .zip(&mut scratch.ty[done..])
+                .zip(&scratch.xu[done..])
+                .zip(&scratch.yu[done..])
+            {
+                *tx = to_fixed_8(ox + xx * xu + xy * yu);
+                *ty = to_fixed_8(oy + yx * xu + yy * yu);
+            }
+            let acc = &mut scratch.acc[done..];
+            let (tx, ty) = (&scratch.tx[done..], &scratch.ty[done..]);
+            match (view.mask_x, view.mask_y) {
+                (Some(mx), Some(my)) => accumulate(view, tx, ty, acc, |x| x & mx, |y| y & my),
+                _ => {
+                    let (tw, th) = (view.texture.width() as u32, view.texture.height() as u32);
+                    accumulate(view, tx, ty, acc, |x| x % tw, |y| y % th)
+                }
+            }
+        }
+        for (out, &a) in row.iter_mut().zip(&scratch.acc) {
+            *out = a as f32 * norm;
+        }
+    }
+}
+
+/// Adds one bilinear sample per pixel of the row at the fixed-point coordinates in
+/// `scratch.tx/ty` (8 fraction bits, positive by construction) into `scratch.acc` (16
+/// fraction bits).
+#[inline(always)]
+fn accumulate(
+    view: &TexView,
+    tx: &[i32],
+    ty: &[i32],
+    acc: &mut [u32],
+    wrap_x: impl Fn(u32) -> u32,
+    wrap_y: impl Fn(u32) -> u32,
+) {
+    let stride = view.texture.padded_stride();
+    let p = view.texture.padded();
+    for ((acc, &tx), &ty) in acc.iter_mut().zip(tx).zip(ty) {
+        let (tx, ty) = (tx as u32, ty as u32);
+        let i = wrap_y(ty >> 8) as usize * stride + wrap_x(tx >> 8) as usize;
+        let (ax, ay) = (tx & 0xff, ty & 0xff);
+        let (Some(t), Some(b)) = (p.get(i..i + 2), p.get(i + stride..i + stride + 2)) else {
+            continue;
+        };
+        let top = u32::from(t[0]) * (256 - ax) + u32::from(t[1]) * ax;
+        let bottom = u32::from(b[0]) * (256 - ax) + u32::from(b[1]) * ax;
+        *acc += top * (256 - ay) + bottom * ay;
     }
 }
 

@@ -13,6 +13,7 @@ pub mod floor;
 pub mod kinematics;
 pub mod pilot;
 pub mod procedural;
+pub mod render_simd;
 pub mod route;
 pub mod scenario;
 pub mod stats;

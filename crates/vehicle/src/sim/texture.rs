@@ -14,7 +14,8 @@ pub struct Texture {
     height: usize,
     mm_per_texel: f64,
     /// `(width + 1) × (height + 1)` texels: the tile plus a copy of its first column and
-    /// row, so that bilinear sampling reads its four neighbours without wrapping twice.
+    /// row, so that bilinear sampling reads its four neighbours without wrapping twice, and
+    /// four spare bytes.
     padded: Vec<u8>,
 }
 
@@ -41,7 +42,8 @@ impl Texture {
             });
         }
         let pw = width + 1;
-        let mut padded = vec![0u8; pw * (height + 1)];
+        // Four spare bytes at the end: the SIMD renderer reads 4 bytes per texel pair.
+        let mut padded = vec![0u8; pw * (height + 1) + 4];
         for y in 0..=height {
             let src = &texels[(y % height) * width..][..width];
             padded[y * pw..y * pw + width].copy_from_slice(src);
