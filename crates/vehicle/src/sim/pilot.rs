@@ -36,7 +36,7 @@ impl Default for PilotConfig {
     fn default() -> Self {
         PilotConfig {
             cruise_mps: 0.26,
-            brake_mps2: 0.4,
+            brake_mps2: 0.25,
             lookahead_m: 0.3,
             steer_smoothing_s: 0.15,
             steer_noise_units: 1.5,
@@ -157,7 +157,9 @@ impl Pilot {
         let noise: f64 = self.rng.sample(StandardNormal);
         self.wobble += -self.wobble * dt_s + c.steer_noise_units * (2.0 * dt_s).sqrt() * noise;
 
-        let want = c.cruise_mps.min((2.0 * c.brake_mps2 * (remaining - 0.01).max(0.0)).sqrt());
+        // A person anticipates the car's sluggishness: brake for where it will be.
+        let ahead_m = remaining - speed * vehicle.params.speed_time_constant_s - 0.01;
+        let want = c.cruise_mps.min((2.0 * c.brake_mps2 * ahead_m.max(0.0)).sqrt());
         let throttle = if remaining < 0.01 {
             0.0
         } else {

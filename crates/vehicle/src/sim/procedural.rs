@@ -51,11 +51,13 @@ pub struct Design {
     /// RMS contrast (standard deviation / mean), inclusive range.
     pub contrast: (f64, f64),
     /// Slope of the radially averaged power spectrum in log-log, between 1/128 and 1/8
-    /// cycles per texel (white noise: 0; natural surfaces: about −1.5 to −3.5).
+    /// cycles per texel (white noise: 0; the photographs in `assets/textures` measure −0.4
+    /// to −1.6, smooth surfaces such as concrete down to about −3).
     pub spectral_slope: (f64, f64),
     /// Power varying along y over power varying along x (wood grain runs along x).
     pub anisotropy: (f64, f64),
-    /// A spectral peak expected in this frequency band (cycles per texel), if any.
+    /// A spectral peak (at least twice the fitted power law) expected in this frequency band
+    /// (cycles per texel), if any.
     pub peak_band: Option<(f64, f64)>,
 }
 
@@ -95,32 +97,32 @@ impl Material {
         match self {
             Material::WoodGrain => Design {
                 contrast: (0.08, 0.20),
-                spectral_slope: (-3.5, -1.5),
+                spectral_slope: (-3.0, -1.2),
                 anisotropy: (3.0, 100.0),
                 peak_band: None,
             },
             Material::CarpetTile => Design {
-                contrast: (0.15, 0.35),
-                spectral_slope: (-2.0, 0.5),
+                contrast: (0.20, 0.40),
+                spectral_slope: (-1.5, 0.0),
                 anisotropy: iso,
                 peak_band: Some((0.14, 0.17)),
             },
             Material::Asphalt => Design {
-                contrast: (0.25, 0.45),
-                spectral_slope: (-3.0, -1.0),
+                contrast: (0.30, 0.50),
+                spectral_slope: (-2.0, -0.5),
                 anisotropy: iso,
                 peak_band: None,
             },
             Material::Concrete => Design {
                 contrast: (0.05, 0.12),
-                spectral_slope: (-3.5, -1.5),
+                spectral_slope: (-3.0, -1.5),
                 anisotropy: iso,
                 peak_band: None,
             },
             Material::BrickPavers => Design {
                 contrast: (0.15, 0.35),
                 spectral_slope: (-3.5, -1.5),
-                anisotropy: (0.5, 2.0),
+                anisotropy: (0.5, 3.0),
                 peak_band: None,
             },
             Material::Gravel => Design {
@@ -131,7 +133,7 @@ impl Material {
             },
             Material::GrassSoil => Design {
                 contrast: (0.25, 0.55),
-                spectral_slope: (-3.0, -1.0),
+                spectral_slope: (-2.5, -0.8),
                 anisotropy: iso,
                 peak_band: None,
             },
@@ -305,7 +307,8 @@ fn wood(g: &mut Gen) -> Vec<f32> {
                     + 7.0 * ring * ring * ring.signum()
                     + 5.0 * at(&pores, n, sx, sy);
                 let edge = y - row * plank_w;
-                let on_joint = edge == 0 || (x as f64 - joint_x).abs() < 1.0;
+                // Board ends at this row's joint and where the tile wraps (x = 0).
+                let on_joint = edge == 0 || x == 0 || (x as f64 - joint_x).abs() < 1.0;
                 out[y * n + x] = if on_joint { v * 0.55 } else { v };
             }
         }
@@ -344,25 +347,91 @@ fn carpet(g: &mut Gen) -> Vec<f32> {
 
 fn asphalt(g: &mut Gen) -> Vec<f32> {
     let n = g.n;
-    let stones = g.field(|fx, fy| {
-        let f = (fx * fx + fy * fy).sqrt();
-        (-((f - 0.06) / 0.035).powi(2)).exp() + 0.3 * (-(f / 0.02).powi(2)).exp()
-    });
-    let tone = g.field(power_law(1.0, 0.01));
-    let fine = g.field(low_pass(0.35));
+    // Coarse aggregate (≈ 5 mm cells) over fine chips (≈ 2 mm), both angular, in dark binder.
+    let coarse = Voronoi::new(g, n / 13);
+    let fine = Voronoi::new(g, n / 5);
+    let coarse_tone: Vec<f32> = (0..coarse.seeds.len()).map(|_| stone_tone(g, 0.75)).collect();
+    let fine_tone: Vec<f32> = (0..fine.seeds.len()).map(|_| stone_tone(g, 0.6)).collect();
+    let grit = g.field(low_pass(0.35));
+    let binder = g.field(power_law(1.0, 0.01));
     let mut out = vec![0.0f32; n * n];
-    for i in 0..n * n {
-        let stone = smoothstep(0.2, 0.7, stones[i]);
-        let stone_value = 150.0 + 30.0 * tone[i];
-        out[i] = 55.0 + stone * (stone_value - 55.0) + 10.0 * fine[i];
-    }
-    // A few bright quartz chips.
-    for _ in 0..n * n / 2000 {
-        let (x, y) = g.point();
-        let r = 0.8 + 1.5 * g.unit();
-        dot(&mut out, n, x, y, r, 60.0);
+    for y in 0..n {
+        for x in 0..n {
+            let i = y * n + x;
+            let mut v = 50.0 + 6.0 * binder[i];
+            for (cells, tones, gap) in [(&fine, &fine_tone, 0.9), (&coarse, &coarse_tone, 1.2)] {
+                let c = cells.at(x, y);
+                let tone = tones[c.cell];
+                if tone > 0.0 {
+                    let edge = ((c.d2 - c.d1) / 2.0) as f32;
+                    let stone = smoothstep(gap * 0.6, gap * 1.6, edge);
+                    v += stone * (tone - v);
+                }
+            }
+            out[i] = v + 9.0 * grit[i];
+        }
     }
     out
+}
+
+/// A stone's gray level, or 0 for no stone (binder shows) with probability `1 − fill`.
+fn stone_tone(g: &mut Gen, fill: f64) -> f32 {
+    if g.unit() < fill { (95.0 + 100.0 * g.unit()) as f32 } else { 0.0 }
+}
+
+/// A periodic Voronoi diagram on a jittered grid of `cells × cells` seeds.
+struct Voronoi {
+    cells: usize,
+    size: f64,
+    seeds: Vec<(f64, f64)>,
+}
+
+/// The nearest seeds of a texel.
+struct Nearest {
+    /// Index of the nearest seed's cell.
+    cell: usize,
+    /// Distance to the nearest seed, texels.
+    d1: f64,
+    /// Distance to the second nearest seed.
+    d2: f64,
+}
+
+impl Voronoi {
+    fn new(g: &mut Gen, cells: usize) -> Self {
+        let size = g.n as f64 / cells as f64;
+        let seeds = (0..cells * cells)
+            .map(|i| {
+                let (cx, cy) = ((i % cells) as f64, (i / cells) as f64);
+                ((cx + 0.1 + 0.8 * g.unit()) * size, (cy + 0.1 + 0.8 * g.unit()) * size)
+            })
+            .collect();
+        Voronoi { cells, size, seeds }
+    }
+
+    fn at(&self, x: usize, y: usize) -> Nearest {
+        let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+        let (cx, cy) = ((px / self.size) as i64, (py / self.size) as i64);
+        let cells = self.cells as i64;
+        let mut best = Nearest { cell: 0, d1: f64::MAX, d2: f64::MAX };
+        for oy in -1..=1 {
+            for ox in -1..=1 {
+                let (gx, gy) = (cx + ox, cy + oy);
+                let (wx, wy) = (gx.rem_euclid(cells), gy.rem_euclid(cells));
+                let k = wy as usize * self.cells + wx as usize;
+                let (sx, sy) = self.seeds[k];
+                // Seeds of wrapped cells sit one tile away.
+                let sx = sx + (gx - wx) as f64 * self.size;
+                let sy = sy + (gy - wy) as f64 * self.size;
+                let d = (px - sx).hypot(py - sy);
+                if d < best.d1 {
+                    best = Nearest { cell: k, d1: d, d2: best.d1 };
+                } else if d < best.d2 {
+                    best.d2 = d;
+                }
+            }
+        }
+        best
+    }
 }
 
 fn concrete(g: &mut Gen) -> Vec<f32> {
@@ -412,46 +481,22 @@ fn brick(g: &mut Gen) -> Vec<f32> {
 
 fn gravel(g: &mut Gen) -> Vec<f32> {
     let n = g.n;
-    let cells = n / 32; // 12.5 mm cells
-    let size = n as f64 / cells as f64;
-    let seeds: Vec<(f64, f64, f32)> = (0..cells * cells)
-        .map(|i| {
-            let (cx, cy) = ((i % cells) as f64, (i / cells) as f64);
-            let tone = (60.0 + 150.0 * g.unit()) as f32;
-            ((cx + 0.15 + 0.7 * g.unit()) * size, (cy + 0.15 + 0.7 * g.unit()) * size, tone)
-        })
-        .collect();
+    let stones = Voronoi::new(g, n / 32); // 12.5 mm cells
+    let tones: Vec<f32> = (0..stones.seeds.len()).map(|_| (90.0 + 110.0 * g.unit()) as f32).collect();
     let speckle = g.field(low_pass(0.25));
+    let mottle = g.field(power_law(1.0, 0.02));
+    let gap = mm(1.6) as f32;
     let mut out = vec![0.0f32; n * n];
-    let gap = mm(1.2);
     for y in 0..n {
         for x in 0..n {
-            let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-            let (cx, cy) = ((px / size) as i64, (py / size) as i64);
-            let (mut d1, mut d2, mut tone) = (f64::MAX, f64::MAX, 0.0f32);
-            for oy in -1..=1 {
-                for ox in -1..=1 {
-                    let (gx, gy) = (cx + ox, cy + oy);
-                    let k = (gy.rem_euclid(cells as i64) as usize) * cells
-                        + gx.rem_euclid(cells as i64) as usize;
-                    let (sx, sy, t) = seeds[k];
-                    // Seeds of wrapped cells sit one tile away.
-                    let sx = sx + (gx - gx.rem_euclid(cells as i64)) as f64 * size;
-                    let sy = sy + (gy - gy.rem_euclid(cells as i64)) as f64 * size;
-                    let d = ((px - sx).powi(2) + (py - sy).powi(2)).sqrt();
-                    if d < d1 {
-                        (d2, d1, tone) = (d1, d, t);
-                    } else if d < d2 {
-                        d2 = d;
-                    }
-                }
-            }
-            // Half the distance to the cell edge: (d2 - d1) / 2.
-            let edge = ((d2 - d1) / 2.0) as f32;
-            let dome = 1.0 - 0.45 * (d1 / (0.7 * size)).min(1.0).powi(2) as f32;
-            let stone = smoothstep(gap as f32 * 0.5, gap as f32 * 1.5, edge);
+            let c = stones.at(x, y);
             let i = y * n + x;
-            out[i] = 25.0 + stone * (tone * dome + 10.0 * speckle[i] - 25.0);
+            // Rounded pebbles: lit from above, darker toward their edge, shadow between.
+            let edge = ((c.d2 - c.d1) / 2.0) as f32;
+            let dome = (edge / mm(5.0) as f32).min(1.0).sqrt();
+            let stone = smoothstep(gap * 0.5, gap * 1.5, edge);
+            let surface = tones[c.cell] * (0.45 + 0.55 * dome) + 12.0 * mottle[i] + 8.0 * speckle[i];
+            out[i] = 50.0 + stone * (surface - 50.0);
         }
     }
     out
@@ -462,19 +507,21 @@ fn grass(g: &mut Gen) -> Vec<f32> {
     let soil = g.field(power_law(1.2, 0.003));
     let crumbs = g.field(low_pass(0.2));
     let mut out: Vec<f32> = (0..n * n).map(|i| 75.0 + 16.0 * soil[i] + 10.0 * crumbs[i]).collect();
-    // Grass blades: thin curved strokes 15–60 mm long, 1–2.5 mm wide, mostly lying flat.
-    let blades = n * n / 1400;
+    // Grass blades: thin curved strokes 15–60 mm long, 1–2.4 mm wide, mostly lying flat.
+    let blades = n * n / 1000;
     for _ in 0..blades {
         let (mut x, mut y) = g.point();
         let mut angle = g.unit() * std::f64::consts::TAU;
         let bend = (g.unit() - 0.5) * 0.02;
         let length = mm(15.0 + 45.0 * g.unit());
-        let width = mm(0.5 + 0.75 * g.unit());
-        let brightness = (60.0 + 80.0 * g.unit()) as f32;
+        let width = mm(0.5 + 0.7 * g.unit());
+        let brightness = (40.0 + 90.0 * g.unit()) as f32;
+        // Overlapping discs along the stroke: about 2·width of them cover each texel.
+        let per_disc = brightness / (2.0 * width as f32 + 1.0);
         let mut s = 0.0;
         while s < length {
             let fade = 1.0 - 0.4 * (s / length) as f32;
-            dot(&mut out, n, x, y, width, 0.35 * brightness * fade);
+            dot(&mut out, n, x, y, width, per_disc * fade);
             x += angle.cos();
             y += angle.sin();
             angle += bend;

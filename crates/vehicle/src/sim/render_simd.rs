@@ -8,7 +8,20 @@
 //! variable `GROUNDTRACK_FORCE_SCALAR` is set (CI runs the tests once more that way).
 #![allow(unsafe_code)]
 
+use std::cell::Cell;
 use std::sync::OnceLock;
+
+thread_local! {
+    static SCALAR_ONLY: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `f` with the scalar reference only, on this thread (for tests and benches).
+pub fn with_scalar_only<T>(f: impl FnOnce() -> T) -> T {
+    let before = SCALAR_ONLY.with(|c| c.replace(true));
+    let out = f();
+    SCALAR_ONLY.with(|c| c.set(before));
+    out
+}
 
 /// Whether the AVX2 kernel may run on this machine and has not been switched off.
 pub fn avx2_enabled() -> bool {
@@ -55,7 +68,9 @@ pub fn accumulate_row_avx2(job: &RowJob, acc: &mut [u32]) -> usize {
     let (mx, my) = job.mask;
     // The largest index read: the last row's last texel pair of the padded tile, 4 bytes.
     let max_index = (my as usize + 1) * job.stride + mx as usize + 4;
-    if !avx2_enabled() || job.texels.len() < max_index || job.stride > i32::MAX as usize / 2 {
+    if !avx2_enabled()
+        || SCALAR_ONLY.with(Cell::get)
+        || job.texels.len() < max_index || job.stride > i32::MAX as usize / 2 {
         return 0;
     }
     // SAFETY: AVX2 is present (checked just above). Every gather reads 4 bytes at
