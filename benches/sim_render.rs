@@ -24,7 +24,8 @@ fn render(c: &mut Criterion) {
                     let x0 = seq as f64 * speed_mps / 70.0;
                     let exposure: Vec<Pose2> = (0..n)
                         .map(|k| {
-                            let dt = ((k as f64 + 0.5) / n as f64 - 0.5) * config.exposure_ms / 1000.0;
+                            let dt =
+                                ((k as f64 + 0.5) / n as f64 - 0.5) * config.exposure_ms / 1000.0;
                             Pose2::new(x0 + speed_mps * dt, 0.3, 0.2)
                         })
                         .collect();

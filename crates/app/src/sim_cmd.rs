@@ -52,7 +52,10 @@ pub fn run(args: &SimArgs) -> Result<()> {
     if args.every == 0 {
         bail!("--every must be at least 1");
     }
-    let config = SimConfig { seed: args.seed, ..SimConfig::default() };
+    let config = SimConfig {
+        seed: args.seed,
+        ..SimConfig::default()
+    };
     let mut world = SimWorld::new(scenario, config);
     let summary = match &args.dump_frames {
         Some(dir) => drive(&mut world, Some((dir, args.every)))?,
@@ -89,7 +92,8 @@ pub fn build_scenario(args: &SimArgs) -> Result<Scenario> {
 pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSummary> {
     let mut csv = match dump {
         Some((dir, _)) => {
-            fs::create_dir_all(dir).with_context(|| format!("frame directory {}", dir.display()))?;
+            fs::create_dir_all(dir)
+                .with_context(|| format!("frame directory {}", dir.display()))?;
             let path = dir.join("truth.csv");
             let file = fs::File::create(&path).with_context(|| format!("{}", path.display()))?;
             let mut w = BufWriter::new(file);
@@ -114,7 +118,9 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
     while world.pilot_stage() != PilotStage::Done && frames < limit_frames {
         world.capture(&mut frame)?;
         frames += 1;
-        let (Some((dir, every)), Some(w)) = (dump, csv.as_mut()) else { continue };
+        let (Some((dir, every)), Some(w)) = (dump, csv.as_mut()) else {
+            continue;
+        };
         if frame.seq % u64::from(every) != 0 {
             continue;
         }
@@ -139,8 +145,14 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
             truth.scale
         )?;
         let path = dir.join(format!("frame_{:06}.png", frame.seq));
-        image::save_buffer(&path, &frame.data, frame.width, frame.height, image::ColorType::L8)
-            .with_context(|| format!("{}", path.display()))?;
+        image::save_buffer(
+            &path,
+            &frame.data,
+            frame.width,
+            frame.height,
+            image::ColorType::L8,
+        )
+        .with_context(|| format!("{}", path.display()))?;
     }
     if let Some(mut w) = csv {
         w.flush()?;

@@ -47,7 +47,9 @@ impl Frame {
         if x >= self.width || y >= self.height {
             return None;
         }
-        self.data.get(y as usize * self.stride as usize + x as usize).copied()
+        self.data
+            .get(y as usize * self.stride as usize + x as usize)
+            .copied()
     }
 }
 

@@ -20,7 +20,11 @@ pub struct DriveCommand {
 
 impl DriveCommand {
     /// Wheels straight, throttle off.
-    pub const STOP: DriveCommand = DriveCommand { steer_front: 0, steer_rear: 0, throttle: 0 };
+    pub const STOP: DriveCommand = DriveCommand {
+        steer_front: 0,
+        steer_rear: 0,
+        throttle: 0,
+    };
 
     /// Rounds and clamps continuous values (servo units) into a command.
     pub fn from_units(steer_front: f64, steer_rear: f64, throttle: f64) -> Self {
@@ -37,7 +41,9 @@ pub fn clamp_units(value: f64) -> i8 {
     if value.is_nan() {
         return 0;
     }
-    value.round().clamp(-f64::from(SERVO_MAX), f64::from(SERVO_MAX)) as i8
+    value
+        .round()
+        .clamp(-f64::from(SERVO_MAX), f64::from(SERVO_MAX)) as i8
 }
 
 /// Why a command could not be delivered.

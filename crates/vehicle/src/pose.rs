@@ -17,7 +17,11 @@ pub struct Pose2 {
 impl Pose2 {
     /// A pose from its parts.
     pub const fn new(x_m: f64, y_m: f64, theta_rad: f64) -> Self {
-        Pose2 { x_m, y_m, theta_rad }
+        Pose2 {
+            x_m,
+            y_m,
+            theta_rad,
+        }
     }
 
     /// The position as a vector.
@@ -60,5 +64,9 @@ impl Pose2 {
 /// Wraps an angle into (−π, π].
 pub fn wrap_angle(angle_rad: f64) -> f64 {
     let a = angle_rad.rem_euclid(std::f64::consts::TAU);
-    if a > std::f64::consts::PI { a - std::f64::consts::TAU } else { a }
+    if a > std::f64::consts::PI {
+        a - std::f64::consts::TAU
+    } else {
+        a
+    }
 }

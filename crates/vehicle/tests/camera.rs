@@ -1,6 +1,8 @@
 //! The simulated camera: image motion in the `track` convention, noise, fall-off, blur,
 //! distortion, and the SIMD renderer against the scalar one.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 use groundtrack_vehicle::sim::{
     CameraConfig, CameraRenderer, Floor, Material, Phase, Texture, expected_image_motion,
 };
@@ -62,7 +64,8 @@ fn measure_motion(f0: &Frame, f: &Frame, guess: (f64, f64, f64)) -> (f64, f64, f
 
 fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
     let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
     };
     let d = det(a);
@@ -89,7 +92,10 @@ fn camera_motion_moves_image_content_as_the_track_convention_says() {
         ("forward 10 mm", Pose2::new(0.010, 0.0, 0.0)),
         ("left 4 mm", Pose2::new(0.0, 0.004, 0.0)),
         ("turn left 2°", Pose2::new(0.0, 0.0, 2f64.to_radians())),
-        ("back, right, turn right", Pose2::new(-0.006, -0.003, -1.5f64.to_radians())),
+        (
+            "back, right, turn right",
+            Pose2::new(-0.006, -0.003, -1.5f64.to_radians()),
+        ),
     ];
     let f0 = render(&floor, &config, &[base], 0);
     for (name, m) in moves {
@@ -103,7 +109,10 @@ fn camera_motion_moves_image_content_as_the_track_convention_says() {
             et.to_degrees(),
             mt.to_degrees()
         );
-        assert!((mx - ex).abs() < 0.05 && (my - ey).abs() < 0.05, "{name}: translation");
+        assert!(
+            (mx - ex).abs() < 0.05 && (my - ey).abs() < 0.05,
+            "{name}: translation"
+        );
         // 0.05 px at 200 px from the centre.
         assert!((mt - et).abs() < 0.05 / 200.0, "{name}: rotation");
     }
@@ -122,7 +131,10 @@ fn flat_floor(value: u8) -> Floor {
 fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     let n = values.clone().count() as f64;
     let mean = values.clone().sum::<f64>() / n;
-    (mean, (values.map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt())
+    (
+        mean,
+        (values.map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt(),
+    )
 }
 
 /// Read noise σ = 2 DN plus shot noise, and the LED fall-off of 25 % to the corners, with
@@ -138,11 +150,17 @@ fn sensor_noise_and_led_falloff_are_as_configured() {
     let (centre, sigma) = mean_std(patch(240, 224));
     let (corner, _) = mean_std(patch(0, 0));
     let expected_sigma = (4.0f64 + 0.05 * 128.0).sqrt();
-    println!("centre {centre:.1} DN σ {sigma:.2} (expected {expected_sigma:.2}), corner {corner:.1}");
+    println!(
+        "centre {centre:.1} DN σ {sigma:.2} (expected {expected_sigma:.2}), corner {corner:.1}"
+    );
     assert!((centre - 128.0).abs() < 1.0);
     assert!((sigma - expected_sigma).abs() < 0.15 * expected_sigma);
     // The corner patch's centre is ~16 px in from the corner: fall-off a little under 25 %.
-    assert!((0.74..0.80).contains(&(corner / centre)), "fall-off {:.3}", corner / centre);
+    assert!(
+        (0.74..0.80).contains(&(corner / centre)),
+        "fall-off {:.3}",
+        corner / centre
+    );
     let ff = config.flat_field(200.0);
     assert_eq!(ff.get(256, 240), Some(200));
     assert_eq!(ff.get(0, 0), Some(150));
@@ -162,7 +180,13 @@ fn motion_blur_spreads_an_edge_over_the_exposure_travel() {
     let width_at = |travel_m: f64| {
         let n = 24;
         let exposure: Vec<Pose2> = (0..n)
-            .map(|k| Pose2::new(0.4 + travel_m * ((k as f64 + 0.5) / n as f64 - 0.5), 0.0, 0.0))
+            .map(|k| {
+                Pose2::new(
+                    0.4 + travel_m * ((k as f64 + 0.5) / n as f64 - 0.5),
+                    0.0,
+                    0.0,
+                )
+            })
             .collect();
         let f = render(&floor, &config, &exposure, 0);
         f.row(240).iter().filter(|&&v| v > 56 && v < 184).count()
@@ -186,9 +210,13 @@ fn barrel_distortion_is_half_a_percent_at_the_corners() {
             row[x] = 255;
         }
     }
-    let floor = Floor::uniform(Texture::from_texels("stripes", 2048, 4, 0.390625, &texels).unwrap());
+    let floor =
+        Floor::uniform(Texture::from_texels("stripes", 2048, 4, 0.390625, &texels).unwrap());
     let ideal = CameraConfig::ideal();
-    let distorted = CameraConfig { barrel_distortion: 0.005, ..CameraConfig::ideal() };
+    let distorted = CameraConfig {
+        barrel_distortion: 0.005,
+        ..CameraConfig::ideal()
+    };
     let centroid = |f: &Frame, v: u32| {
         let row = f.row(v);
         let (mut sw, mut s) = (0.0, 0.0);
@@ -216,12 +244,26 @@ fn barrel_distortion_is_half_a_percent_at_the_corners() {
 fn simd_and_scalar_renderers_agree_exactly() {
     let floor = Floor::uniform(Material::Gravel.generate(9, 2048).unwrap());
     for width in [512, 203] {
-        let config = CameraConfig { width, height: 97, ..CameraConfig::default() };
-        let exposure = [Pose2::new(3.1, -2.2, 0.7), Pose2::new(3.1004, -2.2001, 0.7001)];
+        let config = CameraConfig {
+            width,
+            height: 97,
+            ..CameraConfig::default()
+        };
+        let exposure = [
+            Pose2::new(3.1, -2.2, 0.7),
+            Pose2::new(3.1004, -2.2001, 0.7001),
+        ];
         let simd = render(&floor, &config, &exposure, 4);
-        let scalar = groundtrack_vehicle::sim::render_simd::with_scalar_only(|| render(&floor, &config, &exposure, 4));
+        let scalar = groundtrack_vehicle::sim::render_simd::with_scalar_only(|| {
+            render(&floor, &config, &exposure, 4)
+        });
         assert_eq!(simd.data.len(), scalar.data.len());
-        let differing = simd.data.iter().zip(&scalar.data).filter(|(a, b)| a != b).count();
+        let differing = simd
+            .data
+            .iter()
+            .zip(&scalar.data)
+            .filter(|(a, b)| a != b)
+            .count();
         assert_eq!(differing, 0, "width {width}: {differing} pixels differ");
     }
 }

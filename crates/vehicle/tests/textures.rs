@@ -1,6 +1,8 @@
 //! Each procedural floor has the contrast and spectrum it was designed to have, and none
 //! of them is white noise; textures load from PNG with clear errors.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 use groundtrack_vehicle::sim::{Material, Texture, texture_stats};
 
 #[test]
@@ -22,13 +24,28 @@ fn procedural_textures_match_their_design() {
         );
         let within = |v: f64, (lo, hi): (f64, f64)| (lo..=hi).contains(&v);
         if !within(s.contrast, d.contrast) {
-            failures.push(format!("{}: contrast {:.3} outside {:?}", m.name(), s.contrast, d.contrast));
+            failures.push(format!(
+                "{}: contrast {:.3} outside {:?}",
+                m.name(),
+                s.contrast,
+                d.contrast
+            ));
         }
         if !within(s.spectral_slope, d.spectral_slope) {
-            failures.push(format!("{}: slope {:.2} outside {:?}", m.name(), s.spectral_slope, d.spectral_slope));
+            failures.push(format!(
+                "{}: slope {:.2} outside {:?}",
+                m.name(),
+                s.spectral_slope,
+                d.spectral_slope
+            ));
         }
         if !within(s.anisotropy, d.anisotropy) {
-            failures.push(format!("{}: anisotropy {:.2} outside {:?}", m.name(), s.anisotropy, d.anisotropy));
+            failures.push(format!(
+                "{}: anisotropy {:.2} outside {:?}",
+                m.name(),
+                s.anisotropy,
+                d.anisotropy
+            ));
         }
         if let Some(band) = d.peak_band {
             if !within(s.peak_freq, band) || s.peak_prominence < 2.0 {
@@ -43,7 +60,11 @@ fn procedural_textures_match_their_design() {
         }
         // Not white noise: power falls with frequency.
         if s.spectral_slope > -0.5 && d.peak_band.is_none() {
-            failures.push(format!("{}: spectrum too flat ({:.2})", m.name(), s.spectral_slope));
+            failures.push(format!(
+                "{}: spectrum too flat ({:.2})",
+                m.name(),
+                s.spectral_slope
+            ));
         }
         // A usable exposure: neither crushed nor clipped.
         if !(60.0..=180.0).contains(&s.mean) {
@@ -67,9 +88,16 @@ fn photographs_load_and_have_texture() {
         let t = Texture::load_png(&dir.join(format!("{name}.png")), 0.390625).unwrap();
         assert_eq!((t.width(), t.height()), (side, side), "{name}");
         let s = texture_stats(&t);
-        println!("{name:20} mean {:6.1} contrast {:.3} slope {:6.2}", s.mean, s.contrast, s.spectral_slope);
+        println!(
+            "{name:20} mean {:6.1} contrast {:.3} slope {:6.2}",
+            s.mean, s.contrast, s.spectral_slope
+        );
         assert!(s.contrast > 0.2, "{name}: contrast {:.3}", s.contrast);
-        assert!(s.spectral_slope < -0.3, "{name}: slope {:.2}", s.spectral_slope);
+        assert!(
+            s.spectral_slope < -0.3,
+            "{name}: slope {:.2}",
+            s.spectral_slope
+        );
     }
 }
 
@@ -82,10 +110,18 @@ fn a_file_that_is_not_an_image_is_named_in_the_error() {
     let err = Texture::load_png(&path, 0.39).unwrap_err().to_string();
     assert!(err.contains("notes.png"), "{err}");
     assert!(!err.contains('\n'), "one line: {err}");
-    let missing = Texture::load_png(&dir.join("missing.png"), 0.39).unwrap_err().to_string();
+    let missing = Texture::load_png(&dir.join("missing.png"), 0.39)
+        .unwrap_err()
+        .to_string();
     assert!(missing.contains("missing.png"), "{missing}");
-    assert!(Texture::from_texels("t", 4, 4, 0.0, &[0; 16]).is_err(), "zero scale");
-    assert!(Texture::from_texels("t", 4, 4, 0.39, &[0; 15]).is_err(), "wrong texel count");
+    assert!(
+        Texture::from_texels("t", 4, 4, 0.0, &[0; 16]).is_err(),
+        "zero scale"
+    );
+    assert!(
+        Texture::from_texels("t", 4, 4, 0.39, &[0; 15]).is_err(),
+        "wrong texel count"
+    );
 }
 
 /// Bilinear sampling reproduces texel values at texel centres and wraps around the tile.

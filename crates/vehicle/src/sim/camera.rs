@@ -114,7 +114,9 @@ impl CameraConfig {
         for v in 0..self.height {
             for u in 0..self.width {
                 let i = (v * self.width + u) as usize;
-                frame.data[i] = (level * self.gain * self.illumination(u, v)).round().clamp(0.0, 255.0) as u8;
+                frame.data[i] = (level * self.gain * self.illumination(u, v))
+                    .round()
+                    .clamp(0.0, 255.0) as u8;
             }
         }
         frame
@@ -124,10 +126,19 @@ impl CameraConfig {
 /// The image motion between two camera poses in DESIGN.md's `track` convention: a point
 /// `p_f` of the image taken at `camera_f` lies at `R(θ)·(p_f − c) + c + (x_px, y_px)` in the
 /// image taken at `camera_0`. Returns `(x_px, y_px, θ_rad)`.
-pub fn expected_image_motion(camera_0: &Pose2, camera_f: &Pose2, mm_per_px: f64) -> (f64, f64, f64) {
-    let d = DVec2::from_angle(-camera_0.theta_rad).rotate(camera_f.position() - camera_0.position());
+pub fn expected_image_motion(
+    camera_0: &Pose2,
+    camera_f: &Pose2,
+    mm_per_px: f64,
+) -> (f64, f64, f64) {
+    let d =
+        DVec2::from_angle(-camera_0.theta_rad).rotate(camera_f.position() - camera_0.position());
     let px_per_m = 1000.0 / mm_per_px;
-    (-d.x * px_per_m, d.y * px_per_m, -(camera_f.theta_rad - camera_0.theta_rad))
+    (
+        -d.x * px_per_m,
+        d.y * px_per_m,
+        -(camera_f.theta_rad - camera_0.theta_rad),
+    )
 }
 
 /// Number of standard-normal samples in the noise table (a power of two).
@@ -165,7 +176,10 @@ struct SubMap {
 impl SubMap {
     #[inline(always)]
     fn apply(&self, xu: f32, yu: f32) -> (f32, f32) {
-        (self.ox + self.xx * xu + self.xy * yu, self.oy + self.yx * xu + self.yy * yu)
+        (
+            self.ox + self.xx * xu + self.xy * yu,
+            self.oy + self.yx * xu + self.yy * yu,
+        )
     }
 }
 
@@ -243,8 +257,10 @@ impl CameraRenderer {
                 gain_map.push(config.gain * config.illumination(u, v));
             }
         }
-        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x6e6f_6973_65);
-        let normals = (0..NORMALS).map(|_| rng.sample::<f32, _>(StandardNormal)).collect();
+        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x006e_6f69_7365);
+        let normals = (0..NORMALS)
+            .map(|_| rng.sample::<f32, _>(StandardNormal))
+            .collect();
         CameraRenderer {
             config,
             gain_map,
@@ -289,7 +305,8 @@ impl CameraRenderer {
         let origin_mm = mid.position() * 1000.0;
         let mm_per_px = cfg.mm_per_px * scale;
         let k = cfg.barrel_distortion / ((w * w + h * h) as f32 / 4.0);
-        let corner_px = ((w * w + h * h) as f64).sqrt() / 2.0 * (1.0 + f64::from(cfg.barrel_distortion));
+        let corner_px =
+            ((w * w + h * h) as f64).sqrt() / 2.0 * (1.0 + f64::from(cfg.barrel_distortion));
         let travel_mm = exposure
             .iter()
             .map(|p| (p.position() - mid.position()).length() * 1000.0)
@@ -311,19 +328,35 @@ impl CameraRenderer {
         }
 
         let look = floor.look(phase);
-        let single = floor.textures_near(mid.position(), reach_mm / 1000.0, phase, &mut self.regions);
-        let geometry = Geometry { width: w, height: h, k };
+        let single =
+            floor.textures_near(mid.position(), reach_mm / 1000.0, phase, &mut self.regions);
+        let geometry = Geometry {
+            width: w,
+            height: h,
+            k,
+        };
         match single {
             Some(t) => {
                 let view = TexView::new(&floor.textures[t], origin_mm, reach_mm);
-                sample_floor_single(&geometry, &self.sub_maps, &view, &mut self.rows, &mut self.radiance);
+                sample_floor_single(
+                    &geometry,
+                    &self.sub_maps,
+                    &view,
+                    &mut self.rows,
+                    &mut self.radiance,
+                );
             }
             None => {
                 let base = TexView::new(&floor.textures[0], origin_mm, reach_mm);
                 let views: Vec<(Region, TexView)> = self
                     .regions
                     .iter()
-                    .map(|r| (r.clone(), TexView::new(&floor.textures[r.texture], origin_mm, reach_mm)))
+                    .map(|r| {
+                        (
+                            r.clone(),
+                            TexView::new(&floor.textures[r.texture], origin_mm, reach_mm),
+                        )
+                    })
                     .collect();
                 sample_floor_regions(&geometry, &self.sub_maps, &mut self.radiance, |wx, wy| {
                     let p = origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
@@ -341,9 +374,22 @@ impl CameraRenderer {
             }
         }
 
-        floor.blobs_near(mid.position(), reach_mm / 1000.0 + 0.04, phase, &mut self.blobs);
+        floor.blobs_near(
+            mid.position(),
+            reach_mm / 1000.0 + 0.04,
+            phase,
+            &mut self.blobs,
+        );
         for blob in &self.blobs {
-            paint_blob(&geometry, &self.sub_maps, origin_mm, mm_per_px, mid, blob, &mut self.radiance);
+            paint_blob(
+                &geometry,
+                &self.sub_maps,
+                origin_mm,
+                mm_per_px,
+                mid,
+                blob,
+                &mut self.radiance,
+            );
         }
 
         self.finish(seq, out);
@@ -353,13 +399,19 @@ impl CameraRenderer {
     fn finish(&mut self, seq: u64, out: &mut Frame) {
         let cfg = &self.config;
         let mut rng = Pcg64Mcg::seed_from_u64(self.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ seq);
-        let (read2, shot) = (cfg.read_noise_dn * cfg.read_noise_dn, cfg.shot_noise_dn2_per_dn);
+        let (read2, shot) = (
+            cfg.read_noise_dn * cfg.read_noise_dn,
+            cfg.shot_noise_dn2_per_dn,
+        );
         let w = cfg.width as usize;
         self.noise_row.resize(w, 0.0);
         if read2 == 0.0 && shot == 0.0 {
             self.noise_row.fill(0.0);
         }
-        let rows = out.data.chunks_exact_mut(w).zip(self.radiance.chunks_exact(w));
+        let rows = out
+            .data
+            .chunks_exact_mut(w)
+            .zip(self.radiance.chunks_exact(w));
         for (row, (out_row, radiance)) in rows.enumerate() {
             if read2 > 0.0 || shot > 0.0 {
                 // Five 12-bit table indices from each 64-bit draw.
@@ -372,7 +424,12 @@ impl CameraRenderer {
                 }
             }
             let gains = &self.gain_map[row * w..][..w];
-            for (((o, &r), &g), &z) in out_row.iter_mut().zip(radiance).zip(gains).zip(&self.noise_row) {
+            for (((o, &r), &g), &z) in out_row
+                .iter_mut()
+                .zip(radiance)
+                .zip(gains)
+                .zip(&self.noise_row)
+            {
                 let signal = (r * g).max(0.0);
                 let value = signal + z * (read2 + shot * signal).sqrt();
                 *o = to_fixed_8(value.clamp(0.0, 255.0) / 256.0) as u8;
@@ -419,7 +476,11 @@ fn sample_floor_regions<'a>(
     view_at: impl Fn(f32, f32) -> TexView<'a>,
 ) {
     let inv_n = 1.0 / maps.len() as f32;
-    for (v, row) in radiance.chunks_exact_mut(g.width).enumerate().take(g.height) {
+    for (v, row) in radiance
+        .chunks_exact_mut(g.width)
+        .enumerate()
+        .take(g.height)
+    {
         for (u, out) in row.iter_mut().enumerate() {
             let (xu, yu) = g.undistort(u, v);
             let mut sum = 0.0;
@@ -554,7 +615,10 @@ fn paint_blob(
 ) {
     // Where its centre appears (inverse of the pixel → floor map, without distortion).
     let local = mid.inverse_transform_point(blob.center) * 1000.0 / mm_per_px;
-    let (cu, cv) = (-local.x + (g.width / 2) as f64, local.y + (g.height / 2) as f64);
+    let (cu, cv) = (
+        -local.x + (g.width / 2) as f64,
+        local.y + (g.height / 2) as f64,
+    );
     let r_px = blob.semi_major_m * 1000.0 / mm_per_px * 1.01 + 4.0;
     let u0 = (cu - r_px).floor().max(0.0) as usize;
     let v0 = (cv - r_px).floor().max(0.0) as usize;
@@ -562,7 +626,10 @@ fn paint_blob(
     let v1 = ((cv + r_px).ceil().max(0.0) as usize).min(g.height);
     let c_mm = blob.center * 1000.0 - origin_mm;
     let (sa, ca) = blob.angle_rad.sin_cos();
-    let (ia, ib) = (1.0 / (blob.semi_major_m * 1000.0), 1.0 / (blob.semi_minor_m * 1000.0));
+    let (ia, ib) = (
+        1.0 / (blob.semi_major_m * 1000.0),
+        1.0 / (blob.semi_minor_m * 1000.0),
+    );
     let inv_n = 1.0 / maps.len() as f32;
     for v in v0..v1 {
         for u in u0..u1 {
@@ -576,7 +643,11 @@ fn paint_blob(
                 let rho2 = a * a + b * b;
                 if rho2 <= 1.0 {
                     cover += 1.0;
-                    let rib = if blob.midrib && (b / ib).abs() < 0.6 { 0.75 } else { 1.0 };
+                    let rib = if blob.midrib && (b / ib).abs() < 0.6 {
+                        0.75
+                    } else {
+                        1.0
+                    };
                     shade += (rib * (1.0 - 0.2 * rho2)) as f32;
                 }
             }

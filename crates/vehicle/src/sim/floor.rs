@@ -53,7 +53,12 @@ pub struct Rect {
 impl Rect {
     /// A rectangle from its bounds.
     pub const fn new(min_x_m: f64, min_y_m: f64, max_x_m: f64, max_y_m: f64) -> Self {
-        Rect { min_x_m, min_y_m, max_x_m, max_y_m }
+        Rect {
+            min_x_m,
+            min_y_m,
+            max_x_m,
+            max_y_m,
+        }
     }
 
     /// Whether the point lies inside.
@@ -144,7 +149,10 @@ pub struct Appearance {
 
 impl Default for Appearance {
     fn default() -> Self {
-        Appearance { gain: 1.0, offset: 0.0 }
+        Appearance {
+            gain: 1.0,
+            offset: 0.0,
+        }
     }
 }
 
@@ -241,8 +249,11 @@ impl Floor {
 
 /// The objects of one overlay cell, from a hash of the cell and the overlay's seed.
 fn cell_blobs(overlay: &Overlay, cx: i64, cy: i64, mut emit: impl FnMut(Blob)) {
-    let mut h = Hash(overlay.seed ^ (cx as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (cy as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F));
+    let mut h = Hash(
+        overlay.seed
+            ^ (cx as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (cy as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F),
+    );
     // Poisson count by inversion (the mean is small).
     let mean = overlay.per_m2 * OVERLAY_CELL_M * OVERLAY_CELL_M;
     let (mut count, mut p, u) = (0u32, (-mean).exp(), h.unit());

@@ -83,7 +83,13 @@ pub struct Vehicle {
 impl Vehicle {
     /// A vehicle standing at `pose`, wheels straight.
     pub fn new(params: VehicleParams, pose: Pose2) -> Self {
-        Vehicle { params, pose, speed_mps: 0.0, steer_front_rad: 0.0, steer_rear_rad: 0.0 }
+        Vehicle {
+            params,
+            pose,
+            speed_mps: 0.0,
+            steer_front_rad: 0.0,
+            steer_rear_rad: 0.0,
+        }
     }
 
     /// Body-frame velocity `(vx, vy)` and yaw rate of the axle midpoint.
@@ -118,10 +124,14 @@ impl Vehicle {
         let p = &self.params;
         let max_step = p.steer_rate_deg_per_s.to_radians() * dt_s;
         let slew = |now: f64, target: f64| now + (target - now).clamp(-max_step, max_step);
-        self.steer_front_rad =
-            slew(self.steer_front_rad, p.steer_angle_rad(f64::from(command.steer_front)));
-        self.steer_rear_rad =
-            slew(self.steer_rear_rad, p.steer_angle_rad(f64::from(command.steer_rear)));
+        self.steer_front_rad = slew(
+            self.steer_front_rad,
+            p.steer_angle_rad(f64::from(command.steer_front)),
+        );
+        self.steer_rear_rad = slew(
+            self.steer_rear_rad,
+            p.steer_angle_rad(f64::from(command.steer_rear)),
+        );
         let target = f64::from(command.throttle) / f64::from(SERVO_MAX) * p.max_speed_mps;
         let alpha = 1.0 - (-dt_s / p.speed_time_constant_s).exp();
         self.speed_mps += alpha * (target - self.speed_mps);

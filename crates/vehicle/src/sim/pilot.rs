@@ -81,7 +81,7 @@ impl Pilot {
             hint: 0,
             steer: 0.0,
             wobble: 0.0,
-            rng: Pcg64Mcg::seed_from_u64(seed ^ 0x7069_6c6f_74),
+            rng: Pcg64Mcg::seed_from_u64(seed ^ 0x0070_696c_6f74),
             state: InputState::default(),
         }
     }
@@ -124,7 +124,10 @@ impl Pilot {
             }
             PilotStage::Done => {}
         }
-        self.state = InputState { buttons, rc: Some(rc) };
+        self.state = InputState {
+            buttons,
+            rc: Some(rc),
+        };
     }
 
     fn next(&mut self, stage: PilotStage) {
@@ -159,7 +162,9 @@ impl Pilot {
 
         // A person anticipates the car's sluggishness: brake for where it will be.
         let ahead_m = remaining - speed * vehicle.params.speed_time_constant_s - 0.01;
-        let want = c.cruise_mps.min((2.0 * c.brake_mps2 * ahead_m.max(0.0)).sqrt());
+        let want = c
+            .cruise_mps
+            .min((2.0 * c.brake_mps2 * ahead_m.max(0.0)).sqrt());
         let throttle = if remaining < 0.01 {
             0.0
         } else {

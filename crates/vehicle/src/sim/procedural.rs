@@ -148,7 +148,10 @@ impl Material {
                 reason: format!("tile size must be a power of two ≥ 256, got {size}"),
             });
         }
-        let mut g = Gen::new(size, seed ^ (self as u64 + 1).wrapping_mul(0x2545_F491_4F6C_DD1D));
+        let mut g = Gen::new(
+            size,
+            seed ^ (self as u64 + 1).wrapping_mul(0x2545_F491_4F6C_DD1D),
+        );
         let values = match self {
             Material::WoodGrain => wood(&mut g),
             Material::CarpetTile => carpet(&mut g),
@@ -158,7 +161,10 @@ impl Material {
             Material::Gravel => gravel(&mut g),
             Material::GrassSoil => grass(&mut g),
         };
-        let texels: Vec<u8> = values.iter().map(|v| v.round().clamp(0.0, 255.0) as u8).collect();
+        let texels: Vec<u8> = values
+            .iter()
+            .map(|v| v.round().clamp(0.0, 255.0) as u8)
+            .collect();
         Texture::from_texels(self.name(), size, size, MM_PER_TEXEL, &texels)
     }
 }
@@ -178,7 +184,11 @@ struct Gen {
 impl Gen {
     fn new(n: usize, seed: u64) -> Self {
         let fft = FftPlanner::<f32>::new().plan_fft_inverse(n);
-        Gen { n, rng: Pcg64Mcg::seed_from_u64(seed), fft }
+        Gen {
+            n,
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            fft,
+        }
     }
 
     fn unit(&mut self) -> f64 {
@@ -193,7 +203,11 @@ impl Gen {
         let mut data = vec![Complex32::new(0.0, 0.0); n * n];
         for (iy, row) in data.chunks_exact_mut(n).enumerate() {
             for (ix, c) in row.iter_mut().enumerate() {
-                let a = if ix == 0 && iy == 0 { 0.0 } else { amp(freq(ix), freq(iy)) } as f32;
+                let a = if ix == 0 && iy == 0 {
+                    0.0
+                } else {
+                    amp(freq(ix), freq(iy))
+                } as f32;
                 let re: f32 = self.rng.sample(StandardNormal);
                 let im: f32 = self.rng.sample(StandardNormal);
                 *c = Complex32::new(re * a, im * a);
@@ -229,7 +243,11 @@ fn transpose(src: &[Complex32], dst: &mut [Complex32], n: usize) {
 fn standardize(v: &mut [f32]) {
     let n = v.len() as f64;
     let mean = v.iter().map(|&x| f64::from(x)).sum::<f64>() / n;
-    let var = v.iter().map(|&x| (f64::from(x) - mean).powi(2)).sum::<f64>() / n;
+    let var = v
+        .iter()
+        .map(|&x| (f64::from(x) - mean).powi(2))
+        .sum::<f64>()
+        / n;
     let inv = if var > 0.0 { 1.0 / var.sqrt() } else { 0.0 };
     for x in v.iter_mut() {
         *x = ((f64::from(*x) - mean) * inv) as f32;
@@ -291,7 +309,10 @@ fn wood(g: &mut Gen) -> Vec<f32> {
     let mut out = vec![0.0f32; n * n];
     for row in 0..rows {
         let joint_x = g.unit() * n as f64;
-        let tone = [140.0 + 30.0 * (g.unit() - 0.5), 140.0 + 30.0 * (g.unit() - 0.5)];
+        let tone = [
+            140.0 + 30.0 * (g.unit() - 0.5),
+            140.0 + 30.0 * (g.unit() - 0.5),
+        ];
         let period = [mm(2.5 + 3.5 * g.unit()), mm(2.5 + 3.5 * g.unit())];
         let offset = [g.point(), g.point()];
         for y in row * plank_w..(row + 1) * plank_w {
@@ -324,7 +345,13 @@ fn carpet(g: &mut Gen) -> Vec<f32> {
         .map(|_| {
             let u = g.unit();
             // Mixed yarn: mostly mid gray, some dark and some light fibres.
-            (if u < 0.15 { 70.0 } else if u > 0.88 { 190.0 } else { 130.0 + 20.0 * (u - 0.5) }) as f32
+            (if u < 0.15 {
+                70.0
+            } else if u > 0.88 {
+                190.0
+            } else {
+                130.0 + 20.0 * (u - 0.5)
+            }) as f32
         })
         .collect();
     let mottle = g.field(power_law(1.5, 0.004));
@@ -350,7 +377,9 @@ fn asphalt(g: &mut Gen) -> Vec<f32> {
     // Coarse aggregate (≈ 5 mm cells) over fine chips (≈ 2 mm), both angular, in dark binder.
     let coarse = Voronoi::new(g, n / 13);
     let fine = Voronoi::new(g, n / 5);
-    let coarse_tone: Vec<f32> = (0..coarse.seeds.len()).map(|_| stone_tone(g, 0.75)).collect();
+    let coarse_tone: Vec<f32> = (0..coarse.seeds.len())
+        .map(|_| stone_tone(g, 0.75))
+        .collect();
     let fine_tone: Vec<f32> = (0..fine.seeds.len()).map(|_| stone_tone(g, 0.6)).collect();
     let grit = g.field(low_pass(0.35));
     let binder = g.field(power_law(1.0, 0.01));
@@ -376,7 +405,11 @@ fn asphalt(g: &mut Gen) -> Vec<f32> {
 
 /// A stone's gray level, or 0 for no stone (binder shows) with probability `1 − fill`.
 fn stone_tone(g: &mut Gen, fill: f64) -> f32 {
-    if g.unit() < fill { (95.0 + 100.0 * g.unit()) as f32 } else { 0.0 }
+    if g.unit() < fill {
+        (95.0 + 100.0 * g.unit()) as f32
+    } else {
+        0.0
+    }
 }
 
 /// A periodic Voronoi diagram on a jittered grid of `cells × cells` seeds.
@@ -402,7 +435,10 @@ impl Voronoi {
         let seeds = (0..cells * cells)
             .map(|i| {
                 let (cx, cy) = ((i % cells) as f64, (i / cells) as f64);
-                ((cx + 0.1 + 0.8 * g.unit()) * size, (cy + 0.1 + 0.8 * g.unit()) * size)
+                (
+                    (cx + 0.1 + 0.8 * g.unit()) * size,
+                    (cy + 0.1 + 0.8 * g.unit()) * size,
+                )
             })
             .collect();
         Voronoi { cells, size, seeds }
@@ -412,7 +448,11 @@ impl Voronoi {
         let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
         let (cx, cy) = ((px / self.size) as i64, (py / self.size) as i64);
         let cells = self.cells as i64;
-        let mut best = Nearest { cell: 0, d1: f64::MAX, d2: f64::MAX };
+        let mut best = Nearest {
+            cell: 0,
+            d1: f64::MAX,
+            d2: f64::MAX,
+        };
         for oy in -1..=1 {
             for ox in -1..=1 {
                 let (gx, gy) = (cx + ox, cy + oy);
@@ -424,7 +464,11 @@ impl Voronoi {
                 let sy = sy + (gy - wy) as f64 * self.size;
                 let d = (px - sx).hypot(py - sy);
                 if d < best.d1 {
-                    best = Nearest { cell: k, d1: d, d2: best.d1 };
+                    best = Nearest {
+                        cell: k,
+                        d1: d,
+                        d2: best.d1,
+                    };
                 } else if d < best.d2 {
                     best.d2 = d;
                 }
@@ -438,7 +482,9 @@ fn concrete(g: &mut Gen) -> Vec<f32> {
     let n = g.n;
     let cloud = g.field(power_law(1.4, 0.002));
     let sand = g.field(low_pass(0.2));
-    let mut out: Vec<f32> = (0..n * n).map(|i| 150.0 + 9.0 * cloud[i] + 5.0 * sand[i]).collect();
+    let mut out: Vec<f32> = (0..n * n)
+        .map(|i| 150.0 + 9.0 * cloud[i] + 5.0 * sand[i])
+        .collect();
     // Air pores: small dark pits, about 3 per cm².
     for _ in 0..(n * n) as f64 as usize / 2200 {
         let (x, y) = g.point();
@@ -456,8 +502,9 @@ fn brick(g: &mut Gen) -> Vec<f32> {
     let grit = g.field(low_pass(0.3));
     let sand = g.field(low_pass(0.45));
     let bricks_x = n / len;
-    let tones: Vec<f32> =
-        (0..bricks_x * (n / hgt)).map(|_| (105.0 + 45.0 * g.unit()) as f32).collect();
+    let tones: Vec<f32> = (0..bricks_x * (n / hgt))
+        .map(|_| (105.0 + 45.0 * g.unit()) as f32)
+        .collect();
     let mut out = vec![0.0f32; n * n];
     for y in 0..n {
         let row = y / hgt;
@@ -473,7 +520,11 @@ fn brick(g: &mut Gen) -> Vec<f32> {
             let brick = tones[row * bricks_x + col] + 10.0 * surface[i] + 6.0 * grit[i];
             let bevel = smoothstep(0.0, 1.0, ((d - joint / 2.0) / mm(3.0)) as f32);
             let mortar = 80.0 + 22.0 * sand[i];
-            out[i] = if d < joint / 2.0 { mortar } else { brick * (0.7 + 0.3 * bevel) };
+            out[i] = if d < joint / 2.0 {
+                mortar
+            } else {
+                brick * (0.7 + 0.3 * bevel)
+            };
         }
     }
     out
@@ -482,7 +533,9 @@ fn brick(g: &mut Gen) -> Vec<f32> {
 fn gravel(g: &mut Gen) -> Vec<f32> {
     let n = g.n;
     let stones = Voronoi::new(g, n / 32); // 12.5 mm cells
-    let tones: Vec<f32> = (0..stones.seeds.len()).map(|_| (90.0 + 110.0 * g.unit()) as f32).collect();
+    let tones: Vec<f32> = (0..stones.seeds.len())
+        .map(|_| (90.0 + 110.0 * g.unit()) as f32)
+        .collect();
     let speckle = g.field(low_pass(0.25));
     let mottle = g.field(power_law(1.0, 0.02));
     let gap = mm(1.6) as f32;
@@ -495,7 +548,8 @@ fn gravel(g: &mut Gen) -> Vec<f32> {
             let edge = ((c.d2 - c.d1) / 2.0) as f32;
             let dome = (edge / mm(5.0) as f32).min(1.0).sqrt();
             let stone = smoothstep(gap * 0.5, gap * 1.5, edge);
-            let surface = tones[c.cell] * (0.45 + 0.55 * dome) + 12.0 * mottle[i] + 8.0 * speckle[i];
+            let surface =
+                tones[c.cell] * (0.45 + 0.55 * dome) + 12.0 * mottle[i] + 8.0 * speckle[i];
             out[i] = 50.0 + stone * (surface - 50.0);
         }
     }
@@ -506,7 +560,9 @@ fn grass(g: &mut Gen) -> Vec<f32> {
     let n = g.n;
     let soil = g.field(power_law(1.2, 0.003));
     let crumbs = g.field(low_pass(0.2));
-    let mut out: Vec<f32> = (0..n * n).map(|i| 75.0 + 16.0 * soil[i] + 10.0 * crumbs[i]).collect();
+    let mut out: Vec<f32> = (0..n * n)
+        .map(|i| 75.0 + 16.0 * soil[i] + 10.0 * crumbs[i])
+        .collect();
     // Grass blades: thin curved strokes 15–60 mm long, 1–2.4 mm wide, mostly lying flat.
     let blades = n * n / 1000;
     for _ in 0..blades {

@@ -70,7 +70,9 @@ pub fn accumulate_row_avx2(job: &RowJob, acc: &mut [u32]) -> usize {
     let max_index = (my as usize + 1) * job.stride + mx as usize + 4;
     if !avx2_enabled()
         || SCALAR_ONLY.with(Cell::get)
-        || job.texels.len() < max_index || job.stride > i32::MAX as usize / 2 {
+        || job.texels.len() < max_index
+        || job.stride > i32::MAX as usize / 2
+    {
         return 0;
     }
     // SAFETY: AVX2 is present (checked just above). Every gather reads 4 bytes at
@@ -98,14 +100,20 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
     let base = job.texels.as_ptr() as *const i32;
     let mut j = 0;
     while j < n {
-        // SAFETY (whole block): j + 8 ≤ n ≤ every slice's length; gather indices are
-        // bounded as explained in `accumulate_row_avx2`.
+        // SAFETY: j + 8 ≤ n ≤ every slice's length; gather indices are bounded as
+        // explained in `accumulate_row_avx2`.
         unsafe {
             let xu = _mm256_loadu_ps(job.xu.as_ptr().add(j));
             let yu = _mm256_loadu_ps(job.yu.as_ptr().add(j));
             // Same operations, same order as the scalar `to_fixed_8(o + a·xu + b·yu)`.
-            let fx = _mm256_add_ps(_mm256_add_ps(vox, _mm256_mul_ps(vax, xu)), _mm256_mul_ps(vbx, yu));
-            let fy = _mm256_add_ps(_mm256_add_ps(voy, _mm256_mul_ps(vay, xu)), _mm256_mul_ps(vby, yu));
+            let fx = _mm256_add_ps(
+                _mm256_add_ps(vox, _mm256_mul_ps(vax, xu)),
+                _mm256_mul_ps(vbx, yu),
+            );
+            let fy = _mm256_add_ps(
+                _mm256_add_ps(voy, _mm256_mul_ps(vay, xu)),
+                _mm256_mul_ps(vby, yu),
+            );
             let tx = _mm256_sub_epi32(
                 _mm256_castps_si256(_mm256_add_ps(_mm256_mul_ps(fx, v256f), vmagic)),
                 vmagic_bits,
@@ -128,7 +136,8 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
             let iwx = _mm256_sub_epi32(v256, wx);
             let iwy = _mm256_sub_epi32(v256, wy);
             let top = _mm256_add_epi32(_mm256_mullo_epi32(t00, iwx), _mm256_mullo_epi32(t10, wx));
-            let bottom = _mm256_add_epi32(_mm256_mullo_epi32(t01, iwx), _mm256_mullo_epi32(t11, wx));
+            let bottom =
+                _mm256_add_epi32(_mm256_mullo_epi32(t01, iwx), _mm256_mullo_epi32(t11, wx));
             let v = _mm256_add_epi32(_mm256_mullo_epi32(top, iwy), _mm256_mullo_epi32(bottom, wy));
             let p = acc.as_mut_ptr().add(j) as *mut __m256i;
             _mm256_storeu_si256(p, _mm256_add_epi32(_mm256_loadu_si256(p), v));

@@ -19,6 +19,19 @@ pub enum Segment {
     },
 }
 
+impl Segment {
+    /// Its length along the route.
+    pub fn length_m(&self) -> f64 {
+        match *self {
+            Segment::Straight(l) => l,
+            Segment::Arc {
+                radius_m,
+                angle_deg,
+            } => radius_m * angle_deg.to_radians().abs(),
+        }
+    }
+}
+
 /// Spacing of the sampled polyline.
 const STEP_M: f64 = 0.005;
 
@@ -38,9 +51,13 @@ impl Route {
         for seg in segments {
             let (length, curvature) = match *seg {
                 Segment::Straight(l) => (l, 0.0),
-                Segment::Arc { radius_m, angle_deg } => {
-                    (radius_m * angle_deg.to_radians().abs(), angle_deg.signum() / radius_m)
-                }
+                Segment::Arc {
+                    radius_m,
+                    angle_deg,
+                } => (
+                    radius_m * angle_deg.to_radians().abs(),
+                    angle_deg.signum() / radius_m,
+                ),
             };
             let steps = (length / STEP_M).round().max(1.0) as usize;
             let ds = length / steps as f64;
@@ -93,12 +110,18 @@ impl Route {
             return self.start().advanced(s_m, 0.0, 0.0, 1.0);
         }
         if f >= last as f64 {
-            return self.end().advanced(s_m - last as f64 * STEP_M, 0.0, 0.0, 1.0);
+            return self
+                .end()
+                .advanced(s_m - last as f64 * STEP_M, 0.0, 0.0, 1.0);
         }
         let i = f as usize;
         let a = f - i as f64;
         let p = self.points[i].lerp(self.points[i + 1], a);
-        Pose2::new(p.x, p.y, self.headings[i] + a * (self.headings[i + 1] - self.headings[i]))
+        Pose2::new(
+            p.x,
+            p.y,
+            self.headings[i] + a * (self.headings[i + 1] - self.headings[i]),
+        )
     }
 
     /// The closest point to `p` among indices `hint − window ..= hint + window`:
@@ -108,7 +131,9 @@ impl Route {
         let hi = (hint + window).min(self.points.len() - 1);
         let best = (lo..=hi)
             .min_by(|&a, &b| {
-                self.points[a].distance_squared(p).total_cmp(&self.points[b].distance_squared(p))
+                self.points[a]
+                    .distance_squared(p)
+                    .total_cmp(&self.points[b].distance_squared(p))
             })
             .unwrap_or(lo);
         let pose = self.pose(best);

@@ -97,14 +97,23 @@ impl Scenario {
             self.floor.textures.drain(1..keep);
             self.route_textures = 1;
         }
-        for (slot, texture) in self.floor.textures.iter_mut().zip(textures).take(self.route_textures) {
+        for (slot, texture) in self
+            .floor
+            .textures
+            .iter_mut()
+            .zip(textures)
+            .take(self.route_textures)
+        {
             *slot = texture;
         }
     }
 }
 
 fn indoor(wood: Texture) -> Result<Scenario, SimError> {
-    let arc = |radius_m, angle_deg| Segment::Arc { radius_m, angle_deg };
+    let arc = |radius_m, angle_deg| Segment::Arc {
+        radius_m,
+        angle_deg,
+    };
     let segments = [
         Segment::Straight(1.5),
         arc(1.2, 90.0),
@@ -116,17 +125,31 @@ fn indoor(wood: Texture) -> Result<Scenario, SimError> {
         Segment::Straight(1.7),
     ];
     let route = Route::from_segments(Pose2::default(), &segments);
-    // Gates on the straights: after 0.9 m, mid-way along the second and third straights,
-    // and 0.85 m before the goal.
-    let along = [0.9, 1.5 + 1.2 * 1.5708 + 0.75, 1.5 + 1.885 + 1.5 + 2.356 + 0.8];
-    let mut gates: Vec<f64> = along.to_vec();
-    gates.push(route.length_m() - 0.85);
+    // Gates on the straights: 0.9 m after the start, half-way along the second and third
+    // straights, and 0.85 m before the goal.
+    let starts: Vec<f64> = segments
+        .iter()
+        .scan(0.0, |s, seg| {
+            let start = *s;
+            *s += seg.length_m();
+            Some(start)
+        })
+        .collect();
+    let gates = [
+        0.9,
+        starts[2] + 0.75,
+        starts[4] + 0.8,
+        route.length_m() - 0.85,
+    ];
     let offset = GATE_GAP_M / 2.0 + POLE_RADIUS_M;
     let poles = gates
         .iter()
         .flat_map(|&s| {
             let p = route.at(s);
-            [p.transform_point(DVec2::new(0.0, offset)), p.transform_point(DVec2::new(0.0, -offset))]
+            [
+                p.transform_point(DVec2::new(0.0, offset)),
+                p.transform_point(DVec2::new(0.0, -offset)),
+            ]
         })
         .collect();
     Ok(Scenario {
@@ -139,7 +162,10 @@ fn indoor(wood: Texture) -> Result<Scenario, SimError> {
 }
 
 fn outdoor(textures: Vec<Texture>, seed: u64) -> Scenario {
-    let arc = |radius_m, angle_deg| Segment::Arc { radius_m, angle_deg };
+    let arc = |radius_m, angle_deg| Segment::Arc {
+        radius_m,
+        angle_deg,
+    };
     let pattern = [
         Segment::Straight(11.0),
         arc(4.0, 25.0),
@@ -148,14 +174,28 @@ fn outdoor(textures: Vec<Texture>, seed: u64) -> Scenario {
         Segment::Straight(6.0),
         arc(4.0, 25.0),
     ];
-    let segments: Vec<Segment> = pattern.iter().cycle().take(pattern.len() * 8).copied().collect();
+    let segments: Vec<Segment> = pattern
+        .iter()
+        .cycle()
+        .take(pattern.len() * 8)
+        .copied()
+        .collect();
     let route = Route::from_segments(Pose2::default(), &segments);
     // The route runs along +x: each texture takes one band of x, in sequence.
     let x_end = route.end().x_m;
     let band = x_end / textures.len() as f64;
     let regions = (1..textures.len())
         .map(|k| Region {
-            area: Rect::new(k as f64 * band, -1e3, if k + 1 == textures.len() { 1e4 } else { (k + 1) as f64 * band }, 1e3),
+            area: Rect::new(
+                k as f64 * band,
+                -1e3,
+                if k + 1 == textures.len() {
+                    1e4
+                } else {
+                    (k + 1) as f64 * band
+                },
+                1e3,
+            ),
             texture: k,
             when: When::Always,
         })
@@ -166,11 +206,32 @@ fn outdoor(textures: Vec<Texture>, seed: u64) -> Scenario {
         regions,
         // The next day: duller light, leaves and dirt blown across the path.
         overlays: vec![
-            Overlay { kind: OverlayKind::Leaves, area: None, per_m2: 12.0, when: When::RepeatOnly, seed },
-            Overlay { kind: OverlayKind::Dirt, area: None, per_m2: 150.0, when: When::RepeatOnly, seed: seed ^ 1 },
+            Overlay {
+                kind: OverlayKind::Leaves,
+                area: None,
+                per_m2: 12.0,
+                when: When::RepeatOnly,
+                seed,
+            },
+            Overlay {
+                kind: OverlayKind::Dirt,
+                area: None,
+                per_m2: 150.0,
+                when: When::RepeatOnly,
+                seed: seed ^ 1,
+            },
         ],
         teach_look: Appearance::default(),
-        repeat_look: Appearance { gain: 0.85, offset: 6.0 },
+        repeat_look: Appearance {
+            gain: 0.85,
+            offset: 6.0,
+        },
     };
-    Scenario { name: "outdoor".into(), route, floor, route_textures, poles: Vec::new() }
+    Scenario {
+        name: "outdoor".into(),
+        route,
+        floor,
+        route_textures,
+        poles: Vec::new(),
+    }
 }

@@ -28,17 +28,26 @@ pub struct TextureStats {
 /// periodic procedural texture; a Hann-windowed crop of a photograph).
 pub fn texture_stats(texture: &Texture) -> TextureStats {
     let side = texture.width().min(texture.height());
-    let n = if side.is_power_of_two() { side } else { side.next_power_of_two() / 2 };
+    let n = if side.is_power_of_two() {
+        side
+    } else {
+        side.next_power_of_two() / 2
+    };
     let texels = texture.texels();
     let w = texture.width();
     let periodic = n == texture.width() && n == texture.height();
-    let values: Vec<f64> =
-        (0..n * n).map(|i| f64::from(texels[(i / n) * w + i % n])).collect();
+    let values: Vec<f64> = (0..n * n)
+        .map(|i| f64::from(texels[(i / n) * w + i % n]))
+        .collect();
     let mean = values.iter().sum::<f64>() / values.len() as f64;
     let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64;
 
     let hann = |i: usize| {
-        if periodic { 1.0 } else { 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos() }
+        if periodic {
+            1.0
+        } else {
+            0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos()
+        }
     };
     let mut data: Vec<Complex32> = values
         .iter()
@@ -108,7 +117,11 @@ pub fn texture_stats(texture: &Texture) -> TextureStats {
         mean,
         contrast: if mean > 0.0 { var.sqrt() / mean } else { 0.0 },
         spectral_slope: slope,
-        anisotropy: if along_x > 0.0 { along_y / along_x } else { f64::INFINITY },
+        anisotropy: if along_x > 0.0 {
+            along_y / along_x
+        } else {
+            f64::INFINITY
+        },
         peak_freq,
         peak_prominence,
     }
@@ -120,7 +133,9 @@ fn line_fit(points: &[(f64, f64)]) -> (f64, f64) {
     if n < 2.0 {
         return (0.0, 0.0);
     }
-    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + x, b + y));
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x, b + y));
     let (mx, my) = (sx / n, sy / n);
     let sxx: f64 = points.iter().map(|&(x, _)| (x - mx).powi(2)).sum();
     let sxy: f64 = points.iter().map(|&(x, y)| (x - mx) * (y - my)).sum();

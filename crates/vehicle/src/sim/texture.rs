@@ -49,14 +49,23 @@ impl Texture {
             padded[y * pw..y * pw + width].copy_from_slice(src);
             padded[y * pw + width] = src[0];
         }
-        Ok(Texture { name, width, height, mm_per_texel, padded })
+        Ok(Texture {
+            name,
+            width,
+            height,
+            mm_per_texel,
+            padded,
+        })
     }
 
     /// Loads an image file (any bit depth or colour; converted to 8-bit luma).
     pub fn load_png(path: &Path, mm_per_texel: f64) -> Result<Self, SimError> {
         let name = path.display().to_string();
         let img = image::open(path)
-            .map_err(|e| SimError::Texture { name: name.clone(), reason: e.to_string() })?
+            .map_err(|e| SimError::Texture {
+                name: name.clone(),
+                reason: e.to_string(),
+            })?
             .into_luma8();
         let (w, h) = img.dimensions();
         Texture::from_texels(name, w as usize, h as usize, mm_per_texel, img.as_raw())
@@ -85,7 +94,9 @@ impl Texture {
     /// The tile's texels in row order (without padding).
     pub fn texels(&self) -> Vec<u8> {
         let pw = self.width + 1;
-        (0..self.height).flat_map(|y| self.padded[y * pw..y * pw + self.width].to_vec()).collect()
+        (0..self.height)
+            .flat_map(|y| self.padded[y * pw..y * pw + self.width].to_vec())
+            .collect()
     }
 
     /// Row stride of [`Self::padded`].

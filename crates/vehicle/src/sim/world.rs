@@ -168,7 +168,11 @@ impl SimWorld {
             for _ in 0..self.config.steps_per_frame.max(1) {
                 let command = if self.pilot_drives {
                     let rc = self.pilot.inputs().rc.unwrap_or_default();
-                    DriveCommand { steer_front: rc.steer_front, steer_rear: rc.steer_rear, throttle: rc.throttle }
+                    DriveCommand {
+                        steer_front: rc.steer_front,
+                        steer_rear: rc.steer_rear,
+                        throttle: rc.throttle,
+                    }
                 } else {
                     self.command
                 };
@@ -180,7 +184,8 @@ impl SimWorld {
             self.t_s += period;
         }
         self.started = true;
-        self.pilot.update(&self.scenario.route, &self.vehicle, period);
+        self.pilot
+            .update(&self.scenario.route, &self.vehicle, period);
         self.seq += 1;
     }
 
@@ -200,17 +205,33 @@ impl SimWorld {
         let (vx, vy, w) = self.vehicle.twist();
         let exposure_s = cam.exposure_ms / 1000.0;
         let corner_px = f64::from(cam.width).hypot(f64::from(cam.height)) / 2.0;
-        let blur_px = vx.hypot(vy) * exposure_s * 1000.0 / cam.mm_per_px + w.abs() * exposure_s * corner_px;
-        let n = if exposure_s > 0.0 { (blur_px / cam.blur_step_px).ceil().max(1.0) as usize } else { 1 };
+        let blur_px =
+            vx.hypot(vy) * exposure_s * 1000.0 / cam.mm_per_px + w.abs() * exposure_s * corner_px;
+        let n = if exposure_s > 0.0 {
+            (blur_px / cam.blur_step_px).ceil().max(1.0) as usize
+        } else {
+            1
+        };
         self.exposure.clear();
         for k in 0..n {
-            let dt = if n == 1 { 0.0 } else { ((k as f64 + 0.5) / n as f64 - 0.5) * exposure_s };
+            let dt = if n == 1 {
+                0.0
+            } else {
+                ((k as f64 + 0.5) / n as f64 - 0.5) * exposure_s
+            };
             let pose = self.vehicle.extrapolated(dt);
             self.exposure.push(self.vehicle.camera_pose_at(&pose));
         }
         let scale = self.scale();
         let seq = self.seq.saturating_sub(1);
-        self.renderer.render(&self.scenario.floor, self.phase, &self.exposure, scale, seq, frame);
+        self.renderer.render(
+            &self.scenario.floor,
+            self.phase,
+            &self.exposure,
+            scale,
+            seq,
+            frame,
+        );
         frame.seq = seq;
         frame.timestamp_ns = (self.t_s * 1e9).round() as u64;
     }

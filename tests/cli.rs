@@ -1,0 +1,155 @@
+//! The `groundtrack` binary: its subcommands, exit codes and one-line errors, and the
+//! drive-only simulation with frame dumps.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn groundtrack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_groundtrack"))
+        .args(args)
+        .output()
+        .expect("run groundtrack")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("groundtrack-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn help_lists_every_subcommand() {
+    let o = groundtrack(&["--help"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for sub in [
+        "sim",
+        "track",
+        "replay",
+        "run",
+        "mcu-sim",
+        "calibrate",
+        "path",
+        "eval",
+        "assess",
+    ] {
+        assert!(
+            text.lines().any(|l| l.trim_start().starts_with(sub)),
+            "{sub} missing from:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn commands_still_to_come_exit_2_with_one_line() {
+    for args in [
+        &["replay", "x.mcap"][..],
+        &["path", "info", "x"],
+        &["eval", "--out", "d"],
+    ] {
+        let o = groundtrack(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains("not implemented yet"), "{e}");
+    }
+}
+
+#[test]
+fn unknown_scenario_exits_2_naming_it() {
+    let o = groundtrack(&["sim", "--scenario", "moon", "--drive-only"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("moon"), "{e}");
+}
+
+#[test]
+fn unreadable_texture_exits_2_naming_the_file() {
+    let dir = temp_dir("badtex");
+    let bad = dir.join("floor.png");
+    std::fs::write(&bad, b"GIF89a but not really").unwrap();
+    for path in [bad.clone(), dir.join("absent.png")] {
+        let o = groundtrack(&[
+            "sim",
+            "--scenario",
+            "straight",
+            "--drive-only",
+            "--texture",
+            path.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains(path.file_name().unwrap().to_str().unwrap()),
+            "{e}"
+        );
+    }
+}
+
+fn read_csv(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect()
+}
+
+/// `sim --drive-only --dump-frames` drives the whole route, prints distance, frames and
+/// frames/s, and writes decodable 512×480 PNGs with a truth CSV in the `track` convention.
+#[test]
+fn drive_only_dumps_frames_and_truth() {
+    let dir = temp_dir("dump");
+    let photo = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
+    let o = groundtrack(&[
+        "sim",
+        "--scenario",
+        "straight",
+        "--drive-only",
+        "--texture",
+        photo.to_str().unwrap(),
+        "--dump-frames",
+        dir.to_str().unwrap(),
+        "--every",
+        "250",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    println!("{out}");
+    assert!(
+        out.contains("drove 10.0") && out.contains("frames/s"),
+        "{out}"
+    );
+
+    let rows = read_csv(&dir.join("truth.csv"));
+    assert_eq!(rows[0][..5], ["frame", "t_s", "x_px", "y_px", "theta_deg"]);
+    let pngs = std::fs::read_dir(&dir).unwrap().filter(|e| {
+        e.as_ref()
+            .unwrap()
+            .path()
+            .extension()
+            .is_some_and(|x| x == "png")
+    });
+    assert_eq!(pngs.count(), rows.len() - 1);
+    // Straight ahead: the image content moves toward −x by the distance in pixels.
+    let last = rows.last().unwrap();
+    let x_px: f64 = last[2].parse().unwrap();
+    let camera_x_m: f64 = last[5].parse().unwrap();
+    assert!(
+        (x_px + camera_x_m * 1000.0 / 0.390625).abs() < 0.5,
+        "{x_px} vs {camera_x_m}"
+    );
+    assert!(camera_x_m > 9.0);
+    let img = image::open(dir.join(format!("frame_{:06}.png", 250)))
+        .unwrap()
+        .into_luma8();
+    assert_eq!(img.dimensions(), (512, 480));
+}
