@@ -496,6 +496,7 @@ fn sample_floor_regions<'a>(
 /// Row buffers of the single-texture fast path.
 #[derive(Default)]
 struct RowScratch {
+    xc: Vec<f32>,
     xu: Vec<f32>,
     yu: Vec<f32>,
     tx: Vec<i32>,
@@ -521,15 +522,21 @@ fn sample_floor_single(
     scratch.ty.resize(w, 0);
     scratch.acc.resize(w, 0);
     let norm = 1.0 / (maps.len() as f32 * 65536.0);
-    let xc0 = -((w / 2) as f32);
+    if scratch.xc.len() != w {
+        // Column offsets from the optical axis, so that the per-row loop vectorizes.
+        scratch.xc = (0..w).map(|u| u as f32 - (w / 2) as f32).collect();
+    }
     let inv = view.inv_mm;
     for (v, row) in radiance.chunks_exact_mut(w).enumerate().take(g.height) {
         let yc = v as f32 - (g.height / 2) as f32;
-        let mut xc = xc0;
-        for (xu, yu) in scratch.xu.iter_mut().zip(scratch.yu.iter_mut()) {
+        for ((xu, yu), &xc) in scratch
+            .xu
+            .iter_mut()
+            .zip(scratch.yu.iter_mut())
+            .zip(&scratch.xc)
+        {
             let f = 1.0 + g.k * (xc * xc + yc * yc);
             (*xu, *yu) = (xc * f, yc * f);
-            xc += 1.0;
         }
         scratch.acc.fill(0);
         for m in maps {
