@@ -1,5 +1,38 @@
-//! Relative search (SPEC §2): visual odometry from the floor's texture. Two groups of
-//! reference pixels are tracked between frames by a SAD search over translation and
-//! rotation, and their motions are integrated into a pose.
+//! Relative search (SPEC §2): visual odometry from the floor's texture.
 //!
-//! To come with the relative-search issue; this crate holds its place in the workspace.
+//! Two groups of 768 reference pixels, chosen by column maximum and minimum in two
+//! overlapping tracking areas, are followed from frame to frame by a SAD search over
+//! translation (±8 px around a prediction) and rotation (±5 steps of atan(1/128)); each
+//! group moves rigidly, pixels that leave their area wrap around to the other side and are
+//! selected anew. The two groups' motions give the frame's translation and rotation, which
+//! are integrated (negatively: the image moves opposite to the vehicle) into a pose in the
+//! `track` convention of DESIGN.md.
+//!
+//! Beyond the paper: a sub-pixel refinement of each group's motion (carried in the Q9.7
+//! coordinates), a quality figure per frame and a `lost` state instead of a silent wrong
+//! motion, flat-field correction, and SIMD kernels (AVX2, NEON) checked against the scalar
+//! reference.
+//!
+//! ```
+//! use groundtrack_tracker::{Tracker, TrackerConfig, GrayImage};
+//! let config = TrackerConfig::for_frame(512, 480);
+//! let mut tracker = Tracker::new(config).unwrap();
+//! let frame = vec![0u8; 512 * 480];
+//! let step = tracker.process(&GrayImage::new(512, 480, 512, &frame).unwrap()).unwrap();
+//! assert!(step.lost.is_some()); // a black frame has no texture to track
+//! ```
+
+mod config;
+mod fixed;
+mod group;
+mod image;
+pub mod kernels;
+mod pose;
+mod subpixel;
+mod tracker;
+
+pub use config::{ConfigError, SubPixel, TrackerConfig};
+pub use fixed::Fixed;
+pub use image::{GrayImage, ImageError, PaddedImage};
+pub use pose::ImagePose;
+pub use tracker::{GroupMotion, Lost, Step, TrackError, Tracker};

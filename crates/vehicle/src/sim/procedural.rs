@@ -300,8 +300,8 @@ fn wood(g: &mut Gen) -> Vec<f32> {
     let n = g.n;
     // Grain: long correlation along the plank (x), short across (y).
     let grain = g.field(|fx, fy| 1.0 / (1.0 + (fx / 0.004).powi(2) + (fy / 0.05).powi(2)));
-    // Pores and fine figure, also stretched along x.
-    let pores = g.field(|fx, fy| 1.0 / (1.0 + (fx / 0.03).powi(2) + (fy / 0.25).powi(2)));
+    // Fine figure, a little stretched along x.
+    let pores = g.field(|fx, fy| 1.0 / (1.0 + (fx / 0.1).powi(2) + (fy / 0.25).powi(2)));
     // Slow meander of the growth rings.
     let warp = g.field(power_law(2.0, 0.002));
     let plank_w = n / 8;
@@ -332,6 +332,17 @@ fn wood(g: &mut Gen) -> Vec<f32> {
                 let on_joint = edge == 0 || x == 0 || (x as f64 - joint_x).abs() < 1.0;
                 out[y * n + x] = if on_joint { v * 0.55 } else { v };
             }
+        }
+    }
+    // Pores: short dark dashes 1–3 mm long along the grain, about 4 per cm².
+    for _ in 0..n * n / 170 {
+        let (x, y) = g.point();
+        let length = mm(1.0 + 2.0 * g.unit());
+        let depth = (8.0 + 14.0 * g.unit()) as f32;
+        let mut t = 0.0;
+        while t < length {
+            dot(&mut out, n, x + t, y, 0.45, -depth);
+            t += 1.0;
         }
     }
     out

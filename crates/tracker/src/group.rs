@@ -1,0 +1,303 @@
+//! One reference pixel group (SPEC §2): its tracking area and rotation centre, each pixel's
+//! Q9.7 coordinates and illuminance, selection by column maximum and minimum, the SAD
+//! search, the rigid update and the wrap-around with reselection.
+
+use crate::config::TrackerConfig;
+use crate::fixed::Fixed;
+use crate::image::PaddedImage;
+use crate::kernels::{self, KernelError};
+
+/// A rectangle of the frame, in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Area {
+    pub x0: i32,
+    pub y0: i32,
+    pub w: i32,
+    pub h: i32,
+}
+
+/// The SAD surface of one search: `sad[(k·n + j)·n + i]`, `n = 2·range + 1`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Surface {
+    pub sad: Vec<u32>,
+    pub n: usize,
+    pub steps: usize,
+}
+
+impl Surface {
+    pub fn at(&self, i: usize, j: usize, k: usize) -> u32 {
+        self.sad[(k * self.n + j) * self.n + i]
+    }
+}
+
+/// The outcome of a group's integer search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Found {
+    /// Index of the best translation in x, y and rotation (0-based in the grid).
+    pub i: usize,
+    pub j: usize,
+    pub k: usize,
+    /// Best SAD.
+    pub best: u32,
+    /// Mean SAD over the whole search.
+    pub mean: f64,
+}
+
+/// A group of reference pixels.
+#[derive(Clone, Debug)]
+pub(crate) struct Group {
+    pub area: Area,
+    /// Rotation centre O: the area's centre.
+    pub centre: (f64, f64),
+    fixed: Fixed,
+    count: usize,
+    /// Coordinates, Q9.7 (or the frame's fixed format).
+    pub tx: Vec<u16>,
+    pub ty: Vec<u16>,
+    /// Illuminance each pixel was selected with.
+    pub intensity: Vec<u8>,
+    /// Whether a pixel is a column maximum (else a minimum): its reselection keeps the kind.
+    is_max: Vec<bool>,
+    bases: Vec<u32>,
+    pub surface: Surface,
+}
+
+impl Group {
+    pub fn new(config: &TrackerConfig, origin: (u32, u32), fixed: Fixed) -> Self {
+        let area = Area {
+            x0: origin.0 as i32,
+            y0: origin.1 as i32,
+            w: config.area_width as i32,
+            h: config.area_height as i32,
+        };
+        let n = config.pixels_per_group;
+        Group {
+            area,
+            centre: (
+                f64::from(area.x0) + f64::from(area.w) / 2.0,
+                f64::from(area.y0) + f64::from(area.h) / 2.0,
+            ),
+            fixed,
+            count: n,
+            tx: vec![0; n],
+            ty: vec![0; n],
+            intensity: vec![0; n],
+            is_max: (0..n).map(|k| k % 2 == 0).collect(),
+            bases: vec![0; n],
+            surface: Surface::default(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// The pixel's position as real coordinates.
+    pub fn position(&self, n: usize) -> (f64, f64) {
+        (
+            f64::from(self.fixed.to_f32(self.tx[n])),
+            f64::from(self.fixed.to_f32(self.ty[n])),
+        )
+    }
+
+    /// Initial selection: in evenly spread columns of the area, the brightest and the
+    /// darkest pixel.
+    pub fn select(&mut self, img: &PaddedImage) {
+        let columns = self.count.div_ceil(2);
+        for n in 0..self.count {
+            let k = n / 2;
+            let x =
+                self.area.x0 + ((k as f64 + 0.5) * f64::from(self.area.w) / columns as f64) as i32;
+            self.reselect_in_column(img, n, x);
+        }
+    }
+
+    /// Mean range (max − min) of the columns the group was selected in: how much texture
+    /// its area shows.
+    pub fn texture_dn(&self) -> f32 {
+        let pairs = self.count / 2;
+        if pairs == 0 {
+            return 0.0;
+        }
+        let sum: u32 = (0..pairs)
+            .map(|k| u32::from(self.intensity[2 * k].abs_diff(self.intensity[2 * k + 1])))
+            .sum();
+        sum as f32 / pairs as f32
+    }
+
+    fn set(&mut self, n: usize, x: i32, y: i32, value: u8) {
+        self.tx[n] = self.fixed.from_f32(x as f32);
+        self.ty[n] = self.fixed.from_f32(y as f32);
+        self.intensity[n] = value;
+    }
+
+    fn reselect_in_column(&mut self, img: &PaddedImage, n: usize, x: i32) {
+        let a = self.area;
+        self.reselect_in_column_span(img, n, x, a.y0, a.y0 + a.h);
+    }
+
+    fn reselect_in_column_span(&mut self, img: &PaddedImage, n: usize, x: i32, y0: i32, y1: i32) {
+        let x = x.clamp(self.area.x0, self.area.x0 + self.area.w - 1);
+        let pick = extreme((y0..y1).map(|y| (y, img.get(x, y))), self.is_max[n]);
+        self.set(n, x, pick.0, pick.1);
+    }
+
+    fn reselect_in_row_span(&mut self, img: &PaddedImage, n: usize, y: i32, x0: i32, x1: i32) {
+        let y = y.clamp(self.area.y0, self.area.y0 + self.area.h - 1);
+        let pick = extreme((x0..x1).map(|x| (x, img.get(x, y))), self.is_max[n]);
+        self.set(n, pick.0, y, pick.1);
+    }
+
+    /// Selects pixel `n` anew after it wrapped to `(x, y)`: the extreme of its kind along
+    /// the side it entered by (a column for a jump in x, a row for a jump in y), within a
+    /// quarter of the side's length of where it landed, so that pixels wrapping in the same
+    /// frame do not all pick the same one.
+    fn reselect_wrapped(&mut self, img: &PaddedImage, n: usize, x: f64, y: f64, jumped_x: bool) {
+        let a = self.area;
+        let (xi, yi) = ((x + 0.5).floor() as i32, (y + 0.5).floor() as i32);
+        if jumped_x {
+            let half = (a.h / 4).max(1);
+            let y0 = (yi - half).clamp(a.y0, a.y0 + a.h - 1);
+            let y1 = (yi + half + 1).clamp(y0 + 1, a.y0 + a.h);
+            self.reselect_in_column_span(img, n, xi, y0, y1);
+        } else {
+            let half = (a.w / 4).max(1);
+            let x0 = (xi - half).clamp(a.x0, a.x0 + a.w - 1);
+            let x1 = (xi + half + 1).clamp(x0 + 1, a.x0 + a.w);
+            self.reselect_in_row_span(img, n, yi, x0, x1);
+        }
+    }
+
+    /// Evaluates E(i, j, k) over the whole search range around `prediction`, filling
+    /// `self.surface`, and returns the minimum.
+    pub fn search(
+        &mut self,
+        img: &PaddedImage,
+        prediction: (f64, f64),
+        config: &TrackerConfig,
+    ) -> Result<Found, KernelError> {
+        let r = config.search_px;
+        let n = (2 * r + 1) as usize;
+        let steps = (2 * config.search_steps + 1) as usize;
+        self.surface.n = n;
+        self.surface.steps = steps;
+        self.surface.sad.clear();
+        self.surface.sad.resize(n * n * steps, 0);
+        let pad = img.pad() as i32;
+        let stride = img.stride();
+        let rows = (img.data().len() / stride) as i32;
+        // Candidate windows stay inside the padded image: 2r + 1 rows of 32-byte reads.
+        let max_bx = stride as i32 - kernels::ROW_READ as i32;
+        let max_by = rows - 2 * r - 1;
+        let (ox, oy) = self.centre;
+        for (ki, k) in (-config.search_steps..=config.search_steps).enumerate() {
+            let (s, c) = (f64::from(k) * config.step_rad).sin_cos();
+            for m in 0..self.count {
+                let (x, y) = self.position(m);
+                let (dx, dy) = (x - ox, y - oy);
+                // Addressing rounds (the integer part of the coordinate plus half a pixel).
+                let xr = (c * dx - s * dy + ox + prediction.0 + 0.5).floor() as i32;
+                let yr = (s * dx + c * dy + oy + prediction.1 + 0.5).floor() as i32;
+                let bx = (xr - r + pad).clamp(0, max_bx);
+                let by = (yr - r + pad).clamp(0, max_by);
+                self.bases[m] = (by as usize * stride + bx as usize) as u32;
+            }
+            let out = &mut self.surface.sad[ki * n * n..(ki + 1) * n * n];
+            kernels::sad_grid(img.data(), stride, &self.bases, &self.intensity, n, n, out)?;
+        }
+        let (mut best, mut at) = (u32::MAX, 0);
+        let mut sum = 0u64;
+        for (idx, &e) in self.surface.sad.iter().enumerate() {
+            sum += u64::from(e);
+            if e < best {
+                (best, at) = (e, idx);
+            }
+        }
+        Ok(Found {
+            i: at % n,
+            j: (at / n) % n,
+            k: at / (n * n),
+            best,
+            mean: sum as f64 / self.surface.sad.len() as f64,
+        })
+    }
+
+    /// Moves every pixel by `p ↦ origin + (1 + scale)·R(θ)(p − origin) + t`, wraps those
+    /// that left the area round to the other side and selects them anew from `img`.
+    /// Returns the mean rounding of the kept pixels' new coordinates (what the Q9.7 storage
+    /// added to the motion) and the number of pixels reselected.
+    pub fn apply(
+        &mut self,
+        img: &PaddedImage,
+        origin: (f64, f64),
+        t: (f64, f64),
+        theta: f64,
+        scale: f64,
+    ) -> ((f64, f64), usize) {
+        let (s, c) = theta.sin_cos();
+        let k = 1.0 + scale;
+        let (ox, oy) = origin;
+        let a = self.area;
+        let (x0, x1) = (f64::from(a.x0), f64::from(a.x0 + a.w));
+        let (y0, y1) = (f64::from(a.y0), f64::from(a.y0 + a.h));
+        let (mut round_x, mut round_y, mut kept, mut wrapped) = (0.0, 0.0, 0usize, 0usize);
+        for n in 0..self.count {
+            let (x, y) = self.position(n);
+            let (dx, dy) = (x - ox, y - oy);
+            let (mut nx, mut ny) = (
+                ox + k * (c * dx - s * dy) + t.0,
+                oy + k * (s * dx + c * dy) + t.1,
+            );
+            let mut jumped_x = false;
+            if nx < x0 {
+                nx += f64::from(a.w);
+                jumped_x = true;
+            } else if nx >= x1 - 0.5 {
+                nx -= f64::from(a.w);
+                jumped_x = true;
+            }
+            let mut jumped_y = false;
+            if ny < y0 {
+                ny += f64::from(a.h);
+                jumped_y = true;
+            } else if ny >= y1 - 0.5 {
+                ny -= f64::from(a.h);
+                jumped_y = true;
+            }
+            if jumped_x || jumped_y {
+                self.reselect_wrapped(img, n, nx, ny, jumped_x);
+                wrapped += 1;
+                continue;
+            }
+            self.tx[n] = self.fixed.from_f32(nx as f32);
+            self.ty[n] = self.fixed.from_f32(ny as f32);
+            let (qx, qy) = self.position(n);
+            round_x += qx - nx;
+            round_y += qy - ny;
+            kept += 1;
+        }
+        let k = kept.max(1) as f64;
+        ((round_x / k, round_y / k), wrapped)
+    }
+}
+
+/// The position and value of the brightest (`max`) or darkest sample.
+fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool) -> (i32, u8) {
+    let mut best: Option<(i32, u8)> = None;
+    for (pos, v) in samples {
+        let better = match best {
+            None => true,
+            Some((_, b)) => {
+                if max {
+                    v > b
+                } else {
+                    v < b
+                }
+            }
+        };
+        if better {
+            best = Some((pos, v));
+        }
+    }
+    best.unwrap_or((0, 0))
+}

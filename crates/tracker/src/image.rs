@@ -1,0 +1,249 @@
+//! Image types: a borrowed view of an 8-bit frame, and the tracker's own padded copy of it
+//! (flat-field corrected, edges replicated into a border) that every search reads, so that
+//! no candidate position near the frame's edge can read outside memory.
+
+use thiserror::Error;
+
+/// A borrowed 8-bit grayscale image.
+#[derive(Clone, Copy, Debug)]
+pub struct GrayImage<'a> {
+    width: u32,
+    height: u32,
+    stride: usize,
+    data: &'a [u8],
+}
+
+/// An image whose buffer does not match its geometry.
+#[derive(Debug, Error, PartialEq, Eq)]
+pub enum ImageError {
+    /// Fewer bytes than `stride × (height − 1) + width`, or a stride below the width.
+    #[error("image {width}x{height} with stride {stride} needs {needed} bytes, got {got}")]
+    TooSmall {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// Stride.
+        stride: usize,
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes given.
+        got: usize,
+    },
+}
+
+impl<'a> GrayImage<'a> {
+    /// A view of `data`, rows `stride` bytes apart.
+    pub fn new(width: u32, height: u32, stride: usize, data: &'a [u8]) -> Result<Self, ImageError> {
+        let needed = if height == 0 {
+            0
+        } else {
+            stride * (height as usize - 1) + width as usize
+        };
+        if stride < width as usize || data.len() < needed {
+            return Err(ImageError::TooSmall {
+                width,
+                height,
+                stride,
+                needed,
+                got: data.len(),
+            });
+        }
+        Ok(GrayImage {
+            width,
+            height,
+            stride,
+            data,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Row `y` (without padding).
+    ///
+    /// # Panics
+    /// If `y >= height`.
+    pub fn row(&self, y: u32) -> &'a [u8] {
+        let start = y as usize * self.stride;
+        &self.data[start..start + self.width as usize]
+    }
+}
+
+/// The tracker's working copy of a frame: a border of `pad` pixels on every side filled by
+/// replicating the edge, and an optional flat-field correction applied while copying.
+#[derive(Clone, Debug)]
+pub struct PaddedImage {
+    width: u32,
+    height: u32,
+    pad: u32,
+    stride: usize,
+    data: Vec<u8>,
+    /// Flat-field gain per pixel, 8.8 fixed point (256 = unity); empty for none.
+    gain: Vec<u16>,
+}
+
+impl PaddedImage {
+    /// An empty (black) working image for frames of `width × height`.
+    pub fn new(width: u32, height: u32, pad: u32) -> Self {
+        let stride = (width + 2 * pad) as usize;
+        PaddedImage {
+            width,
+            height,
+            pad,
+            stride,
+            data: vec![0; stride * (height + 2 * pad) as usize],
+            gain: Vec::new(),
+        }
+    }
+
+    /// Uses `reference` (the camera's image of a uniform target) to even out the lighting:
+    /// every pixel is scaled by `mean(reference) / reference(x, y)`.
+    pub fn set_flat_field(&mut self, reference: &GrayImage) -> Result<(), ImageError> {
+        if reference.width() != self.width || reference.height() != self.height {
+            return Err(ImageError::TooSmall {
+                width: self.width,
+                height: self.height,
+                stride: self.width as usize,
+                needed: (self.width * self.height) as usize,
+                got: (reference.width() * reference.height()) as usize,
+            });
+        }
+        let sum: u64 = (0..self.height)
+            .flat_map(|y| reference.row(y))
+            .map(|&v| u64::from(v))
+            .sum();
+        let mean = sum as f64 / f64::from(self.width * self.height);
+        self.gain = (0..self.height)
+            .flat_map(|y| reference.row(y))
+            .map(|&v| {
+                (mean / f64::from(v.max(1)) * 256.0)
+                    .round()
+                    .clamp(0.0, 4095.0) as u16
+            })
+            .collect();
+        Ok(())
+    }
+
+    /// Copies `frame` in (same size as configured), correcting and padding it.
+    pub fn load(&mut self, frame: &GrayImage) {
+        let (w, pad, stride) = (self.width as usize, self.pad as usize, self.stride);
+        for y in 0..self.height as usize {
+            let src = frame.row(y as u32);
+            let row = &mut self.data[(y + pad) * stride..(y + pad + 1) * stride];
+            let (left, rest) = row.split_at_mut(pad);
+            let (mid, right) = rest.split_at_mut(w);
+            if self.gain.is_empty() {
+                mid.copy_from_slice(&src[..w]);
+            } else {
+                let gains = &self.gain[y * w..(y + 1) * w];
+                for ((d, &s), &g) in mid.iter_mut().zip(src).zip(gains) {
+                    *d = ((u32::from(s) * u32::from(g) + 128) >> 8).min(255) as u8;
+                }
+            }
+            let (first, last) = (mid[0], mid[w - 1]);
+            left.fill(first);
+            right.fill(last);
+        }
+        let (top, bottom) = (pad * stride, (pad + self.height as usize - 1) * stride);
+        for y in 0..pad {
+            self.data.copy_within(top..top + stride, y * stride);
+            let dst = (pad + self.height as usize + y) * stride;
+            self.data.copy_within(bottom..bottom + stride, dst);
+        }
+    }
+
+    /// Width of the frames it holds (without the border).
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height of the frames it holds (without the border).
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Border width.
+    pub fn pad(&self) -> u32 {
+        self.pad
+    }
+
+    /// Row stride of [`PaddedImage::data`].
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The padded pixels; image pixel `(x, y)` is at `(y + pad)·stride + x + pad`.
+    pub fn data(&self) -> &[u8] {
+        &self.data
+    }
+
+    /// The pixel at image coordinates `(x, y)`, which may lie in the border.
+    pub fn get(&self, x: i32, y: i32) -> u8 {
+        let p = self.pad as i32;
+        let xx = (x + p).clamp(0, self.stride as i32 - 1) as usize;
+        let yy = (y + p).clamp(0, (self.height + 2 * self.pad) as i32 - 1) as usize;
+        self.data[yy * self.stride + xx]
+    }
+
+    /// Bilinear value and gradient at real image coordinates (pixel `(x, y)` at `(x, y)`).
+    pub fn sample_with_gradient(&self, x: f32, y: f32) -> (f32, f32, f32) {
+        let (fx, fy) = (x.floor(), y.floor());
+        let (ax, ay) = (x - fx, y - fy);
+        let (ix, iy) = (fx as i32, fy as i32);
+        let c00 = f32::from(self.get(ix, iy));
+        let c10 = f32::from(self.get(ix + 1, iy));
+        let c01 = f32::from(self.get(ix, iy + 1));
+        let c11 = f32::from(self.get(ix + 1, iy + 1));
+        let top = c00 + ax * (c10 - c00);
+        let bottom = c01 + ax * (c11 - c01);
+        let gx = (1.0 - ay) * (c10 - c00) + ay * (c11 - c01);
+        let gy = bottom - top;
+        (top + ay * (bottom - top), gx, gy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn padding_replicates_edges_and_flat_field_evens_out() {
+        let data: Vec<u8> = (0..12).map(|i| (i * 20) as u8).collect();
+        let img = GrayImage::new(4, 3, 4, &data).unwrap();
+        let mut p = PaddedImage::new(4, 3, 2);
+        p.load(&img);
+        assert_eq!(p.get(0, 0), 0);
+        assert_eq!(p.get(-2, -2), 0);
+        assert_eq!(p.get(5, 1), 140);
+        assert_eq!(p.get(3, 4), 220);
+        let (v, gx, gy) = p.sample_with_gradient(1.5, 1.0);
+        assert_eq!((v, gx, gy), (110.0, 20.0, 80.0));
+
+        let reference = GrayImage::new(
+            4,
+            3,
+            4,
+            &[100, 200, 100, 200, 100, 200, 100, 200, 100, 200, 100, 200],
+        )
+        .unwrap();
+        p.set_flat_field(&reference).unwrap();
+        let flat = GrayImage::new(
+            4,
+            3,
+            4,
+            &[80, 160, 80, 160, 80, 160, 80, 160, 80, 160, 80, 160],
+        )
+        .unwrap();
+        p.load(&flat);
+        assert_eq!((p.get(0, 0), p.get(1, 0)), (120, 120));
+        assert!(GrayImage::new(4, 3, 4, &data[..10]).is_err());
+    }
+}

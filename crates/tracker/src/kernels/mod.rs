@@ -1,0 +1,238 @@
+//! SAD kernels shared by the relative search and (later) the absolute search: for a set of
+//! reference pixels, each with an intensity and a base address in an image, the sums of
+//! absolute differences over a grid of `nx × ny` translations, the x translation innermost
+//! so that every pixel reads contiguous bytes (the paper's loop-order shuffle).
+//!
+//! One scalar reference ([`sad_grid_scalar`]) and SIMD versions (AVX2 on x86-64, chosen at
+//! run time; NEON on aarch64), which must give exactly the same sums: property tests
+//! compare them over random images, pixel sets and grid sizes. The environment variable
+//! `GROUNDTRACK_FORCE_SCALAR` forces the reference everywhere (CI runs the tests so).
+
+use std::sync::OnceLock;
+
+use thiserror::Error;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "aarch64")]
+mod neon;
+
+/// The widest grid row a kernel computes in one pass.
+pub const MAX_NX: usize = 32;
+
+/// Bytes a kernel may read from each row start: the SIMD kernels load 32 at a time.
+pub const ROW_READ: usize = 32;
+
+/// The implementations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// The reference.
+    Scalar,
+    /// x86-64 with AVX2.
+    Avx2,
+    /// aarch64 with NEON.
+    Neon,
+}
+
+/// The kernel this process uses: the best the CPU has, unless `GROUNDTRACK_FORCE_SCALAR`
+/// is set. Decided once.
+pub fn active_kernel() -> Kernel {
+    static ACTIVE: OnceLock<Kernel> = OnceLock::new();
+    *ACTIVE.get_or_init(|| {
+        if std::env::var_os("GROUNDTRACK_FORCE_SCALAR").is_some() {
+            return Kernel::Scalar;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx2") {
+            return Kernel::Avx2;
+        }
+        #[cfg(target_arch = "aarch64")]
+        if std::arch::is_aarch64_feature_detected!("neon") {
+            return Kernel::Neon;
+        }
+        Kernel::Scalar
+    })
+}
+
+/// Arguments a kernel cannot work with.
+#[derive(Debug, Error, PartialEq, Eq)]
+pub enum KernelError {
+    /// `bases` and `refs` differ in length, `nx` is outside 1..=32, or `out` is too short.
+    #[error("SAD grid: {0}")]
+    Shape(&'static str),
+    /// A read would go past the end of the image.
+    #[error("SAD grid: base {base} reads past the image ({len} bytes)")]
+    OutOfBounds {
+        /// The largest base address.
+        base: u32,
+        /// The image length.
+        len: usize,
+    },
+}
+
+/// `out[j·nx + i] += Σ_n |refs[n] − image[bases[n] + j·stride + i]|` for `i < nx`,
+/// `j < ny`, with the active kernel. Every base must leave `(ny − 1)·stride + 32` bytes
+/// after it (the SIMD kernels read 32 bytes per row even when `nx` is smaller).
+pub fn sad_grid(
+    image: &[u8],
+    stride: usize,
+    bases: &[u32],
+    refs: &[u8],
+    nx: usize,
+    ny: usize,
+    out: &mut [u32],
+) -> Result<(), KernelError> {
+    sad_grid_with(active_kernel(), image, stride, bases, refs, nx, ny, out)
+}
+
+/// [`sad_grid`] with a chosen kernel (which falls back to the scalar one where the CPU
+/// lacks it).
+#[allow(clippy::too_many_arguments)]
+pub fn sad_grid_with(
+    kernel: Kernel,
+    image: &[u8],
+    stride: usize,
+    bases: &[u32],
+    refs: &[u8],
+    nx: usize,
+    ny: usize,
+    out: &mut [u32],
+) -> Result<(), KernelError> {
+    check(image, stride, bases, refs, nx, ny, out)?;
+    match kernel {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 if is_x86_feature_detected!("avx2") => {
+            avx2::sad_grid(image, stride, bases, refs, nx, ny, out);
+        }
+        #[cfg(target_arch = "aarch64")]
+        Kernel::Neon if std::arch::is_aarch64_feature_detected!("neon") => {
+            neon::sad_grid(image, stride, bases, refs, nx, ny, out);
+        }
+        _ => scalar(image, stride, bases, refs, nx, ny, out),
+    }
+    Ok(())
+}
+
+/// The scalar reference of [`sad_grid`].
+pub fn sad_grid_scalar(
+    image: &[u8],
+    stride: usize,
+    bases: &[u32],
+    refs: &[u8],
+    nx: usize,
+    ny: usize,
+    out: &mut [u32],
+) -> Result<(), KernelError> {
+    check(image, stride, bases, refs, nx, ny, out)?;
+    scalar(image, stride, bases, refs, nx, ny, out);
+    Ok(())
+}
+
+fn check(
+    image: &[u8],
+    stride: usize,
+    bases: &[u32],
+    refs: &[u8],
+    nx: usize,
+    ny: usize,
+    out: &[u32],
+) -> Result<(), KernelError> {
+    if bases.len() != refs.len() {
+        return Err(KernelError::Shape("bases and refs differ in length"));
+    }
+    if !(1..=MAX_NX).contains(&nx) || ny == 0 {
+        return Err(KernelError::Shape("nx must be 1..=32 and ny at least 1"));
+    }
+    if out.len() < nx * ny {
+        return Err(KernelError::Shape("out is shorter than nx·ny"));
+    }
+    let max = bases.iter().copied().max().unwrap_or(0);
+    if max as usize + (ny - 1) * stride + ROW_READ > image.len() {
+        return Err(KernelError::OutOfBounds {
+            base: max,
+            len: image.len(),
+        });
+    }
+    Ok(())
+}
+
+fn scalar(
+    image: &[u8],
+    stride: usize,
+    bases: &[u32],
+    refs: &[u8],
+    nx: usize,
+    ny: usize,
+    out: &mut [u32],
+) {
+    for j in 0..ny {
+        let sums = &mut out[j * nx..(j + 1) * nx];
+        for (&base, &r) in bases.iter().zip(refs) {
+            let row = &image[base as usize + j * stride..][..nx];
+            for (s, &c) in sums.iter_mut().zip(row) {
+                *s += u32::from(c.abs_diff(r));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn case() -> impl Strategy<Value = (Vec<u8>, usize, Vec<u32>, Vec<u8>, usize, usize)> {
+        (8usize..80, 1usize..=MAX_NX, 1usize..20, 0usize..1200).prop_flat_map(
+            |(stride, nx, ny, n)| {
+                let rows = ny + 8;
+                let len = rows * stride + ROW_READ;
+                let max_base = (len - (ny - 1) * stride - ROW_READ) as u32;
+                (
+                    proptest::collection::vec(any::<u8>(), len),
+                    Just(stride),
+                    proptest::collection::vec(0..=max_base, n),
+                    proptest::collection::vec(any::<u8>(), n),
+                    Just(nx),
+                    Just(ny),
+                )
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// Every kernel this machine has gives the reference's sums, element for element,
+        /// up to the last byte of the image (tails, odd sizes, more than 256 pixels).
+        #[test]
+        fn simd_equals_scalar((image, stride, bases, refs, nx, ny) in case()) {
+            let mut want = vec![7u32; nx * ny];
+            sad_grid_scalar(&image, stride, &bases, &refs, nx, ny, &mut want).unwrap();
+            for kernel in [Kernel::Avx2, Kernel::Neon, active_kernel()] {
+                let mut got = vec![7u32; nx * ny];
+                sad_grid_with(kernel, &image, stride, &bases, &refs, nx, ny, &mut got).unwrap();
+                prop_assert_eq!(&got, &want, "{:?}", kernel);
+            }
+        }
+    }
+
+    #[test]
+    fn worst_case_sums_do_not_overflow() {
+        // 2000 pixels all 255 away from a black image: 16-bit partial sums must spill.
+        let image = vec![0u8; 64 * 40];
+        let bases = vec![0u32; 2000];
+        let refs = vec![255u8; 2000];
+        let mut out = vec![0u32; 17 * 17];
+        sad_grid(&image, 64, &bases, &refs, 17, 17, &mut out).unwrap();
+        assert!(out.iter().all(|&v| v == 2000 * 255));
+    }
+
+    #[test]
+    fn reads_past_the_image_are_refused() {
+        let image = vec![0u8; 100];
+        let mut out = vec![0u32; 4];
+        let err = sad_grid(&image, 10, &[69], &[1], 2, 2, &mut out).unwrap_err();
+        assert!(matches!(err, KernelError::OutOfBounds { .. }));
+        assert!(sad_grid(&image, 10, &[58], &[1], 2, 2, &mut out).is_ok());
+        assert!(sad_grid(&image, 10, &[0], &[1, 2], 2, 2, &mut out).is_err());
+    }
+}

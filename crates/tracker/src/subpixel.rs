@@ -1,0 +1,245 @@
+//! Refining a group's motion below a pixel and a rotation step, starting from the SAD
+//! search's minimum: a parabola per axis through the SAD surface, or Gauss–Newton on the
+//! bilinear-interpolated frame (the default), which carries the reference pixels'
+//! fractional Q9.7 positions into the estimate instead of rounding them away.
+
+use crate::group::{Found, Group};
+use crate::image::PaddedImage;
+
+/// A group's refined rigid motion about its centre: translation (pixels) and rotation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Motion {
+    pub t: (f64, f64),
+    pub theta: f64,
+}
+
+/// The integer solution: prediction plus the best grid offset.
+pub(crate) fn integer(
+    found: &Found,
+    prediction: (f64, f64),
+    range: i32,
+    steps: i32,
+    step_rad: f64,
+) -> Motion {
+    Motion {
+        t: (
+            prediction.0 + (found.i as i32 - range) as f64,
+            prediction.1 + (found.j as i32 - range) as f64,
+        ),
+        theta: f64::from(found.k as i32 - steps) * step_rad,
+    }
+}
+
+/// Offset of a parabola's vertex through three samples at −1, 0, 1 (within ±0.5).
+fn vertex(minus: u32, mid: u32, plus: u32) -> f64 {
+    let (a, b, c) = (f64::from(minus), f64::from(mid), f64::from(plus));
+    let curvature = a - 2.0 * b + c;
+    if curvature <= 0.0 {
+        0.0
+    } else {
+        (0.5 * (a - c) / curvature).clamp(-0.5, 0.5)
+    }
+}
+
+/// Parabola refinement on each axis of the SAD surface (none at the range's edge).
+pub(crate) fn parabola(group: &Group, found: &Found, start: Motion, step_rad: f64) -> Motion {
+    let s = &group.surface;
+    let (i, j, k) = (found.i, found.j, found.k);
+    let di = if i > 0 && i + 1 < s.n {
+        vertex(s.at(i - 1, j, k), found.best, s.at(i + 1, j, k))
+    } else {
+        0.0
+    };
+    let dj = if j > 0 && j + 1 < s.n {
+        vertex(s.at(i, j - 1, k), found.best, s.at(i, j + 1, k))
+    } else {
+        0.0
+    };
+    let dk = if k > 0 && k + 1 < s.steps {
+        vertex(s.at(i, j, k - 1), found.best, s.at(i, j, k + 1))
+    } else {
+        0.0
+    };
+    Motion {
+        t: (start.t.0 + di, start.t.1 + dj),
+        theta: start.theta + dk * step_rad,
+    }
+}
+
+/// What the refinement expects before looking: the last frame's motion, and how much each
+/// parameter (x, y, rotation, scale) may change in a frame, as weights
+/// `σ_residual² / σ_change²` on the squared change.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Prior {
+    pub motion: Motion,
+    pub weights: [f64; 4],
+}
+
+impl Prior {
+    /// A prior around `motion`: residual noise of about 5 DN; a frame's motion changes by
+    /// about 0.2 px, 0.001 rad and 0.002 in scale.
+    pub fn around(motion: Motion) -> Prior {
+        let noise2 = 25.0;
+        Prior {
+            motion,
+            weights: [noise2 / 0.04, noise2 / 0.04, noise2 / 1e-6, noise2 / 4e-6],
+        }
+    }
+}
+
+/// Residuals beyond this (DN) count less (Huber), so that pixels whose floor changed or
+/// that sit on a moving edge do not pull the estimate.
+const HUBER_DN: f64 = 12.0;
+
+/// Gauss–Newton on `Σ ρ(C((1 + σ)·R(θ)(T − O) + O + t) − I)` over the pixels of
+/// `groups`, with bilinear `C`, for one motion about `centre`, starting from `start`. The
+/// floor is one rigid plane, so both groups share the motion: fitting them together uses
+/// every pixel's lever arm for the rotation. The scale σ follows the camera's height as
+/// the floor's unevenness rocks the vehicle (about ±0.5 %): left out, it misaligns the
+/// pixels far from the centre by up to a pixel and the fit turns jumpy. `None` when the fit
+/// ends more than a pixel or `max_turn_rad` from `start`. Returns the motion, the scale
+/// change and the final robust cost (mean Huber loss per pixel).
+pub(crate) fn gradient(
+    groups: &[Group],
+    centre: (f64, f64),
+    img: &PaddedImage,
+    start: Motion,
+    prior: &Prior,
+    max_turn_rad: f64,
+) -> Option<(Motion, f64, f64)> {
+    let (ox, oy) = centre;
+    let mut m = start;
+    let mut scale = 0.0f64;
+    let mut cost = f64::INFINITY;
+    for _ in 0..10 {
+        let (s, c) = m.theta.sin_cos();
+        let k = 1.0 + scale;
+        let mut h = [[0.0f64; 4]; 4];
+        let mut g = [0.0f64; 4];
+        let (mut loss, mut count) = (0.0, 0usize);
+        for group in groups {
+            for n in 0..group.len() {
+                let (x, y) = group.position(n);
+                let (dx, dy) = (x - ox, y - oy);
+                let (rx, ry) = (c * dx - s * dy, s * dx + c * dy);
+                let (v, gx, gy) = img.sample_with_gradient(
+                    (k * rx + ox + m.t.0) as f32,
+                    (k * ry + oy + m.t.1) as f32,
+                );
+                let r = f64::from(v) - f64::from(group.intensity[n]);
+                let (gx, gy) = (f64::from(gx), f64::from(gy));
+                let j = [gx, gy, k * (-gx * ry + gy * rx), gx * rx + gy * ry];
+                let w = if r.abs() <= HUBER_DN {
+                    1.0
+                } else {
+                    HUBER_DN / r.abs()
+                };
+                loss += if r.abs() <= HUBER_DN {
+                    0.5 * r * r
+                } else {
+                    HUBER_DN * (r.abs() - 0.5 * HUBER_DN)
+                };
+                count += 1;
+                for a in 0..4 {
+                    g[a] += w * j[a] * r;
+                    for b in a..4 {
+                        h[a][b] += w * j[a] * j[b];
+                    }
+                }
+            }
+        }
+        cost = loss / count.max(1) as f64;
+        // The prior pulls each parameter toward the predicted motion, with a weight that
+        // only matters where the texture says little (along wood grain, say).
+        let offsets = [
+            m.t.0 - prior.motion.t.0,
+            m.t.1 - prior.motion.t.1,
+            m.theta - prior.motion.theta,
+            scale,
+        ];
+        for a in 0..4 {
+            h[a][a] += prior.weights[a];
+            g[a] += prior.weights[a] * offsets[a];
+            for b in 0..a {
+                h[a][b] = h[b][a];
+            }
+        }
+        let d = solve(h, g)?;
+        // Damped: no step beyond half a pixel or half the allowed turn.
+        let damp = (d[0].abs().max(d[1].abs()) / 0.5)
+            .max(d[2].abs() / (0.5 * max_turn_rad))
+            .max(1.0);
+        m.t.0 -= d[0] / damp;
+        m.t.1 -= d[1] / damp;
+        m.theta -= d[2] / damp;
+        scale -= d[3] / damp;
+        if damp == 1.0 && d[0].abs() < 1e-4 && d[1].abs() < 1e-4 && d[2].abs() < 1e-7 {
+            break;
+        }
+    }
+    // Within a pixel and a rotation step of the start; beyond, the linearization misleads.
+    if (m.t.0 - start.t.0).abs() > 1.0
+        || (m.t.1 - start.t.1).abs() > 1.0
+        || (m.theta - start.theta).abs() > max_turn_rad
+        || scale.abs() > 0.02
+    {
+        return None;
+    }
+    Some((m, scale, cost))
+}
+
+/// Solves a small symmetric positive definite system by Cholesky; `None` when singular.
+fn solve<const N: usize>(a: [[f64; N]; N], b: [f64; N]) -> Option<[f64; N]> {
+    let mut l = [[0.0f64; N]; N];
+    for i in 0..N {
+        for j in 0..=i {
+            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = a[i][i] - sum;
+                if !(d > 1e-12) {
+                    return None;
+                }
+                l[i][i] = d.sqrt();
+            } else {
+                l[i][j] = (a[i][j] - sum) / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0f64; N];
+    for i in 0..N {
+        y[i] = (b[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
+    }
+    let mut x = [0.0f64; N];
+    for i in (0..N).rev() {
+        x[i] = (y[i] - (i + 1..N).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parabola_vertex_and_solver() {
+        assert_eq!(vertex(10, 0, 10), 0.0);
+        assert!((vertex(12, 2, 4) - 0.25).abs() < 1e-12);
+        assert_eq!(vertex(5, 5, 5), 0.0);
+        let x = solve(
+            [[4.0, 2.0, 0.0], [2.0, 3.0, 1.0], [0.0, 1.0, 2.0]],
+            [2.0, 1.0, 3.0],
+        )
+        .unwrap();
+        let back = [
+            4.0 * x[0] + 2.0 * x[1],
+            2.0 * x[0] + 3.0 * x[1] + x[2],
+            x[1] + 2.0 * x[2],
+        ];
+        assert!(
+            back.iter()
+                .zip([2.0, 1.0, 3.0])
+                .all(|(a, b)| (a - b).abs() < 1e-12)
+        );
+        assert!(solve([[0.0; 3]; 3], [1.0; 3]).is_none());
+    }
+}

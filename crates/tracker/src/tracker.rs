@@ -1,0 +1,403 @@
+//! The relative search, frame after frame: both groups searched and refined, combined into
+//! the frame's translation and rotation (SPEC §2), integrated into a pose; a quality figure
+//! per frame and a `lost` state when there is nothing trustworthy to track.
+
+use thiserror::Error;
+
+use crate::config::{ConfigError, SubPixel, TrackerConfig};
+use crate::fixed::Fixed;
+use crate::group::Group;
+use crate::image::{GrayImage, PaddedImage};
+use crate::kernels::KernelError;
+use crate::pose::ImagePose;
+use crate::subpixel::{self, Motion};
+
+/// Border around the working copy of a frame: the prediction (±36 px) plus the search
+/// (±8) plus rotation at the area's corners stay inside it.
+const PAD: u32 = 64;
+
+/// Why a frame gave no motion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lost {
+    /// The tracking areas show no texture (covered lens, blank floor).
+    NoTexture,
+    /// The SAD minimum is not distinct: the floor could have moved in several ways.
+    Ambiguous,
+    /// Even the best match differs too much: the floor in view is not the one selected.
+    Mismatch,
+    /// The frame is byte for byte the previous one: the camera stalled.
+    Frozen,
+}
+
+/// One group's measured motion in a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GroupMotion {
+    /// Translation of the group's rotation centre, pixels (the paper's v1, v2).
+    pub translation_px: (f64, f64),
+    /// The group's own rotation estimate.
+    pub rotation_rad: f64,
+    /// Best SAD per pixel, DN.
+    pub sad_per_px: f32,
+    /// Distinctness of the minimum: 1 − best SAD / mean SAD over the search.
+    pub quality: f32,
+    /// Pixels that wrapped round and were selected anew.
+    pub reselected: usize,
+}
+
+/// What one frame gave.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Step {
+    /// Frames processed before this one.
+    pub frame: u64,
+    /// The frame's translation at the image centre (`v`), pixels.
+    pub translation_px: (f64, f64),
+    /// The frame's rotation (`ω`), radians.
+    pub rotation_rad: f64,
+    /// The pose after this frame.
+    pub pose: ImagePose,
+    /// The lower of the two groups' distinctness (0 on the first frame and when lost).
+    pub quality: f32,
+    /// The higher of the two groups' best SAD per pixel.
+    pub sad_per_px: f32,
+    /// Set when this frame gave no motion, with the reason.
+    pub lost: Option<Lost>,
+    /// Each group's part.
+    pub groups: [GroupMotion; 2],
+    /// Groups whose sub-pixel refinement failed and kept the integer result.
+    pub unrefined: usize,
+    /// Relative change of the image scale since the last frame (camera height), as the
+    /// sub-pixel refinement measured it; 0 without it.
+    pub scale_change: f64,
+}
+
+/// A frame the tracker cannot take.
+#[derive(Debug, Error, PartialEq, Eq)]
+pub enum TrackError {
+    /// The frame's size differs from the configured one.
+    #[error("frame is {got_width}x{got_height}, the tracker expects {width}x{height}")]
+    WrongSize {
+        /// Configured width.
+        width: u32,
+        /// Configured height.
+        height: u32,
+        /// Width given.
+        got_width: u32,
+        /// Height given.
+        got_height: u32,
+    },
+    /// A kernel refused its arguments (a bug: the tracker keeps them in bounds).
+    #[error(transparent)]
+    Kernel(#[from] KernelError),
+}
+
+/// The displacement of point `p` under `q ↦ origin + (1 + scale)·R(θ)(q − origin) + t`.
+fn moved(p: (f64, f64), origin: (f64, f64), m: Motion, scale: f64) -> (f64, f64) {
+    let (s, c) = m.theta.sin_cos();
+    let (dx, dy) = (p.0 - origin.0, p.1 - origin.1);
+    let k = 1.0 + scale;
+    (
+        origin.0 + k * (c * dx - s * dy) + m.t.0 - p.0,
+        origin.1 + k * (s * dx + c * dy) + m.t.1 - p.1,
+    )
+}
+
+/// Samples compared to detect a frozen camera: every this-many-th byte.
+const FROZEN_SAMPLE: usize = 61;
+
+/// The relative search with its state.
+pub struct Tracker {
+    config: TrackerConfig,
+    image: PaddedImage,
+    groups: [Group; 2],
+    prediction: [(f64, f64); 2],
+    /// The last frame's motion about the image centre.
+    last_motion: Motion,
+    pose: ImagePose,
+    tracking: bool,
+    frames: u64,
+    samples: Vec<u8>,
+    samples_next: Vec<u8>,
+}
+
+impl Tracker {
+    /// A tracker for frames of the configured size.
+    pub fn new(config: TrackerConfig) -> Result<Tracker, ConfigError> {
+        config.validate()?;
+        let fixed = Fixed::for_side(config.width.max(config.height));
+        let origins = config.area_origins();
+        Ok(Tracker {
+            image: PaddedImage::new(config.width, config.height, PAD),
+            groups: [
+                Group::new(&config, origins[0], fixed),
+                Group::new(&config, origins[1], fixed),
+            ],
+            prediction: [(0.0, 0.0); 2],
+            last_motion: Motion {
+                t: (0.0, 0.0),
+                theta: 0.0,
+            },
+            pose: ImagePose::default(),
+            tracking: false,
+            frames: 0,
+            samples: Vec::new(),
+            samples_next: Vec::new(),
+            config,
+        })
+    }
+
+    /// Corrects the lighting with a flat-field reference image of the configured size.
+    pub fn set_flat_field(
+        &mut self,
+        reference: &GrayImage,
+    ) -> Result<(), crate::image::ImageError> {
+        self.image.set_flat_field(reference)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrackerConfig {
+        &self.config
+    }
+
+    /// The pose so far.
+    pub fn pose(&self) -> ImagePose {
+        self.pose
+    }
+
+    /// Each group's reference pixels as `(x, y, illuminance)`, for display and tests.
+    pub fn reference_pixels(&self, group: usize) -> Vec<(f64, f64, u8)> {
+        let g = &self.groups[group.min(1)];
+        (0..g.len())
+            .map(|n| (g.position(n).0, g.position(n).1, g.intensity[n]))
+            .collect()
+    }
+
+    /// Takes the next frame: measures its motion, or says why it could not.
+    pub fn process(&mut self, frame: &GrayImage) -> Result<Step, TrackError> {
+        if frame.width() != self.config.width || frame.height() != self.config.height {
+            return Err(TrackError::WrongSize {
+                width: self.config.width,
+                height: self.config.height,
+                got_width: frame.width(),
+                got_height: frame.height(),
+            });
+        }
+        let frozen = self.frozen(frame);
+        self.image.load(frame);
+        let index = self.frames;
+        self.frames += 1;
+        let mut step = Step {
+            frame: index,
+            pose: self.pose,
+            ..Step::default()
+        };
+        if frozen {
+            self.tracking = false;
+            step.lost = Some(Lost::Frozen);
+            return Ok(step);
+        }
+        if !self.tracking {
+            for g in &mut self.groups {
+                g.select(&self.image);
+            }
+            let texture = self
+                .groups
+                .iter()
+                .map(Group::texture_dn)
+                .fold(f32::MAX, f32::min);
+            if texture < self.config.min_texture_dn {
+                step.lost = Some(Lost::NoTexture);
+                return Ok(step);
+            }
+            self.tracking = true;
+            self.prediction = [(0.0, 0.0); 2];
+            self.last_motion = Motion {
+                t: (0.0, 0.0),
+                theta: 0.0,
+            };
+            return Ok(step);
+        }
+
+        // The paper: an integer search per group, each group's own motion.
+        let mut joint_motion = None;
+        let mut motions = [Motion {
+            t: (0.0, 0.0),
+            theta: 0.0,
+        }; 2];
+        for (g, group) in self.groups.iter_mut().enumerate() {
+            let found = group.search(&self.image, self.prediction[g], &self.config)?;
+            let start = subpixel::integer(
+                &found,
+                self.prediction[g],
+                self.config.search_px,
+                self.config.search_steps,
+                self.config.step_rad,
+            );
+            motions[g] = match self.config.subpixel {
+                SubPixel::Parabola => {
+                    subpixel::parabola(group, &found, start, self.config.step_rad)
+                }
+                SubPixel::None | SubPixel::Gradient => start,
+            };
+            let n = group.len() as f32;
+            step.groups[g] = GroupMotion {
+                translation_px: motions[g].t,
+                rotation_rad: motions[g].theta,
+                sad_per_px: found.best as f32 / n,
+                quality: if found.mean > 0.0 {
+                    (1.0 - f64::from(found.best) / found.mean) as f32
+                } else {
+                    0.0
+                },
+                reselected: 0,
+            };
+        }
+        if self.config.subpixel == SubPixel::Gradient {
+            // Beyond the paper: refine both groups together as one rigid motion about the
+            // image centre. Two starts: the last frame's motion (the floor rarely
+            // accelerates by a pixel a frame) and the paper's combination of the integer
+            // results; where they differ, the better fit wins.
+            let (v, _) = self.combine(motions[0].t, motions[1].t);
+            let predicted = self.last_motion;
+            // The searched translation with the predicted rotation: the groups' integer
+            // translations are too coarse to give a rotation (1 px over D is 0.5°).
+            let searched = Motion {
+                t: v,
+                theta: predicted.theta,
+            };
+            let close = (searched.t.0 - predicted.t.0).abs() < 0.75
+                && (searched.t.1 - predicted.t.1).abs() < 0.75;
+            let starts: &[Motion] = if close {
+                &[predicted]
+            } else {
+                &[predicted, searched]
+            };
+            let prior = subpixel::Prior::around(predicted);
+            let best = starts
+                .iter()
+                .filter_map(|&start| {
+                    subpixel::gradient(
+                        &self.groups,
+                        self.centre(),
+                        &self.image,
+                        start,
+                        &prior,
+                        self.config.step_rad,
+                    )
+                })
+                .min_by(|a, b| a.2.total_cmp(&b.2));
+            let (joint, scale) = match best {
+                Some((joint, scale, _)) => (joint, scale),
+                None => {
+                    // Keep going at the last frame's motion rather than trust the coarse
+                    // result; the next frame measures from there.
+                    step.unrefined = 1;
+                    (predicted, 0.0)
+                }
+            };
+            step.scale_change = scale;
+            joint_motion = Some(joint);
+        }
+        step.quality = step.groups[0].quality.min(step.groups[1].quality);
+        step.sad_per_px = step.groups[0].sad_per_px.max(step.groups[1].sad_per_px);
+        let texture = self
+            .groups
+            .iter()
+            .map(Group::texture_dn)
+            .fold(f32::MAX, f32::min);
+        let lost = if step.quality < self.config.min_quality {
+            Some(if texture < self.config.min_texture_dn {
+                Lost::NoTexture
+            } else {
+                Lost::Ambiguous
+            })
+        } else if step.sad_per_px > self.config.max_sad_per_px {
+            Some(Lost::Mismatch)
+        } else {
+            None
+        };
+        if let Some(reason) = lost {
+            // Start afresh on the next frame that has texture.
+            self.tracking = false;
+            step.lost = Some(reason);
+            return Ok(step);
+        }
+
+        let centre = self.centre();
+        for g in 0..2 {
+            // Where the group's centre went: the paper's v1, v2.
+            let (origin, motion, scale) = match joint_motion {
+                Some(joint) => (centre, joint, step.scale_change),
+                None => (self.groups[g].centre, motions[g], 0.0),
+            };
+            let t_g = moved(self.groups[g].centre, origin, motion, scale);
+            let group = &mut self.groups[g];
+            let (rounding, reselected) =
+                group.apply(&self.image, origin, motion.t, motion.theta, scale);
+            // Report the motion the stored coordinates actually made, so that their Q9.7
+            // rounding does not add up over frames.
+            let t = (t_g.0 + rounding.0, t_g.1 + rounding.1);
+            step.groups[g].translation_px = t;
+            step.groups[g].rotation_rad = motion.theta;
+            step.groups[g].reselected = reselected;
+            self.prediction[g] = t;
+        }
+        let (v, omega) = self.combine(step.groups[0].translation_px, step.groups[1].translation_px);
+        self.pose.integrate(v, omega);
+        self.last_motion = Motion { t: v, theta: omega };
+        step.translation_px = v;
+        step.rotation_rad = omega;
+        step.pose = self.pose;
+        Ok(step)
+    }
+
+    /// The image centre, about which the frame's motion is expressed.
+    fn centre(&self) -> (f64, f64) {
+        (
+            f64::from(self.config.width) / 2.0,
+            f64::from(self.config.height) / 2.0,
+        )
+    }
+
+    /// The paper's combination of the groups' translations `v1`, `v2` (at their rotation
+    /// centres) into the frame's translation at the image centre and its rotation.
+    fn combine(&self, v1: (f64, f64), v2: (f64, f64)) -> ((f64, f64), f64) {
+        let d = self.groups[1].centre.1 - self.groups[0].centre.1;
+        // The line from centre 1 to centre 2 turns from (0, D) to (0, D) + v2 − v1.
+        let omega = (v1.0 - v2.0).atan2(d + v2.1 - v1.1);
+        let mid = |a: f64, b: f64| (a + b) / 2.0;
+        // The midpoint of the centres is the image centre, unless the areas are uneven.
+        let (c, o) = (
+            self.centre(),
+            (
+                mid(self.groups[0].centre.0, self.groups[1].centre.0),
+                mid(self.groups[0].centre.1, self.groups[1].centre.1),
+            ),
+        );
+        let v = (mid(v1.0, v2.0), mid(v1.1, v2.1));
+        let (s, co) = omega.sin_cos();
+        let (dx, dy) = (c.0 - o.0, c.1 - o.1);
+        // Move the translation from the midpoint to the image centre.
+        (
+            (v.0 + co * dx - s * dy - dx, v.1 + s * dx + co * dy - dy),
+            omega,
+        )
+    }
+
+    /// Whether `frame` repeats the previous frame exactly (sampled), remembering it.
+    fn frozen(&mut self, frame: &GrayImage) -> bool {
+        self.samples_next.clear();
+        let w = frame.width() as usize;
+        let mut k = 0usize;
+        for y in 0..frame.height() {
+            let row = frame.row(y);
+            while k < w {
+                self.samples_next.push(row[k]);
+                k += FROZEN_SAMPLE;
+            }
+            k -= w;
+        }
+        let same = self.samples == self.samples_next;
+        std::mem::swap(&mut self.samples, &mut self.samples_next);
+        same
+    }
+}
