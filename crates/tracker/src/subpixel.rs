@@ -223,7 +223,7 @@ mod tests {
     #[test]
     fn parabola_vertex_and_solver() {
         assert_eq!(vertex(10, 0, 10), 0.0);
-        assert!((vertex(12, 2, 4) - 0.25).abs() < 1e-12);
+        assert!((vertex(12, 2, 4) - 1.0 / 3.0).abs() < 1e-12);
         assert_eq!(vertex(5, 5, 5), 0.0);
         let x = solve(
             [[4.0, 2.0, 0.0], [2.0, 3.0, 1.0], [0.0, 1.0, 2.0]],
