@@ -5,9 +5,7 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
-use groundtrack_vehicle::sim::{
-    Floor, Route, Scenario, SimConfig, SimWorld, expected_image_motion,
-};
+use groundtrack_vehicle::sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 
 /// How the vehicle is driven: throttle and steering as functions of the distance so far.
@@ -79,6 +77,16 @@ pub fn run_sim(
         .set_flat_field(&GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data).unwrap())
         .unwrap();
     run_with(&mut world, &mut tracker, script, |_, _| {})
+}
+
+/// A tracker for the simulator's camera, flat-field corrected.
+pub fn tracker_for(world: &SimWorld) -> Tracker {
+    let camera = &world.config().camera;
+    let mut tracker = Tracker::new(TrackerConfig::for_frame(camera.width, camera.height)).unwrap();
+    let ff = camera.flat_field(200.0);
+    let view = GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data).unwrap();
+    tracker.set_flat_field(&view).unwrap();
+    tracker
 }
 
 /// Like [`run`] with a given world and tracker; `tamper` may change each frame before
@@ -159,6 +167,3 @@ pub fn straight(_: f64) -> f64 {
 pub fn s_curves(s: f64) -> f64 {
     40.0 * (std::f64::consts::TAU * s / 5.0).sin()
 }
-
-/// The route is not used by the scripted drives, only the floor.
-pub fn unused_route(_: &Route) {}

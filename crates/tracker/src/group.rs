@@ -195,11 +195,13 @@ impl Group {
             for m in 0..self.count {
                 let (x, y) = self.position(m);
                 let (dx, dy) = (x - ox, y - oy);
-                // Addressing rounds (the integer part of the coordinate plus half a pixel).
-                let xr = (c * dx - s * dy + ox + prediction.0 + 0.5).floor() as i32;
-                let yr = (s * dx + c * dy + oy + prediction.1 + 0.5).floor() as i32;
-                let bx = (xr - r + pad).clamp(0, max_bx);
-                let by = (yr - r + pad).clamp(0, max_by);
+                // Addressing rounds (the integer part of the coordinate plus half a pixel);
+                // shifted into the padded buffer and clamped there, truncation floors.
+                let xr = (c * dx - s * dy + ox + prediction.0 + 0.5 + f64::from(pad - r))
+                    .clamp(0.0, f64::from(max_bx));
+                let yr = (s * dx + c * dy + oy + prediction.1 + 0.5 + f64::from(pad - r))
+                    .clamp(0.0, f64::from(max_by));
+                let (bx, by) = (xr as i32, yr as i32);
                 self.bases[m] = (by as usize * stride + bx as usize) as u32;
             }
             let out = &mut self.surface.sad[ki * n * n..(ki + 1) * n * n];

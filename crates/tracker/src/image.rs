@@ -193,21 +193,74 @@ impl PaddedImage {
         self.data[yy * self.stride + xx]
     }
 
-    /// Bilinear value and gradient at real image coordinates (pixel `(x, y)` at `(x, y)`).
-    pub fn sample_with_gradient(&self, x: f32, y: f32) -> (f32, f32, f32) {
-        let (fx, fy) = (x.floor(), y.floor());
-        let (ax, ay) = (x - fx, y - fy);
-        let (ix, iy) = (fx as i32, fy as i32);
-        let c00 = f32::from(self.get(ix, iy));
-        let c10 = f32::from(self.get(ix + 1, iy));
-        let c01 = f32::from(self.get(ix, iy + 1));
-        let c11 = f32::from(self.get(ix + 1, iy + 1));
+    /// Bilinear value at real image coordinates (pixel `(x, y)` at `(x, y)`); coordinates
+    /// beyond the border read the border.
+    #[inline]
+    pub fn sample(&self, x: f32, y: f32) -> f32 {
+        let pad = self.pad as f32;
+        // Shifted into the padded buffer and kept inside it, so that truncation floors.
+        let px = (x + pad).clamp(0.0, (self.stride - 2) as f32);
+        let py = (y + pad).clamp(0.0, (self.height + 2 * self.pad - 2) as f32);
+        let (ix, iy) = (px as usize, py as usize);
+        let (ax, ay) = (px - ix as f32, py - iy as f32);
+        let i = iy * self.stride + ix;
+        let (c00, c10) = (f32::from(self.data[i]), f32::from(self.data[i + 1]));
+        let (c01, c11) = (
+            f32::from(self.data[i + self.stride]),
+            f32::from(self.data[i + self.stride + 1]),
+        );
         let top = c00 + ax * (c10 - c00);
         let bottom = c01 + ax * (c11 - c01);
-        let gx = (1.0 - ay) * (c10 - c00) + ay * (c11 - c01);
-        let gy = bottom - top;
-        (top + ay * (bottom - top), gx, gy)
+        top + ay * (bottom - top)
     }
+
+    /// Catmull–Rom (bicubic) value and gradient at real image coordinates. Unlike the
+    /// bilinear surface, whose slope jumps at every pixel boundary, this one is smooth, so a
+    /// Gauss–Newton fit on it converges instead of rocking across the boundary, and it is
+    /// not drawn toward whole-pixel shifts.
+    #[inline]
+    pub fn sample_with_gradient(&self, x: f32, y: f32) -> (f32, f32, f32) {
+        let pad = self.pad as f32;
+        let px = (x + pad).clamp(1.0, (self.stride - 3) as f32);
+        let py = (y + pad).clamp(1.0, (self.height + 2 * self.pad - 3) as f32);
+        let (ix, iy) = (px as usize, py as usize);
+        let (wx, dwx) = catmull_rom(px - ix as f32);
+        let (wy, dwy) = catmull_rom(py - iy as f32);
+        let (mut v, mut gx, mut gy) = (0.0, 0.0, 0.0);
+        for (row, (&w, &dw)) in wy.iter().zip(&dwy).enumerate() {
+            let start = (iy + row - 1) * self.stride + ix - 1;
+            let c = &self.data[start..start + 4];
+            let (mut value, mut slope) = (0.0, 0.0);
+            for ((&p, &a), &da) in c.iter().zip(&wx).zip(&dwx) {
+                value += a * f32::from(p);
+                slope += da * f32::from(p);
+            }
+            v += w * value;
+            gx += w * slope;
+            gy += dw * value;
+        }
+        (v, gx, gy)
+    }
+}
+
+/// Catmull–Rom weights of the four samples around a fraction `t` and their derivatives.
+#[inline]
+fn catmull_rom(t: f32) -> ([f32; 4], [f32; 4]) {
+    let (t2, t3) = (t * t, t * t * t);
+    (
+        [
+            0.5 * (-t3 + 2.0 * t2 - t),
+            0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+            0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+            0.5 * (t3 - t2),
+        ],
+        [
+            0.5 * (-3.0 * t2 + 4.0 * t - 1.0),
+            0.5 * (9.0 * t2 - 10.0 * t),
+            0.5 * (-9.0 * t2 + 8.0 * t + 1.0),
+            0.5 * (3.0 * t2 - 2.0 * t),
+        ],
+    )
 }
 
 #[cfg(test)]
@@ -224,8 +277,10 @@ mod tests {
         assert_eq!(p.get(-2, -2), 0);
         assert_eq!(p.get(5, 1), 140);
         assert_eq!(p.get(3, 4), 220);
+        // A linear ramp (20 per column, 80 per row) is reproduced exactly inside.
         let (v, gx, gy) = p.sample_with_gradient(1.5, 1.0);
-        assert_eq!((v, gx, gy), (110.0, 20.0, 80.0));
+        assert!((v - 110.0).abs() < 1e-4 && (gx - 20.0).abs() < 1e-4 && (gy - 80.0).abs() < 1e-4);
+        assert_eq!(p.sample(1.25, 0.5), 65.0);
 
         let reference = GrayImage::new(
             4,

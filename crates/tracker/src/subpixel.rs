@@ -77,19 +77,25 @@ pub(crate) struct Prior {
 
 impl Prior {
     /// A prior around `motion`: residual noise of about 5 DN; a frame's motion changes by
-    /// about 0.2 px, 0.001 rad and 0.002 in scale.
+    /// about 0.2 px, 0.0003 rad (the steering servos turn the vehicle that fast at most
+    /// near cruise speed) and 0.002 in scale.
     pub fn around(motion: Motion) -> Prior {
         let noise2 = 25.0;
         Prior {
             motion,
-            weights: [noise2 / 0.04, noise2 / 0.04, noise2 / 1e-6, noise2 / 4e-6],
+            weights: [noise2 / 0.04, noise2 / 0.04, noise2 / 9e-8, noise2 / 4e-6],
         }
     }
 }
 
+/// Gauss–Newton iterations at most. The reference pixels are column extremes, where the
+/// image is curved rather than sloped, so the first-order model converges only linearly
+/// (each step about half the last); six bring it within a few thousandths of a pixel.
+const MAX_ITERATIONS: usize = 6;
+
 /// Residuals beyond this (DN) count less (Huber), so that pixels whose floor changed or
 /// that sit on a moving edge do not pull the estimate.
-const HUBER_DN: f64 = 12.0;
+const HUBER_DN: f32 = 12.0;
 
 /// Gauss–Newton on `Σ ρ(C((1 + σ)·R(θ)(T − O) + O + t) − I)` over the pixels of
 /// `groups`, with bilinear `C`, for one motion about `centre`, starting from `start`. The
@@ -108,47 +114,62 @@ pub(crate) fn gradient(
     max_turn_rad: f64,
 ) -> Option<(Motion, f64, f64)> {
     let (ox, oy) = centre;
+    // Offsets from the centre and references of every pixel, once.
+    let pixels: Vec<(f32, f32, f32)> = groups
+        .iter()
+        .flat_map(|g| {
+            (0..g.len()).map(move |n| {
+                let (x, y) = g.position(n);
+                ((x - ox) as f32, (y - oy) as f32, f32::from(g.intensity[n]))
+            })
+        })
+        .collect();
     let mut m = start;
     let mut scale = 0.0f64;
     let mut cost = f64::INFINITY;
-    for _ in 0..10 {
+    for _ in 0..MAX_ITERATIONS {
         let (s, c) = m.theta.sin_cos();
-        let k = 1.0 + scale;
-        let mut h = [[0.0f64; 4]; 4];
+        let k = (1.0 + scale) as f32;
+        let (s, c) = (s as f32, c as f32);
+        let (tx, ty) = ((ox + m.t.0) as f32, (oy + m.t.1) as f32);
+        // Upper triangle of the normal matrix, row by row, and the gradient.
+        let mut h = [0.0f64; 10];
         let mut g = [0.0f64; 4];
-        let (mut loss, mut count) = (0.0, 0usize);
-        for group in groups {
-            for n in 0..group.len() {
-                let (x, y) = group.position(n);
-                let (dx, dy) = (x - ox, y - oy);
+        let mut loss = 0.0f64;
+        // f32 within chunks of 64 pixels (exact enough), f64 across them.
+        for chunk in pixels.chunks(64) {
+            let mut hc = [0.0f32; 10];
+            let mut gc = [0.0f32; 4];
+            let mut lc = 0.0f32;
+            for &(dx, dy, reference) in chunk {
                 let (rx, ry) = (c * dx - s * dy, s * dx + c * dy);
-                let (v, gx, gy) = img.sample_with_gradient(
-                    (k * rx + ox + m.t.0) as f32,
-                    (k * ry + oy + m.t.1) as f32,
-                );
-                let r = f64::from(v) - f64::from(group.intensity[n]);
-                let (gx, gy) = (f64::from(gx), f64::from(gy));
-                let j = [gx, gy, k * (-gx * ry + gy * rx), gx * rx + gy * ry];
-                let w = if r.abs() <= HUBER_DN {
-                    1.0
+                let (v, gx, gy) = img.sample_with_gradient(k * rx + tx, k * ry + ty);
+                let r = v - reference;
+                let j = [gx, gy, k * (gy * rx - gx * ry), gx * rx + gy * ry];
+                let (w, l) = if r.abs() <= HUBER_DN {
+                    (1.0, 0.5 * r * r)
                 } else {
-                    HUBER_DN / r.abs()
+                    (HUBER_DN / r.abs(), HUBER_DN * (r.abs() - 0.5 * HUBER_DN))
                 };
-                loss += if r.abs() <= HUBER_DN {
-                    0.5 * r * r
-                } else {
-                    HUBER_DN * (r.abs() - 0.5 * HUBER_DN)
-                };
-                count += 1;
+                lc += l;
+                let mut idx = 0;
                 for a in 0..4 {
-                    g[a] += w * j[a] * r;
+                    gc[a] += w * j[a] * r;
                     for b in a..4 {
-                        h[a][b] += w * j[a] * j[b];
+                        hc[idx] += w * j[a] * j[b];
+                        idx += 1;
                     }
                 }
             }
+            for (acc, v) in h.iter_mut().zip(hc) {
+                *acc += f64::from(v);
+            }
+            for (acc, v) in g.iter_mut().zip(gc) {
+                *acc += f64::from(v);
+            }
+            loss += f64::from(lc);
         }
-        cost = loss / count.max(1) as f64;
+        cost = loss / pixels.len().max(1) as f64;
         // The prior pulls each parameter toward the predicted motion, with a weight that
         // only matters where the texture says little (along wood grain, say).
         let offsets = [
@@ -157,14 +178,19 @@ pub(crate) fn gradient(
             m.theta - prior.motion.theta,
             scale,
         ];
+        let mut full = [[0.0f64; 4]; 4];
+        let mut idx = 0;
         for a in 0..4 {
-            h[a][a] += prior.weights[a];
-            g[a] += prior.weights[a] * offsets[a];
-            for b in 0..a {
-                h[a][b] = h[b][a];
+            for b in a..4 {
+                full[a][b] = h[idx];
+                full[b][a] = h[idx];
+                idx += 1;
             }
+            let pw = prior.weights[a];
+            full[a][a] += pw;
+            g[a] += pw * offsets[a];
         }
-        let d = solve(h, g)?;
+        let d = solve(full, g)?;
         // Damped: no step beyond half a pixel or half the allowed turn.
         let damp = (d[0].abs().max(d[1].abs()) / 0.5)
             .max(d[2].abs() / (0.5 * max_turn_rad))
@@ -173,7 +199,8 @@ pub(crate) fn gradient(
         m.t.1 -= d[1] / damp;
         m.theta -= d[2] / damp;
         scale -= d[3] / damp;
-        if damp == 1.0 && d[0].abs() < 1e-4 && d[1].abs() < 1e-4 && d[2].abs() < 1e-7 {
+        // Converged well below the noise (a few hundredths of a pixel).
+        if damp == 1.0 && d[0].abs() < 2e-3 && d[1].abs() < 2e-3 && d[2].abs() < 1e-5 {
             break;
         }
     }

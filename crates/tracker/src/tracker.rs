@@ -208,12 +208,9 @@ impl Tracker {
                 step.lost = Some(Lost::NoTexture);
                 return Ok(step);
             }
+            // The prediction is kept from before a loss: the vehicle is likely still moving
+            // as it was, and the search can find it again only around that motion.
             self.tracking = true;
-            self.prediction = [(0.0, 0.0); 2];
-            self.last_motion = Motion {
-                t: (0.0, 0.0),
-                theta: 0.0,
-            };
             return Ok(step);
         }
 
@@ -253,9 +250,9 @@ impl Tracker {
         }
         if self.config.subpixel == SubPixel::Gradient {
             // Beyond the paper: refine both groups together as one rigid motion about the
-            // image centre. Two starts: the last frame's motion (the floor rarely
-            // accelerates by a pixel a frame) and the paper's combination of the integer
-            // results; where they differ, the better fit wins.
+            // image centre, from the last frame's motion (the floor rarely accelerates by a
+            // pixel a frame) or, should that fail, from the paper's combination of the
+            // integer results.
             let (v, _) = self.combine(motions[0].t, motions[1].t);
             let predicted = self.last_motion;
             // The searched translation with the predicted rotation: the groups' integer
@@ -264,27 +261,18 @@ impl Tracker {
                 t: v,
                 theta: predicted.theta,
             };
-            let close = (searched.t.0 - predicted.t.0).abs() < 0.75
-                && (searched.t.1 - predicted.t.1).abs() < 0.75;
-            let starts: &[Motion] = if close {
-                &[predicted]
-            } else {
-                &[predicted, searched]
-            };
             let prior = subpixel::Prior::around(predicted);
-            let best = starts
-                .iter()
-                .filter_map(|&start| {
-                    subpixel::gradient(
-                        &self.groups,
-                        self.centre(),
-                        &self.image,
-                        start,
-                        &prior,
-                        self.config.step_rad,
-                    )
-                })
-                .min_by(|a, b| a.2.total_cmp(&b.2));
+            let refine = |start| {
+                subpixel::gradient(
+                    &self.groups,
+                    self.centre(),
+                    &self.image,
+                    start,
+                    &prior,
+                    self.config.step_rad,
+                )
+            };
+            let best = refine(predicted).or_else(|| refine(searched));
             let (joint, scale) = match best {
                 Some((joint, scale, _)) => (joint, scale),
                 None => {

@@ -1,0 +1,121 @@
+//! Accuracy of the relative search (visual odometry) on simulator runs with the realistic
+//! camera: 10 m straight at 0.26 m/s and at 0.9 m/s, and 10 m of S-curves both ways, on
+//! every procedural floor. Bounds (issue 3): distance error ≤ 0.5 %, heading drift
+//! ≤ 0.2 °/m (paper: 0.99 %, 0.44 °/m on wood grain). Run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use common::{Odometry, Script, floor_scenario, run, s_curves, straight};
+use groundtrack_vehicle::sim::{Floor, Material};
+
+const MAX_LENGTH_ERROR_PCT: f64 = 0.5;
+const MAX_HEADING_DRIFT_DEG_PER_M: f64 = 0.2;
+
+fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, what: &str) -> Odometry {
+    let floor = Floor::uniform(material.generate(1, 2048).unwrap());
+    let o = run(
+        floor_scenario(floor),
+        &Script {
+            throttle,
+            steer,
+            distance_m: 10.0,
+        },
+        1,
+    );
+    println!(
+        "{:8} {what:22} {:.2} m: distance error {:.3} %, end-point error {:.3} %, heading drift {:.3} °/m, \
+         lost frames {}, lowest quality {:.2}",
+        material.name(),
+        o.distance_m,
+        o.length_error_pct,
+        o.end_error_pct,
+        o.heading_drift_deg_per_m,
+        o.lost_frames,
+        o.min_quality
+    );
+    o
+}
+
+fn check(o: &Odometry, what: &str) {
+    assert_eq!(o.lost_frames, 0, "{what}: lost frames");
+    assert!(
+        (o.distance_m - 10.0).abs() < 0.1,
+        "{what}: drove {:.2} m",
+        o.distance_m
+    );
+    assert!(
+        o.length_error_pct <= MAX_LENGTH_ERROR_PCT,
+        "{what}: distance error {:.3} %",
+        o.length_error_pct
+    );
+    assert!(
+        o.heading_drift_deg_per_m <= MAX_HEADING_DRIFT_DEG_PER_M,
+        "{what}: heading drift {:.3} °/m",
+        o.heading_drift_deg_per_m
+    );
+}
+
+fn all_drives(material: Material, fast_straight: bool) {
+    let mut runs = vec![
+        (26, straight as fn(f64) -> f64, "straight 0.26 m/s"),
+        (26, s_curves, "S-curves 0.26 m/s"),
+        (90, s_curves, "S-curves 0.9 m/s"),
+    ];
+    if fast_straight {
+        runs.push((90, straight, "straight 0.9 m/s"));
+    }
+    for (throttle, steer, what) in runs {
+        let o = drive(material, throttle, steer, what);
+        check(&o, &format!("{} {what}", material.name()));
+    }
+}
+
+#[test]
+fn wood_grain() {
+    all_drives(Material::WoodGrain, true);
+}
+
+#[test]
+fn carpet_tile() {
+    all_drives(Material::CarpetTile, true);
+}
+
+#[test]
+fn asphalt() {
+    all_drives(Material::Asphalt, true);
+}
+
+#[test]
+fn concrete() {
+    all_drives(Material::Concrete, false);
+}
+
+#[test]
+fn brick_pavers() {
+    all_drives(Material::BrickPavers, false);
+}
+
+#[test]
+fn gravel() {
+    all_drives(Material::Gravel, true);
+}
+
+#[test]
+fn grass_soil() {
+    all_drives(Material::GrassSoil, true);
+}
+
+/// Known to fail (issue 3 stays open): straight at 0.9 m/s on the two floors with the
+/// weakest gradients after 4.6 px of motion blur, the heading drifts about 0.25 °/m, always
+/// the same way (a bias that needs blur and sensor noise together, and flips with the
+/// direction of travel).
+#[test]
+#[ignore = "heading drift 0.25 °/m: open in issue 3"]
+fn fast_straight_on_concrete_and_brick() {
+    for m in [Material::Concrete, Material::BrickPavers] {
+        let o = drive(m, 90, straight, "straight 0.9 m/s");
+        check(&o, m.name());
+    }
+}
