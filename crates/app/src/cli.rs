@@ -97,6 +97,10 @@ pub struct TrackArgs {
     /// Output CSV (standard output when absent).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
+    /// The camera's flat-field reference image (of a uniform target), to even out the
+    /// lighting; `sim --dump-frames` writes one under `DIR/calibration/`.
+    #[arg(long, value_name = "PNG")]
+    pub flat_field: Option<PathBuf>,
 }
 
 /// `groundtrack replay`.

@@ -4,3 +4,4 @@
 
 pub mod cli;
 pub mod sim_cmd;
+pub mod track_cmd;

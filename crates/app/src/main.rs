@@ -6,13 +6,14 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use groundtrack::cli::{Cli, Command, SimArgs};
-use groundtrack::sim_cmd;
+use groundtrack::{sim_cmd, track_cmd};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         None => sim_cmd::run_default(),
         Some(Command::Sim(args)) => sim_cmd::run(&args),
+        Some(Command::Track(args)) => track_cmd::run(&args),
         Some(other) => Err(not_yet(&other)),
     };
     match result {

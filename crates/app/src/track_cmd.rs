@@ -1,0 +1,104 @@
+//! `groundtrack track`: the relative search on a directory of frames, written as the
+//! `track` CSV of DESIGN.md (`frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros`), so that
+//! anyone can run it on frames they recorded and put it beside other trackers.
+
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use groundtrack_tracker::{GrayImage, Tracker, TrackerConfig};
+
+use crate::cli::TrackArgs;
+
+/// The CSV header.
+pub const HEADER: &str = "frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros";
+
+/// `groundtrack track`.
+pub fn run(args: &TrackArgs) -> Result<()> {
+    if !(args.mm_per_px.is_finite() && args.mm_per_px > 0.0) {
+        bail!("--mm-per-px must be positive, got {}", args.mm_per_px);
+    }
+    let files = frame_files(&args.frames)?;
+    let out: Box<dyn Write> = match &args.out {
+        Some(path) => {
+            Box::new(fs::File::create(path).with_context(|| format!("{}", path.display()))?)
+        }
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut out = BufWriter::new(out);
+    writeln!(out, "{HEADER}")?;
+    let mut tracker: Option<Tracker> = None;
+    let flat = match &args.flat_field {
+        Some(path) => Some(load_gray(path)?),
+        None => None,
+    };
+    let mut lost = 0usize;
+    for (k, path) in files.iter().enumerate() {
+        let img = load_gray(path)?;
+        let (w, h) = img.dimensions();
+        let t = match tracker.as_mut() {
+            Some(t) => t,
+            None => {
+                let mut t = Tracker::new(TrackerConfig::for_frame(w, h))
+                    .with_context(|| format!("{}: frame size {w}x{h}", path.display()))?;
+                if let Some(f) = &flat {
+                    let view =
+                        GrayImage::new(f.width(), f.height(), f.width() as usize, f.as_raw())?;
+                    t.set_flat_field(&view)
+                        .with_context(|| "flat-field image")?;
+                }
+                tracker.insert(t)
+            }
+        };
+        let view = GrayImage::new(w, h, w as usize, img.as_raw())?;
+        let start = Instant::now();
+        let step = t
+            .process(&view)
+            .with_context(|| format!("{}", path.display()))?;
+        let micros = start.elapsed().as_micros();
+        lost += usize::from(step.lost.is_some());
+        let p = step.pose;
+        writeln!(
+            out,
+            "{k},{:.4},{:.4},{:.5},{:.4},{:.4},{:.3},{micros}",
+            p.x_px,
+            p.y_px,
+            p.theta_rad.to_degrees(),
+            p.x_px * args.mm_per_px,
+            p.y_px * args.mm_per_px,
+            step.quality
+        )?;
+    }
+    out.flush()?;
+    if lost > 1 {
+        eprintln!(
+            "groundtrack: tracking was lost on {} of {} frames",
+            lost - 1,
+            files.len()
+        );
+    }
+    Ok(())
+}
+
+/// The PNG files of a directory, in name order.
+fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries =
+        fs::read_dir(dir).with_context(|| format!("frame directory {}", dir.display()))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("png")))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("frame directory {}: no PNG frames", dir.display());
+    }
+    Ok(files)
+}
+
+fn load_gray(path: &Path) -> Result<image::GrayImage> {
+    Ok(image::open(path)
+        .with_context(|| format!("{}", path.display()))?
+        .into_luma8())
+}
