@@ -78,7 +78,7 @@ fn relative_search(c: &mut Criterion) {
     // One group's full search (11 rotations × 17 × 17 translations × 768 pixels).
     let mut kernels_group = c.benchmark_group("sad_kernel_one_group");
     let image: Vec<u8> = (0..640 * 608)
-        .map(|i| (i * 2654435761u64 as usize >> 13) as u8)
+        .map(|i| ((i * 2654435761u64 as usize) >> 13) as u8)
         .collect();
     let bases: Vec<u32> = (0..768)
         .map(|i| ((i * 7919) % (500 * 600)) as u32)

@@ -45,7 +45,7 @@ mod tests {
         let mut p = p_last;
         for &(v, w) in steps.iter().rev() {
             let (x, y) = (p.0 - c.0 - v.0, p.1 - c.1 - v.1);
-            let (s, co) = (-w as f64).sin_cos();
+            let (s, co) = f64::sin_cos(-w);
             p = (co * x - s * y + c.0, s * x + co * y + c.1);
         }
         for &(v, w) in &steps {

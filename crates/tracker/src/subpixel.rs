@@ -178,17 +178,16 @@ pub(crate) fn gradient(
             m.theta - prior.motion.theta,
             scale,
         ];
+        // Unpack the upper triangle (row by row) into the full symmetric matrix.
         let mut full = [[0.0f64; 4]; 4];
-        let mut idx = 0;
-        for a in 0..4 {
-            for b in a..4 {
-                full[a][b] = h[idx];
-                full[b][a] = h[idx];
-                idx += 1;
-            }
-            let pw = prior.weights[a];
-            full[a][a] += pw;
-            g[a] += pw * offsets[a];
+        let upper = (0..4).flat_map(|a| (a..4).map(move |b| (a, b)));
+        for ((a, b), v) in upper.zip(h) {
+            full[a][b] = v;
+            full[b][a] = v;
+        }
+        for (a, (row, ga)) in full.iter_mut().zip(g.iter_mut()).enumerate() {
+            row[a] += prior.weights[a];
+            *ga += prior.weights[a] * offsets[a];
         }
         let d = solve(full, g)?;
         // Damped: no step beyond half a pixel or half the allowed turn.
@@ -223,7 +222,7 @@ fn solve<const N: usize>(a: [[f64; N]; N], b: [f64; N]) -> Option<[f64; N]> {
             let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
             if i == j {
                 let d = a[i][i] - sum;
-                if !(d > 1e-12) {
+                if d.is_nan() || d <= 1e-12 {
                     return None;
                 }
                 l[i][i] = d.sqrt();

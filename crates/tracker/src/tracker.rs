@@ -311,11 +311,11 @@ impl Tracker {
         }
 
         let centre = self.centre();
-        for g in 0..2 {
+        for (g, &own) in motions.iter().enumerate() {
             // Where the group's centre went: the paper's v1, v2.
             let (origin, motion, scale) = match joint_motion {
                 Some(joint) => (centre, joint, step.scale_change),
-                None => (self.groups[g].centre, motions[g], 0.0),
+                None => (self.groups[g].centre, own, 0.0),
             };
             let t_g = moved(self.groups[g].centre, origin, motion, scale);
             let group = &mut self.groups[g];

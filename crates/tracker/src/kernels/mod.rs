@@ -215,6 +215,23 @@ mod tests {
         }
     }
 
+    /// The SIMD kernel is really the one in use (so that the property test above compares
+    /// it), unless the scalar one is forced.
+    #[test]
+    fn the_best_kernel_is_chosen() {
+        let expected = if std::env::var_os("GROUNDTRACK_FORCE_SCALAR").is_some() {
+            Kernel::Scalar
+        } else if cfg!(target_arch = "aarch64") {
+            Kernel::Neon
+        } else if cfg!(target_arch = "x86_64") && std::arch::is_x86_feature_detected!("avx2") {
+            Kernel::Avx2
+        } else {
+            Kernel::Scalar
+        };
+        println!("kernel: {:?}", active_kernel());
+        assert_eq!(active_kernel(), expected);
+    }
+
     #[test]
     fn worst_case_sums_do_not_overflow() {
         // 2000 pixels all 255 away from a black image: 16-bit partial sums must spill.
