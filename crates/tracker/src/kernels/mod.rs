@@ -219,15 +219,18 @@ mod tests {
     /// it), unless the scalar one is forced.
     #[test]
     fn the_best_kernel_is_chosen() {
-        let expected = if std::env::var_os("GROUNDTRACK_FORCE_SCALAR").is_some() {
-            Kernel::Scalar
-        } else if cfg!(target_arch = "aarch64") {
-            Kernel::Neon
-        } else if cfg!(target_arch = "x86_64") && std::arch::is_x86_feature_detected!("avx2") {
-            Kernel::Avx2
-        } else {
+        let best = || {
+            #[cfg(target_arch = "aarch64")]
+            return Kernel::Neon;
+            #[cfg(target_arch = "x86_64")]
+            if is_x86_feature_detected!("avx2") {
+                return Kernel::Avx2;
+            }
+            #[allow(unreachable_code)]
             Kernel::Scalar
         };
+        let forced = std::env::var_os("GROUNDTRACK_FORCE_SCALAR").is_some();
+        let expected = if forced { Kernel::Scalar } else { best() };
         println!("kernel: {:?}", active_kernel());
         assert_eq!(active_kernel(), expected);
     }
