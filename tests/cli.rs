@@ -3,7 +3,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn groundtrack(args: &[&str]) -> Output {
@@ -15,13 +17,6 @@ fn groundtrack(args: &[&str]) -> Output {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("groundtrack-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]
@@ -73,7 +68,7 @@ fn unknown_scenario_exits_2_naming_it() {
 
 #[test]
 fn unreadable_texture_exits_2_naming_the_file() {
-    let dir = temp_dir("badtex");
+    let dir = common::temp_dir("badtex");
     let bad = dir.join("floor.png");
     std::fs::write(&bad, b"GIF89a but not really").unwrap();
     for path in [bad.clone(), dir.join("absent.png")] {
@@ -107,7 +102,7 @@ fn read_csv(path: &Path) -> Vec<Vec<String>> {
 /// frames/s, and writes decodable 512×480 PNGs with a truth CSV in the `track` convention.
 #[test]
 fn drive_only_dumps_frames_and_truth() {
-    let dir = temp_dir("dump");
+    let dir = common::temp_dir("dump");
     let photo = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
     let o = groundtrack(&[
         "sim",

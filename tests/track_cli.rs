@@ -5,18 +5,10 @@
 
 mod common;
 
-use std::path::PathBuf;
 use std::process::Command;
 
 use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("groundtrack-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn save(path: &std::path::Path, f: &Frame) {
     image::save_buffer(path, &f.data, f.width, f.height, image::ColorType::L8).unwrap();
@@ -24,7 +16,7 @@ fn save(path: &std::path::Path, f: &Frame) {
 
 #[test]
 fn track_follows_frames_of_known_motion() {
-    let dir = temp_dir("track");
+    let dir = common::temp_dir("track");
     let floor = Floor::uniform(Material::Asphalt.generate(2, 2048).unwrap());
     let mut world = SimWorld::new(common::floor_scenario(floor), SimConfig::default());
     save(
@@ -99,7 +91,7 @@ fn track_follows_frames_of_known_motion() {
 
 #[test]
 fn a_frame_of_another_size_is_named() {
-    let dir = temp_dir("track-bad");
+    let dir = common::temp_dir("track-bad");
     save(&dir.join("a.png"), &Frame::new(512, 480));
     save(&dir.join("b.png"), &Frame::new(320, 240));
     let o = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
@@ -112,7 +104,7 @@ fn a_frame_of_another_size_is_named() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("b.png") && err.contains("320x240"), "{err}");
 
-    let empty = temp_dir("track-empty");
+    let empty = common::temp_dir("track-empty");
     let o = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
         .args(["track", "--frames"])
         .arg(&empty)

@@ -158,6 +158,14 @@ pub fn run_with(
     out
 }
 
+/// A fresh, empty directory for one test's files.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("groundtrack-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 /// Straight ahead.
 pub fn straight(_: f64) -> f64 {
     0.0

@@ -63,8 +63,8 @@ pub struct Step {
     pub lost: Option<Lost>,
     /// Each group's part.
     pub groups: [GroupMotion; 2],
-    /// Groups whose sub-pixel refinement failed and kept the integer result.
-    pub unrefined: usize,
+    /// The sub-pixel refinement failed and the frame was taken to move as the last did.
+    pub unrefined: bool,
     /// Relative change of the image scale since the last frame (camera height), as the
     /// sub-pixel refinement measured it; 0 without it.
     pub scale_change: f64,
@@ -248,6 +248,22 @@ impl Tracker {
                 reselected: 0,
             };
         }
+        step.quality = step.groups[0].quality.min(step.groups[1].quality);
+        step.sad_per_px = step.groups[0].sad_per_px.max(step.groups[1].sad_per_px);
+        let lost = if step.quality < self.config.min_quality {
+            Some(Lost::Ambiguous)
+        } else if step.sad_per_px > self.config.max_sad_per_px {
+            Some(Lost::Mismatch)
+        } else {
+            None
+        };
+        if let Some(reason) = lost {
+            // Start afresh on the next frame that has texture (a covered lens shows up
+            // there as `NoTexture`).
+            self.tracking = false;
+            step.lost = Some(reason);
+            return Ok(step);
+        }
         if self.config.subpixel == SubPixel::Gradient {
             // Beyond the paper: refine both groups together as one rigid motion about the
             // image centre, from the last frame's motion (the floor rarely accelerates by a
@@ -278,38 +294,13 @@ impl Tracker {
                 None => {
                     // Keep going at the last frame's motion rather than trust the coarse
                     // result; the next frame measures from there.
-                    step.unrefined = 1;
+                    step.unrefined = true;
                     (predicted, 0.0)
                 }
             };
             step.scale_change = scale;
             joint_motion = Some(joint);
         }
-        step.quality = step.groups[0].quality.min(step.groups[1].quality);
-        step.sad_per_px = step.groups[0].sad_per_px.max(step.groups[1].sad_per_px);
-        let texture = self
-            .groups
-            .iter()
-            .map(Group::texture_dn)
-            .fold(f32::MAX, f32::min);
-        let lost = if step.quality < self.config.min_quality {
-            Some(if texture < self.config.min_texture_dn {
-                Lost::NoTexture
-            } else {
-                Lost::Ambiguous
-            })
-        } else if step.sad_per_px > self.config.max_sad_per_px {
-            Some(Lost::Mismatch)
-        } else {
-            None
-        };
-        if let Some(reason) = lost {
-            // Start afresh on the next frame that has texture.
-            self.tracking = false;
-            step.lost = Some(reason);
-            return Ok(step);
-        }
-
         let centre = self.centre();
         for (g, &own) in motions.iter().enumerate() {
             // Where the group's centre went: the paper's v1, v2.
