@@ -59,6 +59,8 @@ pub(crate) struct Group {
     /// Whether a pixel is a column maximum (else a minimum): its reselection keeps the kind.
     is_max: Vec<bool>,
     bases: Vec<u32>,
+    /// Scratch: each pixel's offset from the centre during a search.
+    offsets: Vec<(f64, f64)>,
     pub surface: Surface,
 }
 
@@ -84,6 +86,7 @@ impl Group {
             intensity: vec![0; n],
             is_max: (0..n).map(|k| k % 2 == 0).collect(),
             bases: vec![0; n],
+            offsets: Vec::with_capacity(n),
             surface: Surface::default(),
         }
     }
@@ -190,11 +193,14 @@ impl Group {
         let max_bx = stride as i32 - kernels::ROW_READ as i32;
         let max_by = rows - 2 * r - 1;
         let (ox, oy) = self.centre;
+        self.offsets.clear();
+        for m in 0..self.count {
+            let (x, y) = self.position(m);
+            self.offsets.push((x - ox, y - oy));
+        }
         for (ki, k) in (-config.search_steps..=config.search_steps).enumerate() {
             let (s, c) = (f64::from(k) * config.step_rad).sin_cos();
-            for m in 0..self.count {
-                let (x, y) = self.position(m);
-                let (dx, dy) = (x - ox, y - oy);
+            for (m, &(dx, dy)) in self.offsets.iter().enumerate() {
                 // Addressing rounds (the integer part of the coordinate plus half a pixel);
                 // shifted into the padded buffer and clamped there, truncation floors.
                 let xr = (c * dx - s * dy + ox + prediction.0 + 0.5 + f64::from(pad - r))

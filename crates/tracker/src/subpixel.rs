@@ -104,7 +104,8 @@ const HUBER_DN: f32 = 12.0;
 /// the floor's unevenness rocks the vehicle (about ±0.5 %): left out, it misaligns the
 /// pixels far from the centre by up to a pixel and the fit turns jumpy. `None` when the fit
 /// ends more than a pixel or `max_turn_rad` from `start`. Returns the motion, the scale
-/// change and the final robust cost (mean Huber loss per pixel).
+/// change and the final robust cost (mean Huber loss per pixel). `pixels` is scratch space
+/// (kept by the caller so that a frame allocates nothing).
 pub(crate) fn gradient(
     groups: &[Group],
     centre: (f64, f64),
@@ -112,18 +113,18 @@ pub(crate) fn gradient(
     start: Motion,
     prior: &Prior,
     max_turn_rad: f64,
+    pixels: &mut Vec<(f32, f32, f32)>,
 ) -> Option<(Motion, f64, f64)> {
     let (ox, oy) = centre;
     // Offsets from the centre and references of every pixel, once.
-    let pixels: Vec<(f32, f32, f32)> = groups
-        .iter()
-        .flat_map(|g| {
-            (0..g.len()).map(move |n| {
-                let (x, y) = g.position(n);
-                ((x - ox) as f32, (y - oy) as f32, f32::from(g.intensity[n]))
-            })
-        })
-        .collect();
+    pixels.clear();
+    for g in groups {
+        for n in 0..g.len() {
+            let (x, y) = g.position(n);
+            pixels.push(((x - ox) as f32, (y - oy) as f32, f32::from(g.intensity[n])));
+        }
+    }
+    let pixels = &*pixels;
     let mut m = start;
     let mut scale = 0.0f64;
     let mut cost = f64::INFINITY;

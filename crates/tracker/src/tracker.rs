@@ -117,6 +117,8 @@ pub struct Tracker {
     frames: u64,
     samples: Vec<u8>,
     samples_next: Vec<u8>,
+    /// Scratch of the sub-pixel refinement.
+    refine_scratch: Vec<(f32, f32, f32)>,
 }
 
 impl Tracker {
@@ -141,6 +143,7 @@ impl Tracker {
             frames: 0,
             samples: Vec::new(),
             samples_next: Vec::new(),
+            refine_scratch: Vec::with_capacity(2 * config.pixels_per_group),
             config,
         })
     }
@@ -278,14 +281,17 @@ impl Tracker {
                 theta: predicted.theta,
             };
             let prior = subpixel::Prior::around(predicted);
-            let refine = |start| {
+            let centre = self.centre();
+            let scratch = &mut self.refine_scratch;
+            let mut refine = |start| {
                 subpixel::gradient(
                     &self.groups,
-                    self.centre(),
+                    centre,
                     &self.image,
                     start,
                     &prior,
                     self.config.step_rad,
+                    scratch,
                 )
             };
             let best = refine(predicted).or_else(|| refine(searched));
