@@ -39,12 +39,16 @@ fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, what: &str) ->
 }
 
 fn check(o: &Odometry, what: &str) {
-    assert_eq!(o.lost_frames, 0, "{what}: lost frames");
     assert!(
         (o.distance_m - 10.0).abs() < 0.1,
         "{what}: drove {:.2} m",
         o.distance_m
     );
+    check_bounds(o, what);
+}
+
+fn check_bounds(o: &Odometry, what: &str) {
+    assert_eq!(o.lost_frames, 0, "{what}: lost frames");
     assert!(
         o.length_error_pct <= MAX_LENGTH_ERROR_PCT,
         "{what}: distance error {:.3} %",
@@ -118,4 +122,41 @@ fn fast_straight_on_concrete_and_brick() {
         let o = drive(m, 90, straight, "straight 0.9 m/s");
         check(&o, m.name());
     }
+}
+
+/// Frame sizes other than 512×480 work: the tracking areas and groups scale with the frame
+/// (here 320×240: areas 240×120, 480 pixels a group, D = 60 px). The heading's precision
+/// goes with the lever arms (0.625×) and √N (0.79×), so its bound doubles: 0.4 °/m.
+#[test]
+fn a_smaller_camera_tracks_too() {
+    use groundtrack_tracker::TrackerConfig;
+    use groundtrack_vehicle::sim::{CameraConfig, SimConfig};
+    let floor = Floor::uniform(Material::Asphalt.generate(1, 2048).unwrap());
+    let camera = CameraConfig {
+        width: 320,
+        height: 240,
+        ..CameraConfig::default()
+    };
+    let sim = SimConfig {
+        camera,
+        ..SimConfig::default()
+    };
+    let script = Script {
+        throttle: 26,
+        steer: s_curves,
+        distance_m: 5.0,
+    };
+    let o = common::run_sim(
+        floor_scenario(floor),
+        &script,
+        sim,
+        TrackerConfig::for_frame(320, 240),
+    );
+    println!(
+        "320x240 S-curves: distance error {:.3} %, heading drift {:.3} °/m, lost frames {}",
+        o.length_error_pct, o.heading_drift_deg_per_m, o.lost_frames
+    );
+    assert_eq!(o.lost_frames, 0);
+    assert!(o.length_error_pct <= MAX_LENGTH_ERROR_PCT);
+    assert!(o.heading_drift_deg_per_m <= 2.0 * MAX_HEADING_DRIFT_DEG_PER_M);
 }
