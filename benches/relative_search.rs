@@ -87,10 +87,17 @@ fn relative_search(c: &mut Criterion) {
     for kernel in [Kernel::Scalar, kernels::active_kernel()] {
         kernels_group.bench_function(format!("{kernel:?}"), |b| {
             let mut out = vec![0u32; 17 * 17];
+            let grid = kernels::Grid {
+                image: &image,
+                stride: 640,
+                bases: &bases,
+                refs: &refs,
+                nx: 17,
+                ny: 17,
+            };
             b.iter(|| {
                 for _ in 0..11 {
-                    kernels::sad_grid_with(kernel, &image, 640, &bases, &refs, 17, 17, &mut out)
-                        .expect("kernel");
+                    kernels::sad_grid_with(kernel, &grid, &mut out).expect("kernel");
                 }
             });
         });

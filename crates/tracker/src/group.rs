@@ -211,7 +211,15 @@ impl Group {
                 self.bases[m] = (by as usize * stride + bx as usize) as u32;
             }
             let out = &mut self.surface.sad[ki * n * n..(ki + 1) * n * n];
-            kernels::sad_grid(img.data(), stride, &self.bases, &self.intensity, n, n, out)?;
+            let grid = kernels::Grid {
+                image: img.data(),
+                stride,
+                bases: &self.bases,
+                refs: &self.intensity,
+                nx: n,
+                ny: n,
+            };
+            kernels::sad_grid(&grid, out)?;
         }
         let (mut best, mut at) = (u32::MAX, 0);
         let mut sum = 0u64;

@@ -2,6 +2,7 @@
 //! spilled into the 32-bit totals every 256 pixels.
 #![allow(unsafe_code)]
 
+use super::Grid;
 use std::arch::x86_64::*;
 
 /// Pixels whose 16-bit partial sums cannot overflow: 256 × 255 < 65536.
@@ -9,30 +10,22 @@ const CHUNK: usize = 256;
 
 /// Same contract as the scalar reference; the caller has checked the bounds
 /// (`max(bases) + (ny − 1)·stride + 32 ≤ image.len()`) and that AVX2 is present.
-pub(super) fn sad_grid(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) {
+pub(super) fn sad_grid(grid: &Grid, out: &mut [u32]) {
     // SAFETY: the caller (`sad_grid_with`) checked that the CPU has AVX2 and that every
-    // 32-byte load at `base + j·stride` for j < ny lies inside `image`.
-    unsafe { grid(image, stride, bases, refs, nx, ny, out) }
+    // 32-byte read at `base + j·stride` for j < ny lies inside `image`.
+    unsafe { grid_rows(grid, out) }
 }
 
 #[target_feature(enable = "avx2")]
-unsafe fn grid(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) {
+unsafe fn grid_rows(grid: &Grid, out: &mut [u32]) {
+    let Grid {
+        image,
+        stride,
+        bases,
+        refs,
+        nx,
+        ny,
+    } = *grid;
     // Two grid rows per pass share each pixel's broadcast and loop; an odd last row
     // repeats itself (its second sum is dropped).
     for j in (0..ny).step_by(2) {

@@ -70,101 +70,93 @@ pub enum KernelError {
     },
 }
 
+/// One SAD grid to compute: reference pixels (their intensities `refs` and base addresses
+/// `bases` in `image`, whose rows are `stride` bytes apart) over `nx × ny` translations.
+#[derive(Clone, Copy, Debug)]
+pub struct Grid<'a> {
+    /// The image searched.
+    pub image: &'a [u8],
+    /// Its row stride.
+    pub stride: usize,
+    /// Each reference pixel's address for translation (0, 0).
+    pub bases: &'a [u32],
+    /// Each reference pixel's intensity.
+    pub refs: &'a [u8],
+    /// Translations along a row (1..=32).
+    pub nx: usize,
+    /// Translations down the rows.
+    pub ny: usize,
+}
+
+impl Grid<'_> {
+    fn check(&self, out: &[u32]) -> Result<(), KernelError> {
+        let Grid {
+            image,
+            stride,
+            bases,
+            refs,
+            nx,
+            ny,
+        } = *self;
+        if bases.len() != refs.len() {
+            return Err(KernelError::Shape("bases and refs differ in length"));
+        }
+        if !(1..=MAX_NX).contains(&nx) || ny == 0 {
+            return Err(KernelError::Shape("nx must be 1..=32 and ny at least 1"));
+        }
+        if out.len() < nx * ny {
+            return Err(KernelError::Shape("out is shorter than nx·ny"));
+        }
+        let max = bases.iter().copied().max().unwrap_or(0);
+        if max as usize + (ny - 1) * stride + ROW_READ > image.len() {
+            return Err(KernelError::OutOfBounds {
+                base: max,
+                len: image.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// `out[j·nx + i] += Σ_n |refs[n] − image[bases[n] + j·stride + i]|` for `i < nx`,
 /// `j < ny`, with the active kernel. Every base must leave `(ny − 1)·stride + 32` bytes
 /// after it (the SIMD kernels read 32 bytes per row even when `nx` is smaller).
-pub fn sad_grid(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) -> Result<(), KernelError> {
-    sad_grid_with(active_kernel(), image, stride, bases, refs, nx, ny, out)
+pub fn sad_grid(grid: &Grid, out: &mut [u32]) -> Result<(), KernelError> {
+    sad_grid_with(active_kernel(), grid, out)
 }
 
 /// [`sad_grid`] with a chosen kernel (which falls back to the scalar one where the CPU
 /// lacks it).
-#[allow(clippy::too_many_arguments)]
-pub fn sad_grid_with(
-    kernel: Kernel,
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) -> Result<(), KernelError> {
-    check(image, stride, bases, refs, nx, ny, out)?;
+pub fn sad_grid_with(kernel: Kernel, grid: &Grid, out: &mut [u32]) -> Result<(), KernelError> {
+    grid.check(out)?;
     match kernel {
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 if is_x86_feature_detected!("avx2") => {
-            avx2::sad_grid(image, stride, bases, refs, nx, ny, out);
-        }
+        Kernel::Avx2 if is_x86_feature_detected!("avx2") => avx2::sad_grid(grid, out),
         #[cfg(target_arch = "aarch64")]
         Kernel::Neon if std::arch::is_aarch64_feature_detected!("neon") => {
-            neon::sad_grid(image, stride, bases, refs, nx, ny, out);
+            neon::sad_grid(grid, out)
         }
-        _ => scalar(image, stride, bases, refs, nx, ny, out),
+        _ => scalar(grid, out),
     }
     Ok(())
 }
 
 /// The scalar reference of [`sad_grid`].
-pub fn sad_grid_scalar(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) -> Result<(), KernelError> {
-    check(image, stride, bases, refs, nx, ny, out)?;
-    scalar(image, stride, bases, refs, nx, ny, out);
+pub fn sad_grid_scalar(grid: &Grid, out: &mut [u32]) -> Result<(), KernelError> {
+    grid.check(out)?;
+    scalar(grid, out);
     Ok(())
 }
 
-fn check(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &[u32],
-) -> Result<(), KernelError> {
-    if bases.len() != refs.len() {
-        return Err(KernelError::Shape("bases and refs differ in length"));
-    }
-    if !(1..=MAX_NX).contains(&nx) || ny == 0 {
-        return Err(KernelError::Shape("nx must be 1..=32 and ny at least 1"));
-    }
-    if out.len() < nx * ny {
-        return Err(KernelError::Shape("out is shorter than nx·ny"));
-    }
-    let max = bases.iter().copied().max().unwrap_or(0);
-    if max as usize + (ny - 1) * stride + ROW_READ > image.len() {
-        return Err(KernelError::OutOfBounds {
-            base: max,
-            len: image.len(),
-        });
-    }
-    Ok(())
-}
-
-fn scalar(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) {
+fn scalar(grid: &Grid, out: &mut [u32]) {
+    let Grid {
+        image,
+        stride,
+        bases,
+        refs,
+        nx,
+        ny,
+    } = *grid;
     for j in 0..ny {
         let sums = &mut out[j * nx..(j + 1) * nx];
         for (&base, &r) in bases.iter().zip(refs) {
@@ -205,11 +197,12 @@ mod tests {
         /// up to the last byte of the image (tails, odd sizes, more than 256 pixels).
         #[test]
         fn simd_equals_scalar((image, stride, bases, refs, nx, ny) in case()) {
+            let grid = Grid { image: &image, stride, bases: &bases, refs: &refs, nx, ny };
             let mut want = vec![7u32; nx * ny];
-            sad_grid_scalar(&image, stride, &bases, &refs, nx, ny, &mut want).unwrap();
+            sad_grid_scalar(&grid, &mut want).unwrap();
             for kernel in [Kernel::Avx2, Kernel::Neon, active_kernel()] {
                 let mut got = vec![7u32; nx * ny];
-                sad_grid_with(kernel, &image, stride, &bases, &refs, nx, ny, &mut got).unwrap();
+                sad_grid_with(kernel, &grid, &mut got).unwrap();
                 prop_assert_eq!(&got, &want, "{:?}", kernel);
             }
         }
@@ -242,7 +235,15 @@ mod tests {
         let bases = vec![0u32; 2000];
         let refs = vec![255u8; 2000];
         let mut out = vec![0u32; 17 * 17];
-        sad_grid(&image, 64, &bases, &refs, 17, 17, &mut out).unwrap();
+        let grid = Grid {
+            image: &image,
+            stride: 64,
+            bases: &bases,
+            refs: &refs,
+            nx: 17,
+            ny: 17,
+        };
+        sad_grid(&grid, &mut out).unwrap();
         assert!(out.iter().all(|&v| v == 2000 * 255));
     }
 
@@ -250,9 +251,17 @@ mod tests {
     fn reads_past_the_image_are_refused() {
         let image = vec![0u8; 100];
         let mut out = vec![0u32; 4];
-        let err = sad_grid(&image, 10, &[69], &[1], 2, 2, &mut out).unwrap_err();
+        let grid = |bases: &'static [u32], refs: &'static [u8]| Grid {
+            image: &image,
+            stride: 10,
+            bases,
+            refs,
+            nx: 2,
+            ny: 2,
+        };
+        let err = sad_grid(&grid(&[69], &[1]), &mut out).unwrap_err();
         assert!(matches!(err, KernelError::OutOfBounds { .. }));
-        assert!(sad_grid(&image, 10, &[58], &[1], 2, 2, &mut out).is_ok());
-        assert!(sad_grid(&image, 10, &[0], &[1, 2], 2, 2, &mut out).is_err());
+        assert!(sad_grid(&grid(&[58], &[1]), &mut out).is_ok());
+        assert!(sad_grid(&grid(&[0], &[1, 2]), &mut out).is_err());
     }
 }

@@ -2,6 +2,7 @@
 //! differences are widened into 16-bit partial sums, spilled every 256 pixels.
 #![allow(unsafe_code)]
 
+use super::Grid;
 use std::arch::aarch64::*;
 
 /// Pixels whose 16-bit partial sums cannot overflow: 256 × 255 < 65536.
@@ -9,30 +10,22 @@ const CHUNK: usize = 256;
 
 /// Same contract as the scalar reference; the caller has checked the bounds
 /// (`max(bases) + (ny − 1)·stride + 32 ≤ image.len()`) and that NEON is present.
-pub(super) fn sad_grid(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) {
+pub(super) fn sad_grid(grid: &Grid, out: &mut [u32]) {
     // SAFETY: the caller (`sad_grid_with`) checked that the CPU has NEON and that every
     // 32-byte read at `base + j·stride` for j < ny lies inside `image`.
-    unsafe { grid(image, stride, bases, refs, nx, ny, out) }
+    unsafe { grid_rows(grid, out) }
 }
 
 #[target_feature(enable = "neon")]
-unsafe fn grid(
-    image: &[u8],
-    stride: usize,
-    bases: &[u32],
-    refs: &[u8],
-    nx: usize,
-    ny: usize,
-    out: &mut [u32],
-) {
+unsafe fn grid_rows(grid: &Grid, out: &mut [u32]) {
+    let Grid {
+        image,
+        stride,
+        bases,
+        refs,
+        nx,
+        ny,
+    } = *grid;
     let mut lanes = [0u16; 32];
     for j in 0..ny {
         let mut totals = [0u32; 32];
