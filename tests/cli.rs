@@ -143,6 +143,13 @@ fn drive_only_dumps_frames_and_truth() {
         "{x_px} vs {camera_x_m}"
     );
     assert!(camera_x_m > 9.0);
+    let flat = image::open(dir.join("calibration/flat_field.png"))
+        .unwrap()
+        .into_luma8();
+    assert_eq!(
+        (flat.get_pixel(256, 240)[0], flat.get_pixel(0, 0)[0]),
+        (200, 150)
+    );
     let img = image::open(dir.join(format!("frame_{:06}.png", 250)))
         .unwrap()
         .into_luma8();

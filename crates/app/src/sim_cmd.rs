@@ -94,6 +94,7 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
         Some((dir, _)) => {
             fs::create_dir_all(dir)
                 .with_context(|| format!("frame directory {}", dir.display()))?;
+            write_flat_field(world, &dir.join("calibration"))?;
             let path = dir.join("truth.csv");
             let file = fs::File::create(&path).with_context(|| format!("{}", path.display()))?;
             let mut w = BufWriter::new(file);
@@ -165,4 +166,15 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
         wall_seconds: start.elapsed().as_secs_f64(),
         pole_contacts: world.pole_contacts(),
     })
+}
+
+/// Writes the camera's flat-field reference image as `dir/flat_field.png`: beside the
+/// frames for `groundtrack track --flat-field`, in a folder of its own so that tools that
+/// read `*.png` as frames do not take it for one.
+fn write_flat_field(world: &SimWorld, dir: &Path) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    let ff = world.config().camera.flat_field(200.0);
+    let path = dir.join("flat_field.png");
+    image::save_buffer(&path, &ff.data, ff.width, ff.height, image::ColorType::L8)
+        .with_context(|| format!("{}", path.display()))
 }
