@@ -260,26 +260,8 @@ impl Group {
         for n in 0..self.count {
             let (x, y) = self.position(n);
             let (dx, dy) = (x - ox, y - oy);
-            let (mut nx, mut ny) = (
-                ox + k * (c * dx - s * dy) + t.0,
-                oy + k * (s * dx + c * dy) + t.1,
-            );
-            let mut jumped_x = false;
-            if nx < x0 {
-                nx += f64::from(a.w);
-                jumped_x = true;
-            } else if nx >= x1 - 0.5 {
-                nx -= f64::from(a.w);
-                jumped_x = true;
-            }
-            let mut jumped_y = false;
-            if ny < y0 {
-                ny += f64::from(a.h);
-                jumped_y = true;
-            } else if ny >= y1 - 0.5 {
-                ny -= f64::from(a.h);
-                jumped_y = true;
-            }
+            let (nx, jumped_x) = wrap(ox + k * (c * dx - s * dy) + t.0, x0, x1);
+            let (ny, jumped_y) = wrap(oy + k * (s * dx + c * dy) + t.1, y0, y1);
             if jumped_x || jumped_y {
                 self.reselect_wrapped(img, n, nx, ny, jumped_x);
                 wrapped += 1;
@@ -294,6 +276,18 @@ impl Group {
         }
         let k = kept.max(1) as f64;
         ((round_x / k, round_y / k), wrapped)
+    }
+}
+
+/// A coordinate that left `[lo, hi − ½)` moved by the span to the other side, and whether
+/// it had to be.
+fn wrap(v: f64, lo: f64, hi: f64) -> (f64, bool) {
+    if v < lo {
+        (v + (hi - lo), true)
+    } else if v >= hi - 0.5 {
+        (v - (hi - lo), true)
+    } else {
+        (v, false)
     }
 }
 

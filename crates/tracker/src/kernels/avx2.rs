@@ -2,11 +2,8 @@
 //! spilled into the 32-bit totals every 256 pixels.
 #![allow(unsafe_code)]
 
-use super::Grid;
+use super::{CHUNK, Grid};
 use std::arch::x86_64::*;
-
-/// Pixels whose 16-bit partial sums cannot overflow: 256 × 255 < 65536.
-const CHUNK: usize = 256;
 
 /// Same contract as the scalar reference; the caller has checked the bounds
 /// (`max(bases) + (ny − 1)·stride + 32 ≤ image.len()`) and that AVX2 is present.

@@ -20,6 +20,10 @@ mod neon;
 /// The widest grid row a kernel computes in one pass.
 pub const MAX_NX: usize = 32;
 
+/// Pixels a SIMD kernel adds in 16-bit partial sums before it spills them into the 32-bit
+/// totals: 256 × 255 < 65536, so they cannot overflow.
+const CHUNK: usize = 256;
+
 /// Bytes a kernel may read from each row start: the SIMD kernels load 32 at a time.
 pub const ROW_READ: usize = 32;
 
