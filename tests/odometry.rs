@@ -14,7 +14,18 @@ const MAX_LENGTH_ERROR_PCT: f64 = 0.5;
 const MAX_HEADING_DRIFT_DEG_PER_M: f64 = 0.2;
 
 fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, what: &str) -> Odometry {
-    let floor = Floor::uniform(material.generate(1, 2048).unwrap());
+    drive_seed(material, 1, throttle, steer, what)
+}
+
+/// A 10 m run on `material`'s floor made from `seed` (the sensor noise too).
+fn drive_seed(
+    material: Material,
+    seed: u64,
+    throttle: i8,
+    steer: fn(f64) -> f64,
+    what: &str,
+) -> Odometry {
+    let floor = Floor::uniform(material.generate(seed, 2048).unwrap());
     let o = run(
         floor_scenario(floor),
         &Script {
@@ -22,10 +33,10 @@ fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, what: &str) ->
             steer,
             distance_m: 10.0,
         },
-        1,
+        seed,
     );
     println!(
-        "{:8} {what:22} {:.2} m: distance error {:.3} %, end-point error {:.3} %, heading drift {:.3} °/m, \
+        "{:8} seed {seed} {what:22} {:.2} m: distance error {:.3} %, end-point error {:.3} %, heading drift {:.3} °/m, \
          lost frames {}, lowest quality {:.2}",
         material.name(),
         o.distance_m,
@@ -61,15 +72,13 @@ fn check_bounds(o: &Odometry, what: &str) {
     );
 }
 
-fn all_drives(material: Material, fast_straight: bool) {
-    let mut runs = vec![
+fn all_drives(material: Material) {
+    let runs = [
         (26, straight as fn(f64) -> f64, "straight 0.26 m/s"),
+        (90, straight, "straight 0.9 m/s"),
         (26, s_curves, "S-curves 0.26 m/s"),
         (90, s_curves, "S-curves 0.9 m/s"),
     ];
-    if fast_straight {
-        runs.push((90, straight, "straight 0.9 m/s"));
-    }
     for (throttle, steer, what) in runs {
         let o = drive(material, throttle, steer, what);
         check(&o, &format!("{} {what}", material.name()));
@@ -78,49 +87,49 @@ fn all_drives(material: Material, fast_straight: bool) {
 
 #[test]
 fn wood_grain() {
-    all_drives(Material::WoodGrain, true);
+    all_drives(Material::WoodGrain);
 }
 
 #[test]
 fn carpet_tile() {
-    all_drives(Material::CarpetTile, true);
+    all_drives(Material::CarpetTile);
 }
 
 #[test]
 fn asphalt() {
-    all_drives(Material::Asphalt, true);
+    all_drives(Material::Asphalt);
 }
 
 #[test]
 fn concrete() {
-    all_drives(Material::Concrete, false);
+    all_drives(Material::Concrete);
 }
 
 #[test]
 fn brick_pavers() {
-    all_drives(Material::BrickPavers, false);
+    all_drives(Material::BrickPavers);
 }
 
 #[test]
 fn gravel() {
-    all_drives(Material::Gravel, true);
+    all_drives(Material::Gravel);
 }
 
 #[test]
 fn grass_soil() {
-    all_drives(Material::GrassSoil, true);
+    all_drives(Material::GrassSoil);
 }
 
-/// Known to fail (issue 3 stays open): straight at 0.9 m/s on the two floors with the
-/// weakest gradients after 4.6 px of motion blur, the heading drifts about 0.25 °/m, always
-/// the same way (a bias that needs blur and sensor noise together, and flips with the
-/// direction of travel).
+/// The bounds hold on other floors of the same kinds, not just the first: the three with
+/// the weakest or most one-sided gradients, another seed, fast, straight and in reverse
+/// (before the frames were smoothed, wood grain of seed 2 drifted 0.23 °/m here).
 #[test]
-#[ignore = "heading drift 0.25 °/m: open in issue 3"]
-fn fast_straight_on_concrete_and_brick() {
-    for m in [Material::Concrete, Material::BrickPavers] {
-        let o = drive(m, 90, straight, "straight 0.9 m/s");
-        check(&o, m.name());
+fn other_floors_of_the_hardest_kinds() {
+    for m in [Material::WoodGrain, Material::Concrete, Material::BrickPavers] {
+        for (throttle, what) in [(90, "straight 0.9 m/s"), (-90, "reverse 0.9 m/s")] {
+            let o = drive_seed(m, 2, throttle, straight, what);
+            check(&o, &format!("{} seed 2 {what}", m.name()));
+        }
     }
 }
 

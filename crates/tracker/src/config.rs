@@ -36,6 +36,12 @@ pub struct TrackerConfig {
     pub step_rad: f64,
     /// Sub-pixel refinement.
     pub subpixel: SubPixel,
+    /// Smooth each frame with a binomial 3×3 kernel before tracking (beyond the paper).
+    /// The reference pixels are extremes, and their illuminance is kept until they wrap:
+    /// unsmoothed, the sensor noise they were picked with pulls the fit the same way for
+    /// every pixel selected on the same side, and the heading drifts (0.25 °/m on concrete
+    /// at 0.9 m/s). Turn it off only for a camera without visible noise.
+    pub smoothing: bool,
     /// Below this distinctness (1 − best SAD / mean SAD) a frame counts as lost.
     pub min_quality: f32,
     /// Above this mean absolute difference per pixel (DN) a frame counts as lost.
@@ -62,6 +68,7 @@ impl TrackerConfig {
             search_steps: 5,
             step_rad: (1.0f64 / 128.0).atan(),
             subpixel: SubPixel::Gradient,
+            smoothing: true,
             min_quality: 0.12,
             max_sad_per_px: 40.0,
             min_texture_dn: 20.0,

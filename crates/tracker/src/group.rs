@@ -141,13 +141,21 @@ impl Group {
 
     fn reselect_in_column_span(&mut self, img: &PaddedImage, n: usize, x: i32, y0: i32, y1: i32) {
         let x = x.clamp(self.area.x0, self.area.x0 + self.area.w - 1);
-        let pick = extreme((y0..y1).map(|y| (y, img.get(x, y))), self.is_max[n]);
+        let pick = extreme(
+            (y0..y1).map(|y| (y, img.get(x, y))),
+            self.is_max[n],
+            n % 4 < 2,
+        );
         self.set(n, x, pick.0, pick.1);
     }
 
     fn reselect_in_row_span(&mut self, img: &PaddedImage, n: usize, y: i32, x0: i32, x1: i32) {
         let y = y.clamp(self.area.y0, self.area.y0 + self.area.h - 1);
-        let pick = extreme((x0..x1).map(|x| (x, img.get(x, y))), self.is_max[n]);
+        let pick = extreme(
+            (x0..x1).map(|x| (x, img.get(x, y))),
+            self.is_max[n],
+            n % 4 < 2,
+        );
         self.set(n, pick.0, y, pick.1);
     }
 
@@ -291,23 +299,50 @@ fn wrap(v: f64, lo: f64, hi: f64) -> (f64, bool) {
     }
 }
 
-/// The position and value of the brightest (`max`) or darkest sample.
-fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool) -> (i32, u8) {
-    let mut best: Option<(i32, u8)> = None;
+/// The position and value of the brightest (`max`) or darkest sample, at the middle of the first run
+/// of equal extremes. Blur and 8-bit levels make flat tops common on weak textures: taking
+/// a run's first pixel would put every pick on the same side of its peak, and the fit
+/// would pull the pixels selected on the entering side all the same way, which turns the
+/// heading. `upper` takes the upper of an even run's two middles, so that callers can
+/// alternate.
+fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool, upper: bool) -> (i32, u8) {
+    // (value, first position of its run, run length, whether the run is still open)
+    let mut best: Option<(u8, i32, i32, bool)> = None;
     for (pos, v) in samples {
-        let better = match best {
-            None => true,
-            Some((_, b)) => {
-                if max {
-                    v > b
-                } else {
-                    v < b
-                }
+        best = match best {
+            Some((b, start, len, open)) if v == b => {
+                let grows = open && pos == start + len;
+                Some((b, start, len + i32::from(grows), grows))
             }
+            Some((b, start, len, _)) if (v < b) == max => Some((b, start, len, false)),
+            _ => Some((v, pos, 1, true)),
         };
-        if better {
-            best = Some((pos, v));
-        }
     }
-    best.unwrap_or((0, 0))
+    best.map_or((0, 0), |(v, start, len, _)| {
+        (start + (len - 1 + i32::from(upper)) / 2, v)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extreme_takes_the_middle_of_the_first_flat_top() {
+        let at = |values: &[u8], max: bool, upper: bool| {
+            extreme(
+                values.iter().enumerate().map(|(i, &v)| (i as i32, v)),
+                max,
+                upper,
+            )
+        };
+        assert_eq!(at(&[1, 5, 2, 5, 5, 5, 3], true, false), (1, 5));
+        assert_eq!(at(&[1, 3, 7, 7, 7, 2, 7], true, false), (3, 7));
+        assert_eq!(at(&[1, 3, 7, 7, 2], true, false), (2, 7));
+        assert_eq!(at(&[1, 3, 7, 7, 2], true, true), (3, 7));
+        assert_eq!(at(&[9, 4, 4, 4, 4, 8, 4], false, false), (2, 4));
+        assert_eq!(at(&[9, 4, 4, 4, 4, 8, 4], false, true), (3, 4));
+        assert_eq!(at(&[6], false, true), (0, 6));
+        assert_eq!(at(&[], true, true), (0, 0));
+    }
 }

@@ -88,6 +88,10 @@ pub struct PaddedImage {
     data: Vec<u8>,
     /// Flat-field gain per pixel, 8.8 fixed point (256 = unity); empty for none.
     gain: Vec<u16>,
+    /// Whether frames are smoothed as they are loaded.
+    smooth: bool,
+    /// Scratch for the smoothing's horizontal pass, one row more above and below.
+    rows: Vec<u16>,
 }
 
 impl PaddedImage {
@@ -101,7 +105,22 @@ impl PaddedImage {
             stride,
             data: vec![0; stride * (height + 2 * pad) as usize],
             gain: Vec::new(),
+            smooth: false,
+            rows: Vec::new(),
         }
+    }
+
+    /// Smooths every frame loaded from now on with the binomial 3×3 kernel
+    /// `[1 2 1]ᵀ[1 2 1] / 16`: sensor noise drops to 0.375 of itself, the floor's texture
+    /// hardly changes (it is coarser than a pixel once the motion blur is in).
+    pub fn set_smoothing(&mut self, on: bool) {
+        self.smooth = on;
+        let needed = if on {
+            self.width as usize * (self.height as usize + 2)
+        } else {
+            0
+        };
+        self.rows.resize(needed, 0);
     }
 
     /// Uses `reference` (the camera's image of a uniform target) to even out the lighting:
@@ -152,6 +171,51 @@ impl PaddedImage {
             left.fill(first);
             right.fill(last);
         }
+        self.pad_rows();
+        if self.smooth {
+            self.smooth_frame();
+        }
+    }
+
+    /// The binomial 3×3 filter over the frame (not the border, which then copies the
+    /// smoothed edges anew). The border gives every edge pixel its neighbours.
+    fn smooth_frame(&mut self) {
+        let (w, h, pad, stride) = (
+            self.width as usize,
+            self.height as usize,
+            self.pad as usize,
+            self.stride,
+        );
+        // Horizontal pass, rows −1 ..= h, into `rows` (at most 4·255: fits u16).
+        for (y, out) in self.rows.chunks_exact_mut(w).enumerate() {
+            let start = (y + pad - 1) * stride + pad - 1;
+            let src = &self.data[start..start + w + 2];
+            for (o, t) in out.iter_mut().zip(src.windows(3)) {
+                *o = u16::from(t[0]) + 2 * u16::from(t[1]) + u16::from(t[2]);
+            }
+        }
+        // Vertical pass back into the frame, rounded.
+        for y in 0..h {
+            let (above, here, below) = (
+                &self.rows[y * w..(y + 1) * w],
+                &self.rows[(y + 1) * w..(y + 2) * w],
+                &self.rows[(y + 2) * w..(y + 3) * w],
+            );
+            let row = &mut self.data[(y + pad) * stride + pad..][..w];
+            for (((d, &a), &b), &c) in row.iter_mut().zip(above).zip(here).zip(below) {
+                *d = ((a + 2 * b + c + 8) >> 4) as u8;
+            }
+            let (first, last) = (row[0], row[w - 1]);
+            let full = &mut self.data[(y + pad) * stride..(y + pad + 1) * stride];
+            full[..pad].fill(first);
+            full[pad + w..].fill(last);
+        }
+        self.pad_rows();
+    }
+
+    /// Fills the border above and below the frame with copies of its first and last row.
+    fn pad_rows(&mut self) {
+        let (pad, stride) = (self.pad as usize, self.stride);
         let (top, bottom) = (pad * stride, (pad + self.height as usize - 1) * stride);
         for y in 0..pad {
             self.data.copy_within(top..top + stride, y * stride);
@@ -300,5 +364,36 @@ mod tests {
         p.load(&flat);
         assert_eq!((p.get(0, 0), p.get(1, 0)), (120, 120));
         assert!(GrayImage::new(4, 3, 4, &data[..10]).is_err());
+    }
+
+    #[test]
+    fn smoothing_is_the_binomial_kernel_and_keeps_edges_replicated() {
+        // A single bright pixel spreads as [1 2 1]ᵀ[1 2 1]/16; a ramp stays a ramp.
+        let mut data = vec![0u8; 6 * 5];
+        data[2 * 6 + 3] = 160;
+        let mut p = PaddedImage::new(6, 5, 2);
+        p.set_smoothing(true);
+        p.load(&GrayImage::new(6, 5, 6, &data).unwrap());
+        let got: Vec<u8> = (1..4)
+            .flat_map(|y| (2..5).map(move |x| (x, y)))
+            .map(|(x, y)| p.get(x, y))
+            .collect();
+        assert_eq!(got, [10, 20, 10, 20, 40, 20, 10, 20, 10]);
+        assert_eq!(p.get(0, 0), 0);
+        let ramp: Vec<u8> = (0..30).map(|i| ((i % 6) * 30) as u8).collect();
+        p.load(&GrayImage::new(6, 5, 6, &ramp).unwrap());
+        // Inside unchanged; at the edges the border repeats the edge pixel, so the ramp
+        // bends by a quarter step there, and the border copies the smoothed edge.
+        assert_eq!(
+            (1..5).map(|x| p.get(x, 2)).collect::<Vec<_>>(),
+            [30, 60, 90, 120]
+        );
+        assert_eq!(
+            (p.get(0, 2), p.get(5, 2), p.get(-2, 2), p.get(7, 4)),
+            (8, 143, 8, 143)
+        );
+        p.set_smoothing(false);
+        p.load(&GrayImage::new(6, 5, 6, &ramp).unwrap());
+        assert_eq!((p.get(0, 2), p.get(5, 2)), (0, 150));
     }
 }

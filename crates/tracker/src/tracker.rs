@@ -127,8 +127,10 @@ impl Tracker {
         config.validate()?;
         let fixed = Fixed::for_side(config.width.max(config.height));
         let origins = config.area_origins();
+        let mut image = PaddedImage::new(config.width, config.height, PAD);
+        image.set_smoothing(config.smoothing);
         Ok(Tracker {
-            image: PaddedImage::new(config.width, config.height, PAD),
+            image,
             groups: [
                 Group::new(&config, origins[0], fixed),
                 Group::new(&config, origins[1], fixed),
