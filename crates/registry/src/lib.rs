@@ -1,4 +1,33 @@
 //! Registered ground images, the path file and the absolute search (SPEC §3, §4).
 //!
-//! To come with the registry issue; this crate holds its place in the workspace and may
-//! depend on the tracker (its image types and SAD kernels) and nothing else of ours.
+//! While teaching, every 0.05 m of estimated travel the [`Registrar`] says to register the
+//! 44 × 44 square at the centre of the half-resolution image ([`HalfImage`]) with the
+//! pose: a [`GroundImage`] of 1960 bytes. The images make the [`TaughtPath`] (its poses are
+//! the way points), written as it grows by a [`PathWriter`] into an append-only file of
+//! checked records that [`path_file::load`] reads back, stopping at the first bad record
+//! and keeping every good one before it. A spatial index finds the images near a pose.
+//!
+//! While repeating, [`search()`] looks for a registered image in the current frame, ±32
+//! half-resolution pixels and ±15 rotation steps around where the estimate expects it,
+//! with the tracker's SAD kernels; the four quadrants' minima must agree before the
+//! correction (refined by Gauss–Newton below a pixel and a step) is accepted, and
+//! [`corrected`] applies it with the motion made meanwhile (eq. 5). The [`Searcher`] runs
+//! searches on a rayon pool of its own, one at a time, the newest request first.
+
+mod correction;
+mod geometry;
+mod half;
+mod index;
+mod path;
+pub mod path_file;
+mod search;
+mod searcher;
+
+pub use correction::corrected;
+pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
+pub use half::{HALF_PAD, HalfImage};
+pub use index::SpatialIndex;
+pub use path::{GroundImage, PathParams, Registrar, TaughtPath};
+pub use path_file::{Damage, Loaded, PathFileError, PathFileErrorKind, PathWriter};
+pub use search::{Minimum, Query, SearchConfig, SearchResult, Verdict, search, search_with};
+pub use searcher::{SearchOutcome, SearchRequest, Searcher};

@@ -1,0 +1,137 @@
+//! The half-resolution image both the registration and the absolute search work on: each
+//! pixel the mean of a 2 × 2 block of the frame, flat-field corrected and smoothed with
+//! the binomial 3 × 3 kernel, held with a border wide enough for the search's reads.
+
+use groundtrack_tracker::{GrayImage, ImageError, PaddedImage};
+
+use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE};
+
+/// Border around the half-resolution image: the search reaches ±32 pixels and its
+/// rotation ±6.7° at the square's corners from wherever the estimate expects the square,
+/// and the kernels read 32 bytes a row.
+pub const HALF_PAD: u32 = 128;
+
+/// A half-resolution working image.
+#[derive(Clone, Debug)]
+pub struct HalfImage {
+    geometry: Geometry,
+    half: Vec<u8>,
+    padded: PaddedImage,
+}
+
+impl HalfImage {
+    /// An empty working image for frames of `geometry`.
+    pub fn new(geometry: Geometry) -> HalfImage {
+        let (w, h) = geometry.half_size();
+        let mut padded = PaddedImage::new(w, h, HALF_PAD);
+        // Smoothed like the tracker's frames: the registered image keeps the noise of the
+        // one frame it came from, and on smooth floors (concrete) that noise, not the
+        // texture, limited the heading a search finds (0.31° at worst; 0.17° smoothed).
+        padded.set_smoothing(true);
+        HalfImage {
+            geometry,
+            half: vec![0; (w * h) as usize],
+            padded,
+        }
+    }
+
+    /// The frame geometry it was made for.
+    pub fn geometry(&self) -> Geometry {
+        self.geometry
+    }
+
+    /// Evens out the lighting with the camera's image of a uniform target (full size).
+    pub fn set_flat_field(&mut self, reference: &GrayImage) -> Result<(), ImageError> {
+        self.check(reference)?;
+        let (w, h) = self.geometry.half_size();
+        let mut half = vec![0; (w * h) as usize];
+        downsample(reference, w, h, &mut half);
+        self.padded
+            .set_flat_field(&GrayImage::new(w, h, w as usize, &half)?)
+    }
+
+    /// Takes in a full-resolution frame of the configured size.
+    pub fn load(&mut self, frame: &GrayImage) -> Result<(), ImageError> {
+        self.check(frame)?;
+        let (w, h) = self.geometry.half_size();
+        downsample(frame, w, h, &mut self.half);
+        self.padded
+            .load(&GrayImage::new(w, h, w as usize, &self.half)?);
+        Ok(())
+    }
+
+    /// The corrected, padded half-resolution image.
+    pub fn padded(&self) -> &PaddedImage {
+        &self.padded
+    }
+
+    /// The registered square at the centre, row by row.
+    pub fn patch(&self) -> [u8; PATCH_PIXELS] {
+        let (x0, y0) = self.geometry.patch_origin();
+        let mut out = [0u8; PATCH_PIXELS];
+        for (b, row) in out.chunks_exact_mut(PATCH_SIDE).enumerate() {
+            for (a, v) in row.iter_mut().enumerate() {
+                *v = self.padded.get(x0 as i32 + a as i32, y0 as i32 + b as i32);
+            }
+        }
+        out
+    }
+
+    fn check(&self, frame: &GrayImage) -> Result<(), ImageError> {
+        let (w, h) = (self.geometry.width, self.geometry.height);
+        if frame.width() != w || frame.height() != h {
+            return Err(ImageError::TooSmall {
+                width: w,
+                height: h,
+                stride: w as usize,
+                needed: (w * h) as usize,
+                got: (frame.width() * frame.height()) as usize,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The mean of each 2 × 2 block, rounded.
+fn downsample(frame: &GrayImage, w: u32, h: u32, out: &mut [u8]) {
+    for (y, row) in out
+        .chunks_exact_mut(w as usize)
+        .take(h as usize)
+        .enumerate()
+    {
+        let (top, bottom) = (frame.row(2 * y as u32), frame.row(2 * y as u32 + 1));
+        for (x, v) in row.iter_mut().enumerate() {
+            let sum = u16::from(top[2 * x])
+                + u16::from(top[2 * x + 1])
+                + u16::from(bottom[2 * x])
+                + u16::from(bottom[2 * x + 1]);
+            *v = ((sum + 2) / 4) as u8;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halves_and_takes_the_central_square() {
+        let g = Geometry::new(512, 480).unwrap();
+        let frame: Vec<u8> = (0..512 * 480)
+            .map(|i| ((i % 512) / 2 % 256) as u8)
+            .collect();
+        let mut half = HalfImage::new(g);
+        half.load(&GrayImage::new(512, 480, 512, &frame).unwrap())
+            .unwrap();
+        let patch = half.patch();
+        // Column X of the half image holds the mean of columns 2X, 2X + 1: X itself here.
+        assert_eq!(patch[0], 106);
+        assert_eq!(patch[PATCH_SIDE - 1], 149);
+        assert_eq!(patch[PATCH_PIXELS - 1], 149);
+        let small = vec![0u8; 100 * 100];
+        assert!(
+            half.load(&GrayImage::new(100, 100, 100, &small).unwrap())
+                .is_err()
+        );
+    }
+}

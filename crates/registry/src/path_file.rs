@@ -1,0 +1,449 @@
+//! The path file: written append-only while teaching, one checked record per registered
+//! image, so that a crash or a power loss loses at most the record being written.
+//!
+//! Layout (little-endian):
+//!
+//! ```text
+//! header   "GTPATH\r\n"  u16 version  u32 text length  text  u32 CRC-32 of all before
+//!          text: "key=value" lines: width, height, mm_per_px, interval_m, step_rad
+//! record   u8 kind  u32 payload length  payload  u32 CRC-32 of kind, length and payload
+//!          kind 1 image: x_px, y_px, theta_rad (f64) and 44 × 44 illuminances (1960 bytes)
+//!          kind 2 goal:  x_px, y_px, theta_rad (f64), where STOP was pressed
+//! ```
+//!
+//! Loading checks every record and stops at the first bad one, keeping every good record
+//! before it and saying where the damage starts.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use groundtrack_tracker::ImagePose;
+use thiserror::Error;
+
+use crate::geometry::{IMAGE_BYTES, PATCH_PIXELS};
+use crate::path::{GroundImage, PathParams, TaughtPath};
+
+const MAGIC: &[u8; 8] = b"GTPATH\r\n";
+/// The format version this build writes and reads.
+pub const VERSION: u16 = 1;
+const KIND_IMAGE: u8 = 1;
+const KIND_GOAL: u8 = 2;
+/// Kind, length and CRC around each record's payload.
+const FRAMING: usize = 1 + 4 + 4;
+
+/// A path file that cannot be used at all.
+#[derive(Debug, Error)]
+#[error("{}: {kind}", file.display())]
+pub struct PathFileError {
+    /// The file.
+    pub file: PathBuf,
+    /// What is wrong.
+    pub kind: PathFileErrorKind,
+}
+
+/// What is wrong with a path file.
+#[derive(Debug, Error)]
+pub enum PathFileErrorKind {
+    /// Reading or writing failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The file does not start as a path file does.
+    #[error("not a groundtrack path file")]
+    NotAPath,
+    /// Written by another version of the format.
+    #[error("path file version {0}, this build reads version {VERSION}")]
+    Version(u16),
+    /// The header is cut short, fails its check or lacks a parameter.
+    #[error("bad header: {0}")]
+    Header(String),
+}
+
+/// Where a damaged file stops being readable.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Damage {
+    /// Byte offset of the first bad record.
+    pub offset: u64,
+    /// What is wrong with it.
+    pub what: String,
+}
+
+/// A loaded path, with the damage found, if any (its good records are all in `path`).
+#[derive(Debug)]
+pub struct Loaded {
+    /// Every good record.
+    pub path: TaughtPath,
+    /// The first bad record, if the file is damaged.
+    pub damage: Option<Damage>,
+}
+
+impl Loaded {
+    /// The damage as a one-line message naming the file, if any.
+    pub fn damage_message(&self, file: &Path) -> Option<String> {
+        self.damage.as_ref().map(|d| {
+            format!(
+                "{}: bad record at byte {}: {}; kept the {} good images before it",
+                file.display(),
+                d.offset,
+                d.what,
+                self.path.len()
+            )
+        })
+    }
+}
+
+/// Writes a path file as the path is taught.
+#[derive(Debug)]
+pub struct PathWriter {
+    file: PathBuf,
+    out: BufWriter<File>,
+    sync: bool,
+    record: Vec<u8>,
+}
+
+impl PathWriter {
+    /// Creates (or truncates) `file` and writes the header. Each record is then written
+    /// and flushed to the disk (`sync_data`) as it comes.
+    pub fn create(file: &Path, params: &PathParams) -> Result<PathWriter, PathFileError> {
+        let fail = |e: std::io::Error| error(file, PathFileErrorKind::Io(e));
+        let mut out = BufWriter::new(File::create(file).map_err(fail)?);
+        out.write_all(&header_bytes(params)).map_err(fail)?;
+        let mut writer = PathWriter {
+            file: file.to_path_buf(),
+            out,
+            sync: true,
+            record: Vec::with_capacity(IMAGE_BYTES + FRAMING),
+        };
+        writer.flush()?;
+        Ok(writer)
+    }
+
+    /// Whether each record waits for the disk (the default); off for bulk writes, where
+    /// only a crash of this process, not of the machine, is survived.
+    pub fn set_sync(&mut self, sync: bool) {
+        self.sync = sync;
+    }
+
+    /// Appends one registered image.
+    pub fn append(&mut self, image: &GroundImage) -> Result<(), PathFileError> {
+        let mut payload = pose_bytes(&image.pose).to_vec();
+        payload.extend_from_slice(&image.pixels);
+        self.write_record(KIND_IMAGE, &payload)
+    }
+
+    /// Appends the goal (where STOP was pressed) and flushes.
+    pub fn finish(mut self, goal: &ImagePose) -> Result<(), PathFileError> {
+        self.write_record(KIND_GOAL, &pose_bytes(goal))
+    }
+
+    fn write_record(&mut self, kind: u8, payload: &[u8]) -> Result<(), PathFileError> {
+        self.record.clear();
+        self.record.push(kind);
+        self.record
+            .extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        self.record.extend_from_slice(payload);
+        let crc = crc32fast::hash(&self.record);
+        self.record.extend_from_slice(&crc.to_le_bytes());
+        let result = self.out.write_all(&self.record);
+        result.map_err(|e| error(&self.file, PathFileErrorKind::Io(e)))?;
+        self.flush()
+    }
+
+    fn flush(&mut self) -> Result<(), PathFileError> {
+        let result = self.out.flush().and_then(|()| {
+            if self.sync {
+                self.out.get_ref().sync_data()
+            } else {
+                Ok(())
+            }
+        });
+        result.map_err(|e| error(&self.file, PathFileErrorKind::Io(e)))
+    }
+}
+
+/// Loads `file`: the header must be sound; records are read up to the first bad one.
+pub fn load(file: &Path) -> Result<Loaded, PathFileError> {
+    let bytes = std::fs::read(file).map_err(|e| error(file, PathFileErrorKind::Io(e)))?;
+    parse(&bytes).map_err(|kind| error(file, kind))
+}
+
+/// [`load`] on bytes in memory.
+pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
+    let (params, mut at) = parse_header(bytes)?;
+    let mut path = TaughtPath::new(params);
+    let records = (bytes.len().saturating_sub(at) / (IMAGE_BYTES + FRAMING)) + 1;
+    path.reserve(records);
+    let mut damage = None;
+    while at < bytes.len() {
+        match parse_record(&bytes[at..]) {
+            Ok((kind, payload)) => {
+                match (kind, payload.len()) {
+                    (KIND_IMAGE, IMAGE_BYTES) => {
+                        let mut pixels = [0u8; PATCH_PIXELS];
+                        pixels.copy_from_slice(&payload[24..]);
+                        path.push(&GroundImage {
+                            pose: read_pose(payload),
+                            pixels,
+                        });
+                    }
+                    (KIND_GOAL, 24) => path.set_goal(read_pose(payload)),
+                    (kind, len) => {
+                        damage = Some(Damage {
+                            offset: at as u64,
+                            what: format!(
+                                "record of kind {kind} and {len} bytes is not one this build writes"
+                            ),
+                        });
+                        break;
+                    }
+                }
+                at += FRAMING + payload.len();
+            }
+            Err(what) => {
+                damage = Some(Damage {
+                    offset: at as u64,
+                    what,
+                });
+                break;
+            }
+        }
+    }
+    Ok(Loaded { path, damage })
+}
+
+fn error(file: &Path, kind: PathFileErrorKind) -> PathFileError {
+    PathFileError {
+        file: file.to_path_buf(),
+        kind,
+    }
+}
+
+fn header_bytes(params: &PathParams) -> Vec<u8> {
+    let mut text = String::new();
+    let _ = writeln!(text, "width={}", params.width);
+    let _ = writeln!(text, "height={}", params.height);
+    let _ = writeln!(text, "mm_per_px={}", params.mm_per_px);
+    let _ = writeln!(text, "interval_m={}", params.interval_m);
+    let _ = writeln!(text, "step_rad={}", params.step_rad);
+    let mut out = MAGIC.to_vec();
+    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(text.as_bytes());
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// The header's parameters and the offset of the first record.
+fn parse_header(bytes: &[u8]) -> Result<(PathParams, usize), PathFileErrorKind> {
+    let bad = |what: &str| PathFileErrorKind::Header(what.to_string());
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(PathFileErrorKind::NotAPath);
+    }
+    let fixed = MAGIC.len() + 2 + 4;
+    if bytes.len() < fixed {
+        return Err(bad("cut short"));
+    }
+    let version = u16::from_le_bytes([bytes[8], bytes[9]]);
+    if version != VERSION {
+        return Err(PathFileErrorKind::Version(version));
+    }
+    let text_len = u32_at(bytes, 10) as usize;
+    let end = fixed + text_len;
+    if bytes.len() < end + 4 {
+        return Err(bad("cut short"));
+    }
+    if crc32fast::hash(&bytes[..end]) != u32_at(bytes, end) {
+        return Err(bad("checksum does not match"));
+    }
+    let text = std::str::from_utf8(&bytes[fixed..end]).map_err(|_| bad("not text"))?;
+    let value = |key: &str| -> Result<f64, PathFileErrorKind> {
+        text.lines()
+            .find_map(|line| line.strip_prefix(key)?.strip_prefix('='))
+            .and_then(|v| v.trim().parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| PathFileErrorKind::Header(format!("no valid {key}")))
+    };
+    let params = PathParams {
+        width: value("width")? as u32,
+        height: value("height")? as u32,
+        mm_per_px: value("mm_per_px")?,
+        interval_m: value("interval_m")?,
+        step_rad: value("step_rad")?,
+    };
+    if params.mm_per_px <= 0.0 || params.interval_m <= 0.0 {
+        return Err(bad("mm_per_px and interval_m must be positive"));
+    }
+    Ok((params, end + 4))
+}
+
+/// One record's kind and payload, checked; the reason when it is not sound.
+fn parse_record(bytes: &[u8]) -> Result<(u8, &[u8]), String> {
+    if bytes.len() < FRAMING {
+        return Err(format!("cut short ({} bytes left)", bytes.len()));
+    }
+    let len = u32_at(bytes, 1) as usize;
+    if len > IMAGE_BYTES {
+        return Err(format!("length {len} is more than any record's"));
+    }
+    if bytes.len() < FRAMING + len {
+        return Err(format!(
+            "cut short ({} of {} bytes)",
+            bytes.len(),
+            FRAMING + len
+        ));
+    }
+    if crc32fast::hash(&bytes[..5 + len]) != u32_at(bytes, 5 + len) {
+        return Err("checksum does not match".to_string());
+    }
+    Ok((bytes[0], &bytes[5..5 + len]))
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+}
+
+fn pose_bytes(pose: &ImagePose) -> [u8; 24] {
+    let mut out = [0u8; 24];
+    for (chunk, v) in out
+        .chunks_exact_mut(8)
+        .zip([pose.x_px, pose.y_px, pose.theta_rad])
+    {
+        chunk.copy_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+fn read_pose(payload: &[u8]) -> ImagePose {
+    let f = |i: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&payload[8 * i..8 * i + 8]);
+        f64::from_le_bytes(b)
+    };
+    ImagePose {
+        x_px: f(0),
+        y_px: f(1),
+        theta_rad: f(2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_path(n: usize) -> (PathParams, Vec<GroundImage>, ImagePose) {
+        let params = PathParams::new(512, 480, 0.390625);
+        let images = (0..n)
+            .map(|i| GroundImage {
+                pose: ImagePose {
+                    x_px: -128.0 * i as f64,
+                    y_px: 0.5 * i as f64,
+                    theta_rad: 0.001 * i as f64,
+                },
+                pixels: std::array::from_fn(|k| (k * 7 + i) as u8),
+            })
+            .collect();
+        let goal = ImagePose {
+            x_px: -128.0 * n as f64,
+            ..ImagePose::default()
+        };
+        (params, images, goal)
+    }
+
+    fn write(file: &Path, n: usize, finish: bool) -> Vec<GroundImage> {
+        let (params, images, goal) = sample_path(n);
+        let mut w = PathWriter::create(file, &params).unwrap();
+        w.set_sync(false);
+        for im in &images {
+            w.append(im).unwrap();
+        }
+        if finish {
+            w.finish(&goal).unwrap();
+        }
+        images
+    }
+
+    fn temp(name: &str) -> PathBuf {
+        std::env::temp_dir().join(format!(
+            "groundtrack-pathfile-{name}-{}",
+            std::process::id()
+        ))
+    }
+
+    #[test]
+    fn round_trip() {
+        let file = temp("round");
+        let images = write(&file, 20, true);
+        let loaded = load(&file).unwrap();
+        assert!(loaded.damage.is_none());
+        let path = loaded.path;
+        assert_eq!(path.len(), 20);
+        assert!(path.has_goal());
+        assert_eq!(path.params(), &PathParams::new(512, 480, 0.390625));
+        for (i, im) in images.iter().enumerate() {
+            assert_eq!(path.poses()[i], im.pose);
+            assert_eq!(path.pixels(i), &im.pixels);
+        }
+        let size = std::fs::metadata(&file).unwrap().len() as usize;
+        let header = header_bytes(&PathParams::new(512, 480, 0.390625)).len();
+        assert_eq!(size, header + 20 * (IMAGE_BYTES + FRAMING) + 24 + FRAMING);
+        let _ = std::fs::remove_file(&file);
+    }
+
+    #[test]
+    fn damage_keeps_the_good_records_and_says_where() {
+        let file = temp("damage");
+        write(&file, 10, true);
+        let bytes = std::fs::read(&file).unwrap();
+        let header = header_bytes(&PathParams::new(512, 480, 0.390625)).len();
+        let record = IMAGE_BYTES + FRAMING;
+        // A flipped byte in image 6's pixels.
+        let mut flipped = bytes.clone();
+        flipped[header + 6 * record + 100] ^= 0x40;
+        let loaded = parse(&flipped).unwrap();
+        assert_eq!(loaded.path.len(), 6);
+        assert_eq!(
+            loaded.damage.as_ref().unwrap().offset,
+            (header + 6 * record) as u64
+        );
+        let message = loaded.damage_message(Path::new("taught.path")).unwrap();
+        assert!(
+            message.starts_with("taught.path: bad record at byte"),
+            "{message}"
+        );
+        // Cut in the middle of image 4 (a crash while writing it).
+        let cut = parse(&bytes[..header + 4 * record + 700]).unwrap();
+        assert_eq!(cut.path.len(), 4);
+        assert!(!cut.path.has_goal());
+        assert!(cut.damage.unwrap().what.contains("cut short"));
+        // Every possible truncation loads without panicking and keeps whole records.
+        for end in (0..bytes.len()).step_by(97) {
+            if let Ok(l) = parse(&bytes[..end]) {
+                assert_eq!(l.path.len(), (end - header) / record);
+            }
+        }
+        // A damaged header is an error, not an empty path.
+        let mut bad_header = bytes.clone();
+        bad_header[20] ^= 1;
+        assert!(matches!(
+            parse(&bad_header),
+            Err(PathFileErrorKind::Header(_))
+        ));
+        assert!(matches!(
+            parse(b"PNG...."),
+            Err(PathFileErrorKind::NotAPath)
+        ));
+        let mut other_version = bytes;
+        other_version[8] = 9;
+        assert!(matches!(
+            parse(&other_version),
+            Err(PathFileErrorKind::Version(9))
+        ));
+        let missing = load(Path::new("/nonexistent/x.path"))
+            .unwrap_err()
+            .to_string();
+        assert!(missing.starts_with("/nonexistent/x.path: "), "{missing}");
+        let _ = std::fs::remove_file(&file);
+    }
+}

@@ -1,0 +1,546 @@
+//! The absolute search (SPEC §4): a registered ground image looked for in the current
+//! half-resolution image around where the pose estimate expects it, ±32 pixels and ±15
+//! rotation steps of atan(1/128); the four 22 × 22 quadrants' own minima must agree before
+//! the whole image's minimum, refined below a pixel and a step, is taken as the pose error.
+
+use glam::{DMat3, DVec3};
+use groundtrack_tracker::kernels::{self, Grid, Kernel, KernelError, ROW_READ};
+use groundtrack_tracker::{ImagePose, PaddedImage};
+use rayon::prelude::*;
+
+use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
+use crate::half::HalfImage;
+
+/// Parameters of the absolute search. The defaults are SPEC §4's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchConfig {
+    /// Translations searched each way, half-resolution pixels (±0.025 m).
+    pub range_px: i32,
+    /// Rotation steps searched each way.
+    pub steps: i32,
+    /// One rotation step, radians.
+    pub step_rad: f64,
+    /// The four quadrants' best translations (at the whole image's best rotation) must lie
+    /// within this many half-resolution pixels of one another, on each axis.
+    pub agree_px: i32,
+    /// ... and their own best rotations within this many steps (`None`, the default: not
+    /// compared; a 22 × 22 quadrant of a smooth floor barely sees a turn, its best
+    /// rotation wanders by ten steps and more on a perfect match).
+    pub agree_steps: Option<i32>,
+    /// Below this mean absolute deviation (DN) the registered image shows no texture and
+    /// is not searched.
+    pub min_texture_dn: f32,
+}
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        SearchConfig {
+            range_px: 32,
+            steps: 15,
+            step_rad: (1.0f64 / 128.0).atan(),
+            agree_px: 2,
+            agree_steps: None,
+            min_texture_dn: 3.0,
+        }
+    }
+}
+
+/// A minimum of a SAD surface: offsets from the expected place, in half-resolution
+/// pixels and rotation steps, and the SAD there.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Minimum {
+    /// Translation along x.
+    pub i: i32,
+    /// Translation along y.
+    pub j: i32,
+    /// Rotation step.
+    pub k: i32,
+    /// The sum of absolute differences.
+    pub sad: u32,
+}
+
+/// What became of a search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The quadrants agree: the correction may be applied.
+    Accepted,
+    /// The quadrants' minima lie apart: the floor has changed, or it is not this image.
+    Disagree,
+    /// The whole image's minimum is at the edge of the range: the error is likely larger
+    /// than the search reaches.
+    OutOfRange,
+    /// The registered image is too even to search.
+    NoTexture,
+}
+
+/// The outcome of one search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchResult {
+    /// Accepted or why not.
+    pub verdict: Verdict,
+    /// The pose error T: the true position is the estimate's plus this (full-resolution
+    /// pixels, frame-0 axes).
+    pub t_px: (f64, f64),
+    /// The heading error Δθ: the true heading is the estimate's plus this.
+    pub theta_rad: f64,
+    /// The whole image's minimum.
+    pub whole: Minimum,
+    /// Each quadrant's own minimum over the whole search (top-left, top-right,
+    /// bottom-left, bottom-right).
+    pub quadrants: [Minimum; 4],
+    /// Each quadrant's minimum at the whole image's rotation: what the agreement rule
+    /// compares.
+    pub placed: [Minimum; 4],
+    /// The whole image's best SAD per pixel, DN.
+    pub sad_per_px: f32,
+    /// How distinct the minimum is: 1 − best SAD / mean SAD over the search.
+    pub distinctness: f32,
+    /// Whether the sub-pixel refinement converged (else the integer minimum is reported).
+    pub refined: bool,
+}
+
+/// One registered image to look for, and where.
+#[derive(Clone, Copy, Debug)]
+pub struct Query<'a> {
+    /// Its illuminances, row by row.
+    pub reference: &'a [u8; PATCH_PIXELS],
+    /// The pose it was registered at.
+    pub registered: ImagePose,
+    /// The estimated pose of the frame searched (P_SEARCH).
+    pub estimate: ImagePose,
+}
+
+/// Searches `query` in `frame` with the active SAD kernel, its rotations spread over the
+/// current rayon pool (call it inside `ThreadPool::install` to choose the pool).
+pub fn search(
+    frame: &HalfImage,
+    query: &Query,
+    config: &SearchConfig,
+) -> Result<SearchResult, KernelError> {
+    search_with(kernels::active_kernel(), frame, query, config)
+}
+
+/// [`search`] with a chosen SAD kernel.
+pub fn search_with(
+    kernel: Kernel,
+    frame: &HalfImage,
+    query: &Query,
+    config: &SearchConfig,
+) -> Result<SearchResult, KernelError> {
+    let geometry = frame.geometry();
+    let n = (2 * config.range_px + 1) as usize;
+    let mut result = SearchResult {
+        verdict: Verdict::NoTexture,
+        t_px: (0.0, 0.0),
+        theta_rad: 0.0,
+        whole: Minimum::default(),
+        quadrants: [Minimum::default(); 4],
+        placed: [Minimum::default(); 4],
+        sad_per_px: 0.0,
+        distinctness: 0.0,
+        refined: false,
+    };
+    if texture_dn(query.reference) < config.min_texture_dn {
+        return Ok(result);
+    }
+    let quadrants = Quadrants::new(query.reference);
+    // surfaces[k][q][j·n + i]
+    let surfaces: Vec<[Vec<u32>; 4]> = (-config.steps..=config.steps)
+        .into_par_iter()
+        .map(|k| {
+            let model = Model::new(&geometry, query, config, k);
+            rotation_surfaces(kernel, frame.padded(), &model, &quadrants, config.range_px)
+        })
+        .collect::<Result<_, _>>()?;
+
+    let at = |idx: usize, k: usize| Minimum {
+        i: (idx % n) as i32 - config.range_px,
+        j: (idx / n) as i32 - config.range_px,
+        k: k as i32 - config.steps,
+        sad: 0,
+    };
+    let mut whole = Minimum {
+        sad: u32::MAX,
+        ..Minimum::default()
+    };
+    let mut best_q = [whole; 4];
+    let mut total_sum = 0u64;
+    for (k, per_q) in surfaces.iter().enumerate() {
+        for idx in 0..n * n {
+            let mut total = 0u32;
+            for (q, surface) in per_q.iter().enumerate() {
+                let e = surface[idx];
+                total += e;
+                if e < best_q[q].sad {
+                    best_q[q] = Minimum {
+                        sad: e,
+                        ..at(idx, k)
+                    };
+                }
+            }
+            total_sum += u64::from(total);
+            if total < whole.sad {
+                whole = Minimum {
+                    sad: total,
+                    ..at(idx, k)
+                };
+            }
+        }
+    }
+    let cells = (surfaces.len() * n * n) as f64;
+    result.whole = whole;
+    result.quadrants = best_q;
+    result.sad_per_px = whole.sad as f32 / PATCH_PIXELS as f32;
+    result.distinctness = (1.0 - f64::from(whole.sad) / (total_sum as f64 / cells).max(1.0)) as f32;
+
+    // Where each quadrant puts the image at the whole image's rotation: a quadrant off the
+    // centre moves sideways when it turns (12 steps move its centre 1.5 px), and a smooth
+    // quadrant's own best rotation wanders by many steps, so its own best translation
+    // would wander with it.
+    let slice = &surfaces[(whole.k + config.steps) as usize];
+    let placed: [Minimum; 4] = std::array::from_fn(|q| {
+        let (idx, &sad) = slice[q]
+            .iter()
+            .enumerate()
+            .min_by_key(|&(_, &e)| e)
+            .unwrap_or((0, &0));
+        Minimum {
+            sad,
+            k: whole.k,
+            ..at(idx, 0)
+        }
+    });
+    let spread = |minima: &[Minimum; 4], f: fn(&Minimum) -> i32| {
+        let values = minima.iter().map(f);
+        values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
+    };
+    result.placed = placed;
+    let agree = spread(&placed, |m| m.i) <= config.agree_px
+        && spread(&placed, |m| m.j) <= config.agree_px
+        && config
+            .agree_steps
+            .is_none_or(|s| spread(&best_q, |m| m.k) <= s);
+    // The integer minimum as a pose error, then refined on the image itself. A quadrant
+    // of wood grain barely sees a turn, and on smooth floors even the whole image's
+    // minimum can be a few steps off in rotation; the refinement may move that far.
+    let theta0 = f64::from(whole.k) * config.step_rad;
+    let model = Model::new(&geometry, query, config, whole.k);
+    let t0 = model.translation_for_shift((f64::from(whole.i), f64::from(whole.j)));
+    (result.t_px, result.theta_rad) = (t0, theta0);
+    if let Some((t, theta)) = refine(frame.padded(), &geometry, query, t0, theta0) {
+        let moved_px = (t.0 - t0.0).hypot(t.1 - t0.1);
+        if moved_px <= 4.0 && (theta - theta0).abs() <= 8.0 * config.step_rad {
+            (result.t_px, result.theta_rad, result.refined) = (t, theta, true);
+        }
+    }
+    // Beyond the range: the error is likely larger than the search reaches.
+    let turn_limit = f64::from(config.steps) * config.step_rad;
+    let at_edge = whole.i.abs() == config.range_px
+        || whole.j.abs() == config.range_px
+        || if result.refined {
+            result.theta_rad.abs() > turn_limit
+        } else {
+            whole.k.abs() == config.steps
+        };
+    result.verdict = if !agree {
+        Verdict::Disagree
+    } else if at_edge {
+        Verdict::OutOfRange
+    } else {
+        Verdict::Accepted
+    };
+    Ok(result)
+}
+
+/// Mean absolute deviation from the mean, DN.
+fn texture_dn(reference: &[u8]) -> f32 {
+    let mean = reference.iter().map(|&v| f32::from(v)).sum::<f32>() / reference.len() as f32;
+    reference
+        .iter()
+        .map(|&v| (f32::from(v) - mean).abs())
+        .sum::<f32>()
+        / reference.len() as f32
+}
+
+/// The registered image's pixels sorted into the four quadrants.
+struct Quadrants {
+    /// Per quadrant: (a, b) of each pixel and its illuminance.
+    pixels: [Vec<(usize, usize)>; 4],
+    refs: [Vec<u8>; 4],
+}
+
+impl Quadrants {
+    fn new(reference: &[u8; PATCH_PIXELS]) -> Quadrants {
+        let mut pixels: [Vec<(usize, usize)>; 4] = Default::default();
+        let mut refs: [Vec<u8>; 4] = Default::default();
+        for b in 0..PATCH_SIDE {
+            for a in 0..PATCH_SIDE {
+                let q = (b / QUADRANT_SIDE) * 2 + a / QUADRANT_SIDE;
+                pixels[q].push((a, b));
+                refs[q].push(reference[b * PATCH_SIDE + a]);
+            }
+        }
+        Quadrants { pixels, refs }
+    }
+}
+
+/// Where the registered image's pixels are expected in the current frame, for one
+/// hypothesised heading error: pixel `o` (offset from the centre when registered) is at
+/// `c + R(θ_r − θ')·o + R(−θ')·(t_r − t_est)` with `θ' = θ_est + Δθ`.
+struct Model {
+    centre: (f64, f64),
+    /// R(θ_r − θ') as (cos, sin).
+    turn: (f64, f64),
+    /// R(−θ')·(t_r − t_est).
+    shift: (f64, f64),
+    /// θ'.
+    heading: f64,
+    geometry: Geometry,
+}
+
+impl Model {
+    fn new(geometry: &Geometry, query: &Query, config: &SearchConfig, k: i32) -> Model {
+        let heading = query.estimate.theta_rad + f64::from(k) * config.step_rad;
+        let (s, c) = (query.registered.theta_rad - heading).sin_cos();
+        let (dx, dy) = (
+            query.registered.x_px - query.estimate.x_px,
+            query.registered.y_px - query.estimate.y_px,
+        );
+        let (hs, hc) = (-heading).sin_cos();
+        Model {
+            centre: geometry.centre(),
+            turn: (c, s),
+            shift: (hc * dx - hs * dy, hs * dx + hc * dy),
+            heading,
+            geometry: *geometry,
+        }
+    }
+
+    /// Full-resolution position of registered pixel `(a, b)`.
+    fn position(&self, a: usize, b: usize) -> (f64, f64) {
+        let (ox, oy) = self.geometry.patch_offset(a, b);
+        let (c, s) = self.turn;
+        (
+            self.centre.0 + c * ox - s * oy + self.shift.0,
+            self.centre.1 + s * ox + c * oy + self.shift.1,
+        )
+    }
+
+    /// The pose error T that moves the image by `shift` half-resolution pixels:
+    /// `−R(θ')·(2·shift)`.
+    fn translation_for_shift(&self, shift: (f64, f64)) -> (f64, f64) {
+        let (s, c) = self.heading.sin_cos();
+        let (x, y) = (2.0 * shift.0, 2.0 * shift.1);
+        (-(c * x - s * y), -(s * x + c * y))
+    }
+}
+
+/// The four quadrants' SAD surfaces (`n × n`, x innermost) for one rotation.
+fn rotation_surfaces(
+    kernel: Kernel,
+    image: &PaddedImage,
+    model: &Model,
+    quadrants: &Quadrants,
+    range: i32,
+) -> Result<[Vec<u32>; 4], KernelError> {
+    let n = (2 * range + 1) as usize;
+    let pad = image.pad() as i64;
+    let stride = image.stride();
+    let rows = (image.data().len() / stride) as i64;
+    // Every base leaves room for the whole grid: n rows, and n + 32 bytes along a row.
+    let max_bx = stride as i64 - n as i64 - ROW_READ as i64;
+    let max_by = rows - n as i64;
+    let mut out: [Vec<u32>; 4] = Default::default();
+    let mut bases = Vec::with_capacity(PATCH_PIXELS / 4);
+    let mut chunk = vec![0u32; n * kernels::MAX_NX];
+    for (q, surface) in out.iter_mut().enumerate() {
+        surface.resize(n * n, 0);
+        bases.clear();
+        for &(a, b) in &quadrants.pixels[q] {
+            let (hx, hy) = Geometry::to_half(model.position(a, b));
+            let bx = (hx.round() as i64 - i64::from(range) + pad).clamp(0, max_bx);
+            let by = (hy.round() as i64 - i64::from(range) + pad).clamp(0, max_by);
+            bases.push((by as usize * stride + bx as usize) as u32);
+        }
+        // The kernels do at most 32 translations along a row: 65 in three passes.
+        let passes = n.div_ceil(kernels::MAX_NX);
+        let width = n.div_ceil(passes);
+        for start in (0..n).step_by(width) {
+            let nx = width.min(n - start);
+            let shifted: Vec<u32> = bases.iter().map(|&b| b + start as u32).collect();
+            let grid = Grid {
+                image: image.data(),
+                stride,
+                bases: &shifted,
+                refs: &quadrants.refs[q],
+                nx,
+                ny: n,
+            };
+            chunk[..nx * n].fill(0);
+            kernels::sad_grid_with(kernel, &grid, &mut chunk)?;
+            for j in 0..n {
+                surface[j * n + start..j * n + start + nx]
+                    .copy_from_slice(&chunk[j * nx..(j + 1) * nx]);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Gauss–Newton iterations of the refinement at most.
+const REFINE_ITERATIONS: usize = 20;
+/// Residuals beyond this (DN) count less (Huber).
+const HUBER_DN: f64 = 15.0;
+
+/// Refines the pose error (T, Δθ) from the integer minimum by Gauss–Newton on the
+/// Catmull–Rom-interpolated half-resolution frame, over all 1936 pixels. `None` when the
+/// normal equations are singular, it does not converge, or it ends worse than it began.
+fn refine(
+    image: &PaddedImage,
+    geometry: &Geometry,
+    query: &Query,
+    mut t: (f64, f64),
+    mut theta: f64,
+) -> Option<((f64, f64), f64)> {
+    let centre = geometry.centre();
+    let offsets: Vec<(f64, f64)> = (0..PATCH_PIXELS)
+        .map(|n| geometry.patch_offset(n % PATCH_SIDE, n / PATCH_SIDE))
+        .collect();
+    let mut start_loss = None;
+    let mut converged = false;
+    for _ in 0..=REFINE_ITERATIONS {
+        let heading = query.estimate.theta_rad + theta;
+        let (s1, c1) = (query.registered.theta_rad - heading).sin_cos();
+        let (hs, hc) = (-heading).sin_cos();
+        let (ux, uy) = (
+            query.registered.x_px - query.estimate.x_px - t.0,
+            query.registered.y_px - query.estimate.y_px - t.1,
+        );
+        let shift = (hc * ux - hs * uy, hs * ux + hc * uy);
+        let mut h = DMat3::ZERO;
+        let mut g = DVec3::ZERO;
+        let mut loss = 0.0;
+        for (&(ox, oy), &reference) in offsets.iter().zip(query.reference.iter()) {
+            // p = c + R(θ_r − θ')·o + R(−θ')·(t_r − t_est − T)
+            let rel = (c1 * ox - s1 * oy + shift.0, s1 * ox + c1 * oy + shift.1);
+            let p = (centre.0 + rel.0, centre.1 + rel.1);
+            let (hx, hy) = Geometry::to_half(p);
+            let (v, gx, gy) = image.sample_with_gradient(hx as f32, hy as f32);
+            let r = f64::from(v) - f64::from(reference);
+            let (gx, gy) = (f64::from(gx) / 2.0, f64::from(gy) / 2.0);
+            // ∂p/∂T = −R(−θ'); ∂p/∂Δθ = −J·(p − c) = (rel.y, −rel.x).
+            let jt = (-(gx * hc + gy * hs), -(-gx * hs + gy * hc));
+            let j = DVec3::new(jt.0, jt.1, gx * rel.1 - gy * rel.0);
+            let (w, l) = if r.abs() <= HUBER_DN {
+                (1.0, 0.5 * r * r)
+            } else {
+                (HUBER_DN / r.abs(), HUBER_DN * (r.abs() - 0.5 * HUBER_DN))
+            };
+            loss += l;
+            h += DMat3::from_cols(j * j.x, j * j.y, j * j.z) * w;
+            g += j * (w * r);
+        }
+        let first_loss = *start_loss.get_or_insert(loss);
+        if converged {
+            return (loss <= first_loss).then_some((t, theta));
+        }
+        if h.determinant().abs() < 1e-9 {
+            return None;
+        }
+        let d = h.inverse() * g;
+        t = (t.0 - d.x, t.1 - d.y);
+        theta -= d.z;
+        // One more pass measures the cost where it ended.
+        converged = d.x.abs().max(d.y.abs()) < 2e-3 && d.z.abs() < 2e-5;
+        if !(t.0.is_finite() && t.1.is_finite() && theta.is_finite()) {
+            return None;
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use groundtrack_tracker::GrayImage;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// A blotchy random frame: noise smoothed over a few pixels, so it has texture at the
+    /// half resolution's scale.
+    fn frame(seed: u64) -> Vec<u8> {
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let coarse: Vec<f32> = (0..64 * 60).map(|_| rng.random_range(0.0..255.0)).collect();
+        (0..512 * 480)
+            .map(|i| {
+                let (x, y) = ((i % 512) as f32 / 8.0, (i / 512) as f32 / 8.0);
+                let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+                let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+                let at = |xx: usize, yy: usize| coarse[yy.min(59) * 64 + xx.min(63)];
+                let v = at(x0, y0) * (1.0 - fx) * (1.0 - fy)
+                    + at(x0 + 1, y0) * fx * (1.0 - fy)
+                    + at(x0, y0 + 1) * (1.0 - fx) * fy
+                    + at(x0 + 1, y0 + 1) * fx * fy;
+                v as u8
+            })
+            .collect()
+    }
+
+    /// The registered image taken from a frame, looked for in the frame shifted by a whole
+    /// number of full-resolution pixel pairs: found exactly, by every kernel alike.
+    #[test]
+    fn finds_a_shift_and_every_kernel_agrees() {
+        let geometry = Geometry::new(512, 480).unwrap();
+        let data = frame(1);
+        let mut half = HalfImage::new(geometry);
+        half.load(&GrayImage::new(512, 480, 512, &data).unwrap())
+            .unwrap();
+        let reference = half.patch();
+        // The scene moves 12 px right and 6 px down in the image (6 and 3 half pixels):
+        // the camera moved by −(12, 6) in frame-0 axes.
+        let mut moved = vec![0u8; 512 * 480];
+        for y in 6..480 {
+            for x in 12..512 {
+                moved[y * 512 + x] = data[(y - 6) * 512 + x - 12];
+            }
+        }
+        half.load(&GrayImage::new(512, 480, 512, &moved).unwrap())
+            .unwrap();
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose::default(),
+            estimate: ImagePose::default(),
+        };
+        let config = SearchConfig::default();
+        let active = search(&half, &query, &config).unwrap();
+        let scalar = search_with(Kernel::Scalar, &half, &query, &config).unwrap();
+        assert_eq!(active, scalar);
+        assert_eq!(active.verdict, Verdict::Accepted);
+        // (A smooth floor hardly tells one rotation step from the next: the integer
+        // minimum's rotation may be off by a few, the refined one is not.)
+        assert_eq!((active.whole.i, active.whole.j), (6, 3));
+        assert!(
+            (active.t_px.0 + 12.0).abs() < 0.05 && (active.t_px.1 + 6.0).abs() < 0.05,
+            "{active:?}"
+        );
+        assert!(active.theta_rad.abs() < 1e-3);
+        // Another frame altogether: the quadrants disagree.
+        let other = frame(2);
+        half.load(&GrayImage::new(512, 480, 512, &other).unwrap())
+            .unwrap();
+        assert_eq!(
+            search(&half, &query, &config).unwrap().verdict,
+            Verdict::Disagree
+        );
+        // A blank registered image is not searched.
+        let blank = [128u8; PATCH_PIXELS];
+        let query = Query {
+            reference: &blank,
+            ..query
+        };
+        assert_eq!(
+            search(&half, &query, &config).unwrap().verdict,
+            Verdict::NoTexture
+        );
+    }
+}

@@ -1,0 +1,163 @@
+//! Running absolute searches beside the real-time path: a rayon pool of its own (so the
+//! tracker thread keeps its core), at most one search in flight, and a newer request
+//! replacing one still waiting (a stale frame is not worth searching). Asking never
+//! blocks on a search; results come back through a channel.
+
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
+
+use groundtrack_tracker::ImagePose;
+use rayon::{ThreadPool, ThreadPoolBuilder};
+
+use crate::geometry::PATCH_PIXELS;
+use crate::half::HalfImage;
+use crate::search::{Query, SearchConfig, SearchResult, search};
+
+/// One search to run: the frame (half resolution, already corrected), the registered
+/// image and the estimate when the frame was taken.
+#[derive(Clone, Debug)]
+pub struct SearchRequest {
+    /// Sequence number of the frame searched.
+    pub frame_seq: u64,
+    /// Which registered image.
+    pub image_index: usize,
+    /// Its illuminances.
+    pub reference: [u8; PATCH_PIXELS],
+    /// The pose it was registered at.
+    pub registered: ImagePose,
+    /// The estimate when the frame was taken (P_SEARCH).
+    pub estimate: ImagePose,
+    /// The frame.
+    pub frame: HalfImage,
+}
+
+/// A finished search.
+#[derive(Clone, Debug)]
+pub struct SearchOutcome {
+    /// Sequence number of the frame searched.
+    pub frame_seq: u64,
+    /// Which registered image.
+    pub image_index: usize,
+    /// The estimate when the frame was taken (P_SEARCH), for eq. 5.
+    pub estimate: ImagePose,
+    /// The result, or why the search could not run.
+    pub result: Result<SearchResult, String>,
+    /// How long it took, milliseconds.
+    pub ms: f64,
+}
+
+#[derive(Debug, Default)]
+struct Slot {
+    waiting: Option<SearchRequest>,
+    running: bool,
+    superseded: u64,
+}
+
+/// The absolute-search service.
+pub struct Searcher {
+    pool: Arc<ThreadPool>,
+    slot: Arc<Mutex<Slot>>,
+    config: SearchConfig,
+    done_tx: Sender<SearchOutcome>,
+    done_rx: Receiver<SearchOutcome>,
+}
+
+impl Searcher {
+    /// A searcher with its own pool of `threads` named `abs-search-N`.
+    pub fn new(
+        config: SearchConfig,
+        threads: usize,
+    ) -> Result<Searcher, rayon::ThreadPoolBuildError> {
+        let pool = ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .thread_name(|i| format!("abs-search-{i}"))
+            .build()?;
+        let (done_tx, done_rx) = mpsc::channel();
+        Ok(Searcher {
+            pool: Arc::new(pool),
+            slot: Arc::default(),
+            config,
+            done_tx,
+            done_rx,
+        })
+    }
+
+    /// Asks for a search; returns at once. A request still waiting is replaced.
+    pub fn request(&self, request: SearchRequest) {
+        let mut slot = self.slot.lock().unwrap_or_else(PoisonError::into_inner);
+        if slot.waiting.replace(request).is_some() {
+            slot.superseded += 1;
+        }
+        if slot.running {
+            return;
+        }
+        slot.running = true;
+        drop(slot);
+        let (slot, pool, config, done) = (
+            Arc::clone(&self.slot),
+            Arc::clone(&self.pool),
+            self.config.clone(),
+            self.done_tx.clone(),
+        );
+        self.pool.spawn(move || run(&slot, &pool, &config, &done));
+    }
+
+    /// A finished search, if one is ready; never waits.
+    pub fn try_result(&self) -> Option<SearchOutcome> {
+        self.done_rx.try_recv().ok()
+    }
+
+    /// Waits for the next finished search (tests, and lock-step simulation).
+    pub fn wait_result(&self) -> Option<SearchOutcome> {
+        self.done_rx.recv().ok()
+    }
+
+    /// Whether a search is running or waiting.
+    pub fn busy(&self) -> bool {
+        let slot = self.slot.lock().unwrap_or_else(PoisonError::into_inner);
+        slot.running || slot.waiting.is_some()
+    }
+
+    /// Requests replaced by a newer one before they ran.
+    pub fn superseded(&self) -> u64 {
+        self.slot
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .superseded
+    }
+}
+
+/// The worker: searches whatever waits until nothing does.
+fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Sender<SearchOutcome>) {
+    loop {
+        let request = {
+            let mut slot = slot.lock().unwrap_or_else(PoisonError::into_inner);
+            match slot.waiting.take() {
+                Some(r) => r,
+                None => {
+                    slot.running = false;
+                    return;
+                }
+            }
+        };
+        let started = Instant::now();
+        let query = Query {
+            reference: &request.reference,
+            registered: request.registered,
+            estimate: request.estimate,
+        };
+        let result = pool
+            .install(|| search(&request.frame, &query, config))
+            .map_err(|e| e.to_string());
+        let outcome = SearchOutcome {
+            frame_seq: request.frame_seq,
+            image_index: request.image_index,
+            estimate: request.estimate,
+            result,
+            ms: started.elapsed().as_secs_f64() * 1000.0,
+        };
+        // The receiver is gone only when the searcher is dropped: nothing to tell.
+        let _ = done.send(outcome);
+    }
+}

@@ -1,0 +1,181 @@
+//! The absolute search on frames from the simulated camera (realistic defaults: noise,
+//! LED fall-off with its flat field, distortion): a known pose error up to ±20 mm and ±6°
+//! is found to within 0.3 mm and 0.25°; a changed floor is rejected by the four-quadrant
+//! rule and never accepted as a wrong correction. Run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, Verdict, search};
+use groundtrack_tracker::{GrayImage, ImagePose};
+use groundtrack_vehicle::Frame;
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::sim::{
+    CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
+};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// Renders the floor at `camera` and loads it as a half-resolution image.
+struct Camera {
+    renderer: CameraRenderer,
+    frame: Frame,
+    half: HalfImage,
+    seq: u64,
+}
+
+impl Camera {
+    fn new() -> Camera {
+        let config = CameraConfig::default();
+        let geometry = Geometry::new(config.width, config.height).unwrap();
+        let mut half = HalfImage::new(geometry);
+        let ff = config.flat_field(200.0);
+        half.set_flat_field(
+            &GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data).unwrap(),
+        )
+        .unwrap();
+        Camera {
+            frame: Frame::new(config.width, config.height),
+            renderer: CameraRenderer::new(config, 7),
+            half,
+            seq: 0,
+        }
+    }
+
+    fn look(&mut self, floor: &Floor, camera: Pose2) -> &HalfImage {
+        self.seq += 1;
+        self.renderer.render(
+            floor,
+            Phase::Repeat,
+            &[camera],
+            1.0,
+            self.seq,
+            &mut self.frame,
+        );
+        let f = &self.frame;
+        self.half
+            .load(&GrayImage::new(f.width, f.height, f.stride as usize, &f.data).unwrap())
+            .unwrap();
+        &self.half
+    }
+}
+
+const MM_PER_PX: f64 = 0.390625;
+
+fn image_pose(origin: &Pose2, camera: &Pose2) -> ImagePose {
+    let (x_px, y_px, theta_rad) = expected_image_motion(origin, camera, MM_PER_PX);
+    ImagePose {
+        x_px,
+        y_px,
+        theta_rad,
+    }
+}
+
+/// A camera pose near `origin`: up to `mm` away and `deg` turned.
+fn near(rng: &mut Pcg64, origin: &Pose2, mm: f64, deg: f64) -> Pose2 {
+    Pose2 {
+        x_m: origin.x_m + rng.random_range(-mm..=mm) / 1000.0,
+        y_m: origin.y_m + rng.random_range(-mm..=mm) / 1000.0,
+        theta_rad: origin.theta_rad + rng.random_range(-deg..=deg).to_radians(),
+    }
+}
+
+#[test]
+fn a_known_pose_error_is_found() {
+    let mut camera = Camera::new();
+    let mut rng = Pcg64::seed_from_u64(3);
+    let config = SearchConfig::default();
+    for material in Material::ALL {
+        let floor = Floor::uniform(material.generate(1, 2048).unwrap());
+        let (mut worst_mm, mut worst_deg, mut sum_mm, mut sum_deg) = (0.0f64, 0.0f64, 0.0, 0.0);
+        let trials = 30;
+        for _ in 0..trials {
+            let registered_at = Pose2 {
+                x_m: rng.random_range(0.2..0.6),
+                y_m: rng.random_range(0.2..0.6),
+                theta_rad: rng.random_range(-3.0..3.0),
+            };
+            let reference = camera.look(&floor, registered_at).patch();
+            // The vehicle within 10 mm and 3° of the registered place; its estimate off by up
+            // to ±20 mm (±14 along each axis) and ±6°.
+            let truth_cam = near(&mut rng, &registered_at, 7.0, 3.0);
+            let truth = image_pose(&registered_at, &truth_cam);
+            let (ex, ey, et) = (
+                rng.random_range(-14.0..=14.0) / MM_PER_PX,
+                rng.random_range(-14.0..=14.0) / MM_PER_PX,
+                rng.random_range(-6.0f64..=6.0).to_radians(),
+            );
+            let estimate = ImagePose {
+                x_px: truth.x_px - ex,
+                y_px: truth.y_px - ey,
+                theta_rad: truth.theta_rad - et,
+            };
+            let query = Query {
+                reference: &reference,
+                registered: ImagePose::default(),
+                estimate,
+            };
+            let result = search(camera.look(&floor, truth_cam), &query, &config).unwrap();
+            assert_eq!(
+                result.verdict,
+                Verdict::Accepted,
+                "{} {result:?}",
+                material.name()
+            );
+            let mm = (result.t_px.0 - ex).hypot(result.t_px.1 - ey) * MM_PER_PX;
+            let deg = (result.theta_rad - et).to_degrees().abs();
+            worst_mm = worst_mm.max(mm);
+            worst_deg = worst_deg.max(deg);
+            sum_mm += mm;
+            sum_deg += deg;
+        }
+        println!(
+            "{:8}: position error mean {:.3} mm max {:.3} mm, heading error mean {:.3}° max {:.3}°",
+            material.name(),
+            sum_mm / f64::from(trials),
+            worst_mm,
+            sum_deg / f64::from(trials),
+            worst_deg
+        );
+        assert!(worst_mm <= 0.3, "{}: {worst_mm:.3} mm", material.name());
+        assert!(worst_deg <= 0.25, "{}: {worst_deg:.3}°", material.name());
+    }
+}
+
+#[test]
+fn a_changed_floor_is_rejected() {
+    let mut camera = Camera::new();
+    let mut rng = Pcg64::seed_from_u64(5);
+    let config = SearchConfig::default();
+    let taught = Floor::uniform(Material::WoodGrain.generate(1, 2048).unwrap());
+    let changed = [
+        Floor::uniform(Material::CarpetTile.generate(2, 2048).unwrap()),
+        Floor::uniform(Material::WoodGrain.generate(9, 2048).unwrap()),
+        Floor::uniform(Material::Asphalt.generate(3, 2048).unwrap()),
+    ];
+    let (mut trials, mut rejected, mut wrong) = (0, 0, 0);
+    for round in 0..150 {
+        let at = Pose2 {
+            x_m: rng.random_range(0.2..0.6),
+            y_m: rng.random_range(0.2..0.6),
+            theta_rad: rng.random_range(-3.0..3.0),
+        };
+        let reference = camera.look(&taught, at).patch();
+        let now = near(&mut rng, &at, 7.0, 3.0);
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose::default(),
+            estimate: image_pose(&at, &now),
+        };
+        let floor = &changed[round % changed.len()];
+        let result = search(camera.look(floor, now), &query, &config).unwrap();
+        trials += 1;
+        if result.verdict != Verdict::Accepted {
+            rejected += 1;
+        } else if result.t_px.0.hypot(result.t_px.1) * MM_PER_PX > 2.0 {
+            wrong += 1;
+        }
+    }
+    println!("changed floor: {rejected} of {trials} rejected, {wrong} accepted wrongly");
+    assert!(f64::from(rejected) >= 0.99 * f64::from(trials));
+    assert_eq!(wrong, 0);
+}
