@@ -125,7 +125,11 @@ fn grass_soil() {
 /// (before the frames were smoothed, wood grain of seed 2 drifted 0.23 °/m here).
 #[test]
 fn other_floors_of_the_hardest_kinds() {
-    for m in [Material::WoodGrain, Material::Concrete, Material::BrickPavers] {
+    for m in [
+        Material::WoodGrain,
+        Material::Concrete,
+        Material::BrickPavers,
+    ] {
         for (throttle, what) in [(90, "straight 0.9 m/s"), (-90, "reverse 0.9 m/s")] {
             let o = drive_seed(m, 2, throttle, straight, what);
             check(&o, &format!("{} seed 2 {what}", m.name()));
