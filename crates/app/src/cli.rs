@@ -29,8 +29,8 @@ pub enum Command {
     McuSim(PassArgs),
     /// Calibrate the camera: `flat-field` or `scale`.
     Calibrate(PassArgs),
-    /// Inspect a recorded path: `info FILE`.
-    Path(PassArgs),
+    /// Inspect a recorded path.
+    Path(PathArgs),
     /// Run the paper's experiments and write a report with figures.
     Eval(EvalArgs),
     /// Will this floor work? Assess a photograph of it.
@@ -152,6 +152,24 @@ pub struct AssessArgs {
     /// Its scale.
     #[arg(long, value_name = "F")]
     pub mm_per_px: f64,
+}
+
+/// `groundtrack path`.
+#[derive(Debug, Args)]
+pub struct PathArgs {
+    /// What to do with the path.
+    #[command(subcommand)]
+    pub command: PathCommand,
+}
+
+/// `groundtrack path` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum PathCommand {
+    /// Count, length, bytes per image and any damage (exit 2 on a damaged file).
+    Info {
+        /// The path file.
+        file: PathBuf,
+    },
 }
 
 /// Arguments of a subcommand still to come, taken as they are.

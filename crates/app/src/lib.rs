@@ -3,5 +3,6 @@
 //! logging and replay.
 
 pub mod cli;
+pub mod path_cmd;
 pub mod sim_cmd;
 pub mod track_cmd;

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use groundtrack::cli::{Cli, Command, SimArgs};
-use groundtrack::{sim_cmd, track_cmd};
+use groundtrack::{path_cmd, sim_cmd, track_cmd};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -14,6 +14,7 @@ fn main() -> ExitCode {
         None => sim_cmd::run_default(),
         Some(Command::Sim(args)) => sim_cmd::run(&args),
         Some(Command::Track(args)) => track_cmd::run(&args),
+        Some(Command::Path(args)) => path_cmd::run(&args),
         Some(other) => Err(not_yet(&other)),
     };
     match result {

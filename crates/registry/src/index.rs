@@ -5,11 +5,15 @@
 
 use std::collections::HashMap;
 
+/// A point in a cell: its id and position.
+type Entry = (u32, f64, f64);
+
 /// A grid over 2-D points.
 #[derive(Clone, Debug, Default)]
 pub struct SpatialIndex {
     cell: f64,
-    cells: HashMap<(i64, i64), Vec<u32>>,
+    /// Each cell's points, with their positions (so a query reads nothing else).
+    cells: HashMap<(i64, i64), Vec<Entry>>,
 }
 
 impl SpatialIndex {
@@ -31,19 +35,19 @@ impl SpatialIndex {
     /// Adds point number `id` at `(x, y)`.
     pub fn insert(&mut self, id: u32, x: f64, y: f64) {
         let key = self.key(x, y);
-        self.cells.entry(key).or_default().push(id);
+        self.cells.entry(key).or_default().push((id, x, y));
     }
 
-    /// The ids of the points within `radius` of `(x, y)`, as candidates: every point of
-    /// the cells the disc touches (the caller checks the distance).
-    pub fn candidates(&self, x: f64, y: f64, radius: f64) -> impl Iterator<Item = u32> + '_ {
+    /// The points within `radius` of `(x, y)`: their ids and distances, in no order.
+    pub fn within(&self, x: f64, y: f64, radius: f64) -> impl Iterator<Item = (u32, f64)> + '_ {
         let (x0, y0) = self.key(x - radius, y - radius);
         let (x1, y1) = self.key(x + radius, y + radius);
         (y0..=y1)
             .flat_map(move |cy| (x0..=x1).map(move |cx| (cx, cy)))
             .filter_map(|key| self.cells.get(&key))
             .flatten()
-            .copied()
+            .map(move |&(id, px, py)| (id, (px - x).hypot(py - y)))
+            .filter(move |&(_, d)| d <= radius)
     }
 }
 
@@ -65,10 +69,7 @@ mod tests {
         }
         for &(qx, qy, r) in &[(0.0, 0.0, 64.0), (1000.0, -50.0, 100.0), (-9e3, 0.0, 30.0)] {
             let within = |&(x, y): &(f64, f64)| (x - qx).hypot(y - qy) <= r;
-            let mut found: Vec<u32> = index
-                .candidates(qx, qy, r)
-                .filter(|&i| within(&points[i as usize]))
-                .collect();
+            let mut found: Vec<u32> = index.within(qx, qy, r).map(|(i, _)| i).collect();
             found.sort_unstable();
             let scan: Vec<u32> = (0..points.len() as u32)
                 .filter(|&i| within(&points[i as usize]))

@@ -64,7 +64,9 @@ pub struct TaughtPath {
 impl TaughtPath {
     /// An empty path taught with `params`.
     pub fn new(params: PathParams) -> TaughtPath {
-        let cell = params.interval_px();
+        // Cells of four intervals: a query for the images within an interval or two of a
+        // pose reads one to four cells, each of a few images.
+        let cell = 4.0 * params.interval_px();
         TaughtPath {
             params,
             poses: Vec::new(),
@@ -152,12 +154,8 @@ impl TaughtPath {
     pub fn near(&self, x: f64, y: f64, radius: f64) -> Vec<(usize, f64)> {
         let mut found: Vec<(usize, f64)> = self
             .index
-            .candidates(x, y, radius)
-            .map(|i| {
-                let p = &self.poses[i as usize];
-                (i as usize, (p.x_px - x).hypot(p.y_px - y))
-            })
-            .filter(|&(_, d)| d <= radius)
+            .within(x, y, radius)
+            .map(|(i, d)| (i as usize, d))
             .collect();
         found.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         found

@@ -161,3 +161,62 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
         let _ = done.send(outcome);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Geometry;
+    use crate::search::Verdict;
+    use groundtrack_tracker::GrayImage;
+
+    #[test]
+    fn one_search_at_a_time_and_the_newest_request_is_never_dropped() {
+        let geometry = Geometry::new(512, 480).unwrap();
+        // Blocks of 4 × 4 random levels: texture at the half resolution's scale.
+        let mut state = 12345u32;
+        let blocks: Vec<u8> = (0..128 * 120)
+            .map(|_| {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (state >> 24) as u8
+            })
+            .collect();
+        let data: Vec<u8> = (0..512 * 480)
+            .map(|i| blocks[(i / 512 / 4) * 128 + (i % 512) / 4])
+            .collect();
+        let mut frame = HalfImage::new(geometry);
+        frame
+            .load(&GrayImage::new(512, 480, 512, &data).unwrap())
+            .unwrap();
+        let searcher = Searcher::new(SearchConfig::default(), 2).unwrap();
+        let requests = 6u64;
+        for seq in 0..requests {
+            searcher.request(SearchRequest {
+                frame_seq: seq,
+                image_index: seq as usize,
+                reference: frame.patch(),
+                registered: ImagePose::default(),
+                estimate: ImagePose::default(),
+                frame: frame.clone(),
+            });
+        }
+        let mut seen = Vec::new();
+        // Every request has been made: those not replaced each give one result.
+        while seen.len() as u64 + searcher.superseded() < requests {
+            let outcome = searcher.wait_result().unwrap();
+            let result = outcome.result.unwrap();
+            assert_eq!(result.verdict, Verdict::Accepted);
+            assert!(result.t_px.0.hypot(result.t_px.1) < 0.1, "{result:?}");
+            seen.push(outcome.frame_seq);
+        }
+        // Each request either ran or was replaced by a newer one while it waited; the
+        // last one ran; results come in the order asked.
+        assert_eq!(seen.len() as u64 + searcher.superseded(), requests);
+        assert_eq!(seen.last(), Some(&(requests - 1)));
+        assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
+        assert!(
+            searcher.superseded() >= 1,
+            "six requests at once, yet none waited"
+        );
+        assert!(searcher.try_result().is_none());
+    }
+}

@@ -1,0 +1,77 @@
+//! The absolute search of one registered image over the full range (±32 half-resolution
+//! pixels, 31 rotations) on simulator frames (wood grain, realistic camera), on a rayon
+//! pool of two threads (this machine's cores) and of one. Budget: median ≤ 10 ms on two
+//! cores; goal ≤ 5 ms, inside the frame that asked for it (paper: 196 ms mean).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, search};
+use groundtrack_tracker::{GrayImage, ImagePose};
+use groundtrack_vehicle::sim::{
+    CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
+};
+use groundtrack_vehicle::{Frame, Pose2};
+
+/// The half-resolution image of the floor seen from `camera`.
+fn look(renderer: &mut CameraRenderer, floor: &Floor, camera: Pose2, seq: u64) -> HalfImage {
+    let config = renderer.config().clone();
+    let mut frame = Frame::new(config.width, config.height);
+    renderer.render(floor, Phase::Repeat, &[camera], 1.0, seq, &mut frame);
+    let geometry = Geometry::new(config.width, config.height).expect("geometry");
+    let mut half = HalfImage::new(geometry);
+    let ff = config.flat_field(200.0);
+    half.set_flat_field(
+        &GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data).expect("ff"),
+    )
+    .expect("flat field");
+    let view = GrayImage::new(
+        frame.width,
+        frame.height,
+        frame.stride as usize,
+        &frame.data,
+    );
+    half.load(&view.expect("frame")).expect("load");
+    half
+}
+
+fn absolute_search(c: &mut Criterion) {
+    let floor = Floor::uniform(Material::WoodGrain.generate(1, 2048).expect("texture"));
+    let mut renderer = CameraRenderer::new(CameraConfig::default(), 3);
+    let registered_at = Pose2 {
+        x_m: 0.4,
+        y_m: 0.4,
+        theta_rad: 0.5,
+    };
+    let reference = look(&mut renderer, &floor, registered_at, 1).patch();
+    // 8 mm and 2° from the registered place, the estimate off by 5 mm and 1.5°.
+    let now = Pose2 {
+        x_m: 0.406,
+        y_m: 0.395,
+        theta_rad: 0.5 + 2f64.to_radians(),
+    };
+    let frame = look(&mut renderer, &floor, now, 2);
+    let (x, y, theta) = expected_image_motion(&registered_at, &now, 0.390625);
+    let query = Query {
+        reference: &reference,
+        registered: ImagePose::default(),
+        estimate: ImagePose {
+            x_px: x + 10.0,
+            y_px: y - 7.0,
+            theta_rad: theta - 1.5f64.to_radians(),
+        },
+    };
+    let config = SearchConfig::default();
+    let mut group = c.benchmark_group("absolute_search");
+    for threads in [2, 1] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        group.bench_function(format!("full_range_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| search(&frame, &query, &config).expect("search")))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, absolute_search);
+criterion_main!(benches);
