@@ -6,7 +6,6 @@
 use glam::{DMat3, DVec3};
 use groundtrack_tracker::kernels::{self, Grid, Kernel, KernelError, ROW_READ};
 use groundtrack_tracker::{ImagePose, PaddedImage};
-use rayon::prelude::*;
 
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
@@ -145,13 +144,7 @@ pub fn search_with(
     }
     let quadrants = Quadrants::new(query.reference);
     // surfaces[k][q][j·n + i]
-    let surfaces: Vec<[Vec<u32>; 4]> = (-config.steps..=config.steps)
-        .into_par_iter()
-        .map(|k| {
-            let model = Model::new(&geometry, query, config, k);
-            rotation_surfaces(kernel, frame.padded(), &model, &quadrants, config.range_px)
-        })
-        .collect::<Result<_, _>>()?;
+    let surfaces = all_surfaces(kernel, frame.padded(), &geometry, query, config, &quadrants)?;
 
     let at = |idx: usize, k: usize| Minimum {
         i: (idx % n) as i32 - config.range_px,
@@ -335,56 +328,184 @@ impl Model {
     }
 }
 
-/// The four quadrants' SAD surfaces (`n × n`, x innermost) for one rotation.
-fn rotation_surfaces(
+/// Four SAD surfaces, one per quadrant, `n × n` with x innermost.
+type Surfaces = [Vec<u32>; 4];
+
+/// Every rotation's quadrant surfaces, in order from `−steps` to `steps`. Rotation 0 is
+/// computed in full; each next step out only for the pixels whose rounded position it
+/// changes (a quarter of them, those far from the centre): the new surface is the last
+/// plus their sums at the new places minus their sums at the old, exactly. The two
+/// directions run side by side on the pool.
+fn all_surfaces(
     kernel: Kernel,
     image: &PaddedImage,
-    model: &Model,
+    geometry: &Geometry,
+    query: &Query,
+    config: &SearchConfig,
     quadrants: &Quadrants,
-    range: i32,
-) -> Result<[Vec<u32>; 4], KernelError> {
-    let n = (2 * range + 1) as usize;
-    let pad = image.pad() as i64;
+) -> Result<Vec<Surfaces>, KernelError> {
+    let range = config.range_px;
+    let bases = |k: i32| {
+        bases(
+            image,
+            &Model::new(geometry, query, config, k),
+            quadrants,
+            range,
+        )
+    };
+    let centre_bases = bases(0);
+    let centre = full_surfaces(kernel, image, &centre_bases, quadrants, range)?;
+    let chain = |sign: i32| -> Result<Vec<Surfaces>, KernelError> {
+        let mut out: Vec<Surfaces> = Vec::with_capacity(config.steps as usize);
+        let mut last_bases = centre_bases.clone();
+        for step in 1..=config.steps {
+            let next_bases = bases(sign * step);
+            let last = out.last().unwrap_or(&centre);
+            let next = stepped_surfaces(
+                kernel,
+                image,
+                last,
+                &last_bases,
+                &next_bases,
+                quadrants,
+                range,
+            )?;
+            out.push(next);
+            last_bases = next_bases;
+        }
+        Ok(out)
+    };
+    let (up, down) = rayon::join(|| chain(1), || chain(-1));
+    let (up, mut down) = (up?, down?);
+    down.reverse();
+    down.push(centre);
+    down.extend(up);
+    Ok(down)
+}
+
+/// Each quadrant's pixels' base addresses (translation −range, −range) for one rotation,
+/// clamped so that every read of the search stays in the padded image.
+fn bases(image: &PaddedImage, model: &Model, quadrants: &Quadrants, range: i32) -> [Vec<u32>; 4] {
+    let n = i64::from(2 * range + 1);
+    let pad = i64::from(image.pad());
     let stride = image.stride();
     let rows = (image.data().len() / stride) as i64;
     // Every base leaves room for the whole grid: n rows, and n + 32 bytes along a row.
-    let max_bx = stride as i64 - n as i64 - ROW_READ as i64;
-    let max_by = rows - n as i64;
-    let mut out: [Vec<u32>; 4] = Default::default();
-    let mut bases = Vec::with_capacity(PATCH_PIXELS / 4);
-    let mut chunk = vec![0u32; n * kernels::MAX_NX];
+    let max_bx = stride as i64 - n - ROW_READ as i64;
+    let max_by = rows - n;
+    std::array::from_fn(|q| {
+        quadrants.pixels[q]
+            .iter()
+            .map(|&(a, b)| {
+                let (hx, hy) = Geometry::to_half(model.position(a, b));
+                let bx = (hx.round() as i64 - i64::from(range) + pad).clamp(0, max_bx);
+                let by = (hy.round() as i64 - i64::from(range) + pad).clamp(0, max_by);
+                (by as usize * stride + bx as usize) as u32
+            })
+            .collect()
+    })
+}
+
+/// The quadrants' surfaces of pixels at `bases`, in full.
+fn full_surfaces(
+    kernel: Kernel,
+    image: &PaddedImage,
+    bases: &[Vec<u32>; 4],
+    quadrants: &Quadrants,
+    range: i32,
+) -> Result<Surfaces, KernelError> {
+    let n = (2 * range + 1) as usize;
+    let mut out: Surfaces = Default::default();
     for (q, surface) in out.iter_mut().enumerate() {
         surface.resize(n * n, 0);
-        bases.clear();
-        for &(a, b) in &quadrants.pixels[q] {
-            let (hx, hy) = Geometry::to_half(model.position(a, b));
-            let bx = (hx.round() as i64 - i64::from(range) + pad).clamp(0, max_bx);
-            let by = (hy.round() as i64 - i64::from(range) + pad).clamp(0, max_by);
-            bases.push((by as usize * stride + bx as usize) as u32);
+        add_sums(kernel, image, &bases[q], &quadrants.refs[q], n, surface)?;
+    }
+    Ok(out)
+}
+
+/// The surfaces after moving from `last_bases` to `next_bases`: `last`, plus the moved
+/// pixels' sums at their new places, minus their sums at the old (in wrapping arithmetic,
+/// which is exact because every true sum fits).
+#[allow(clippy::too_many_arguments)]
+fn stepped_surfaces(
+    kernel: Kernel,
+    image: &PaddedImage,
+    last: &Surfaces,
+    last_bases: &[Vec<u32>; 4],
+    next_bases: &[Vec<u32>; 4],
+    quadrants: &Quadrants,
+    range: i32,
+) -> Result<Surfaces, KernelError> {
+    let n = (2 * range + 1) as usize;
+    let mut out: Surfaces = Default::default();
+    let mut removed = vec![0u32; n * n];
+    let (mut old, mut new, mut refs) = (Vec::new(), Vec::new(), Vec::new());
+    for q in 0..4 {
+        (old.clear(), new.clear(), refs.clear());
+        for ((&o, &nb), &r) in last_bases[q]
+            .iter()
+            .zip(&next_bases[q])
+            .zip(&quadrants.refs[q])
+        {
+            if o != nb {
+                old.push(o);
+                new.push(nb);
+                refs.push(r);
+            }
         }
-        // The kernels do at most 32 translations along a row: 65 in three passes.
-        let passes = n.div_ceil(kernels::MAX_NX);
-        let width = n.div_ceil(passes);
-        for start in (0..n).step_by(width) {
-            let nx = width.min(n - start);
-            let shifted: Vec<u32> = bases.iter().map(|&b| b + start as u32).collect();
-            let grid = Grid {
-                image: image.data(),
-                stride,
-                bases: &shifted,
-                refs: &quadrants.refs[q],
-                nx,
-                ny: n,
-            };
-            chunk[..nx * n].fill(0);
-            kernels::sad_grid_with(kernel, &grid, &mut chunk)?;
-            for j in 0..n {
-                surface[j * n + start..j * n + start + nx]
-                    .copy_from_slice(&chunk[j * nx..(j + 1) * nx]);
+        let mut surface = last[q].clone();
+        add_sums(kernel, image, &new, &refs, n, &mut surface)?;
+        removed.fill(0);
+        add_sums(kernel, image, &old, &refs, n, &mut removed)?;
+        for (s, r) in surface.iter_mut().zip(&removed) {
+            *s = s.wrapping_sub(*r);
+        }
+        out[q] = surface;
+    }
+    Ok(out)
+}
+
+/// Adds the SADs of pixels `refs` at `bases` over the `n × n` translations to `surface`.
+/// The kernels do at most 32 translations along a row: 65 take three passes.
+fn add_sums(
+    kernel: Kernel,
+    image: &PaddedImage,
+    bases: &[u32],
+    refs: &[u8],
+    n: usize,
+    surface: &mut [u32],
+) -> Result<(), KernelError> {
+    if bases.is_empty() {
+        return Ok(());
+    }
+    let passes = n.div_ceil(kernels::MAX_NX);
+    let width = n.div_ceil(passes);
+    let mut chunk = vec![0u32; n * width];
+    let mut shifted = Vec::with_capacity(bases.len());
+    for start in (0..n).step_by(width) {
+        let nx = width.min(n - start);
+        shifted.clear();
+        shifted.extend(bases.iter().map(|&b| b + start as u32));
+        let grid = Grid {
+            image: image.data(),
+            stride: image.stride(),
+            bases: &shifted,
+            refs,
+            nx,
+            ny: n,
+        };
+        chunk[..nx * n].fill(0);
+        kernels::sad_grid_with(kernel, &grid, &mut chunk)?;
+        for j in 0..n {
+            for (s, c) in surface[j * n + start..j * n + start + nx]
+                .iter_mut()
+                .zip(&chunk[j * nx..(j + 1) * nx])
+            {
+                *s = s.wrapping_add(*c);
             }
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Gauss–Newton iterations of the refinement at most.
