@@ -441,7 +441,9 @@ fn stepped_surfaces(
     let mut removed = vec![0u32; n * n];
     let (mut old, mut new, mut refs) = (Vec::new(), Vec::new(), Vec::new());
     for q in 0..4 {
-        (old.clear(), new.clear(), refs.clear());
+        old.clear();
+        new.clear();
+        refs.clear();
         for ((&o, &nb), &r) in last_bases[q]
             .iter()
             .zip(&next_bases[q])
