@@ -609,6 +609,56 @@ mod tests {
             .collect()
     }
 
+    /// Stepping the rotations out from 0 gives every surface exactly as computing it
+    /// afresh would, with the estimate off the registered place (so the steps move many
+    /// pixels).
+    #[test]
+    fn stepped_surfaces_equal_fresh_ones() {
+        let geometry = Geometry::new(512, 480).unwrap();
+        let data = frame(3);
+        let mut half = HalfImage::new(geometry);
+        half.load(&GrayImage::new(512, 480, 512, &data).unwrap())
+            .unwrap();
+        let reference = half.patch();
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose {
+                x_px: 3.0,
+                y_px: -2.0,
+                theta_rad: 0.4,
+            },
+            estimate: ImagePose {
+                x_px: -20.0,
+                y_px: 15.0,
+                theta_rad: 0.35,
+            },
+        };
+        let config = SearchConfig::default();
+        let quadrants = Quadrants::new(&reference);
+        let image = half.padded();
+        let stepped = all_surfaces(
+            Kernel::Scalar,
+            image,
+            &geometry,
+            &query,
+            &config,
+            &quadrants,
+        )
+        .unwrap();
+        assert_eq!(stepped.len(), 31);
+        for (k, surfaces) in (-config.steps..=config.steps).zip(&stepped) {
+            let b = bases(
+                image,
+                &Model::new(&geometry, &query, &config, k),
+                &quadrants,
+                config.range_px,
+            );
+            let fresh =
+                full_surfaces(Kernel::Scalar, image, &b, &quadrants, config.range_px).unwrap();
+            assert!(fresh == *surfaces, "rotation {k}");
+        }
+    }
+
     /// The registered image taken from a frame, looked for in the frame shifted by a whole
     /// number of full-resolution pixel pairs: found exactly, by every kernel alike.
     #[test]
