@@ -10,8 +10,9 @@
 //!
 //! Beyond the paper: a sub-pixel refinement of each group's motion (carried in the Q9.7
 //! coordinates), a quality figure per frame and a `lost` state instead of a silent wrong
-//! motion, flat-field correction, and SIMD kernels (AVX2, NEON) checked against the scalar
-//! reference.
+//! motion, flat-field correction, smoothing of each frame against the sensor noise (the
+//! reference pixels are extremes, and unsmoothed their noise turns the heading), and SIMD
+//! kernels (AVX2, NEON) checked against the scalar reference.
 //!
 //! ```
 //! use groundtrack_tracker::{Tracker, TrackerConfig, GrayImage};
