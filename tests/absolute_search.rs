@@ -70,6 +70,15 @@ fn image_pose(origin: &Pose2, camera: &Pose2) -> ImagePose {
     }
 }
 
+/// A camera pose anywhere on the floor's tile, heading any way.
+fn somewhere(rng: &mut Pcg64) -> Pose2 {
+    Pose2 {
+        x_m: rng.random_range(0.2..0.6),
+        y_m: rng.random_range(0.2..0.6),
+        theta_rad: rng.random_range(-3.0..3.0),
+    }
+}
+
 /// A camera pose near `origin`: up to `mm` away and `deg` turned.
 fn near(rng: &mut Pcg64, origin: &Pose2, mm: f64, deg: f64) -> Pose2 {
     Pose2 {
@@ -89,11 +98,7 @@ fn a_known_pose_error_is_found() {
         let (mut worst_mm, mut worst_deg, mut sum_mm, mut sum_deg) = (0.0f64, 0.0f64, 0.0, 0.0);
         let trials = 30;
         for _ in 0..trials {
-            let registered_at = Pose2 {
-                x_m: rng.random_range(0.2..0.6),
-                y_m: rng.random_range(0.2..0.6),
-                theta_rad: rng.random_range(-3.0..3.0),
-            };
+            let registered_at = somewhere(&mut rng);
             let reference = camera.look(&floor, registered_at).patch();
             // The vehicle within 10 mm and 3° of the registered place; its estimate off by up
             // to ±20 mm (±14 along each axis) and ±6°.
@@ -154,11 +159,7 @@ fn a_changed_floor_is_rejected() {
     ];
     let (mut trials, mut rejected, mut wrong) = (0, 0, 0);
     for round in 0..150 {
-        let at = Pose2 {
-            x_m: rng.random_range(0.2..0.6),
-            y_m: rng.random_range(0.2..0.6),
-            theta_rad: rng.random_range(-3.0..3.0),
-        };
+        let at = somewhere(&mut rng);
         let reference = camera.look(&taught, at).patch();
         let now = near(&mut rng, &at, 7.0, 3.0);
         let query = Query {

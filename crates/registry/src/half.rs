@@ -80,12 +80,11 @@ impl HalfImage {
     fn check(&self, frame: &GrayImage) -> Result<(), ImageError> {
         let (w, h) = (self.geometry.width, self.geometry.height);
         if frame.width() != w || frame.height() != h {
-            return Err(ImageError::TooSmall {
-                width: w,
-                height: h,
-                stride: w as usize,
-                needed: (w * h) as usize,
-                got: (frame.width() * frame.height()) as usize,
+            return Err(ImageError::WrongSize {
+                width: frame.width(),
+                height: frame.height(),
+                expected_width: w,
+                expected_height: h,
             });
         }
         Ok(())

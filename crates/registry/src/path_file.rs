@@ -127,22 +127,23 @@ impl PathWriter {
 
     /// Appends one registered image.
     pub fn append(&mut self, image: &GroundImage) -> Result<(), PathFileError> {
-        let mut payload = pose_bytes(&image.pose).to_vec();
-        payload.extend_from_slice(&image.pixels);
-        self.write_record(KIND_IMAGE, &payload)
+        self.write_record(KIND_IMAGE, &[&pose_bytes(&image.pose), &image.pixels])
     }
 
     /// Appends the goal (where STOP was pressed) and flushes.
     pub fn finish(mut self, goal: &ImagePose) -> Result<(), PathFileError> {
-        self.write_record(KIND_GOAL, &pose_bytes(goal))
+        self.write_record(KIND_GOAL, &[&pose_bytes(goal)])
     }
 
-    fn write_record(&mut self, kind: u8, payload: &[u8]) -> Result<(), PathFileError> {
+    /// Writes one record whose payload is `parts` one after the other.
+    fn write_record(&mut self, kind: u8, parts: &[&[u8]]) -> Result<(), PathFileError> {
+        let len: usize = parts.iter().map(|p| p.len()).sum();
         self.record.clear();
         self.record.push(kind);
-        self.record
-            .extend_from_slice(&(payload.len() as u32).to_le_bytes());
-        self.record.extend_from_slice(payload);
+        self.record.extend_from_slice(&(len as u32).to_le_bytes());
+        for part in parts {
+            self.record.extend_from_slice(part);
+        }
         let crc = crc32fast::hash(&self.record);
         self.record.extend_from_slice(&crc.to_le_bytes());
         let result = self.out.write_all(&self.record);

@@ -127,7 +127,6 @@ pub fn search_with(
     config: &SearchConfig,
 ) -> Result<SearchResult, KernelError> {
     let geometry = frame.geometry();
-    let n = (2 * config.range_px + 1) as usize;
     let mut result = SearchResult {
         verdict: Verdict::NoTexture,
         t_px: (0.0, 0.0),
@@ -146,45 +145,11 @@ pub fn search_with(
     // surfaces[k][q][j·n + i]
     let surfaces = all_surfaces(kernel, frame.padded(), &geometry, query, config, &quadrants)?;
 
-    let at = |idx: usize, k: usize| Minimum {
-        i: (idx % n) as i32 - config.range_px,
-        j: (idx / n) as i32 - config.range_px,
-        k: k as i32 - config.steps,
-        sad: 0,
-    };
-    let mut whole = Minimum {
-        sad: u32::MAX,
-        ..Minimum::default()
-    };
-    let mut best_q = [whole; 4];
-    let mut total_sum = 0u64;
-    for (k, per_q) in surfaces.iter().enumerate() {
-        for idx in 0..n * n {
-            let mut total = 0u32;
-            for (q, surface) in per_q.iter().enumerate() {
-                let e = surface[idx];
-                total += e;
-                if e < best_q[q].sad {
-                    best_q[q] = Minimum {
-                        sad: e,
-                        ..at(idx, k)
-                    };
-                }
-            }
-            total_sum += u64::from(total);
-            if total < whole.sad {
-                whole = Minimum {
-                    sad: total,
-                    ..at(idx, k)
-                };
-            }
-        }
-    }
-    let cells = (surfaces.len() * n * n) as f64;
+    let (whole, best_q, mean_sad) = minima(&surfaces, config);
     result.whole = whole;
     result.quadrants = best_q;
     result.sad_per_px = whole.sad as f32 / PATCH_PIXELS as f32;
-    result.distinctness = (1.0 - f64::from(whole.sad) / (total_sum as f64 / cells).max(1.0)) as f32;
+    result.distinctness = (1.0 - f64::from(whole.sad) / mean_sad.max(1.0)) as f32;
 
     // Where each quadrant puts the image at the whole image's rotation: a quadrant off the
     // centre moves sideways when it turns (12 steps move its centre 1.5 px), and a smooth
@@ -197,11 +162,7 @@ pub fn search_with(
             .enumerate()
             .min_by_key(|&(_, &e)| e)
             .unwrap_or((0, &0));
-        Minimum {
-            sad,
-            k: whole.k,
-            ..at(idx, 0)
-        }
+        minimum_at(idx, whole.k, sad, config)
     });
     let spread = |minima: &[Minimum; 4], f: fn(&Minimum) -> i32| {
         let values = minima.iter().map(f);
@@ -217,7 +178,7 @@ pub fn search_with(
     // of wood grain barely sees a turn, and on smooth floors even the whole image's
     // minimum can be a few steps off in rotation; the refinement may move that far.
     let theta0 = f64::from(whole.k) * config.step_rad;
-    let model = Model::new(&geometry, query, config, whole.k);
+    let model = Model::at_step(&geometry, query, config, whole.k);
     let t0 = model.translation_for_shift((f64::from(whole.i), f64::from(whole.j)));
     (result.t_px, result.theta_rad) = (t0, theta0);
     if let Some((t, theta)) = refine(frame.padded(), &geometry, query, t0, theta0) {
@@ -243,6 +204,47 @@ pub fn search_with(
         Verdict::Accepted
     };
     Ok(result)
+}
+
+/// The minimum at index `idx` of a surface of rotation step `k`.
+fn minimum_at(idx: usize, k: i32, sad: u32, config: &SearchConfig) -> Minimum {
+    let n = (2 * config.range_px + 1) as usize;
+    Minimum {
+        i: (idx % n) as i32 - config.range_px,
+        j: (idx / n) as i32 - config.range_px,
+        k,
+        sad,
+    }
+}
+
+/// The whole image's minimum (the sum of the quadrants), each quadrant's own minimum, and
+/// the mean of the whole image's SAD over the search.
+fn minima(surfaces: &[Surfaces], config: &SearchConfig) -> (Minimum, [Minimum; 4], f64) {
+    let mut whole = (u32::MAX, 0, 0);
+    let mut quadrants = [(u32::MAX, 0, 0); 4];
+    let mut sum = 0u64;
+    for (k, per_q) in (-config.steps..).zip(surfaces) {
+        for idx in 0..per_q[0].len() {
+            let mut total = 0u32;
+            for (q, surface) in per_q.iter().enumerate() {
+                total += surface[idx];
+                if surface[idx] < quadrants[q].0 {
+                    quadrants[q] = (surface[idx], idx, k);
+                }
+            }
+            sum += u64::from(total);
+            if total < whole.0 {
+                whole = (total, idx, k);
+            }
+        }
+    }
+    let count = surfaces.iter().map(|s| s[0].len()).sum::<usize>().max(1);
+    let as_minimum = |(sad, idx, k): (u32, usize, i32)| minimum_at(idx, k, sad, config);
+    (
+        as_minimum(whole),
+        quadrants.map(as_minimum),
+        sum as f64 / count as f64,
+    )
 }
 
 /// Mean absolute deviation from the mean, DN.
@@ -277,14 +279,14 @@ impl Quadrants {
     }
 }
 
-/// Where the registered image's pixels are expected in the current frame, for one
-/// hypothesised heading error: pixel `o` (offset from the centre when registered) is at
-/// `c + R(θ_r − θ')·o + R(−θ')·(t_r − t_est)` with `θ' = θ_est + Δθ`.
+/// Where the registered image's pixels are expected in the current frame for a
+/// hypothesised pose error (T, Δθ): pixel `o` (offset from the centre when registered)
+/// is at `c + R(θ_r − θ')·o + R(−θ')·(t_r − t_est − T)` with `θ' = θ_est + Δθ`.
 struct Model {
     centre: (f64, f64),
     /// R(θ_r − θ') as (cos, sin).
     turn: (f64, f64),
-    /// R(−θ')·(t_r − t_est).
+    /// R(−θ')·(t_r − t_est − T).
     shift: (f64, f64),
     /// θ'.
     heading: f64,
@@ -292,12 +294,12 @@ struct Model {
 }
 
 impl Model {
-    fn new(geometry: &Geometry, query: &Query, config: &SearchConfig, k: i32) -> Model {
-        let heading = query.estimate.theta_rad + f64::from(k) * config.step_rad;
+    fn new(geometry: &Geometry, query: &Query, t: (f64, f64), theta: f64) -> Model {
+        let heading = query.estimate.theta_rad + theta;
         let (s, c) = (query.registered.theta_rad - heading).sin_cos();
         let (dx, dy) = (
-            query.registered.x_px - query.estimate.x_px,
-            query.registered.y_px - query.estimate.y_px,
+            query.registered.x_px - query.estimate.x_px - t.0,
+            query.registered.y_px - query.estimate.y_px - t.1,
         );
         let (hs, hc) = (-heading).sin_cos();
         Model {
@@ -307,6 +309,11 @@ impl Model {
             heading,
             geometry: *geometry,
         }
+    }
+
+    /// The model of rotation step `k` and no translation error, as the SAD search tries.
+    fn at_step(geometry: &Geometry, query: &Query, config: &SearchConfig, k: i32) -> Model {
+        Model::new(geometry, query, (0.0, 0.0), f64::from(k) * config.step_rad)
     }
 
     /// Full-resolution position of registered pixel `(a, b)`.
@@ -348,7 +355,7 @@ fn all_surfaces(
     let bases = |k: i32| {
         bases(
             image,
-            &Model::new(geometry, query, config, k),
+            &Model::at_step(geometry, query, config, k),
             quadrants,
             range,
         )
@@ -526,27 +533,17 @@ fn refine(
     mut theta: f64,
 ) -> Option<((f64, f64), f64)> {
     let centre = geometry.centre();
-    let offsets: Vec<(f64, f64)> = (0..PATCH_PIXELS)
-        .map(|n| geometry.patch_offset(n % PATCH_SIDE, n / PATCH_SIDE))
-        .collect();
     let mut start_loss = None;
     let mut converged = false;
     for _ in 0..=REFINE_ITERATIONS {
-        let heading = query.estimate.theta_rad + theta;
-        let (s1, c1) = (query.registered.theta_rad - heading).sin_cos();
-        let (hs, hc) = (-heading).sin_cos();
-        let (ux, uy) = (
-            query.registered.x_px - query.estimate.x_px - t.0,
-            query.registered.y_px - query.estimate.y_px - t.1,
-        );
-        let shift = (hc * ux - hs * uy, hs * ux + hc * uy);
+        let model = Model::new(geometry, query, t, theta);
+        let (hs, hc) = (-model.heading).sin_cos();
         let mut h = DMat3::ZERO;
         let mut g = DVec3::ZERO;
         let mut loss = 0.0;
-        for (&(ox, oy), &reference) in offsets.iter().zip(query.reference.iter()) {
-            // p = c + R(θ_r − θ')·o + R(−θ')·(t_r − t_est − T)
-            let rel = (c1 * ox - s1 * oy + shift.0, s1 * ox + c1 * oy + shift.1);
-            let p = (centre.0 + rel.0, centre.1 + rel.1);
+        for (n, &reference) in query.reference.iter().enumerate() {
+            let p = model.position(n % PATCH_SIDE, n / PATCH_SIDE);
+            let rel = (p.0 - centre.0, p.1 - centre.1);
             let (hx, hy) = Geometry::to_half(p);
             let (v, gx, gy) = image.sample_with_gradient(hx as f32, hy as f32);
             let r = f64::from(v) - f64::from(reference);
@@ -589,6 +586,14 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_pcg::Pcg64;
 
+    /// A half-resolution image of `data` (512 × 480).
+    fn half_of(data: &[u8]) -> HalfImage {
+        let mut half = HalfImage::new(Geometry::new(512, 480).unwrap());
+        half.load(&GrayImage::new(512, 480, 512, data).unwrap())
+            .unwrap();
+        half
+    }
+
     /// A blotchy random frame: noise smoothed over a few pixels, so it has texture at the
     /// half resolution's scale.
     fn frame(seed: u64) -> Vec<u8> {
@@ -615,10 +620,7 @@ mod tests {
     #[test]
     fn stepped_surfaces_equal_fresh_ones() {
         let geometry = Geometry::new(512, 480).unwrap();
-        let data = frame(3);
-        let mut half = HalfImage::new(geometry);
-        half.load(&GrayImage::new(512, 480, 512, &data).unwrap())
-            .unwrap();
+        let half = half_of(&frame(3));
         let reference = half.patch();
         let query = Query {
             reference: &reference,
@@ -649,7 +651,7 @@ mod tests {
         for (k, surfaces) in (-config.steps..=config.steps).zip(&stepped) {
             let b = bases(
                 image,
-                &Model::new(&geometry, &query, &config, k),
+                &Model::at_step(&geometry, &query, &config, k),
                 &quadrants,
                 config.range_px,
             );
@@ -663,12 +665,8 @@ mod tests {
     /// number of full-resolution pixel pairs: found exactly, by every kernel alike.
     #[test]
     fn finds_a_shift_and_every_kernel_agrees() {
-        let geometry = Geometry::new(512, 480).unwrap();
         let data = frame(1);
-        let mut half = HalfImage::new(geometry);
-        half.load(&GrayImage::new(512, 480, 512, &data).unwrap())
-            .unwrap();
-        let reference = half.patch();
+        let reference = half_of(&data).patch();
         // The scene moves 12 px right and 6 px down in the image (6 and 3 half pixels):
         // the camera moved by −(12, 6) in frame-0 axes.
         let mut moved = vec![0u8; 512 * 480];
@@ -677,8 +675,7 @@ mod tests {
                 moved[y * 512 + x] = data[(y - 6) * 512 + x - 12];
             }
         }
-        half.load(&GrayImage::new(512, 480, 512, &moved).unwrap())
-            .unwrap();
+        let half = half_of(&moved);
         let query = Query {
             reference: &reference,
             registered: ImagePose::default(),
@@ -698,11 +695,9 @@ mod tests {
         );
         assert!(active.theta_rad.abs() < 1e-3);
         // Another frame altogether: the quadrants disagree.
-        let other = frame(2);
-        half.load(&GrayImage::new(512, 480, 512, &other).unwrap())
-            .unwrap();
+        let other = half_of(&frame(2));
         assert_eq!(
-            search(&half, &query, &config).unwrap().verdict,
+            search(&other, &query, &config).unwrap().verdict,
             Verdict::Disagree
         );
         // A blank registered image is not searched.

@@ -13,9 +13,22 @@ pub struct GrayImage<'a> {
     data: &'a [u8],
 }
 
-/// An image whose buffer does not match its geometry.
+/// An image whose buffer does not match its geometry, or whose size is not the one
+/// expected.
 #[derive(Debug, Error, PartialEq, Eq)]
 pub enum ImageError {
+    /// The image is not of the size this working image was made for.
+    #[error("image is {width}x{height}, expected {expected_width}x{expected_height}")]
+    WrongSize {
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// The width expected.
+        expected_width: u32,
+        /// The height expected.
+        expected_height: u32,
+    },
     /// Fewer bytes than `stride × (height − 1) + width`, or a stride below the width.
     #[error("image {width}x{height} with stride {stride} needs {needed} bytes, got {got}")]
     TooSmall {
@@ -127,12 +140,11 @@ impl PaddedImage {
     /// every pixel is scaled by `mean(reference) / reference(x, y)`.
     pub fn set_flat_field(&mut self, reference: &GrayImage) -> Result<(), ImageError> {
         if reference.width() != self.width || reference.height() != self.height {
-            return Err(ImageError::TooSmall {
-                width: self.width,
-                height: self.height,
-                stride: self.width as usize,
-                needed: (self.width * self.height) as usize,
-                got: (reference.width() * reference.height()) as usize,
+            return Err(ImageError::WrongSize {
+                width: reference.width(),
+                height: reference.height(),
+                expected_width: self.width,
+                expected_height: self.height,
             });
         }
         let sum: u64 = (0..self.height)
