@@ -6,6 +6,7 @@
 use glam::{DMat3, DVec3};
 use groundtrack_tracker::kernels::{self, Grid, Kernel, KernelError, ROW_READ};
 use groundtrack_tracker::{ImagePose, PaddedImage};
+use rayon::prelude::*;
 
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
@@ -220,26 +221,44 @@ fn minimum_at(idx: usize, k: i32, sad: u32, config: &SearchConfig) -> Minimum {
 /// The whole image's minimum (the sum of the quadrants), each quadrant's own minimum, and
 /// the mean of the whole image's SAD over the search.
 fn minima(surfaces: &[Surfaces], config: &SearchConfig) -> (Minimum, [Minimum; 4], f64) {
-    let mut whole = (u32::MAX, 0, 0);
-    let mut quadrants = [(u32::MAX, 0, 0); 4];
-    let mut sum = 0u64;
-    for (k, per_q) in (-config.steps..).zip(surfaces) {
-        for idx in 0..per_q[0].len() {
-            let mut total = 0u32;
-            for (q, surface) in per_q.iter().enumerate() {
-                total += surface[idx];
-                if surface[idx] < quadrants[q].0 {
-                    quadrants[q] = (surface[idx], idx, k);
+    // (sad, index, step) of the whole image and of each quadrant, and the sum, per rotation
+    // on the pool; then in order, so that ties go to the first as in one scan.
+    type Best = (u32, usize, i32);
+    let per_rotation: Vec<(Best, [Best; 4], u64)> = surfaces
+        .par_iter()
+        .enumerate()
+        .map(|(index, per_q)| {
+            let k = index as i32 - config.steps;
+            let mut whole = (u32::MAX, 0, k);
+            let mut quadrants = [(u32::MAX, 0, k); 4];
+            let mut sum = 0u64;
+            for idx in 0..per_q[0].len() {
+                let mut total = 0u32;
+                for (q, surface) in per_q.iter().enumerate() {
+                    total += surface[idx];
+                    if surface[idx] < quadrants[q].0 {
+                        quadrants[q] = (surface[idx], idx, k);
+                    }
+                }
+                sum += u64::from(total);
+                if total < whole.0 {
+                    whole = (total, idx, k);
                 }
             }
-            sum += u64::from(total);
-            if total < whole.0 {
-                whole = (total, idx, k);
-            }
-        }
-    }
+            (whole, quadrants, sum)
+        })
+        .collect();
+    let first = |a: Best, b: Best| if b.0 < a.0 { b } else { a };
+    let start = ((u32::MAX, 0, 0), [(u32::MAX, 0, 0); 4], 0u64);
+    let (whole, quadrants, sum) = per_rotation.into_iter().fold(start, |acc, r| {
+        (
+            first(acc.0, r.0),
+            std::array::from_fn(|q| first(acc.1[q], r.1[q])),
+            acc.2 + r.2,
+        )
+    });
     let count = surfaces.iter().map(|s| s[0].len()).sum::<usize>().max(1);
-    let as_minimum = |(sad, idx, k): (u32, usize, i32)| minimum_at(idx, k, sad, config);
+    let as_minimum = |(sad, idx, k): Best| minimum_at(idx, k, sad, config);
     (
         as_minimum(whole),
         quadrants.map(as_minimum),
@@ -423,10 +442,13 @@ fn full_surfaces(
 ) -> Result<Surfaces, KernelError> {
     let n = (2 * range + 1) as usize;
     let mut out: Surfaces = Default::default();
-    for (q, surface) in out.iter_mut().enumerate() {
-        surface.resize(n * n, 0);
-        add_sums(kernel, image, &bases[q], &quadrants.refs[q], n, surface)?;
-    }
+    // The quadrants side by side: this rotation is the one the two chains wait for.
+    out.par_iter_mut()
+        .enumerate()
+        .try_for_each(|(q, surface)| {
+            surface.resize(n * n, 0);
+            add_sums(kernel, image, &bases[q], &quadrants.refs[q], n, surface)
+        })?;
     Ok(out)
 }
 
