@@ -1,4 +1,20 @@
-//! Teach-and-repeat control (SPEC §5): the mode state machine, way-point selection, the
-//! steering law and the failsafes.
+//! Teach-and-repeat control (SPEC §5): the mode state machine ([`Modes`]), way-point
+//! selection along a leg ([`Leg`]), the steering law with the paper's gains
+//! ([`steer`]), the speed profile ([`SpeedProfile`]) and the failsafes ([`Failsafe`]).
 //!
-//! To come with the teach-and-repeat issue; this crate holds its place in the workspace.
+//! Poses here are in a right-handed world frame (REP-103: x forward at the start, y left,
+//! θ counter-clockwise), in metres and radians; the steering law's gains are per pixel
+//! and per degree as in the paper, so the configuration carries the camera's scale. The
+//! pipeline converts the tracker's image poses into this frame in one place.
+
+mod failsafe;
+mod leg;
+mod mode;
+mod speed;
+mod steering;
+
+pub use failsafe::{Failsafe, StopReason};
+pub use leg::{Direction, Leg, Pose};
+pub use mode::{Event, Mode, Modes, Refusal};
+pub use speed::SpeedProfile;
+pub use steering::{Deviation, SteeringConfig, deviation, steer};
