@@ -13,6 +13,10 @@ pub struct SpeedProfile {
     pub creep_mps: f64,
     /// Within this distance of the end the vehicle stops.
     pub stop_within_m: f64,
+    /// How long the drive takes to follow a change of the speed command (its time
+    /// constant): the vehicle runs on that long at its speed, so the ramp down starts
+    /// that much earlier.
+    pub lag_s: f64,
 }
 
 impl Default for SpeedProfile {
@@ -22,6 +26,7 @@ impl Default for SpeedProfile {
             accel_mps2: 0.3,
             creep_mps: 0.02,
             stop_within_m: 0.01,
+            lag_s: 0.25,
         }
     }
 }
@@ -34,7 +39,11 @@ impl SpeedProfile {
             return 0.0;
         }
         let up = (2.0 * self.accel_mps2 * travelled_m.max(0.0)).sqrt();
-        let down = (2.0 * self.accel_mps2 * (remaining_m - self.stop_within_m)).sqrt();
+        // The fastest speed from which braking at `accel` after running on for `lag`
+        // still stops in the distance left: v²/2a + v·lag = d.
+        let (a, lag) = (self.accel_mps2, self.lag_s);
+        let d = remaining_m - self.stop_within_m;
+        let down = (a * a * lag * lag + 2.0 * a * d).sqrt() - a * lag;
         up.min(down).min(self.cruise_mps).max(self.creep_mps)
     }
 }
@@ -48,6 +57,9 @@ mod tests {
         let p = SpeedProfile::default();
         assert_eq!(p.speed(0.0, 5.0), p.creep_mps);
         assert!((p.speed(0.05, 5.0) - (0.03f64).sqrt()).abs() < 1e-12);
+        // 10 cm before the end it is slower than braking alone would need: the drive's lag.
+        let v = p.speed(3.0, 0.11);
+        assert!((v * v / 0.6 + v * 0.25 - 0.1).abs() < 1e-9, "{v}");
         assert_eq!(p.speed(2.0, 3.0), 0.26);
         assert!(p.speed(4.9, 0.05) < 0.26 && p.speed(4.9, 0.05) > p.creep_mps);
         assert_eq!(p.speed(4.995, 0.0105), p.creep_mps);
