@@ -168,6 +168,24 @@ impl Tracker {
         self.pose
     }
 
+    /// Replaces the pose (a correction from the absolute search); the motion of the next
+    /// frames adds to it.
+    pub fn set_pose(&mut self, pose: ImagePose) {
+        self.pose = pose;
+    }
+
+    /// Starts afresh at `pose`, standing: the next frame selects new reference pixels (the
+    /// vehicle was carried elsewhere, as to the start of a repeat).
+    pub fn restart(&mut self, pose: ImagePose) {
+        self.pose = pose;
+        self.tracking = false;
+        self.prediction = [(0.0, 0.0); 2];
+        self.last_motion = Motion {
+            t: (0.0, 0.0),
+            theta: 0.0,
+        };
+    }
+
     /// Each group's reference pixels as `(x, y, illuminance)`, for display and tests.
     pub fn reference_pixels(&self, group: usize) -> Vec<(f64, f64, u8)> {
         let g = &self.groups[group.min(1)];
