@@ -119,6 +119,7 @@ fn indoor_one_round_trip() {
         .unwrap();
     let (mut accepted, mut rejected, mut worst_mm, mut sum_mm, mut samples) =
         (0, 0, 0.0f64, 0.0, 0);
+    let (mut found_sum, mut found_max) = (0.0, 0.0f64);
     while let Mode::Repeating { direction, .. } = modes.mode() {
         let mut leg = Leg::new(&way_points, direction, 0.05).unwrap();
         let mut searched: Option<usize> = None;
@@ -147,6 +148,8 @@ fn indoor_one_round_trip() {
                     };
                     let result = search(&half, &query, &config).unwrap();
                     if result.verdict == Verdict::Accepted {
+                        let found_mm = result.t_px.0.hypot(result.t_px.1) * MM_PER_PX;
+                        (found_sum, found_max) = (found_sum + found_mm, found_max.max(found_mm));
                         estimate = corrected(&estimate, &estimate, result.t_px, result.theta_rad);
                         tracker.set_pose(estimate);
                         accepted += 1;
@@ -193,10 +196,20 @@ fn indoor_one_round_trip() {
         modes.handle(Event::LegDone).unwrap();
     }
     println!(
-        "repeat: corrections accepted {accepted}, rejected {rejected}; true deviation max {worst_mm:.2} mm, mean {:.2} mm; poles touched {}",
+        "repeat: corrections accepted {accepted}, rejected {rejected}, localization error found \
+         mean {:.2} mm max {found_max:.2} mm; true deviation max {worst_mm:.2} mm, mean {:.2} mm; \
+         poles touched {}",
+        found_sum / f64::from(accepted.max(1)),
         sum_mm / f64::from(samples.max(1)),
         world.pole_contacts()
     );
+    // Issue 5's bounds for the whole system on this route (max 10 mm, mean 2 mm; the
+    // paper: 20.3 and 4.4 mm), here over one round trip.
     assert_eq!(world.pole_contacts(), 0);
-    assert!(worst_mm <= 10.0);
+    assert_eq!(
+        rejected, 0,
+        "the floor did not change: every search should agree"
+    );
+    assert!(worst_mm <= 10.0, "{worst_mm:.2} mm");
+    assert!(sum_mm / f64::from(samples.max(1)) <= 2.0);
 }
