@@ -299,12 +299,12 @@ fn wrap(v: f64, lo: f64, hi: f64) -> (f64, bool) {
     }
 }
 
-/// The position and value of the brightest (`max`) or darkest sample, at the middle of the first run
-/// of equal extremes. Blur and 8-bit levels make flat tops common on weak textures: taking
-/// a run's first pixel would put every pick on the same side of its peak, and the fit
-/// would pull the pixels selected on the entering side all the same way, which turns the
-/// heading. `upper` takes the upper of an even run's two middles, so that callers can
-/// alternate.
+/// The position and value of the brightest (`max`) or darkest sample, at the middle of
+/// the first run of equal extremes. Blur and 8-bit levels make flat tops common on weak
+/// textures: taking a run's first pixel would put every pick on the same side of its
+/// peak, and the fit would pull the pixels selected on the entering side all the same
+/// way, which turns the heading. `upper` takes the upper of an even run's two middles, so
+/// that callers can alternate.
 fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool, upper: bool) -> (i32, u8) {
     // (value, first position of its run, run length, whether the run is still open)
     let mut best: Option<(u8, i32, i32, bool)> = None;
