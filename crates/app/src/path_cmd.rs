@@ -36,6 +36,7 @@ fn info(file: &std::path::Path) -> Result<()> {
     println!("images           {}", path.len());
     println!("length           {:.3} m", mm(path.length_px()) / 1000.0);
     println!("bytes per image  {IMAGE_BYTES}");
+    println!("poses in         the first frame's image axes (x right, y down)");
     if let Some(start) = path.start() {
         println!("start            {}", pose(&start));
     }
