@@ -44,7 +44,11 @@ fn help_lists_every_subcommand() {
 
 #[test]
 fn commands_still_to_come_exit_2_with_one_line() {
-    for args in [&["replay", "x.mcap"][..], &["eval", "--out", "d"]] {
+    for args in [
+        &["replay", "x.mcap"][..],
+        &["eval", "--out", "d"],
+        &["sim", "--report", "r.json"],
+    ] {
         let o = groundtrack(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         let e = stderr(&o);

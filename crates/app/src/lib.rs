@@ -5,4 +5,5 @@
 pub mod cli;
 pub mod path_cmd;
 pub mod sim_cmd;
+pub mod teach_repeat;
 pub mod track_cmd;

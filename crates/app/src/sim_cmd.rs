@@ -1,6 +1,6 @@
-//! `groundtrack sim`: builds the simulated world of a scenario and runs it. For now it
-//! drives the route with the virtual pilot (`--drive-only`), optionally writing what the
-//! camera sees (`--dump-frames`); teach and repeat arrive with the pipeline.
+//! `groundtrack sim`: builds the simulated world of a scenario and runs it: teach and
+//! repeat (in one loop until the threaded pipeline arrives), or with `--drive-only` just
+//! the virtual pilot's drive, optionally writing what the camera sees (`--dump-frames`).
 
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -14,6 +14,7 @@ use groundtrack_vehicle::sim::{
 use groundtrack_vehicle::{Camera, Frame};
 
 use crate::cli::SimArgs;
+use crate::teach_repeat::teach_and_repeat;
 
 /// What a drive-only run measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,14 +31,13 @@ pub struct DriveSummary {
     pub pole_contacts: u32,
 }
 
-/// `groundtrack` with no arguments: the default scenario. Until the teach-and-repeat
-/// pipeline exists this is the drive-only run of `indoor`.
+/// `groundtrack` with no arguments: teach `indoor` and repeat it for two round trips.
 pub fn run_default() -> Result<()> {
-    println!("groundtrack: teach and repeat is still to come; driving `indoor` with the pilot");
     run(&SimArgs {
         scenario: "indoor".into(),
         texture_mm_per_px: 0.390625,
-        drive_only: true,
+        trips: 2,
+        seed: 1,
         every: 1,
         ..SimArgs::default()
     })
@@ -47,7 +47,7 @@ pub fn run_default() -> Result<()> {
 pub fn run(args: &SimArgs) -> Result<()> {
     let scenario = build_scenario(args)?;
     if !args.drive_only {
-        bail!("teach and repeat is not implemented yet (use --drive-only)");
+        return repeat(scenario, args);
     }
     if args.every == 0 {
         bail!("--every must be at least 1");
@@ -71,6 +71,66 @@ pub fn run(args: &SimArgs) -> Result<()> {
         summary.pole_contacts
     );
     Ok(())
+}
+
+/// Teaches the scenario and repeats it; prints our figures beside the paper's.
+fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
+    for (given, flag) in [
+        (args.report.is_some(), "--report"),
+        (args.save_path.is_some(), "--save-path"),
+        (args.path.is_some(), "--path"),
+        (args.log.is_some(), "--log"),
+    ] {
+        if given {
+            bail!("{flag} is not implemented yet");
+        }
+    }
+    if args.trips == 0 {
+        bail!("--trips must be at least 1");
+    }
+    let name = scenario.name.clone();
+    let config = SimConfig {
+        seed: args.seed,
+        ..SimConfig::default()
+    };
+    println!(
+        "{name}: teaching with the pilot, then {} round trips",
+        args.trips
+    );
+    let r = teach_and_repeat(scenario, config, 2 * args.trips)?;
+    println!(
+        "{name}: {} images taught; {} of {} legs driven; {:.0} s simulated in {:.1} s",
+        r.images, r.completed_legs, r.legs, r.sim_seconds, r.wall_seconds
+    );
+    println!("                               groundtrack   paper (indoor, 10.5 round trips)");
+    println!(
+        "deviation from the path, mean  {:8.2} mm   4.4 mm",
+        r.deviation_mm.0
+    );
+    println!(
+        "deviation from the path, max   {:8.2} mm  20.3 mm",
+        r.deviation_mm.1
+    );
+    println!(
+        "search's error found, mean     {:8.2} mm   0.63 mm",
+        r.found_mm.0
+    );
+    println!(
+        "search's error found, max      {:8.2} mm   4.6 mm",
+        r.found_mm.1
+    );
+    println!(
+        "searches accepted / rejected   {:>5} / {}",
+        r.accepted, r.rejected
+    );
+    println!(
+        "poles touched                  {:8}      0",
+        r.pole_contacts
+    );
+    match r.stopped {
+        Some(reason) => bail!("{name}: the vehicle stopped: {reason}"),
+        None => Ok(()),
+    }
 }
 
 /// The scenario of `args` with any `--texture` files in place of its floor.
