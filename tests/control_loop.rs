@@ -6,6 +6,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+use groundtrack::teach_repeat::off_path;
 use groundtrack_control::{
     Direction, Event, Leg, Mode, Modes, Pose, SpeedProfile, SteeringConfig, deviation, steer,
 };
@@ -18,20 +19,6 @@ fn pose(p: &Pose2) -> Pose {
         y_m: p.y_m,
         theta_rad: p.theta_rad,
     }
-}
-
-/// Distance from `p` to the polyline through `points`, metres.
-fn off_path(points: &[Pose], p: &Pose) -> f64 {
-    points
-        .windows(2)
-        .map(|w| {
-            let (a, b) = (w[0], w[1]);
-            let (ux, uy) = (b.x_m - a.x_m, b.y_m - a.y_m);
-            let t = (((p.x_m - a.x_m) * ux + (p.y_m - a.y_m) * uy) / (ux * ux + uy * uy))
-                .clamp(0.0, 1.0);
-            (p.x_m - a.x_m - t * ux).hypot(p.y_m - a.y_m - t * uy)
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 #[test]

@@ -64,7 +64,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
         .ok_or_else(|| anyhow!("a {}x{} camera is too small", camera.width, camera.height))?;
     let mut half = HalfImage::new(geometry);
     let ff = camera.flat_field(200.0);
-    let ff = GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data)?;
+    let ff = gray(&ff)?;
     tracker.set_flat_field(&ff)?;
     half.set_flat_field(&ff)?;
     let params = PathParams::new(camera.width, camera.height, mm_per_px);
@@ -81,12 +81,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
     let mut taught_truth = Vec::new();
     while world.pilot_stage() != PilotStage::Done {
         world.capture(&mut frame).context("camera")?;
-        let view = GrayImage::new(
-            frame.width,
-            frame.height,
-            frame.stride as usize,
-            &frame.data,
-        )?;
+        let view = gray(&frame)?;
         let step = tracker.process(&view)?;
         let o = *origin.get_or_insert(world.truth().camera);
         if world.pilot_stage() == PilotStage::Driving && registrar.due(&step.pose) {
@@ -141,12 +136,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
         for _ in 0..frame_limit {
             world.capture(&mut frame).context("camera")?;
             report.frames += 1;
-            let view = GrayImage::new(
-                frame.width,
-                frame.height,
-                frame.stride as usize,
-                &frame.data,
-            )?;
+            let view = gray(&frame)?;
             let step = tracker.process(&view)?;
             let mut estimate = step.pose;
             let nearest = path
@@ -221,6 +211,16 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
     report.sim_seconds = world.truth().t_s;
     report.wall_seconds = started.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// A view of a camera frame for the tracker and the registry.
+fn gray(frame: &Frame) -> Result<GrayImage<'_>> {
+    Ok(GrayImage::new(
+        frame.width,
+        frame.height,
+        frame.stride as usize,
+        &frame.data,
+    )?)
 }
 
 /// A running mean and maximum.
