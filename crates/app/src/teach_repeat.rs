@@ -23,6 +23,10 @@ use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 /// The absolute search is asked for within this distance of a registered image (SPEC §4).
 const SEARCH_RADIUS_MM: f64 = 25.0;
 
+/// A leg of any scenario takes far fewer frames than this (outdoor: 240 m at 0.26 m/s is
+/// 65 000); it bounds a vehicle that never arrives.
+const LEG_FRAME_LIMIT: u32 = 200_000;
+
 /// What a run measured.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RepeatReport {
@@ -131,9 +135,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
         let (mut travelled, mut uncorrected) = (0.0, 0.0);
         let mut last = to_world(&tracker.pose(), mm_per_px);
         let mut finished = false;
-        // A leg of the route takes far fewer frames than this; it bounds a vehicle stuck.
-        let frame_limit = 200_000;
-        for _ in 0..frame_limit {
+        for _ in 0..LEG_FRAME_LIMIT {
             world.capture(&mut frame).context("camera")?;
             report.frames += 1;
             let view = gray(&frame)?;
@@ -174,8 +176,8 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
                 off.add(off_path(&taught_truth, &truth) * 1000.0);
             }
             let dev = deviation(&prev, &target, &now, mm_per_px);
-            let lost = step.lost.is_some() && step.frame > 0;
-            if let Some(reason) = failsafe.check(lost, uncorrected, dev.lateral_px * mm_per_px) {
+            let lateral_mm = dev.lateral_px * mm_per_px;
+            if let Some(reason) = failsafe.check(step.lost.is_some(), uncorrected, lateral_mm) {
                 world.send(&DriveCommand::default()).context("drive")?;
                 report.stopped = Some(reason.to_string());
                 modes
@@ -198,6 +200,9 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
                 .context("drive")?;
         }
         if !finished {
+            if report.stopped.is_none() {
+                report.stopped = Some(format!("a leg did not end in {LEG_FRAME_LIMIT} frames"));
+            }
             break;
         }
         report.completed_legs += 1;
