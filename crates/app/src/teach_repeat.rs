@@ -17,7 +17,9 @@ use groundtrack_registry::{
     Verdict, corrected, search,
 };
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker, TrackerConfig};
-use groundtrack_vehicle::sim::{Phase, PilotStage, Scenario, SimConfig, SimWorld};
+use groundtrack_vehicle::sim::{
+    Phase, PilotStage, Scenario, SimConfig, SimWorld, expected_image_motion,
+};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 
 /// The absolute search is asked for within this distance of a registered image (SPEC §4).
@@ -94,7 +96,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
                 pose: step.pose,
                 pixels: half.patch(),
             });
-            taught_truth.push(truth_in(&o, &world.truth().camera));
+            taught_truth.push(truth_in(&o, &world.truth().camera, mm_per_px));
         }
     }
     let origin = origin.ok_or_else(|| anyhow!("the pilot never drove"))?;
@@ -141,10 +143,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
             let view = gray(&frame)?;
             let step = tracker.process(&view)?;
             let mut estimate = step.pose;
-            let nearest = path
-                .near(estimate.x_px, estimate.y_px, radius_px)
-                .first()
-                .copied();
+            let nearest = path.nearest(estimate.x_px, estimate.y_px, radius_px);
             if let Some((i, _)) = nearest.filter(|&(i, _)| searched != Some(i)) {
                 searched = Some(i);
                 half.load(&view)?;
@@ -172,7 +171,7 @@ pub fn teach_and_repeat(scenario: Scenario, config: SimConfig, legs: u32) -> Res
             let (prev, target) = leg.segment(&now);
             let remaining = leg.remaining_m(&now);
             if travelled > 0.5 && remaining > 0.05 {
-                let truth = truth_in(&origin, &world.truth().camera);
+                let truth = truth_in(&origin, &world.truth().camera, mm_per_px);
                 off.add(off_path(&taught_truth, &truth) * 1000.0);
             }
             let dev = deviation(&prev, &target, &now, mm_per_px);
@@ -258,15 +257,18 @@ pub fn to_world(p: &ImagePose, mm_per_px: f64) -> Pose {
     }
 }
 
-/// A true camera pose in the frame of the camera pose `origin`.
-fn truth_in(origin: &Pose2, camera: &Pose2) -> Pose {
-    let (s, c) = origin.theta_rad.sin_cos();
-    let (dx, dy) = (camera.x_m - origin.x_m, camera.y_m - origin.y_m);
-    Pose {
-        x_m: c * dx + s * dy,
-        y_m: -s * dx + c * dy,
-        theta_rad: camera.theta_rad - origin.theta_rad,
-    }
+/// A true camera pose in the control's frame (that of the camera pose `origin`): the
+/// simulator's image motion between the two, reflected as the tracker's poses are.
+fn truth_in(origin: &Pose2, camera: &Pose2, mm_per_px: f64) -> Pose {
+    let (x_px, y_px, theta_rad) = expected_image_motion(origin, camera, mm_per_px);
+    to_world(
+        &ImagePose {
+            x_px,
+            y_px,
+            theta_rad,
+        },
+        mm_per_px,
+    )
 }
 
 /// Distance from `p` to the polyline through `points`, metres.
@@ -288,7 +290,8 @@ pub fn off_path(points: &[Pose], p: &Pose) -> f64 {
 mod tests {
     use super::*;
 
-    /// The image-to-world reflection agrees with the simulator's own image motion.
+    /// Reflected into the control's frame, the simulator's image motion is the camera's
+    /// displacement and turn seen from the first camera pose (right-handed, metres).
     #[test]
     fn image_poses_map_onto_the_true_frame() {
         let origin = Pose2 {
@@ -301,14 +304,15 @@ mod tests {
             y_m: 1.8,
             theta_rad: 0.4,
         };
-        let (x_px, y_px, theta_rad) =
-            groundtrack_vehicle::sim::expected_image_motion(&origin, &camera, 0.390625);
-        let image = ImagePose {
-            x_px,
-            y_px,
-            theta_rad,
+        let (s, c) = origin.theta_rad.sin_cos();
+        let (dx, dy) = (camera.x_m - origin.x_m, camera.y_m - origin.y_m);
+        let expected = Pose {
+            x_m: c * dx + s * dy,
+            y_m: -s * dx + c * dy,
+            theta_rad: camera.theta_rad - origin.theta_rad,
         };
-        let (a, b) = (to_world(&image, 0.390625), truth_in(&origin, &camera));
-        assert!(a.distance(&b) < 1e-12 && (a.theta_rad - b.theta_rad).abs() < 1e-12);
+        let got = truth_in(&origin, &camera, 0.390625);
+        assert!(got.distance(&expected) < 1e-12);
+        assert!((got.theta_rad - expected.theta_rad).abs() < 1e-12);
     }
 }

@@ -150,6 +150,15 @@ impl TaughtPath {
             .sum()
     }
 
+    /// The image registered nearest `(x, y)` within `radius` pixels, and its distance;
+    /// the lower index on a tie. Allocates nothing (it runs every frame while repeating).
+    pub fn nearest(&self, x: f64, y: f64, radius: f64) -> Option<(usize, f64)> {
+        self.index
+            .within(x, y, radius)
+            .map(|(i, d)| (i as usize, d))
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+    }
+
     /// The images registered within `radius` pixels of `(x, y)`, nearest first.
     pub fn near(&self, x: f64, y: f64, radius: f64) -> Vec<(usize, f64)> {
         let mut found: Vec<(usize, f64)> = self
@@ -240,5 +249,7 @@ mod tests {
         assert_eq!(path.length_px(), 1200.0);
         let near: Vec<usize> = path.near(260.0, 10.0, 140.0).iter().map(|n| n.0).collect();
         assert_eq!(near, [2, 3, 1]);
+        assert_eq!(path.nearest(260.0, 10.0, 140.0).map(|n| n.0), Some(2));
+        assert_eq!(path.nearest(260.0, 300.0, 140.0), None);
     }
 }
