@@ -6,7 +6,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use groundtrack::teach_repeat::off_path;
+use groundtrack::report::path_offset;
 use groundtrack_control::{
     Direction, Event, Leg, Mode, Modes, Pose, SpeedProfile, SteeringConfig, deviation, steer,
 };
@@ -66,7 +66,7 @@ fn the_steering_law_follows_the_taught_path_both_ways() {
             // Off the path once the start's offset is steered out, up to the last 5 cm
             // (where the stop is measured instead).
             if travelled > 0.5 && leg.remaining_m(&now) > 0.05 {
-                worst = worst.max(off_path(&taught, &now));
+                worst = worst.max(path_offset(&taught, &now).0);
             }
             let dev = deviation(&prev, &target, &now, steering.mm_per_px);
             let v = speed.speed(travelled, leg.remaining_m(&now));

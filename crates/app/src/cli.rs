@@ -50,9 +50,9 @@ pub struct SimArgs {
     /// Scale of the `--texture` images.
     #[arg(long, default_value_t = 0.390625, value_name = "F")]
     pub texture_mm_per_px: f64,
-    /// Round trips to repeat.
-    #[arg(long, default_value_t = 2)]
-    pub trips: u32,
+    /// Round trips to repeat (a half trip ends at the goal: 10.5 is 21 legs).
+    #[arg(long, default_value_t = 2.0)]
+    pub trips: f64,
     /// Seed of the simulated world.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

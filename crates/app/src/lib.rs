@@ -1,9 +1,13 @@
-//! The `groundtrack` application: the command line, and (in later issues) the threaded
-//! pipeline that wires camera, tracker, registry, control and drive together, MCAP
-//! logging and replay.
+//! The `groundtrack` application: the command line, the threaded pipeline that wires
+//! camera, tracker, registry, control and drive together, the report of a run, and the
+//! simulated teach-and-repeat run (MCAP logging and replay come later).
 
 pub mod cli;
 pub mod path_cmd;
+pub mod pipeline;
+pub mod priority;
+pub mod report;
 pub mod sim_cmd;
-pub mod teach_repeat;
+pub mod sim_run;
+pub mod stats;
 pub mod track_cmd;

@@ -1,5 +1,5 @@
 //! `groundtrack sim`: builds the simulated world of a scenario and runs it: teach and
-//! repeat (in one loop until the threaded pipeline arrives), or with `--drive-only` just
+//! repeat on the threaded pipeline (or repeat a saved path), or with `--drive-only` just
 //! the virtual pilot's drive, optionally writing what the camera sees (`--dump-frames`).
 
 use std::fs;
@@ -8,13 +8,16 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use groundtrack_registry::{SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::sim::{
     PilotStage, Scenario, SimConfig, SimWorld, Texture, Truth, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame};
 
 use crate::cli::SimArgs;
-use crate::teach_repeat::teach_and_repeat;
+use crate::report::Report;
+use crate::sim_run::{SimRun, simulate};
+use crate::stats::MeanMax;
 
 /// What a drive-only run measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,7 +39,7 @@ pub fn run_default() -> Result<()> {
     run(&SimArgs {
         scenario: "indoor".into(),
         texture_mm_per_px: 0.390625,
-        trips: 2,
+        trips: 2.0,
         seed: 1,
         every: 1,
         ..SimArgs::default()
@@ -73,64 +76,167 @@ pub fn run(args: &SimArgs) -> Result<()> {
     Ok(())
 }
 
-/// Teaches the scenario and repeats it; prints our figures beside the paper's.
+/// Teaches the scenario (or takes `--path`) and repeats it; prints our figures beside the
+/// paper's and writes the report.
 fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
-    for (given, flag) in [
-        (args.report.is_some(), "--report"),
-        (args.save_path.is_some(), "--save-path"),
-        (args.path.is_some(), "--path"),
-        (args.log.is_some(), "--log"),
-    ] {
-        if given {
-            bail!("{flag} is not implemented yet");
-        }
+    if args.log.is_some() {
+        bail!("--log is not implemented yet");
     }
-    if args.trips == 0 {
-        bail!("--trips must be at least 1");
-    }
-    let name = scenario.name.clone();
+    let legs = legs_of(args.trips)?;
     let config = SimConfig {
         seed: args.seed,
         ..SimConfig::default()
     };
-    println!(
-        "{name}: teaching with the pilot, then {} round trips",
-        args.trips
-    );
-    let r = teach_and_repeat(scenario, config, 2 * args.trips)?;
-    println!(
-        "{name}: {} images taught; {} of {} legs driven; {:.0} s simulated in {:.1} s",
-        r.images, r.completed_legs, r.legs, r.sim_seconds, r.wall_seconds
-    );
-    println!("                               groundtrack   paper (indoor, 10.5 round trips)");
-    println!(
-        "deviation from the path, mean  {:8.2} mm   4.4 mm",
-        r.deviation_mm.0
-    );
-    println!(
-        "deviation from the path, max   {:8.2} mm  20.3 mm",
-        r.deviation_mm.1
-    );
-    println!(
-        "search's error found, mean     {:8.2} mm   0.63 mm",
-        r.found_mm.0
-    );
-    println!(
-        "search's error found, max      {:8.2} mm   4.6 mm",
-        r.found_mm.1
-    );
-    println!(
-        "searches accepted / rejected   {:>5} / {}",
-        r.accepted, r.rejected
-    );
-    println!(
-        "poles touched                  {:8}      0",
-        r.pole_contacts
-    );
-    match r.stopped {
+    let path = match &args.path {
+        Some(file) => Some(saved_path(file, &config)?),
+        None => None,
+    };
+    let name = scenario.name.clone();
+    match &path {
+        Some(p) => println!(
+            "{name}: repeating the {} images of {} for {} round trips",
+            p.len(),
+            args.path.as_deref().unwrap_or(Path::new("")).display(),
+            args.trips
+        ),
+        None => println!(
+            "{name}: teaching with the pilot, then {} round trips",
+            args.trips
+        ),
+    }
+    let texture = if args.textures.is_empty() {
+        "procedural".to_string()
+    } else {
+        let names: Vec<String> = args
+            .textures
+            .iter()
+            .map(|t| t.display().to_string())
+            .collect();
+        names.join(",")
+    };
+    let outcome = simulate(SimRun {
+        scenario,
+        config,
+        legs,
+        path,
+        save_path: args.save_path.clone(),
+        search: SearchConfig::default(),
+        search_threads: 2,
+        texture,
+    })?;
+    let r = &outcome.report;
+    print_table(r);
+    if let Some(file) = &args.report {
+        let json = serde_json::to_string_pretty(r)?;
+        fs::write(file, json + "\n").with_context(|| format!("{}", file.display()))?;
+    }
+    match &r.stopped {
         Some(reason) => bail!("{name}: the vehicle stopped: {reason}"),
         None => Ok(()),
     }
+}
+
+/// Legs of `trips` round trips: two each, a half trip ends at the goal.
+pub fn legs_of(trips: f64) -> Result<u32> {
+    let legs = (2.0 * trips).round();
+    if !(1.0..=10_000.0).contains(&legs) || (2.0 * trips - legs).abs() > 1e-9 {
+        bail!("--trips must be a whole or half number from 0.5 to 5000, not {trips}");
+    }
+    Ok(legs as u32)
+}
+
+/// A saved path, refused when damaged or taught with another camera.
+fn saved_path(file: &Path, config: &SimConfig) -> Result<TaughtPath> {
+    let loaded = path_file::load(file)?;
+    if let Some(message) = loaded.damage_message(file) {
+        bail!("{message} (not repeating a damaged path)");
+    }
+    let (p, cam) = (loaded.path.params(), &config.camera);
+    if (p.width, p.height) != (cam.width, cam.height) || (p.mm_per_px - cam.mm_per_px).abs() > 1e-9
+    {
+        bail!(
+            "{}: taught with {}x{} frames at {} mm/px; this camera is {}x{} at {} mm/px",
+            file.display(),
+            p.width,
+            p.height,
+            p.mm_per_px,
+            cam.width,
+            cam.height,
+            cam.mm_per_px
+        );
+    }
+    if loaded.path.len() < 2 {
+        bail!(
+            "{}: a path of {} images cannot be repeated",
+            file.display(),
+            loaded.path.len()
+        );
+    }
+    Ok(loaded.path)
+}
+
+/// The short table: our figures beside the paper's.
+fn print_table(r: &Report) {
+    let rp = &r.repeat;
+    println!(
+        "{}: {} images taught; {} of {} legs driven; {:.0} s simulated in {:.1} s ({:.1}x real time)",
+        r.scenario,
+        r.teach.images,
+        rp.completed_legs,
+        rp.legs,
+        r.sim_seconds,
+        r.wall_seconds,
+        r.realtime_factor
+    );
+    let mm = |v: Option<MeanMax>, f: fn(&MeanMax) -> f64| match v {
+        Some(v) => format!("{:8.2}", f(&v)),
+        None => "       -".to_string(),
+    };
+    let a = &r.absolute_search;
+    println!("                               groundtrack   paper (indoor, 10.5 round trips)");
+    println!(
+        "deviation from the path, mean  {} mm   4.4 mm",
+        mm(rp.deviation_mm, |v| v.mean)
+    );
+    println!(
+        "deviation from the path, max   {} mm  20.3 mm",
+        mm(rp.deviation_mm, |v| v.max)
+    );
+    println!(
+        "heading deviation, mean        {} °    0.69 °",
+        mm(rp.heading_deviation_deg, |v| v.mean)
+    );
+    println!(
+        "correction found, mean         {} mm   0.63 mm",
+        mm(Some(rp.localization_error_mm), |v| v.mean)
+    );
+    println!(
+        "correction found, max          {} mm   4.6 mm",
+        mm(Some(rp.localization_error_mm), |v| v.max)
+    );
+    println!(
+        "true error after correction    {} mm",
+        mm(rp.true_localization_error_mm, |v| v.mean)
+    );
+    println!(
+        "searches accepted / rejected   {:>5} / {} ({} wrongly accepted)",
+        a.accepted, a.rejected, a.false_accepted
+    );
+    println!(
+        "search time, mean / p99        {:8.2} / {:.2} ms",
+        a.ms.mean, a.ms.p99
+    );
+    println!(
+        "frame in -> command, p99       {:8.2} ms ({} frames late, {} of them while the machine stalled {} times)",
+        r.latency_ms.p99,
+        r.frame_deadline_misses,
+        r.frame_deadline_misses_in_machine_stalls,
+        r.machine_stalls
+    );
+    println!(
+        "poles touched                  {:8}      0",
+        rp.gate_collisions
+    );
 }
 
 /// The scenario of `args` with any `--texture` files in place of its floor.

@@ -27,6 +27,9 @@ pub struct SearchConfig {
     /// compared; a 22 × 22 quadrant of a smooth floor barely sees a turn, its best
     /// rotation wanders by ten steps and more on a perfect match).
     pub agree_steps: Option<i32>,
+    /// Whether the four quadrants must agree at all (the four-quadrant rule; off only to
+    /// show what it prevents).
+    pub quadrant_rule: bool,
     /// Below this mean absolute deviation (DN) the registered image shows no texture and
     /// is not searched.
     pub min_texture_dn: f32,
@@ -40,6 +43,7 @@ impl Default for SearchConfig {
             step_rad: (1.0f64 / 128.0).atan(),
             agree_px: 2,
             agree_steps: None,
+            quadrant_rule: true,
             min_texture_dn: 3.0,
         }
     }
@@ -170,11 +174,12 @@ pub fn search_with(
         values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
     };
     result.placed = placed;
-    let agree = spread(&placed, |m| m.i) <= config.agree_px
-        && spread(&placed, |m| m.j) <= config.agree_px
-        && config
-            .agree_steps
-            .is_none_or(|s| spread(&best_q, |m| m.k) <= s);
+    let agree = !config.quadrant_rule
+        || spread(&placed, |m| m.i) <= config.agree_px
+            && spread(&placed, |m| m.j) <= config.agree_px
+            && config
+                .agree_steps
+                .is_none_or(|s| spread(&best_q, |m| m.k) <= s);
     // The integer minimum as a pose error, then refined on the image itself. A quadrant
     // of wood grain barely sees a turn, and on smooth floors even the whole image's
     // minimum can be a few steps off in rotation; the refinement may move that far.

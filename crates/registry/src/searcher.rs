@@ -69,9 +69,20 @@ impl Searcher {
         config: SearchConfig,
         threads: usize,
     ) -> Result<Searcher, rayon::ThreadPoolBuildError> {
+        Searcher::with_thread_start(config, threads, |_| {})
+    }
+
+    /// A searcher whose threads each call `start` (with their index) first: to lower
+    /// their priority, say.
+    pub fn with_thread_start(
+        config: SearchConfig,
+        threads: usize,
+        start: impl Fn(usize) + Send + Sync + 'static,
+    ) -> Result<Searcher, rayon::ThreadPoolBuildError> {
         let pool = ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .thread_name(|i| format!("abs-search-{i}"))
+            .start_handler(start)
             .build()?;
         let (done_tx, done_rx) = mpsc::channel();
         Ok(Searcher {

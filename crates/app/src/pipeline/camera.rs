@@ -1,0 +1,110 @@
+//! The camera thread: takes frames from a [`FrameSource`] into recycled buffers and hands
+//! them to the real-time thread. Live, the channel keeps only the newest frame (an old
+//! one is dropped and counted); in lock-step every frame is delivered.
+
+use anyhow::Result;
+use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, select};
+use groundtrack_vehicle::sim::Truth;
+use groundtrack_vehicle::{Frame, InputState};
+
+/// A frame with what was seen with it.
+#[derive(Debug)]
+pub struct Captured {
+    /// The image, its sequence number and timestamp.
+    pub frame: Frame,
+    /// The buttons and RC at the same moment.
+    pub inputs: InputState,
+    /// In simulation: where the camera truly was.
+    pub truth: Option<Truth>,
+}
+
+/// Where frames come from: a camera, the simulator, a log.
+pub trait FrameSource: Send {
+    /// Fills `frame` with the next image; `Ok(None)` when there are no more. The inputs
+    /// and truth come back with it.
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>>;
+
+    /// Frame width and height.
+    fn size(&self) -> (u32, u32);
+}
+
+/// Frames handed on and frames dropped because the real-time thread had not taken the
+/// one before.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CameraStats {
+    /// Frames taken.
+    pub frames: u64,
+    /// Frames replaced by a newer one before they were processed.
+    pub dropped: u64,
+}
+
+/// The camera thread's ends of its channels.
+pub struct CameraChannels {
+    /// Frames out; capacity 1.
+    pub out: Sender<Captured>,
+    /// The receiving end of `out`, for dropping the stale frame live.
+    pub drain: Receiver<Captured>,
+    /// Buffers back from the real-time thread.
+    pub free: Receiver<Frame>,
+    /// Never sent on: disconnected when the real-time thread ends.
+    pub ended: Receiver<()>,
+}
+
+/// Runs the camera until the source ends or the real-time thread goes away.
+pub fn run<S: FrameSource>(
+    source: &mut S,
+    channels: &CameraChannels,
+    lockstep: bool,
+) -> Result<CameraStats> {
+    let CameraChannels {
+        out,
+        drain,
+        free,
+        ended,
+    } = channels;
+    let (width, height) = source.size();
+    let mut stats = CameraStats::default();
+    let mut spare: Option<Frame> = None;
+    loop {
+        // Buffers come back from the real-time thread (or from a dropped frame): a new
+        // one is made only while the pipeline fills.
+        let mut frame = spare
+            .take()
+            .or_else(|| free.try_recv().ok())
+            .unwrap_or_else(|| Frame::new(width, height));
+        let Some((inputs, truth)) = source.next(&mut frame)? else {
+            return Ok(stats);
+        };
+        stats.frames += 1;
+        let captured = Captured {
+            frame,
+            inputs,
+            truth,
+        };
+        if lockstep {
+            // Every frame is delivered: wait for the real-time thread to take it, or end.
+            select! {
+                send(out, captured) -> sent => if sent.is_err() { return Ok(stats) },
+                recv(ended) -> _ => return Ok(stats),
+            }
+            continue;
+        }
+        if let Err(TryRecvError::Disconnected) = ended.try_recv() {
+            return Ok(stats);
+        }
+        match out.try_send(captured) {
+            Ok(()) => {}
+            Err(TrySendError::Disconnected(_)) => return Ok(stats),
+            Err(TrySendError::Full(captured)) => {
+                // The real-time thread is behind: the newest frame replaces the old one.
+                if let Ok(stale) = drain.try_recv() {
+                    stats.dropped += 1;
+                    spare = Some(stale.frame);
+                }
+                if let Err(TrySendError::Disconnected(_)) = out.try_send(captured) {
+                    return Ok(stats);
+                }
+            }
+        }
+    }
+}

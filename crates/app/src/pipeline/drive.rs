@@ -1,0 +1,67 @@
+//! The drive thread: hands each command to the drive (the serial link, or the simulated
+//! vehicle) and measures frame-in → command-out, counting frames whose command went out
+//! after the frame period.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use crossbeam_channel::Receiver;
+use groundtrack_vehicle::DriveCommand;
+
+use crate::stats::Histogram;
+
+/// One frame's command.
+#[derive(Clone, Copy, Debug)]
+pub struct Command {
+    /// The frame it answers.
+    pub seq: u64,
+    /// When the real-time thread took that frame.
+    pub frame_in: Instant,
+    /// The command; `None` while a person drives.
+    pub drive: Option<DriveCommand>,
+}
+
+/// Where commands go.
+pub trait DriveLink: Send {
+    /// Delivers the command for frame `seq` (`None`: leave the wheels to the RC).
+    fn deliver(&mut self, seq: u64, command: Option<DriveCommand>) -> Result<()>;
+}
+
+/// Latency and deadlines.
+#[derive(Clone, Debug, Default)]
+pub struct DriveStats {
+    /// Frame in → command out, ms.
+    pub latency: Histogram,
+    /// Commands that went out later than one frame period after their frame came in.
+    pub deadline_misses: u64,
+    /// When each of the first of them came in and went out.
+    pub late: Vec<(Instant, Instant)>,
+}
+
+/// Late frames whose times are kept (for telling the machine's stalls from ours).
+const LATE_KEPT: usize = 4096;
+
+/// Runs the drive until the real-time thread ends.
+pub fn run<D: DriveLink>(
+    drive: &mut D,
+    commands: &Receiver<Command>,
+    deadline: Duration,
+) -> Result<DriveStats> {
+    let mut stats = DriveStats {
+        late: Vec::with_capacity(LATE_KEPT),
+        ..DriveStats::default()
+    };
+    for command in commands {
+        drive.deliver(command.seq, command.drive)?;
+        let out = Instant::now();
+        let latency = out - command.frame_in;
+        stats.latency.add(latency.as_secs_f64() * 1000.0);
+        if latency > deadline {
+            stats.deadline_misses += 1;
+            if stats.late.len() < LATE_KEPT {
+                stats.late.push((command.frame_in, out));
+            }
+        }
+    }
+    Ok(stats)
+}

@@ -1,0 +1,229 @@
+//! Where the vehicle is: the relative search on every frame, a ground image registered
+//! every 5 cm while recording, and while repeating an absolute search asked for near each
+//! registered image, on the searcher's pool, its result applied with eq. 5 on the frame
+//! where it is collected.
+
+use std::time::Instant;
+
+use anyhow::{Result, anyhow};
+use groundtrack_registry::{
+    Geometry, GroundImage, HalfImage, PathParams, Registrar, SearchConfig, SearchOutcome,
+    SearchRequest, Searcher, TaughtPath, Verdict, corrected,
+};
+use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
+use groundtrack_vehicle::Frame;
+
+use crate::priority::{SEARCH_NICE, lower_current_thread};
+
+/// The absolute search is asked for within this distance of a registered image (SPEC §4).
+pub const SEARCH_RADIUS_MM: f64 = 25.0;
+
+/// A search asked for and not yet collected.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    seq: u64,
+    image_index: usize,
+}
+
+/// A collected search, for the record.
+#[derive(Clone, Debug)]
+pub struct Collected {
+    /// The search's outcome.
+    pub outcome: SearchOutcome,
+    /// The estimate at the searched frame after the correction (equal to the estimate
+    /// then when it was rejected).
+    pub corrected_then: ImagePose,
+    /// Whether it was applied.
+    pub applied: bool,
+}
+
+/// The relative and absolute search, registration and the taught path.
+pub struct Localizer {
+    tracker: Tracker,
+    half: HalfImage,
+    path: TaughtPath,
+    registrar: Registrar,
+    searcher: Searcher,
+    pending: Option<Pending>,
+    searched: Option<usize>,
+    radius_px: f64,
+    mm_per_px: f64,
+}
+
+impl Localizer {
+    /// A localizer for `path` (empty to record one) whose camera's flat field is
+    /// `flat_field`; the search runs on `search_threads` threads of its own.
+    pub fn new(
+        path: TaughtPath,
+        flat_field: &Frame,
+        search: SearchConfig,
+        search_threads: usize,
+    ) -> Result<Localizer> {
+        let PathParams {
+            width,
+            height,
+            mm_per_px,
+            ..
+        } = *path.params();
+        let mut tracker = Tracker::new(TrackerConfig::for_frame(width, height))?;
+        let geometry = Geometry::new(width, height)
+            .ok_or_else(|| anyhow!("a {width}x{height} camera is too small"))?;
+        let mut half = HalfImage::new(geometry);
+        let ff = gray(flat_field)?;
+        tracker.set_flat_field(&ff)?;
+        half.set_flat_field(&ff)?;
+        let registrar = Registrar::new(path.params());
+        Ok(Localizer {
+            tracker,
+            half,
+            path,
+            registrar,
+            searcher: Searcher::with_thread_start(search, search_threads, |_| {
+                lower_current_thread(SEARCH_NICE);
+            })?,
+            pending: None,
+            searched: None,
+            radius_px: SEARCH_RADIUS_MM / mm_per_px,
+            mm_per_px,
+        })
+    }
+
+    /// The relative search on `frame`, and how long it took (ms).
+    pub fn track(&mut self, frame: &Frame) -> Result<(Step, f64)> {
+        let started = Instant::now();
+        let step = self.tracker.process(&gray(frame)?)?;
+        Ok((step, started.elapsed().as_secs_f64() * 1000.0))
+    }
+
+    /// The current estimate.
+    pub fn pose(&self) -> ImagePose {
+        self.tracker.pose()
+    }
+
+    /// Starts over at `pose` (the vehicle put at the path's start): the next frame is a
+    /// new first frame there.
+    pub fn restart(&mut self, pose: ImagePose) {
+        self.tracker.restart(pose);
+        self.searched = None;
+    }
+
+    /// Ground size of a pixel, mm.
+    pub fn mm_per_px(&self) -> f64 {
+        self.mm_per_px
+    }
+
+    /// The taught path.
+    pub fn path(&self) -> &TaughtPath {
+        &self.path
+    }
+
+    /// Gives up the taught path.
+    pub fn into_path(self) -> TaughtPath {
+        self.path
+    }
+
+    /// While recording: registers `frame` at the current estimate when 5 cm have passed
+    /// since the last; returns the new image's index.
+    pub fn register(&mut self, frame: &Frame) -> Result<Option<usize>> {
+        let pose = self.tracker.pose();
+        if !self.registrar.due(&pose) {
+            return Ok(None);
+        }
+        self.half.load(&gray(frame)?)?;
+        self.path.push(&GroundImage {
+            pose,
+            pixels: self.half.patch(),
+        });
+        Ok(Some(self.path.len() - 1))
+    }
+
+    /// Marks where recording ended.
+    pub fn set_goal(&mut self) {
+        self.path.set_goal(self.tracker.pose());
+    }
+
+    /// Forgets which registered image was searched last (a new leg).
+    pub fn new_leg(&mut self) {
+        self.searched = None;
+    }
+
+    /// While repeating: asks for a search of `frame` when the estimate is within reach of
+    /// a registered image not searched just before; returns its index. Never waits.
+    pub fn request_search(&mut self, seq: u64, frame: &Frame) -> Result<Option<usize>> {
+        let estimate = self.tracker.pose();
+        let nearest = self
+            .path
+            .nearest(estimate.x_px, estimate.y_px, self.radius_px);
+        let Some((i, _)) = nearest.filter(|&(i, _)| self.searched != Some(i)) else {
+            return Ok(None);
+        };
+        self.searched = Some(i);
+        self.half.load(&gray(frame)?)?;
+        self.searcher.request(SearchRequest {
+            frame_seq: seq,
+            image_index: i,
+            reference: *self.path.pixels(i),
+            registered: self.path.poses()[i],
+            estimate,
+            frame: self.half.clone(),
+        });
+        self.pending = Some(Pending {
+            seq,
+            image_index: i,
+        });
+        Ok(Some(i))
+    }
+
+    /// Whether a search was asked for and not yet collected.
+    pub fn search_pending(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Collects a finished search, waiting for it when `wait` (the simulated clock says
+    /// it has arrived), and applies an accepted one to the current estimate (eq. 5).
+    pub fn collect(&mut self, wait: bool) -> Option<Collected> {
+        self.pending?;
+        let outcome = if wait {
+            self.searcher.wait_result()
+        } else {
+            self.searcher.try_result()
+        }?;
+        if self
+            .pending
+            .is_some_and(|p| p.seq == outcome.frame_seq && p.image_index == outcome.image_index)
+        {
+            self.pending = None;
+        }
+        let then = outcome.estimate;
+        let mut collected = Collected {
+            corrected_then: then,
+            applied: false,
+            outcome,
+        };
+        if let Ok(result) = &collected.outcome.result
+            && result.verdict == Verdict::Accepted
+        {
+            let now = self.tracker.pose();
+            self.tracker
+                .set_pose(corrected(&then, &now, result.t_px, result.theta_rad));
+            collected.corrected_then = corrected(&then, &then, result.t_px, result.theta_rad);
+            collected.applied = true;
+        }
+        Some(collected)
+    }
+
+    /// Searches asked for and replaced by a newer one before they ran.
+    pub fn superseded(&self) -> u64 {
+        self.searcher.superseded()
+    }
+}
+
+/// A view of a camera frame for the tracker and the registry.
+pub fn gray(frame: &Frame) -> Result<GrayImage<'_>> {
+    Ok(GrayImage::new(
+        frame.width,
+        frame.height,
+        frame.stride as usize,
+        &frame.data,
+    )?)
+}

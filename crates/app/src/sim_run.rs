@@ -1,0 +1,233 @@
+//! Teach and repeat in simulation, on the threaded pipeline: the virtual pilot teaches the
+//! route (REC … STOP) while the pipeline records it; the next day — the floor as found
+//! then, the vehicle put back at the start — the simulated operator presses PLAY and the
+//! pipeline repeats the legs. The simulated world runs in lock-step with the pipeline:
+//! the command answering frame k moves the vehicle from frame k + 2 on (one frame in
+//! flight, as on the vehicle), so the camera renders one frame while the real-time
+//! thread works on the one before, and a run is the same from its seed every time.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use crossbeam_channel::{Receiver, Sender, bounded};
+use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
+use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld, Truth};
+use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, InputState, Inputs};
+
+use crate::pipeline::{self, DriveLink, FrameSource, Setup};
+use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+use crate::report::{Report, ReportBuilder, RunFacts};
+use crate::stats::Histogram;
+
+/// Frames between a frame and the first frame its command moves the vehicle for.
+const COMMAND_LAG: u64 = 2;
+
+/// How long the operator holds PLAY, frames (0.3 s).
+const PLAY_HOLD_FRAMES: u64 = 21;
+
+/// The slowest a run may average before it counts as stuck, m/s (a tenth of cruise).
+const SLOWEST_MPS: f64 = 0.026;
+
+/// A simulated teach-and-repeat run.
+pub struct SimRun {
+    /// The world.
+    pub scenario: Scenario,
+    /// Camera, vehicle, pilot and seed.
+    pub config: SimConfig,
+    /// Legs to repeat (two per round trip).
+    pub legs: u32,
+    /// A path taught before (skip teaching), or `None` to teach one.
+    pub path: Option<TaughtPath>,
+    /// Keep the taught path in this file.
+    pub save_path: Option<PathBuf>,
+    /// The absolute search's parameters.
+    pub search: SearchConfig,
+    /// Threads of the absolute search's pool.
+    pub search_threads: usize,
+    /// How the floor is described in the report.
+    pub texture: String,
+}
+
+/// What a run gives.
+pub struct SimOutcome {
+    /// The report.
+    pub report: Report,
+    /// The path taught (or repeated).
+    pub path: TaughtPath,
+}
+
+/// Teaches (unless a path is given) and repeats.
+pub fn simulate(run: SimRun) -> Result<SimOutcome> {
+    let SimRun {
+        scenario,
+        config,
+        legs,
+        path,
+        save_path,
+        search,
+        search_threads,
+        texture,
+    } = run;
+    let camera = config.camera.clone();
+    let (name, seed) = (scenario.name.clone(), config.seed);
+    let frames_per_leg =
+        (scenario.route.length_m() / SLOWEST_MPS * camera.frame_rate_hz) as u64 + 1000;
+    let setup = |path: TaughtPath, legs: u32, save: Option<PathWriter>| Setup {
+        path,
+        flat_field: camera.flat_field(200.0),
+        search: search.clone(),
+        search_threads,
+        lockstep: true,
+        frame_period: Duration::from_secs_f64(camera.frame_period_s()),
+        legs,
+        save,
+        frame_limit: frames_per_leg * u64::from(legs.max(1)),
+    };
+    let mut world = SimWorld::new(scenario, config);
+    let mut monitor = ReportBuilder::new(camera.mm_per_px);
+    let mut totals = Totals::default();
+
+    let (path, taught_here) = match path {
+        Some(path) => (path, false),
+        None => {
+            let params = PathParams::new(camera.width, camera.height, camera.mm_per_px);
+            let save = match &save_path {
+                Some(file) => Some(PathWriter::create(file, &params)?),
+                None => None,
+            };
+            let (source, drive) = link(world);
+            let done = pipeline::run(
+                setup(TaughtPath::new(params), 0, save),
+                source,
+                drive,
+                monitor,
+            )
+            .context("teaching")?;
+            totals.add(&done);
+            (world, monitor) = (done.source.world, done.monitor);
+            (done.path, true)
+        }
+    };
+    let images = path.len();
+
+    // The next day: the floor as found now, the vehicle back at the start.
+    world.set_phase(Phase::Repeat);
+    world.place_vehicle(world.scenario().route.start());
+    let (source, drive) = link(world);
+    let mut source = source;
+    source.press_play = PLAY_HOLD_FRAMES;
+    let done =
+        pipeline::run(setup(path, legs, None), source, drive, monitor).context("repeating")?;
+    totals.add(&done);
+    let stopped = done.stopped.map(|r| r.to_string());
+    let world = done.source.world;
+    let report = done.monitor.report(RunFacts {
+        scenario: name,
+        texture,
+        seed,
+        wall_seconds: totals.wall.as_secs_f64(),
+        legs,
+        images: if taught_here { 0 } else { images },
+        gate_collisions: world.pole_contacts(),
+        searches_skipped: totals.superseded,
+        deadline_misses: totals.deadline_misses,
+        deadline_misses_in_stalls: totals.deadline_misses_in_stalls,
+        machine_stalls: totals.machine_stalls,
+        latency_ms: totals.latency.summary(),
+        frames_dropped: totals.dropped,
+        records_dropped: totals.records_dropped,
+        stopped,
+    });
+    Ok(SimOutcome {
+        report,
+        path: done.path,
+    })
+}
+
+/// What the teach and repeat runs add up to.
+#[derive(Default)]
+struct Totals {
+    wall: Duration,
+    superseded: u64,
+    deadline_misses: u64,
+    deadline_misses_in_stalls: u64,
+    machine_stalls: u64,
+    latency: Histogram,
+    dropped: u64,
+    records_dropped: u64,
+}
+
+impl Totals {
+    fn add<M>(&mut self, done: &pipeline::Finished<SimSource, SimDrive, M>) {
+        self.wall += done.wall;
+        self.superseded += done.searches_superseded;
+        self.deadline_misses += done.drive_stats.deadline_misses;
+        self.deadline_misses_in_stalls += done.deadline_misses_in_stalls;
+        self.machine_stalls += done.machine_stalls;
+        self.latency.merge(&done.drive_stats.latency);
+        self.dropped += done.camera.dropped;
+        self.records_dropped += done.records_dropped;
+    }
+}
+
+/// The simulated world as the pipeline's camera, and its drive.
+fn link(world: SimWorld) -> (SimSource, SimDrive) {
+    let (tx, rx) = bounded(COMMAND_LAG as usize + 2);
+    let source = SimSource {
+        world,
+        commands: rx,
+        taken: 0,
+        press_play: 0,
+    };
+    (source, SimDrive { commands: tx })
+}
+
+/// The simulated camera: renders the world, moved by the commands of two frames before.
+pub struct SimSource {
+    world: SimWorld,
+    commands: Receiver<Option<DriveCommand>>,
+    taken: u64,
+    press_play: u64,
+}
+
+impl FrameSource for SimSource {
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        if self.taken == 0 {
+            // The world is not the pipeline: it must not take the real-time thread's core.
+            lower_current_thread(BACKGROUND_NICE);
+        }
+        if self.taken >= COMMAND_LAG {
+            // Lock-step: the world waits for the pipeline's answer to an earlier frame.
+            match self.commands.recv() {
+                Ok(Some(command)) => self.world.send(&command)?,
+                Ok(None) => {}
+                Err(_) => return Ok(None),
+            }
+        }
+        self.world.capture(frame)?;
+        self.taken += 1;
+        let mut inputs = self.world.poll()?;
+        if self.taken <= self.press_play {
+            inputs.buttons.play = true;
+        }
+        Ok(Some((inputs, Some(self.world.truth()))))
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (self.world.width(), self.world.height())
+    }
+}
+
+/// The simulated drive: commands go to the world, which applies them in lock-step.
+pub struct SimDrive {
+    commands: Sender<Option<DriveCommand>>,
+}
+
+impl DriveLink for SimDrive {
+    fn deliver(&mut self, _seq: u64, command: Option<DriveCommand>) -> Result<()> {
+        // The world has stopped taking frames when the run ends: nothing left to move.
+        let _ = self.commands.send(command);
+        Ok(())
+    }
+}
