@@ -47,7 +47,7 @@ fn commands_still_to_come_exit_2_with_one_line() {
     for args in [
         &["replay", "x.mcap"][..],
         &["eval", "--out", "d"],
-        &["sim", "--report", "r.json"],
+        &["sim", "--log", "x.mcap"],
     ] {
         let o = groundtrack(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");

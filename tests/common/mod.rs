@@ -4,6 +4,8 @@
 
 #![allow(dead_code, clippy::unwrap_used)]
 
+pub mod closed_loop;
+
 use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
 use groundtrack_vehicle::sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld, Truth};
-use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, InputState, Inputs};
+use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs};
 
 use crate::pipeline::{self, DriveLink, FrameSource, Setup};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
@@ -116,6 +116,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     world.place_vehicle(world.scenario().route.start());
     let (source, drive) = link(world);
     let mut source = source;
+    // The pilot has gone home; the operator presses PLAY.
+    source.pilot_buttons = false;
     source.press_play = PLAY_HOLD_FRAMES;
     let done =
         pipeline::run(setup(path, legs, None), source, drive, monitor).context("repeating")?;
@@ -178,6 +180,7 @@ fn link(world: SimWorld) -> (SimSource, SimDrive) {
         world,
         commands: rx,
         taken: 0,
+        pilot_buttons: true,
         press_play: 0,
     };
     (source, SimDrive { commands: tx })
@@ -188,6 +191,9 @@ pub struct SimSource {
     world: SimWorld,
     commands: Receiver<Option<DriveCommand>>,
     taken: u64,
+    /// Whether the pilot's buttons count (teaching).
+    pilot_buttons: bool,
+    /// PLAY is held for this many first frames.
     press_play: u64,
 }
 
@@ -208,9 +214,10 @@ impl FrameSource for SimSource {
         self.world.capture(frame)?;
         self.taken += 1;
         let mut inputs = self.world.poll()?;
-        if self.taken <= self.press_play {
-            inputs.buttons.play = true;
+        if !self.pilot_buttons {
+            inputs.buttons = Buttons::default();
         }
+        inputs.buttons.play |= self.taken <= self.press_play;
         Ok(Some((inputs, Some(self.world.truth()))))
     }
 

@@ -37,7 +37,9 @@ impl std::fmt::Display for StopReason {
 /// The failsafe limits.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Failsafe {
-    /// Stop after this far without an accepted correction (metres).
+    /// Stop after this far without an accepted correction (metres). 2 m: the odometry's
+    /// drift (≤ 0.15 % and 0.13 °/m) leaves the vehicle a few mm off after that far, well
+    /// inside the search's ±25 mm; outdoors, leaves made 20 searches in a row fail (1 m).
     pub max_uncorrected_m: f64,
     /// Stop beyond this lateral deviation (the absolute search's ±25 mm).
     pub max_lateral_mm: f64,
@@ -46,7 +48,7 @@ pub struct Failsafe {
 impl Default for Failsafe {
     fn default() -> Self {
         Failsafe {
-            max_uncorrected_m: 1.0,
+            max_uncorrected_m: 2.0,
             max_lateral_mm: 25.0,
         }
     }
@@ -76,11 +78,11 @@ mod tests {
     #[test]
     fn each_limit_stops_with_its_reason() {
         let f = Failsafe::default();
-        assert_eq!(f.check(false, 0.5, 10.0), None);
+        assert_eq!(f.check(false, 1.5, 10.0), None);
         assert_eq!(f.check(true, 0.0, 0.0), Some(StopReason::TrackingLost));
         assert_eq!(
-            f.check(false, 1.2, 0.0),
-            Some(StopReason::NoCorrection { metres: 1.2 })
+            f.check(false, 2.2, 0.0),
+            Some(StopReason::NoCorrection { metres: 2.2 })
         );
         assert_eq!(
             f.check(false, 0.0, -30.0),

@@ -364,7 +364,8 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         let corrected = collected.as_ref().is_some_and(|c| c.applied);
         let decision = controller.step(&localizer.pose(), step.lost.is_some(), corrected);
         if decision.leg_done {
-            localizer.new_leg();
+            // Standing at the end: the next leg starts from fresh reference pixels.
+            localizer.restart(localizer.pose());
         }
         if decision.stopped.is_some() {
             stopped = decision.stopped;

@@ -1,0 +1,50 @@
+//! Closed-loop simulation runs for the whole-system tests: one teach-and-repeat on the
+//! pipeline, its report printed as one JSON line, and the bounds every indoor run meets.
+
+use groundtrack::report::Report;
+use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack_registry::SearchConfig;
+use groundtrack_vehicle::sim::{Scenario, SimConfig};
+
+/// Teaches `scenario` (seed 1) and repeats `legs` legs; prints the report.
+pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
+    let outcome = simulate(SimRun {
+        scenario: Scenario::build(scenario, 1).unwrap(),
+        config: SimConfig::default(),
+        legs,
+        path: None,
+        save_path: None,
+        search,
+        search_threads: 2,
+        texture: "procedural".into(),
+    })
+    .unwrap();
+    let r = outcome.report;
+    println!("{}", serde_json::to_string(&r).unwrap());
+    r
+}
+
+/// The bounds every indoor run must meet (issue 5; paper: 20.3 / 4.4 mm, 0.69°, 0.63 mm).
+pub fn assert_indoor(r: &Report) {
+    let rp = &r.repeat;
+    assert_eq!(r.stopped, None);
+    assert_eq!(rp.completed_legs, rp.legs);
+    assert_eq!(rp.gate_collisions, 0, "a pole was touched");
+    let dev = rp.deviation_mm.unwrap();
+    assert!(dev.max <= 10.0, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 2.0, "deviation mean {:.2} mm", dev.mean);
+    let heading = rp.heading_deviation_deg.unwrap();
+    assert!(heading.mean <= 0.5, "heading mean {:.2}°", heading.mean);
+    assert!(
+        rp.localization_error_mm.mean <= 0.5,
+        "correction found, mean {:.2} mm",
+        rp.localization_error_mm.mean
+    );
+    // The floor did not change: every search agrees, none wrongly.
+    let a = &r.absolute_search;
+    assert_eq!(a.rejected, 0);
+    assert_eq!(a.false_accepted, 0);
+    assert!(a.accepted >= u64::from(rp.legs) * r.teach.images as u64 * 9 / 10);
+    assert_eq!(r.frames_dropped, 0);
+    assert_eq!(r.records_dropped, 0);
+}

@@ -1,0 +1,30 @@
+//! Deadlines on the threaded pipeline: one indoor round trip in simulation with the
+//! absolute search running beside the real-time thread. Alone in its test binary, so that
+//! no other test takes its cores. Run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use common::closed_loop::{assert_indoor, run};
+use groundtrack_registry::SearchConfig;
+
+/// Within issue 5's indoor bounds, and every frame whose command went out after its
+/// 14.3 ms deadline was late while the machine itself had stopped running us (this
+/// virtual machine's host takes a CPU away for 15–170 ms about once a second).
+#[test]
+fn indoor_round_trip_meets_its_deadlines() {
+    let r = run("indoor", 2, SearchConfig::default());
+    assert_indoor(&r);
+    assert_eq!(
+        r.frame_deadline_misses - r.frame_deadline_misses_in_machine_stalls,
+        0,
+        "frames late with the machine running: latency {:?}",
+        r.latency_ms
+    );
+    assert!(r.latency_ms.p99 < 14.3, "{:?}", r.latency_ms);
+    // Teaching: the registry's interval and the odometry's figures of issue 3.
+    assert!((260..=275).contains(&r.teach.images), "{}", r.teach.images);
+    assert!(r.teach.odometry_distance_error_pct.unwrap().abs() < 0.3);
+    assert!(r.teach.odometry_heading_drift_deg_per_m.unwrap() < 0.2);
+}
