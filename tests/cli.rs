@@ -6,14 +6,9 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn groundtrack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(args)
-        .output()
-        .expect("run groundtrack")
-}
+use common::groundtrack;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -6,15 +6,20 @@
 
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
+use common::groundtrack;
 use serde_json::Value;
 
-fn groundtrack(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(args)
-        .output()
-        .expect("run groundtrack")
+/// `sim --scenario straight --trips 0.5` with `extra`; it must succeed.
+fn straight_half_trip(extra: &[&str]) {
+    let args = [
+        &["sim", "--scenario", "straight", "--trips", "0.5"][..],
+        extra,
+    ]
+    .concat();
+    let o = groundtrack(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 fn report(file: &Path) -> Value {
@@ -93,18 +98,7 @@ fn a_saved_path_is_repeated_the_day_after() {
         dir.join("second.json"),
     );
     let s = |p: &Path| p.to_str().unwrap().to_string();
-    let o = groundtrack(&[
-        "sim",
-        "--scenario",
-        "straight",
-        "--trips",
-        "0.5",
-        "--save-path",
-        &s(&path),
-        "--report",
-        &s(&first),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    straight_half_trip(&["--save-path", &s(&path), "--report", &s(&first)]);
     let r = report(&first);
     assert_design_keys(&r);
     assert_eq!(r["scenario"], "straight");
@@ -125,18 +119,7 @@ fn a_saved_path_is_repeated_the_day_after() {
     assert!(text.contains("bad records      none"), "{text}");
 
     // The next day: no teaching, the saved path repeated.
-    let o = groundtrack(&[
-        "sim",
-        "--scenario",
-        "straight",
-        "--trips",
-        "0.5",
-        "--path",
-        &s(&path),
-        "--report",
-        &s(&second),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    straight_half_trip(&["--path", &s(&path), "--report", &s(&second)]);
     let r = report(&second);
     assert_design_keys(&r);
     assert_eq!(r["teach"]["images"].as_u64(), Some(images));

@@ -6,6 +6,14 @@
 
 pub mod closed_loop;
 
+/// Runs the `groundtrack` binary with `args`.
+pub fn groundtrack(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_groundtrack"))
+        .args(args)
+        .output()
+        .expect("run groundtrack")
+}
+
 use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
 use groundtrack_vehicle::sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
