@@ -89,11 +89,6 @@ impl Controller {
         self.modes.mode()
     }
 
-    /// Sets the path to repeat (after recording one).
-    pub fn set_way_points(&mut self, way_points: Vec<Pose>) {
-        self.way_points = way_points;
-    }
-
     /// Takes the buttons as they are on this frame: a button counts when pressed, not
     /// while held; buttons pressed together count in the order STOP, REC, PLAY. Returns
     /// the last event taken, else why a press was refused.

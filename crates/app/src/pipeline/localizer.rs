@@ -47,7 +47,6 @@ pub struct Localizer {
     pending: Option<Pending>,
     searched: Option<usize>,
     radius_px: f64,
-    mm_per_px: f64,
 }
 
 impl Localizer {
@@ -84,7 +83,6 @@ impl Localizer {
             pending: None,
             searched: None,
             radius_px: SEARCH_RADIUS_MM / mm_per_px,
-            mm_per_px,
         })
     }
 
@@ -105,11 +103,6 @@ impl Localizer {
     pub fn restart(&mut self, pose: ImagePose) {
         self.tracker.restart(pose);
         self.searched = None;
-    }
-
-    /// Ground size of a pixel, mm.
-    pub fn mm_per_px(&self) -> f64 {
-        self.mm_per_px
     }
 
     /// The taught path.
@@ -172,11 +165,6 @@ impl Localizer {
             image_index: i,
         });
         Ok(Some(i))
-    }
-
-    /// Whether a search was asked for and not yet collected.
-    pub fn search_pending(&self) -> bool {
-        self.pending.is_some()
     }
 
     /// Collects a finished search, waiting for it when `wait` (the simulated clock says
