@@ -1,7 +1,8 @@
 //! The absolute search on frames from the simulated camera (realistic defaults: noise,
 //! LED fall-off with its flat field, distortion): a known pose error up to ±20 mm and ±6°
-//! is found to within 0.3 mm and 0.25°; a changed floor is rejected by the four-quadrant
-//! rule and never accepted as a wrong correction. Run in release.
+//! is found to within 0.3 mm and 0.25° (0.3° in the next day's duller light); a changed
+//! floor is rejected by the four-quadrant rule and never accepted as a wrong correction.
+//! Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -10,7 +11,7 @@ use groundtrack_tracker::{GrayImage, ImagePose};
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{
-    CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
+    Appearance, CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
 };
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -41,16 +42,20 @@ impl Camera {
         }
     }
 
+    /// The floor as it is now (its repeat look).
     fn look(&mut self, floor: &Floor, camera: Pose2) -> &HalfImage {
+        self.look_in(floor, Phase::Repeat, camera)
+    }
+
+    /// The floor as it was when the route was taught.
+    fn taught(&mut self, floor: &Floor, camera: Pose2) -> &HalfImage {
+        self.look_in(floor, Phase::Teach, camera)
+    }
+
+    fn look_in(&mut self, floor: &Floor, phase: Phase, camera: Pose2) -> &HalfImage {
         self.seq += 1;
-        self.renderer.render(
-            floor,
-            Phase::Repeat,
-            &[camera],
-            1.0,
-            self.seq,
-            &mut self.frame,
-        );
+        self.renderer
+            .render(floor, phase, &[camera], 1.0, self.seq, &mut self.frame);
         let f = &self.frame;
         self.half
             .load(&GrayImage::new(f.width, f.height, f.stride as usize, &f.data).unwrap())
@@ -90,60 +95,80 @@ fn near(rng: &mut Pcg64, origin: &Pose2, mm: f64, deg: f64) -> Pose2 {
 
 #[test]
 fn a_known_pose_error_is_found() {
-    let mut camera = Camera::new();
     let mut rng = Pcg64::seed_from_u64(3);
-    let config = SearchConfig::default();
     for material in Material::ALL {
         let floor = Floor::uniform(material.generate(1, 2048).unwrap());
-        let (mut worst_mm, mut worst_deg, mut sum_mm, mut sum_deg) = (0.0f64, 0.0f64, 0.0, 0.0);
-        let trials = 30;
-        for _ in 0..trials {
-            let registered_at = somewhere(&mut rng);
-            let reference = camera.look(&floor, registered_at).patch();
-            // The vehicle within 10 mm and 3° of the registered place; its estimate off by up
-            // to ±20 mm (±14 along each axis) and ±6°.
-            let truth_cam = near(&mut rng, &registered_at, 7.0, 3.0);
-            let truth = image_pose(&registered_at, &truth_cam);
-            let (ex, ey, et) = (
-                rng.random_range(-14.0..=14.0) / MM_PER_PX,
-                rng.random_range(-14.0..=14.0) / MM_PER_PX,
-                rng.random_range(-6.0f64..=6.0).to_radians(),
-            );
-            let estimate = ImagePose {
-                x_px: truth.x_px - ex,
-                y_px: truth.y_px - ey,
-                theta_rad: truth.theta_rad - et,
-            };
-            let query = Query {
-                reference: &reference,
-                registered: ImagePose::default(),
-                estimate,
-            };
-            let result = search(camera.look(&floor, truth_cam), &query, &config).unwrap();
-            assert_eq!(
-                result.verdict,
-                Verdict::Accepted,
-                "{} {result:?}",
-                material.name()
-            );
-            let mm = (result.t_px.0 - ex).hypot(result.t_px.1 - ey) * MM_PER_PX;
-            let deg = (result.theta_rad - et).to_degrees().abs();
-            worst_mm = worst_mm.max(mm);
-            worst_deg = worst_deg.max(deg);
-            sum_mm += mm;
-            sum_deg += deg;
-        }
-        println!(
-            "{:8}: position error mean {:.3} mm max {:.3} mm, heading error mean {:.3}° max {:.3}°",
-            material.name(),
-            sum_mm / f64::from(trials),
-            worst_mm,
-            sum_deg / f64::from(trials),
-            worst_deg
-        );
+        let (worst_mm, worst_deg) = find_known_errors(&floor, material.name(), &mut rng);
         assert!(worst_mm <= 0.3, "{}: {worst_mm:.3} mm", material.name());
         assert!(worst_deg <= 0.25, "{}: {worst_deg:.3}°", material.name());
     }
+}
+
+/// The next day's duller light (the outdoor scenario's: gain 0.85, offset 6): the pose
+/// error is still found, as closely in position; the heading to 0.3° (15 % less signal
+/// over the same sensor noise; brick's smooth faces show it most).
+#[test]
+fn a_known_pose_error_is_found_in_duller_light() {
+    let mut rng = Pcg64::seed_from_u64(4);
+    for material in Material::ALL {
+        let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
+        floor.repeat_look = Appearance {
+            gain: 0.85,
+            offset: 6.0,
+        };
+        let (worst_mm, worst_deg) = find_known_errors(&floor, material.name(), &mut rng);
+        assert!(worst_mm <= 0.3, "{}: {worst_mm:.3} mm", material.name());
+        assert!(worst_deg <= 0.3, "{}: {worst_deg:.3}°", material.name());
+    }
+}
+
+/// Registers images of `floor` as taught, searches them from known pose errors in the
+/// floor as it is now, asserts each is accepted and returns the worst position (mm) and
+/// heading (°) errors of the corrections.
+fn find_known_errors(floor: &Floor, name: &str, rng: &mut Pcg64) -> (f64, f64) {
+    let mut camera = Camera::new();
+    let config = SearchConfig::default();
+    let (mut worst_mm, mut worst_deg, mut sum_mm, mut sum_deg) = (0.0f64, 0.0f64, 0.0, 0.0);
+    let trials = 30;
+    for _ in 0..trials {
+        let registered_at = somewhere(rng);
+        let reference = camera.taught(floor, registered_at).patch();
+        // The vehicle within 10 mm and 3° of the registered place; its estimate off by up
+        // to ±20 mm (±14 along each axis) and ±6°.
+        let truth_cam = near(rng, &registered_at, 7.0, 3.0);
+        let truth = image_pose(&registered_at, &truth_cam);
+        let (ex, ey, et) = (
+            rng.random_range(-14.0..=14.0) / MM_PER_PX,
+            rng.random_range(-14.0..=14.0) / MM_PER_PX,
+            rng.random_range(-6.0f64..=6.0).to_radians(),
+        );
+        let estimate = ImagePose {
+            x_px: truth.x_px - ex,
+            y_px: truth.y_px - ey,
+            theta_rad: truth.theta_rad - et,
+        };
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose::default(),
+            estimate,
+        };
+        let result = search(camera.look(floor, truth_cam), &query, &config).unwrap();
+        assert_eq!(result.verdict, Verdict::Accepted, "{name} {result:?}");
+        let mm = (result.t_px.0 - ex).hypot(result.t_px.1 - ey) * MM_PER_PX;
+        let deg = (result.theta_rad - et).to_degrees().abs();
+        worst_mm = worst_mm.max(mm);
+        worst_deg = worst_deg.max(deg);
+        sum_mm += mm;
+        sum_deg += deg;
+    }
+    println!(
+        "{name:8}: position error mean {:.3} mm max {:.3} mm, heading error mean {:.3}° max {:.3}°",
+        sum_mm / f64::from(trials),
+        worst_mm,
+        sum_deg / f64::from(trials),
+        worst_deg
+    );
+    (worst_mm, worst_deg)
 }
 
 #[test]
@@ -160,7 +185,7 @@ fn a_changed_floor_is_rejected() {
     let (mut trials, mut rejected, mut wrong) = (0, 0, 0);
     for round in 0..150 {
         let at = somewhere(&mut rng);
-        let reference = camera.look(&taught, at).patch();
+        let reference = camera.taught(&taught, at).patch();
         let now = near(&mut rng, &at, 7.0, 3.0);
         let query = Query {
             reference: &reference,

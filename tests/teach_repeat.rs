@@ -3,9 +3,8 @@
 //! and the absolute search, and the report is checked against issue 5's bounds (the
 //! paper's figures for comparison). Run in release. One round trip indoor, with the
 //! deadlines, is `tests/deadlines.rs` (alone in its binary, so no other test takes its
-//! cores). The longest run — indoor for 10.5 round trips — is `#[ignore]`d and run by
-//! `.ci/run` explicitly; outdoor (240 m taught, 240 m repeated) is `#[ignore]`d because it
-//! does not pass yet.
+//! cores). The two longest runs — indoor for 10.5 round trips, outdoor (240 m taught, 240 m
+//! repeated the next day) — are `#[ignore]`d and run by `.ci/run` explicitly.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -58,8 +57,7 @@ fn carpet_without_the_four_quadrant_rule_does_not() {
 
 /// Outdoors the next day: duller light, leaves and dirt on the path.
 #[test]
-#[ignore = "fails for now (issue 5): on the brick pavers 41 m in, under the next day's \
-            duller light, 40 searches in a row are rejected and the 2 m failsafe stops"]
+#[ignore = "about four minutes; .ci/run runs it"]
 fn outdoor_after_a_brightness_change_and_leaves() {
     let r = run("outdoor", 1, SearchConfig::default());
     assert_eq!(r.stopped, None);

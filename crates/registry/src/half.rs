@@ -1,6 +1,7 @@
 //! The half-resolution image both the registration and the absolute search work on: each
-//! pixel the mean of a 2 × 2 block of the frame, flat-field corrected and smoothed with
-//! the binomial 3 × 3 kernel, held with a border wide enough for the search's reads.
+//! pixel the mean of a 2 × 2 block of the frame, flat-field corrected, smoothed with the
+//! binomial 3 × 3 kernel and its levels evened out (median and spread), held with a
+//! border wide enough for the search's reads.
 
 use groundtrack_tracker::{GrayImage, ImageError, PaddedImage};
 
@@ -57,6 +58,8 @@ impl HalfImage {
         downsample(frame, w, h, &mut self.half);
         self.padded
             .load(&GrayImage::new(w, h, w as usize, &self.half)?);
+        self.padded
+            .map_levels(&even_brightness(&self.padded.histogram()));
         Ok(())
     }
 
@@ -91,6 +94,41 @@ impl HalfImage {
     }
 }
 
+/// The levels of the image evened out: its median brought to mid-grey and its spread (the
+/// mean absolute deviation from the median) to [`SPREAD_DN`]. The next day's light, or a
+/// camera's exposure, lifts or dulls the whole floor; the absolute search's sums of
+/// absolute differences must not see that as a mismatch everywhere.
+fn even_brightness(histogram: &[u32; 256]) -> [u8; 256] {
+    let total = histogram.iter().sum::<u32>().max(1);
+    let mut seen = 0;
+    let median = histogram
+        .iter()
+        .position(|&n| {
+            seen += n;
+            seen > total / 2
+        })
+        .unwrap_or(128) as f32;
+    let spread = histogram
+        .iter()
+        .enumerate()
+        .map(|(v, &n)| (v as f32 - median).abs() * n as f32)
+        .sum::<f32>()
+        / total as f32;
+    let scale = (SPREAD_DN / spread.max(0.5)).clamp(MIN_SCALE, MAX_SCALE);
+    std::array::from_fn(|v| {
+        ((v as f32 - median) * scale + 128.0)
+            .round()
+            .clamp(0.0, 255.0) as u8
+    })
+}
+
+/// The spread the image's levels are brought to, DN.
+const SPREAD_DN: f32 = 24.0;
+/// The least and most the spread is scaled by: an even floor's noise is not blown up to a
+/// texture, a contrasty one keeps its levels apart.
+const MIN_SCALE: f32 = 0.5;
+const MAX_SCALE: f32 = 4.0;
+
 /// The mean of each 2 × 2 block, rounded.
 fn downsample(frame: &GrayImage, w: u32, h: u32, out: &mut [u8]) {
     for (y, row) in out
@@ -123,10 +161,28 @@ mod tests {
         half.load(&GrayImage::new(512, 480, 512, &frame).unwrap())
             .unwrap();
         let patch = half.patch();
-        // Column X of the half image holds the mean of columns 2X, 2X + 1: X itself here.
-        assert_eq!(patch[0], 106);
-        assert_eq!(patch[PATCH_SIDE - 1], 149);
-        assert_eq!(patch[PATCH_PIXELS - 1], 149);
+        // Column X of the half image holds the mean of columns 2X, 2X + 1: X itself here,
+        // 0 ..= 255 (median 128, spread 64), evened to 128 + (X − 128) / 2; the square's
+        // columns are 106 ..= 149.
+        assert_eq!(patch[0], 117);
+        assert_eq!(patch[PATCH_SIDE - 1], 139);
+        assert_eq!(patch[PATCH_PIXELS - 1], 139);
+        // A floor of less contrast (spread 16), and the same in duller light: the same
+        // square, to a level or two.
+        let floor: Vec<u8> = frame.iter().map(|&v| 96 + v / 4).collect();
+        let duller: Vec<u8> = floor
+            .iter()
+            .map(|&v| (f32::from(v) * 0.85 + 6.0).round() as u8)
+            .collect();
+        let [then, now] = [&floor, &duller].map(|f| {
+            half.load(&GrayImage::new(512, 480, 512, f).unwrap())
+                .unwrap();
+            half.patch()
+        });
+        for (a, b) in then.iter().zip(now) {
+            assert!(a.abs_diff(b) <= 2, "{a} then, {b} in duller light");
+        }
+        assert!(then[PATCH_SIDE - 1] - then[0] >= 15, "{then:?}");
         let small = vec![0u8; 100 * 100];
         assert!(
             half.load(&GrayImage::new(100, 100, 100, &small).unwrap())

@@ -30,8 +30,9 @@ pub struct SearchConfig {
     /// Whether the four quadrants must agree at all (the four-quadrant rule; off only to
     /// show what it prevents).
     pub quadrant_rule: bool,
-    /// Below this mean absolute deviation (DN) the registered image shows no texture and
-    /// is not searched.
+    /// Below this mean absolute deviation (DN, of the evened levels: a frame's spread is
+    /// brought to 24 DN, scaled by 4 at most) the registered image shows no texture and is
+    /// not searched.
     pub min_texture_dn: f32,
 }
 

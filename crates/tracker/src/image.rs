@@ -236,6 +236,25 @@ impl PaddedImage {
         }
     }
 
+    /// The frame's histogram of levels (the border not counted).
+    pub fn histogram(&self) -> [u32; 256] {
+        let (w, pad, stride) = (self.width as usize, self.pad as usize, self.stride);
+        let mut counts = [0u32; 256];
+        for y in 0..self.height as usize {
+            for &v in &self.data[(y + pad) * stride + pad..][..w] {
+                counts[usize::from(v)] += 1;
+            }
+        }
+        counts
+    }
+
+    /// Replaces every level `v`, border included, by `levels[v]`.
+    pub fn map_levels(&mut self, levels: &[u8; 256]) {
+        for v in &mut self.data {
+            *v = levels[usize::from(*v)];
+        }
+    }
+
     /// Width of the frames it holds (without the border).
     pub fn width(&self) -> u32 {
         self.width

@@ -21,7 +21,7 @@ pub mod texture;
 pub mod world;
 
 pub use camera::{CameraConfig, CameraRenderer, expected_image_motion};
-pub use floor::{Floor, Phase};
+pub use floor::{Appearance, Floor, Phase};
 pub use kinematics::{Vehicle, VehicleParams};
 pub use pilot::{Pilot, PilotConfig, PilotStage};
 pub use procedural::Material;
