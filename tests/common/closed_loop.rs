@@ -17,6 +17,7 @@ pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
         search,
         search_threads: 2,
         texture: "procedural".into(),
+        log: None,
     })
     .unwrap();
     let r = outcome.report;

@@ -3,9 +3,11 @@
 //! simulated teach-and-repeat run (MCAP logging and replay come later).
 
 pub mod cli;
+pub mod mcap_log;
 pub mod path_cmd;
 pub mod pipeline;
 pub mod priority;
+pub mod replay_cmd;
 pub mod report;
 pub mod sim_cmd;
 pub mod sim_run;

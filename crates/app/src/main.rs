@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use groundtrack::cli::{Cli, Command, SimArgs};
+use groundtrack::replay_cmd::{self, CheckFailed};
 use groundtrack::{path_cmd, sim_cmd, track_cmd};
 
 fn main() -> ExitCode {
@@ -15,10 +16,15 @@ fn main() -> ExitCode {
         Some(Command::Sim(args)) => sim_cmd::run(&args),
         Some(Command::Track(args)) => track_cmd::run(&args),
         Some(Command::Path(args)) => path_cmd::run(&args),
+        Some(Command::Replay(args)) => replay_cmd::run(&args),
         Some(other) => Err(not_yet(&other)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(err) if err.downcast_ref::<CheckFailed>().is_some() => {
+            eprintln!("groundtrack: check failed: {err:#}");
+            ExitCode::from(1)
+        }
         Err(err) => {
             eprintln!("groundtrack: {err:#}");
             ExitCode::from(2)

@@ -15,6 +15,7 @@ use groundtrack_vehicle::sim::{
 use groundtrack_vehicle::{Camera, Frame};
 
 use crate::cli::SimArgs;
+use crate::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
 use crate::report::Report;
 use crate::sim_run::{SimRun, simulate};
 use crate::stats::MeanMax;
@@ -79,9 +80,6 @@ pub fn run(args: &SimArgs) -> Result<()> {
 /// Teaches the scenario (or takes `--path`) and repeats it; prints our figures beside the
 /// paper's and writes the report.
 fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
-    if args.log.is_some() {
-        bail!("--log is not implemented yet");
-    }
     let legs = legs_of(args.trips)?;
     let config = SimConfig {
         seed: args.seed,
@@ -114,16 +112,60 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
             .collect();
         names.join(",")
     };
+    let search = SearchConfig::default();
+    let search_threads = 2;
+    let logger = match &args.log {
+        Some(file) => {
+            let cam = &config.camera;
+            let info = RunInfo {
+                width: cam.width,
+                height: cam.height,
+                mm_per_px: cam.mm_per_px,
+                frame_period_s: cam.frame_period_s(),
+                legs,
+                search_threads,
+                quadrant_rule: search.quadrant_rule,
+                taught_here: path.is_none(),
+                source: format!("sim {name} seed {} texture {texture}", args.seed),
+            };
+            let mut attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
+            if let Some(saved) = &args.path {
+                let bytes = fs::read(saved).with_context(|| saved.display().to_string())?;
+                attachments.push((TAUGHT_PATH.to_string(), bytes));
+            }
+            Some(mcap_log::start(
+                file,
+                &info,
+                attachments,
+                args.log_images,
+                true,
+            )?)
+        }
+        None => None,
+    };
+    let (sink, logger) = logger.unzip();
     let outcome = simulate(SimRun {
         scenario,
         config,
         legs,
         path,
         save_path: args.save_path.clone(),
-        search: SearchConfig::default(),
-        search_threads: 2,
+        search,
+        search_threads,
         texture,
-    })?;
+        log: sink,
+    });
+    // The log is finished whatever became of the run: what it holds is kept.
+    if let Some(logger) = logger {
+        let stats = logger.finish()?;
+        println!(
+            "log: {} ({} messages, {} images dropped)",
+            args.log.as_deref().unwrap_or(Path::new("")).display(),
+            stats.messages,
+            stats.images_dropped
+        );
+    }
+    let outcome = outcome?;
     let r = &outcome.report;
     print_table(r);
     if let Some(file) = &args.report {

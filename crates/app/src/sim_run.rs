@@ -15,6 +15,7 @@ use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld, Truth};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs};
 
+use crate::mcap_log::LogSink;
 use crate::pipeline::{self, DriveLink, FrameSource, Setup};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::report::{Report, ReportBuilder, RunFacts};
@@ -47,6 +48,8 @@ pub struct SimRun {
     pub search_threads: usize,
     /// How the floor is described in the report.
     pub texture: String,
+    /// Where to log the run, if anywhere (teaching is run 0, the repeat run 1).
+    pub log: Option<LogSink>,
 }
 
 /// What a run gives.
@@ -68,12 +71,13 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         search,
         search_threads,
         texture,
+        log,
     } = run;
     let camera = config.camera.clone();
     let (name, seed) = (scenario.name.clone(), config.seed);
     let frames_per_leg =
         (scenario.route.length_m() / SLOWEST_MPS * camera.frame_rate_hz) as u64 + 1000;
-    let setup = |path: TaughtPath, legs: u32, save: Option<PathWriter>| Setup {
+    let setup = |path: TaughtPath, legs: u32, save: Option<PathWriter>, run: u32| Setup {
         path,
         flat_field: camera.flat_field(200.0),
         search: search.clone(),
@@ -83,6 +87,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         legs,
         save,
         frame_limit: frames_per_leg * u64::from(legs.max(1)),
+        log: log.as_ref().map(|l| l.for_run(run)),
     };
     let mut world = SimWorld::new(scenario, config);
     let mut monitor = ReportBuilder::new(camera.mm_per_px);
@@ -98,7 +103,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             };
             let (source, drive) = link(world);
             let done = pipeline::run(
-                setup(TaughtPath::new(params), 0, save),
+                setup(TaughtPath::new(params), 0, save, 0),
                 source,
                 drive,
                 monitor,
@@ -120,7 +125,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     source.pilot_buttons = false;
     source.press_play = PLAY_HOLD_FRAMES;
     let done =
-        pipeline::run(setup(path, legs, None), source, drive, monitor).context("repeating")?;
+        pipeline::run(setup(path, legs, None, 1), source, drive, monitor).context("repeating")?;
     totals.add(&done);
     let stopped = done.stopped.map(|r| r.to_string());
     let world = done.source.world;
@@ -149,19 +154,19 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
 
 /// What the teach and repeat runs add up to.
 #[derive(Default)]
-struct Totals {
-    wall: Duration,
-    superseded: u64,
-    deadline_misses: u64,
-    deadline_misses_in_stalls: u64,
-    machine_stalls: u64,
-    latency: Histogram,
-    dropped: u64,
-    records_dropped: u64,
+pub(crate) struct Totals {
+    pub wall: Duration,
+    pub superseded: u64,
+    pub deadline_misses: u64,
+    pub deadline_misses_in_stalls: u64,
+    pub machine_stalls: u64,
+    pub latency: Histogram,
+    pub dropped: u64,
+    pub records_dropped: u64,
 }
 
 impl Totals {
-    fn add<M>(&mut self, done: &pipeline::Finished<SimSource, SimDrive, M>) {
+    pub fn add<S, D, M>(&mut self, done: &pipeline::Finished<S, D, M>) {
         self.wall += done.wall;
         self.superseded += done.searches_superseded;
         self.deadline_misses += done.drive_stats.deadline_misses;

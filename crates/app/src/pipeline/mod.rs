@@ -30,8 +30,9 @@ use groundtrack_control::{Event, Mode, StopReason};
 use groundtrack_registry::{GroundImage, PathWriter, SearchConfig, TaughtPath, Verdict};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::sim::Truth;
-use groundtrack_vehicle::{DriveCommand, Frame};
+use groundtrack_vehicle::{DriveCommand, Frame, InputState};
 
+use crate::mcap_log::LogSink;
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 
 pub use camera::{CameraStats, Captured, FrameSource};
@@ -67,6 +68,8 @@ pub struct Setup {
     pub save: Option<PathWriter>,
     /// A run that has not ended after this many frames is stopped.
     pub frame_limit: u64,
+    /// Where to log each frame, if anywhere.
+    pub log: Option<LogSink>,
 }
 
 /// One absolute search as it was collected.
@@ -101,6 +104,8 @@ pub struct FrameRecord {
     pub seq: u64,
     /// See `seq`.
     pub timestamp_ns: u64,
+    /// The buttons and RC with the frame.
+    pub inputs: InputState,
     /// The mode after this frame's buttons.
     pub mode: Mode,
     /// The estimate after any correction.
@@ -125,6 +130,14 @@ pub struct FrameRecord {
 pub trait Monitor: Send {
     /// One frame.
     fn record(&mut self, record: &FrameRecord);
+}
+
+/// Two monitors side by side (the report and a replay's record of outputs).
+impl<A: Monitor, B: Monitor> Monitor for (A, B) {
+    fn record(&mut self, record: &FrameRecord) {
+        self.0.record(record);
+        self.1.record(record);
+    }
 }
 
 /// What a run gives back.
@@ -298,6 +311,7 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         legs,
         save,
         frame_limit,
+        log,
         ..
     } = setup;
     let mm_per_px = path.params().mm_per_px;
@@ -313,6 +327,11 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         localizer.restart(start);
     }
     let mut controller = Controller::new(way_points, legs, mm_per_px);
+    if let Some(log) = &log {
+        if !localizer.path().is_empty() {
+            log.path(localizer.path().poses())?;
+        }
+    }
     let writer = match save {
         Some(writer) => Some(PathSaver::start(writer)?),
         None => None,
@@ -386,6 +405,7 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         let record = FrameRecord {
             seq: frame.seq,
             timestamp_ns: frame.timestamp_ns,
+            inputs,
             mode,
             estimate: localizer.pose(),
             truth,
@@ -399,6 +419,9 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         if channels.records.try_send(record).is_err() {
             records_dropped += 1;
         }
+        if let Some(log) = &log {
+            log.frame(&record, &frame)?;
+        }
         // The camera may have stopped already; the buffer then goes with this thread.
         let _ = channels.free.try_send(frame);
         let busy = |m: Mode| matches!(m, Mode::Recording | Mode::Repeating { .. });
@@ -407,6 +430,9 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
             localizer.set_goal();
             if let (Some(goal), Some(w)) = (localizer.path().goal(), &writer) {
                 w.send(PathMessage::Goal(goal))?;
+            }
+            if let Some(log) = &log {
+                log.path(localizer.path().poses())?;
             }
         }
         if began && !busy(mode) {

@@ -1,0 +1,213 @@
+//! MCAP logs that the Foxglove app and the `mcap` tools open as they are, and reading them
+//! back for replay. The real-time thread hands each frame's record (and, every Nth frame,
+//! a copy of its image in a recycled buffer) to the `logger` thread through a [`LogSink`];
+//! the logger writes the topics of DESIGN.md — Foxglove's well-known schemas in protobuf
+//! (`/camera/image`, `/pose`, `/tf`, `/path/taught`, `/truth/pose`, `/log`), our own in
+//! JSON with their JSON Schemas (`/search/relative`, `/search/absolute`,
+//! `/control/command`, `/vehicle/input`) — in zstd chunks flushed about once a second.
+//!
+//! When the disk falls behind, images go first: live, a frame whose image finds no free
+//! buffer is logged without it (counted); records are never dropped (their queue holds
+//! two minutes). In lock-step simulation the real-time thread waits for a buffer instead,
+//! so a simulator log has every image and replays exactly.
+
+mod messages;
+mod reader;
+mod writer;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::thread;
+
+use anyhow::{Context, Result, anyhow};
+use crossbeam_channel::{Receiver, Sender, bounded};
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::Frame;
+
+pub use messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg};
+pub use reader::{
+    LogHead, LoggedFrame, LoggedOutputs, Outputs, read_head, read_outputs, stream_frames,
+};
+pub use writer::RunInfo;
+
+use crate::pipeline::FrameRecord;
+use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+
+/// The attachment holding the camera's flat-field image (mono8, the frame's size).
+pub const FLAT_FIELD: &str = "flat_field.mono8";
+/// The attachment holding the path file repeated (when it was not taught in the run).
+pub const TAUGHT_PATH: &str = "path.gtpath";
+
+/// Records the logger may fall behind by: two minutes at 70 frames a second.
+const RECORD_QUEUE: usize = 8192;
+/// Image buffers: a quarter of a second of frames.
+const IMAGE_BUFFERS: usize = 16;
+
+/// What the real-time thread hands the logger.
+#[allow(clippy::large_enum_variant)] // by value: the real-time thread must not allocate
+pub enum LogItem {
+    /// One frame: its record, and a copy of its image on the frames that log one.
+    Frame {
+        /// Which run of the pipeline (teaching 0, the repeat after it 1).
+        run: u32,
+        /// The record.
+        record: FrameRecord,
+        /// The image, in one of the logger's buffers.
+        image: Option<Frame>,
+    },
+    /// The taught path's poses, once known (teaching ended, or a path loaded).
+    Path(Vec<ImagePose>),
+}
+
+/// The real-time thread's end of the logger.
+#[derive(Clone)]
+pub struct LogSink {
+    items: Sender<LogItem>,
+    buffers: Receiver<Frame>,
+    /// Log every `every`th frame's image (0: none).
+    every: u64,
+    /// Wait for a free image buffer (lock-step) instead of dropping the image.
+    wait: bool,
+    run: u32,
+    images_dropped: Arc<AtomicU64>,
+}
+
+impl LogSink {
+    /// The same sink for pipeline run `run`.
+    pub fn for_run(&self, run: u32) -> LogSink {
+        LogSink {
+            run,
+            ..self.clone()
+        }
+    }
+
+    /// Logs one frame (and, when due, its image). Never allocates; waits only when the
+    /// records are two minutes behind, or for an image buffer in lock-step.
+    pub fn frame(&self, record: &FrameRecord, frame: &Frame) -> Result<()> {
+        let due = self.every > 0 && frame.seq % self.every == 0;
+        let image = if !due {
+            None
+        } else {
+            let buffer = if self.wait {
+                self.buffers.recv().ok()
+            } else {
+                self.buffers.try_recv().ok()
+            };
+            match buffer {
+                Some(mut b) => {
+                    b.data.copy_from_slice(&frame.data);
+                    (b.seq, b.timestamp_ns) = (frame.seq, frame.timestamp_ns);
+                    Some(b)
+                }
+                None => {
+                    self.images_dropped.fetch_add(1, Ordering::Relaxed);
+                    None
+                }
+            }
+        };
+        let item = LogItem::Frame {
+            run: self.run,
+            record: *record,
+            image,
+        };
+        self.items
+            .send(item)
+            .map_err(|_| anyhow!("the logger stopped"))
+    }
+
+    /// Logs the taught path.
+    pub fn path(&self, poses: &[ImagePose]) -> Result<()> {
+        self.items
+            .send(LogItem::Path(poses.to_vec()))
+            .map_err(|_| anyhow!("the logger stopped"))
+    }
+}
+
+/// What a log came to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LogStats {
+    /// Messages written.
+    pub messages: u64,
+    /// Images not logged because the disk was behind.
+    pub images_dropped: u64,
+}
+
+/// The logger thread, until it is finished.
+pub struct Logger {
+    handle: thread::JoinHandle<Result<u64>>,
+    images_dropped: Arc<AtomicU64>,
+    file: PathBuf,
+}
+
+/// Starts a log in `file` (created anew): writes the run's description and the
+/// attachments first, then whatever the returned sink is given. `every`: log every Nth
+/// frame's image (0: none).
+pub fn start(
+    file: &Path,
+    info: &RunInfo,
+    attachments: Vec<(String, Vec<u8>)>,
+    every: u32,
+    lockstep: bool,
+) -> Result<(LogSink, Logger)> {
+    let mut out = writer::LogWriter::create(file, info, &attachments)?;
+    let (items_tx, items_rx) = bounded::<LogItem>(RECORD_QUEUE);
+    let (free_tx, free_rx) = bounded::<Frame>(IMAGE_BUFFERS);
+    if every > 0 {
+        for _ in 0..IMAGE_BUFFERS {
+            let _ = free_tx.send(Frame::new(info.width, info.height));
+        }
+    }
+    let name = file.display().to_string();
+    let handle = thread::Builder::new()
+        .name("logger".into())
+        .spawn(move || {
+            lower_current_thread(BACKGROUND_NICE);
+            for item in items_rx {
+                match item {
+                    LogItem::Frame { run, record, image } => {
+                        out.frame(run, &record, image.as_ref())?;
+                        if let Some(buffer) = image {
+                            let _ = free_tx.try_send(buffer);
+                        }
+                    }
+                    LogItem::Path(poses) => out.path(&poses)?,
+                }
+            }
+            out.finish()
+        })
+        .with_context(|| format!("starting the logger for {name}"))?;
+    let images_dropped = Arc::new(AtomicU64::new(0));
+    let sink = LogSink {
+        items: items_tx,
+        buffers: free_rx,
+        every: u64::from(every),
+        wait: lockstep,
+        run: 0,
+        images_dropped: images_dropped.clone(),
+    };
+    Ok((
+        sink,
+        Logger {
+            handle,
+            images_dropped,
+            file: file.to_path_buf(),
+        },
+    ))
+}
+
+impl Logger {
+    /// Waits for the logger to write everything it was given (every sink dropped) and
+    /// finish the file; its error names the file.
+    pub fn finish(self) -> Result<LogStats> {
+        let messages = self
+            .handle
+            .join()
+            .map_err(|_| anyhow!("{}: the logger thread panicked", self.file.display()))?
+            .with_context(|| format!("writing the log {}", self.file.display()))?;
+        Ok(LogStats {
+            messages,
+            images_dropped: self.images_dropped.load(Ordering::Relaxed),
+        })
+    }
+}

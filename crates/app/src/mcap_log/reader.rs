@@ -1,0 +1,216 @@
+//! Reading a log back: its description and attachments, its frames with their inputs
+//! (for replay), and the outputs it holds (for `replay --check`). A log cut short by a
+//! crash is read up to its last complete chunk; what stopped the reading is returned
+//! beside what was read, for the caller to warn about.
+
+use std::collections::BTreeMap;
+
+use anyhow::{Context, Result, bail};
+use foxglove::Decode;
+use foxglove::schemas::RawImage;
+use groundtrack_vehicle::{Frame, InputState};
+use mcap::read::{LinearReader, Options};
+use mcap::records::Record;
+
+use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg};
+
+/// A log's description and attachments.
+#[derive(Clone, Debug, Default)]
+pub struct LogHead {
+    /// The `groundtrack` metadata.
+    pub info: BTreeMap<String, String>,
+    /// Attachments by name.
+    pub attachments: BTreeMap<String, Vec<u8>>,
+}
+
+impl LogHead {
+    /// A metadata value, parsed; the error names the key.
+    pub fn get<T: std::str::FromStr>(&self, key: &str) -> Result<T> {
+        let text = self
+            .info
+            .get(key)
+            .with_context(|| format!("no '{key}' in its groundtrack metadata"))?;
+        text.parse()
+            .ok()
+            .with_context(|| format!("'{key}' = '{text}' in its groundtrack metadata"))
+    }
+}
+
+/// Reads the description and attachments (written before any message).
+pub fn read_head(bytes: &[u8]) -> Result<LogHead> {
+    if !bytes.starts_with(mcap::MAGIC) {
+        bail!("not an MCAP file (it does not begin with the MCAP magic)");
+    }
+    let reader = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .context("not an MCAP file")?;
+    let mut head = LogHead::default();
+    for record in reader {
+        // A damaged record ends the head: the frames' reading reports it.
+        let Ok(record) = record else { break };
+        match record {
+            Record::Metadata(m) if m.name == "groundtrack" => head.info = m.metadata,
+            Record::Attachment { header, data, .. } => {
+                head.attachments.insert(header.name, data.into_owned());
+            }
+            Record::Chunk { .. } | Record::Message { .. } => break,
+            _ => {}
+        }
+    }
+    if head.info.is_empty() {
+        bail!("no groundtrack metadata: not a groundtrack log");
+    }
+    Ok(head)
+}
+
+/// One logged frame with its inputs.
+#[derive(Debug)]
+pub struct LoggedFrame {
+    /// Which run of the pipeline.
+    pub run: u32,
+    /// The image (sequence number and timestamp set).
+    pub frame: Frame,
+    /// The buttons and RC.
+    pub inputs: InputState,
+}
+
+/// Calls `each` with every frame that has both its image and its inputs, in order;
+/// returns why the reading stopped early (a truncated or damaged log), if it did.
+/// Frames without an image (logged with `--log-images` other than 1) are an error.
+pub fn stream_frames(
+    bytes: &[u8],
+    mut each: impl FnMut(LoggedFrame) -> bool,
+) -> Result<Option<String>> {
+    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .context("not an MCAP file")?;
+    let mut image: Option<Frame> = None;
+    for message in stream {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) => return Ok(Some(e.to_string())),
+        };
+        match message.channel.topic.as_str() {
+            "/camera/image" => {
+                let raw = RawImage::decode(&message.data[..]).context("a /camera/image message")?;
+                if raw.encoding != "mono8" || raw.data.len() != (raw.step * raw.height) as usize {
+                    bail!("a /camera/image message is not a whole mono8 image");
+                }
+                let mut frame = Frame::new(raw.width, raw.height);
+                frame.stride = raw.step;
+                frame.data = raw.data.to_vec();
+                image = Some(frame);
+            }
+            "/vehicle/input" => {
+                let input: InputMsg =
+                    serde_json::from_slice(&message.data).context("a /vehicle/input message")?;
+                let Some(mut frame) = image.take() else {
+                    bail!(
+                        "frame {} has no image: replay needs a log with every frame's image \
+                         (--log-images 1)",
+                        input.seq
+                    );
+                };
+                (frame.seq, frame.timestamp_ns) = (input.seq, input.timestamp_ns);
+                let go_on = each(LoggedFrame {
+                    run: input.run,
+                    frame,
+                    inputs: input.inputs(),
+                });
+                if !go_on {
+                    return Ok(None);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(None)
+}
+
+/// What the pipeline put out on one frame, as logged (or as replayed).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outputs {
+    /// `/search/relative`.
+    pub relative: RelativeMsg,
+    /// `/search/absolute`, when a search was collected on the frame.
+    pub absolute: Option<AbsoluteMsg>,
+    /// `/control/command`.
+    pub command: CommandMsg,
+}
+
+impl Outputs {
+    /// The first topic on which `other` differs from this, wall-clock times aside.
+    pub fn differs(&self, other: &Outputs) -> Option<&'static str> {
+        let mut a = self.clone();
+        let mut b = other.clone();
+        for o in [&mut a, &mut b] {
+            o.relative.ms = 0.0;
+            if let Some(s) = &mut o.absolute {
+                s.ms = 0.0;
+            }
+        }
+        if a.relative != b.relative {
+            Some("/search/relative")
+        } else if a.absolute != b.absolute {
+            Some("/search/absolute")
+        } else if a.command != b.command {
+            Some("/control/command")
+        } else {
+            None
+        }
+    }
+}
+
+/// Every frame's outputs in a log, in order, and why the reading stopped early.
+pub struct LoggedOutputs {
+    /// Per frame.
+    pub frames: Vec<Outputs>,
+    /// A truncated or damaged log.
+    pub stopped: Option<String>,
+}
+
+/// Reads every frame's outputs.
+pub fn read_outputs(bytes: &[u8]) -> Result<LoggedOutputs> {
+    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .context("not an MCAP file")?;
+    let mut frames = Vec::new();
+    let mut absolute: Option<AbsoluteMsg> = None;
+    let mut relative: Option<RelativeMsg> = None;
+    for message in stream {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) => {
+                return Ok(LoggedOutputs {
+                    frames,
+                    stopped: Some(e.to_string()),
+                });
+            }
+        };
+        let data = &message.data[..];
+        match message.channel.topic.as_str() {
+            "/search/relative" => relative = Some(serde_json::from_slice(data)?),
+            "/search/absolute" => absolute = Some(serde_json::from_slice(data)?),
+            "/control/command" => {
+                let command: CommandMsg = serde_json::from_slice(data)?;
+                // A frame's messages are written relative, command, absolute: the absolute
+                // result of the frame before is already taken.
+                let relative = relative
+                    .take()
+                    .with_context(|| format!("frame {}: a command before its pose", command.seq))?;
+                frames.push(Outputs {
+                    relative,
+                    absolute: None,
+                    command,
+                });
+            }
+            _ => {}
+        }
+        if let (Some(a), Some(last)) = (&absolute, frames.last_mut()) {
+            if a.seq == last.command.seq {
+                last.absolute = absolute.take();
+            }
+        }
+    }
+    Ok(LoggedOutputs {
+        frames,
+        stopped: None,
+    })
+}

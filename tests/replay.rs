@@ -1,0 +1,153 @@
+//! MCAP logs and their replay, on a short simulated teach and repeat (1 m straight, about
+//! 900 frames with every image): the same seed gives the same log (wall-clock times
+//! aside), replaying a log reproduces every pose, correction and command in it, a log cut
+//! short replays up to its last complete chunk, and a file that is not a log is refused
+//! with one line and exit 2. Run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, read_outputs, stream_frames};
+use groundtrack::replay_cmd::{compare, replay};
+use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack_registry::SearchConfig;
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+
+/// A fresh temporary directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("groundtrack-replay-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Teaches 1 m of the straight scenario and repeats it once, logging to `file`.
+fn logged_run(file: &Path) {
+    let mut scenario = Scenario::build("straight", 1).unwrap();
+    scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
+    let config = SimConfig::default();
+    let cam = &config.camera;
+    let info = RunInfo {
+        width: cam.width,
+        height: cam.height,
+        mm_per_px: cam.mm_per_px,
+        frame_period_s: cam.frame_period_s(),
+        legs: 1,
+        search_threads: 2,
+        quadrant_rule: true,
+        taught_here: true,
+        source: "test straight 1 m".into(),
+    };
+    let attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
+    let (sink, logger) = mcap_log::start(file, &info, attachments, 1, true).unwrap();
+    let outcome = simulate(SimRun {
+        scenario,
+        config,
+        legs: 1,
+        path: None,
+        save_path: None,
+        search: SearchConfig::default(),
+        search_threads: 2,
+        texture: "procedural".into(),
+        log: Some(sink),
+    })
+    .unwrap();
+    let stats = logger.finish().unwrap();
+    assert_eq!(stats.images_dropped, 0);
+    assert_eq!(outcome.report.repeat.completed_legs, 1);
+    assert!(outcome.report.absolute_search.accepted >= 15);
+}
+
+/// Every frame's image (its bytes), inputs and sequence number, in order.
+fn frames_of(bytes: &[u8]) -> Vec<(u64, u32, Vec<u8>, String)> {
+    let mut out = Vec::new();
+    let stopped = stream_frames(bytes, |f| {
+        out.push((f.frame.seq, f.run, f.frame.data, format!("{:?}", f.inputs)));
+        true
+    })
+    .unwrap();
+    assert_eq!(stopped, None);
+    out
+}
+
+#[test]
+fn the_same_seed_gives_the_same_log_and_replay_reproduces_it() {
+    let dir = scratch("same");
+    let (a, b) = (dir.join("a.mcap"), dir.join("b.mcap"));
+    logged_run(&a);
+    logged_run(&b);
+    let (bytes_a, bytes_b) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+
+    // The same log: frames, inputs and every output, wall-clock times aside.
+    let (frames_a, frames_b) = (frames_of(&bytes_a), frames_of(&bytes_b));
+    assert!(frames_a.len() > 500, "{} frames", frames_a.len());
+    assert!(frames_a == frames_b, "the frames differ");
+    let (out_a, out_b) = (
+        read_outputs(&bytes_a).unwrap(),
+        read_outputs(&bytes_b).unwrap(),
+    );
+    assert_eq!(out_a.stopped, None);
+    assert_eq!(out_a.frames.len(), frames_a.len());
+    compare(&out_a.frames, &out_b.frames, false).unwrap();
+    let corrections = out_a.frames.iter().filter(|o| o.absolute.is_some()).count();
+    assert!(corrections >= 15, "{corrections} corrections");
+
+    // Replayed: the same again.
+    let replayed = replay(Arc::new(bytes_a), &a).unwrap();
+    assert_eq!(replayed.truncated, None);
+    compare(&out_a.frames, &replayed.outputs, false).unwrap();
+    assert_eq!(replayed.report.repeat.completed_legs, 1);
+
+    // One pose moved by a millionth of a pixel is found, with its frame and topic.
+    let mut moved = replayed.outputs.clone();
+    moved[300].relative.pose[0] += 1e-6;
+    let err = compare(&out_a.frames, &moved, false)
+        .unwrap_err()
+        .to_string();
+    let seq = out_a.frames[300].relative.seq;
+    assert!(
+        err.starts_with(&format!("frame {seq}: /search/relative differs")),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_log_cut_short_replays_up_to_its_last_complete_chunk() {
+    let dir = scratch("cut");
+    let file = dir.join("run.mcap");
+    logged_run(&file);
+    let bytes = std::fs::read(&file).unwrap();
+    let whole = frames_of(&bytes).len();
+    let cut: Vec<u8> = bytes[..bytes.len() * 2 / 3].to_vec();
+    let logged = read_outputs(&cut).unwrap();
+    assert!(logged.stopped.is_some());
+    let replayed = replay(Arc::new(cut), &file).unwrap();
+    assert!(replayed.truncated.is_some());
+    let n = replayed.outputs.len();
+    assert!(n > whole / 2 && n < whole, "{n} of {whole} frames replayed");
+    compare(&logged.frames, &replayed.outputs, true).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_file_that_is_not_a_log_is_refused() {
+    let dir = scratch("not");
+    let file = dir.join("notes.mcap");
+    std::fs::write(&file, b"these are not the frames you are looking for\n").unwrap();
+    let out = common::groundtrack(&["replay", file.to_str().unwrap(), "--check"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("notes.mcap") && stderr.contains("not an MCAP file"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
