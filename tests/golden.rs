@@ -1,0 +1,161 @@
+//! Golden logs: a short repeat of a taught path (0.12 m straight, then 10° of a 0.4 m
+//! arc: about 150 frames), logged at a reduced frame size (224 × 216 at 0.78 mm a pixel,
+//! the smallest the absolute search's ±25 mm allows; a fifth of the bytes of 512 × 480)
+//! and committed under `assets/golden/` (the floor's texture barely compresses: about
+//! 34 kB a frame). Each is replayed and every pose, correction and
+//! command compared with the logged ones, so a change to any algorithm that moves a result
+//! fails here, naming the first frame and topic where it moved. After a change that is
+//! meant to move them, write them anew with
+//! `cargo test --release --test golden -- --ignored write_the_golden_logs` and say why in
+//! the commit. Run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH, read_outputs};
+use groundtrack::replay_cmd::{compare, replay};
+use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack_registry::{SearchConfig, path_file};
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+
+/// The golden logs: file name, scenario (its floor), the route's straight (m) and the arc
+/// after it (°, radius 0.4 m).
+const GOLDEN: [(&str, &str, f64, f64); 1] = [("straight-and-arc.mcap", "indoor", 0.12, 10.0)];
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/golden")
+}
+
+fn small_camera() -> SimConfig {
+    let mut config = SimConfig::default();
+    let cam = &mut config.camera;
+    (cam.width, cam.height, cam.mm_per_px) = (224, 216, 2.0 * cam.mm_per_px);
+    config
+}
+
+fn scenario(name: &str, straight_m: f64, arc_deg: f64) -> Scenario {
+    let mut s = Scenario::build(name, 1).unwrap();
+    let mut segments = vec![Segment::Straight(straight_m)];
+    if arc_deg != 0.0 {
+        segments.push(Segment::Arc {
+            radius_m: 0.4,
+            angle_deg: arc_deg,
+        });
+    }
+    s.route = Route::from_segments(Pose2::default(), &segments);
+    s
+}
+
+/// Teaches the route, then logs one repeat of the taught path into `file`.
+fn write_golden(file: &Path, name: &str, straight_m: f64, arc_deg: f64) {
+    let taught = std::env::temp_dir().join(format!("golden-{}.gtpath", std::process::id()));
+    simulate(SimRun {
+        scenario: scenario(name, straight_m, arc_deg),
+        config: small_camera(),
+        legs: 1,
+        path: None,
+        save_path: Some(taught.clone()),
+        search: SearchConfig::default(),
+        search_threads: 2,
+        texture: "procedural".into(),
+        log: None,
+    })
+    .unwrap();
+    let path_bytes = std::fs::read(&taught).unwrap();
+    let path = path_file::parse(&path_bytes).unwrap().path;
+    let config = small_camera();
+    let cam = &config.camera;
+    let info = RunInfo {
+        width: cam.width,
+        height: cam.height,
+        mm_per_px: cam.mm_per_px,
+        frame_period_s: cam.frame_period_s(),
+        legs: 1,
+        search_threads: 2,
+        quadrant_rule: true,
+        taught_here: false,
+        source: format!("golden {name} {straight_m} m + {arc_deg}°"),
+    };
+    let attachments = vec![
+        (FLAT_FIELD.to_string(), cam.flat_field(200.0).data),
+        (TAUGHT_PATH.to_string(), path_bytes),
+    ];
+    let (sink, logger) = mcap_log::start(file, &info, attachments, 1, true).unwrap();
+    let outcome = simulate(SimRun {
+        scenario: scenario(name, straight_m, arc_deg),
+        config,
+        legs: 1,
+        path: Some(path),
+        save_path: None,
+        search: SearchConfig::default(),
+        search_threads: 2,
+        texture: "procedural".into(),
+        log: Some(sink),
+    })
+    .unwrap();
+    logger.finish().unwrap();
+    let _ = std::fs::remove_file(&taught);
+    println!(
+        "{}: {} bytes, {:?}",
+        file.display(),
+        std::fs::metadata(file).unwrap().len(),
+        outcome.report.repeat
+    );
+}
+
+#[test]
+#[ignore = "writes assets/golden/ anew"]
+fn write_the_golden_logs() {
+    std::fs::create_dir_all(golden_dir()).unwrap();
+    for (file, name, straight_m, arc_deg) in GOLDEN {
+        write_golden(&golden_dir().join(file), name, straight_m, arc_deg);
+    }
+}
+
+#[test]
+fn the_golden_logs_replay_as_logged() {
+    for (file, ..) in GOLDEN {
+        let file = golden_dir().join(file);
+        let bytes = std::fs::read(&file).unwrap();
+        let logged = read_outputs(&bytes).unwrap();
+        assert_eq!(logged.stopped, None, "{}", file.display());
+        let replayed = replay(Arc::new(bytes), &file).unwrap();
+        if let Err(e) = compare(&logged.frames, &replayed.outputs, false) {
+            panic!("{}: {e}", file.display());
+        }
+        // What the replay did, in figures: the leg driven to its end, corrections found
+        // and small, driven forward and standing when the leg was done.
+        let r = &replayed.report;
+        assert_eq!(r.repeat.completed_legs, 1, "{}", file.display());
+        assert_eq!(r.stopped, None);
+        let corrections: Vec<f64> = replayed
+            .outputs
+            .iter()
+            .filter_map(|o| o.absolute.as_ref())
+            .filter(|a| a.applied)
+            .map(|a| a.error[0].hypot(a.error[1]) * small_camera().camera.mm_per_px)
+            .collect();
+        assert!(
+            corrections.len() >= 3,
+            "{}: {corrections:?}",
+            file.display()
+        );
+        let largest = corrections.iter().fold(0.0f64, |m, &c| m.max(c));
+        assert!(
+            largest < 1.0,
+            "{}: largest correction {largest:.2} mm",
+            file.display()
+        );
+        let throttle: Vec<i8> = (replayed.outputs.iter())
+            .map(|o| o.command.drive.map_or(0, |d| d[2]))
+            .collect();
+        let done = replayed.outputs.iter().position(|o| o.command.leg_done);
+        let done = done.unwrap();
+        let forward = throttle[..done].iter().filter(|&&t| t > 0).count();
+        assert!(forward > 100, "{}: {forward} frames driven", file.display());
+        assert_eq!(throttle[done], 0, "{}", file.display());
+    }
+}
