@@ -196,6 +196,7 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
         latency_ms: totals.latency.summary(),
         frames_dropped: totals.dropped,
         records_dropped: totals.records_dropped,
+        log_images_dropped: None,
         stopped: done.stopped.map(|r| r.to_string()),
     });
     Ok(Replayed {

@@ -54,6 +54,8 @@ pub struct Report {
     pub frames_dropped: u64,
     /// Frame records the monitor missed.
     pub records_dropped: u64,
+    /// Images the MCAP log left out because the disk was behind (`null` without a log).
+    pub log_images_dropped: Option<u64>,
     /// Why the vehicle stopped on its own, if it did.
     pub stopped: Option<String>,
 }
@@ -263,6 +265,7 @@ impl ReportBuilder {
             latency_ms: run.latency_ms,
             frames_dropped: run.frames_dropped,
             records_dropped: run.records_dropped,
+            log_images_dropped: run.log_images_dropped,
             stopped: run.stopped,
         }
     }
@@ -343,6 +346,8 @@ pub struct RunFacts {
     pub frames_dropped: u64,
     /// Records the monitor missed.
     pub records_dropped: u64,
+    /// Images the log left out, when there is a log.
+    pub log_images_dropped: Option<u64>,
     /// Why the vehicle stopped on its own.
     pub stopped: Option<String>,
 }

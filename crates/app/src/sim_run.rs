@@ -144,6 +144,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         latency_ms: totals.latency.summary(),
         frames_dropped: totals.dropped,
         records_dropped: totals.records_dropped,
+        log_images_dropped: log.as_ref().map(LogSink::images_dropped),
         stopped,
     });
     Ok(SimOutcome {

@@ -116,6 +116,11 @@ impl LogSink {
             .map_err(|_| anyhow!("the logger stopped"))
     }
 
+    /// Images left out so far because the disk was behind.
+    pub fn images_dropped(&self) -> u64 {
+        self.images_dropped.load(Ordering::Relaxed)
+    }
+
     /// Logs the taught path.
     pub fn path(&self, poses: &[ImagePose]) -> Result<()> {
         self.items
