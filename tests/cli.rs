@@ -40,9 +40,8 @@ fn help_lists_every_subcommand() {
 #[test]
 fn commands_still_to_come_exit_2_with_one_line() {
     for args in [
-        &["replay", "x.mcap"][..],
+        &["run", "--config", "vehicle.toml"][..],
         &["eval", "--out", "d"],
-        &["sim", "--log", "x.mcap"],
     ] {
         let o = groundtrack(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");

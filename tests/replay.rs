@@ -149,5 +149,11 @@ fn a_file_that_is_not_a_log_is_refused() {
         stderr.contains("notes.mcap") && stderr.contains("not an MCAP file"),
         "{stderr}"
     );
+    let missing = dir.join("missing.mcap");
+    let out = common::groundtrack(&["replay", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("missing.mcap"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
