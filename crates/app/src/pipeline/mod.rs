@@ -19,6 +19,7 @@ mod camera;
 mod controller;
 mod drive;
 mod localizer;
+mod realtime;
 mod stall_watch;
 
 use std::thread;
@@ -26,8 +27,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
-use groundtrack_control::{Event, Mode, StopReason};
-use groundtrack_registry::{GroundImage, PathWriter, SearchConfig, TaughtPath, Verdict};
+use groundtrack_control::{Mode, StopReason};
+use groundtrack_registry::{PathWriter, SearchConfig, TaughtPath, Verdict};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::sim::Truth;
 use groundtrack_vehicle::{DriveCommand, Frame, InputState};
@@ -39,14 +40,11 @@ pub use camera::{CameraStats, Captured, FrameSource};
 pub use controller::{Controller, Decision, to_world};
 pub use drive::{Command, DriveLink, DriveStats};
 pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
+pub use realtime::{Answer, Realtime};
 pub use stall_watch::{StallWatch, Stalls};
 
 /// Frame records the monitor may fall behind by before records are dropped (counted).
 const MONITOR_QUEUE: usize = 4096;
-
-/// Registered images the path writer may fall behind by (51 m of path) before the
-/// real-time thread waits for the disk.
-const PATH_QUEUE: usize = 1024;
 
 /// How a run is set up.
 pub struct Setup {
@@ -302,207 +300,39 @@ fn realtime(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
 
 /// Frame by frame until the job ends.
 fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
-    let Setup {
-        path,
-        flat_field,
-        search,
-        search_threads,
-        lockstep,
-        legs,
-        save,
-        frame_limit,
-        log,
-        ..
-    } = setup;
-    let mm_per_px = path.params().mm_per_px;
-    let way_points: Vec<_> = path
-        .poses()
-        .iter()
-        .map(|p| to_world(p, mm_per_px))
-        .collect();
-    let start = path.start();
-    let mut localizer = Localizer::new(path, &flat_field, search, search_threads)?;
-    if let Some(start) = start {
-        // Put back at the start: the estimate begins there.
-        localizer.restart(start);
-    }
-    let mut controller = Controller::new(way_points, legs, mm_per_px);
-    if let Some(log) = &log {
-        if !localizer.path().is_empty() {
-            log.path(localizer.path().poses())?;
-        }
-    }
-    let writer = match save {
-        Some(writer) => Some(PathSaver::start(writer)?),
-        None => None,
-    };
-    let (mut records_dropped, mut stopped) = (0, None);
-    let mut searched_truth: Option<Truth> = None;
-    let mut began = false;
-    let mut frames = 0u64;
+    let lockstep = setup.lockstep;
+    let mut work = Realtime::new(setup)?;
+    let mut records_dropped = 0;
     for captured in &channels.frames {
-        frames += 1;
-        if frames > frame_limit {
-            return Err(anyhow!("the run did not end in {frame_limit} frames"));
-        }
         // Lock-step: the search asked for on the last frame is due now.
-        let waited = if lockstep {
-            localizer.collect(true)
-        } else {
-            None
-        };
+        let waited = if lockstep { work.due() } else { None };
         let frame_in = Instant::now();
-        let collected = waited.or_else(|| localizer.collect(false));
-        let Captured {
-            frame,
-            inputs,
-            truth,
-        } = captured;
-        let (step, relative_ms) = localizer.track(&frame)?;
-        let before = controller.mode();
-        let event = controller.buttons(inputs.buttons, &localizer.pose());
-        let mode = controller.mode();
-        if let Some(Ok(Event::Play { .. })) = event {
-            localizer.new_leg();
-        }
-        let registered = match mode {
-            Mode::Recording => localizer.register(&frame)?,
-            _ => None,
-        };
-        if let (Some(i), Some(w)) = (registered, &writer) {
-            let image = GroundImage {
-                pose: localizer.path().poses()[i],
-                pixels: *localizer.path().pixels(i),
+        let seq = captured.frame.seq;
+        let answer = work.frame(&captured, waited, |drive| {
+            let command = Command {
+                seq,
+                frame_in,
+                drive,
             };
-            w.send(PathMessage::Image(Box::new(image)))?;
-        }
-        let requested = match mode {
-            Mode::Repeating { .. } => localizer.request_search(frame.seq, &frame)?,
-            _ => None,
-        };
-        let corrected = collected.as_ref().is_some_and(|c| c.applied);
-        let decision = controller.step(&localizer.pose(), step.lost.is_some(), corrected);
-        if decision.leg_done {
-            // Standing at the end: the next leg starts from fresh reference pixels.
-            localizer.restart(localizer.pose());
-        }
-        if decision.stopped.is_some() {
-            stopped = decision.stopped;
-        }
-        let command = Command {
-            seq: frame.seq,
-            frame_in,
-            drive: decision.drive,
-        };
-        channels
-            .commands
-            .send(command)
-            .map_err(|_| anyhow!("the drive thread is gone"))?;
-        let search = collected.map(|c| search_record(c, searched_truth));
-        if requested.is_some() {
-            searched_truth = truth;
-        }
-        let record = FrameRecord {
-            seq: frame.seq,
-            timestamp_ns: frame.timestamp_ns,
-            inputs,
-            mode,
-            estimate: localizer.pose(),
-            truth,
-            relative_ms,
-            lost: step.lost.is_some(),
-            registered,
-            requested,
-            search,
-            decision,
-        };
-        if channels.records.try_send(record).is_err() {
+            channels
+                .commands
+                .send(command)
+                .map_err(|_| anyhow!("the drive thread is gone"))
+        })?;
+        if channels.records.try_send(answer.record).is_err() {
             records_dropped += 1;
         }
-        if let Some(log) = &log {
-            log.frame(&record, &frame)?;
-        }
         // The camera may have stopped already; the buffer then goes with this thread.
-        let _ = channels.free.try_send(frame);
-        let busy = |m: Mode| matches!(m, Mode::Recording | Mode::Repeating { .. });
-        began |= busy(mode);
-        if before == Mode::Recording && mode == Mode::Idle {
-            localizer.set_goal();
-            if let (Some(goal), Some(w)) = (localizer.path().goal(), &writer) {
-                w.send(PathMessage::Goal(goal))?;
-            }
-            if let Some(log) = &log {
-                log.path(localizer.path().poses())?;
-            }
-        }
-        if began && !busy(mode) {
+        let _ = channels.free.try_send(captured.frame);
+        if answer.job_done {
             break;
         }
     }
-    if let Some(w) = writer {
-        w.finish()?;
-    }
+    let (path, superseded, stopped) = work.finish()?;
     Ok(RealtimeRun {
         records_dropped,
-        superseded: localizer.superseded(),
+        superseded,
         stopped,
-        path: localizer.into_path(),
+        path,
     })
-}
-
-fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
-    let result = c.outcome.result.as_ref().ok();
-    SearchRecord {
-        image_index: c.outcome.image_index,
-        searched_seq: c.outcome.frame_seq,
-        verdict: result.map(|r| r.verdict),
-        t_px: result.map_or((0.0, 0.0), |r| r.t_px),
-        theta_rad: result.map_or(0.0, |r| r.theta_rad),
-        ms: c.outcome.ms,
-        applied: c.applied,
-        before: c.outcome.estimate,
-        after: c.corrected_then,
-        truth,
-    }
-}
-
-/// What the path writer is told.
-enum PathMessage {
-    Image(Box<GroundImage>),
-    Goal(ImagePose),
-}
-
-/// The path-writer thread: appends each registered image to the path file (synced, so a
-/// crash keeps what was taught) off the real-time path.
-struct PathSaver {
-    tx: Sender<PathMessage>,
-    handle: thread::JoinHandle<Result<()>>,
-}
-
-impl PathSaver {
-    fn start(mut writer: PathWriter) -> Result<PathSaver> {
-        let (tx, rx) = bounded::<PathMessage>(PATH_QUEUE);
-        let handle = spawn("path-writer", move || {
-            for message in rx {
-                match message {
-                    PathMessage::Image(image) => writer.append(&image)?,
-                    PathMessage::Goal(goal) => return Ok(writer.finish(&goal)?),
-                }
-            }
-            Ok(())
-        })?;
-        Ok(PathSaver { tx, handle })
-    }
-
-    fn send(&self, message: PathMessage) -> Result<()> {
-        // A full queue (the disk 51 m behind) waits rather than lose a taught image.
-        self.tx
-            .send(message)
-            .map_err(|_| anyhow!("the path writer stopped"))
-    }
-
-    fn finish(self) -> Result<()> {
-        drop(self.tx);
-        join(self.handle, "path-writer")?
-    }
 }

@@ -1,0 +1,261 @@
+//! The real-time thread's work on each frame, apart from its channels: the relative
+//! search, the buttons into the mode machine, registration while recording or the absolute
+//! search's request while repeating, control, and the frame's record (and log). The
+//! pipeline's `realtime` thread calls it frame by frame; `benches/frame_path.rs` calls it
+//! directly, to measure frame-in → command-out.
+
+use std::thread;
+
+use anyhow::{Result, anyhow};
+use crossbeam_channel::{Sender, bounded};
+use groundtrack_control::{Event, Mode, StopReason};
+use groundtrack_registry::{GroundImage, PathWriter, TaughtPath};
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::DriveCommand;
+use groundtrack_vehicle::sim::Truth;
+
+use super::{
+    Captured, Collected, Controller, FrameRecord, Localizer, SearchRecord, Setup, join, spawn,
+    to_world,
+};
+use crate::mcap_log::LogSink;
+
+/// Registered images the path writer may fall behind by (51 m of path) before the
+/// real-time thread waits for the disk.
+const PATH_QUEUE: usize = 1024;
+
+/// The state the real-time thread keeps from frame to frame.
+pub struct Realtime {
+    localizer: Localizer,
+    controller: Controller,
+    writer: Option<PathSaver>,
+    log: Option<LogSink>,
+    frame_limit: u64,
+    frames: u64,
+    /// The truth at the frame last searched (simulation), for its record.
+    searched_truth: Option<Truth>,
+    /// Whether the job (recording or repeating) has begun.
+    began: bool,
+    stopped: Option<StopReason>,
+}
+
+/// What one frame gave.
+pub struct Answer {
+    /// Its record.
+    pub record: FrameRecord,
+    /// The job ended with it.
+    pub job_done: bool,
+}
+
+impl Realtime {
+    /// Ready for the first frame of `setup`'s job.
+    pub fn new(setup: Setup) -> Result<Realtime> {
+        let Setup {
+            path,
+            flat_field,
+            search,
+            search_threads,
+            legs,
+            save,
+            frame_limit,
+            log,
+            ..
+        } = setup;
+        let mm_per_px = path.params().mm_per_px;
+        let way_points: Vec<_> = path
+            .poses()
+            .iter()
+            .map(|p| to_world(p, mm_per_px))
+            .collect();
+        let start = path.start();
+        let mut localizer = Localizer::new(path, &flat_field, search, search_threads)?;
+        if let Some(start) = start {
+            // Put back at the start: the estimate begins there.
+            localizer.restart(start);
+        }
+        let controller = Controller::new(way_points, legs, mm_per_px);
+        if let Some(log) = &log {
+            if !localizer.path().is_empty() {
+                log.path(localizer.path().poses())?;
+            }
+        }
+        let writer = match save {
+            Some(writer) => Some(PathSaver::start(writer)?),
+            None => None,
+        };
+        Ok(Realtime {
+            localizer,
+            controller,
+            writer,
+            log,
+            frame_limit,
+            frames: 0,
+            searched_truth: None,
+            began: false,
+            stopped: None,
+        })
+    }
+
+    /// Lock-step: waits for the search asked for on the last frame (due now).
+    pub fn due(&mut self) -> Option<Collected> {
+        self.localizer.collect(true)
+    }
+
+    /// One frame: `waited` is the search [`Realtime::due`] gave, if any; `command` is
+    /// called with the drive command as soon as control has decided it.
+    pub fn frame(
+        &mut self,
+        captured: &Captured,
+        waited: Option<Collected>,
+        command: impl FnOnce(Option<DriveCommand>) -> Result<()>,
+    ) -> Result<Answer> {
+        self.frames += 1;
+        if self.frames > self.frame_limit {
+            return Err(anyhow!("the run did not end in {} frames", self.frame_limit));
+        }
+        let localizer = &mut self.localizer;
+        let controller = &mut self.controller;
+        let collected = waited.or_else(|| localizer.collect(false));
+        let Captured {
+            frame,
+            inputs,
+            truth,
+        } = captured;
+        let (step, relative_ms) = localizer.track(frame)?;
+        let before = controller.mode();
+        let event = controller.buttons(inputs.buttons, &localizer.pose());
+        let mode = controller.mode();
+        if let Some(Ok(Event::Play { .. })) = event {
+            localizer.new_leg();
+        }
+        let registered = match mode {
+            Mode::Recording => localizer.register(frame)?,
+            _ => None,
+        };
+        if let (Some(i), Some(w)) = (registered, &self.writer) {
+            let image = GroundImage {
+                pose: localizer.path().poses()[i],
+                pixels: *localizer.path().pixels(i),
+            };
+            w.send(PathMessage::Image(Box::new(image)))?;
+        }
+        let requested = match mode {
+            Mode::Repeating { .. } => localizer.request_search(frame.seq, frame)?,
+            _ => None,
+        };
+        let corrected = collected.as_ref().is_some_and(|c| c.applied);
+        let decision = controller.step(&localizer.pose(), step.lost.is_some(), corrected);
+        if decision.leg_done {
+            // Standing at the end: the next leg starts from fresh reference pixels.
+            localizer.restart(localizer.pose());
+        }
+        if decision.stopped.is_some() {
+            self.stopped = decision.stopped;
+        }
+        command(decision.drive)?;
+        let search = collected.map(|c| search_record(c, self.searched_truth));
+        if requested.is_some() {
+            self.searched_truth = *truth;
+        }
+        let record = FrameRecord {
+            seq: frame.seq,
+            timestamp_ns: frame.timestamp_ns,
+            inputs: *inputs,
+            mode,
+            estimate: localizer.pose(),
+            truth: *truth,
+            relative_ms,
+            lost: step.lost.is_some(),
+            registered,
+            requested,
+            search,
+            decision,
+        };
+        if let Some(log) = &self.log {
+            log.frame(&record, frame)?;
+        }
+        let busy = |m: Mode| matches!(m, Mode::Recording | Mode::Repeating { .. });
+        self.began |= busy(mode);
+        if before == Mode::Recording && mode == Mode::Idle {
+            localizer.set_goal();
+            if let (Some(goal), Some(w)) = (localizer.path().goal(), &self.writer) {
+                w.send(PathMessage::Goal(goal))?;
+            }
+            if let Some(log) = &self.log {
+                log.path(localizer.path().poses())?;
+            }
+        }
+        Ok(Answer {
+            record,
+            job_done: self.began && !busy(mode),
+        })
+    }
+
+    /// After the last frame: the path (as recorded, or as repeated), the searches
+    /// superseded before they ran, and why the vehicle stopped on its own, if it did.
+    pub fn finish(self) -> Result<(TaughtPath, u64, Option<StopReason>)> {
+        if let Some(w) = self.writer {
+            w.finish()?;
+        }
+        let superseded = self.localizer.superseded();
+        Ok((self.localizer.into_path(), superseded, self.stopped))
+    }
+}
+
+fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
+    let result = c.outcome.result.as_ref().ok();
+    SearchRecord {
+        image_index: c.outcome.image_index,
+        searched_seq: c.outcome.frame_seq,
+        verdict: result.map(|r| r.verdict),
+        t_px: result.map_or((0.0, 0.0), |r| r.t_px),
+        theta_rad: result.map_or(0.0, |r| r.theta_rad),
+        ms: c.outcome.ms,
+        applied: c.applied,
+        before: c.outcome.estimate,
+        after: c.corrected_then,
+        truth,
+    }
+}
+
+
+/// What the path writer is told.
+enum PathMessage {
+    Image(Box<GroundImage>),
+    Goal(ImagePose),
+}
+
+/// The path-writer thread: appends each registered image to the path file (synced, so a
+/// crash keeps what was taught) off the real-time path.
+struct PathSaver {
+    tx: Sender<PathMessage>,
+    handle: thread::JoinHandle<Result<()>>,
+}
+
+impl PathSaver {
+    fn start(mut writer: PathWriter) -> Result<PathSaver> {
+        let (tx, rx) = bounded::<PathMessage>(PATH_QUEUE);
+        let handle = spawn("path-writer", move || {
+            for message in rx {
+                match message {
+                    PathMessage::Image(image) => writer.append(&image)?,
+                    PathMessage::Goal(goal) => return Ok(writer.finish(&goal)?),
+                }
+            }
+            Ok(())
+        })?;
+        Ok(PathSaver { tx, handle })
+    }
+
+    fn send(&self, message: PathMessage) -> Result<()> {
+        // A full queue (the disk 51 m behind) waits rather than lose a taught image.
+        self.tx
+            .send(message)
+            .map_err(|_| anyhow!("the path writer stopped"))
+    }
+
+    fn finish(self) -> Result<()> {
+        drop(self.tx);
+        join(self.handle, "path-writer")?
+    }
+}
