@@ -1,5 +1,5 @@
 //! MCAP logs and their replay, on a short simulated teach and repeat (1 m straight, about
-//! 900 frames with every image): the same seed gives the same log (wall-clock times
+//! 900 frames with every image, at 224 × 216 like the golden log to keep the files small): the same seed gives the same log (wall-clock times
 //! aside), replaying a log reproduces every pose, correction and command in it, a log cut
 //! short replays up to its last complete chunk, and a file that is not a log is refused
 //! with one line and exit 2. Run in release.
@@ -31,7 +31,9 @@ fn scratch(name: &str) -> PathBuf {
 fn logged_run(file: &Path) {
     let mut scenario = Scenario::build("straight", 1).unwrap();
     scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
-    let config = SimConfig::default();
+    let mut config = SimConfig::default();
+    let cam = &mut config.camera;
+    (cam.width, cam.height, cam.mm_per_px) = (224, 216, 2.0 * cam.mm_per_px);
     let cam = &config.camera;
     let info = RunInfo {
         width: cam.width,
