@@ -111,7 +111,10 @@ impl Realtime {
     ) -> Result<Answer> {
         self.frames += 1;
         if self.frames > self.frame_limit {
-            return Err(anyhow!("the run did not end in {} frames", self.frame_limit));
+            return Err(anyhow!(
+                "the run did not end in {} frames",
+                self.frame_limit
+            ));
         }
         let localizer = &mut self.localizer;
         let controller = &mut self.controller;
@@ -217,7 +220,6 @@ fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
         truth,
     }
 }
-
 
 /// What the path writer is told.
 enum PathMessage {

@@ -1,0 +1,137 @@
+//! Frame in → command out: the real-time thread's work on one frame (`pipeline::Realtime`:
+//! the relative search, the absolute search's request and collection, control, the
+//! frame's record) on 512 × 480 frames of a simulated repeat (1 m straight, wood grain,
+//! realistic camera), live — the absolute search running on its own pool beside it, its
+//! results collected when they are ready. The frames follow one another without waiting
+//! for the frame period, so a search (one every 5 cm) runs beside most frames: harder
+//! than on the vehicle, where it runs beside one frame in two. Budget: p99 ≤ 3 ms (DESIGN), goal 1 ms. The
+//! frames are logged once by a simulated teach and repeat and read back from the log; the
+//! bench prints the p99 of the frames it timed beside criterion's median.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, stream_frames};
+use groundtrack::pipeline::{Captured, Realtime, Setup};
+use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack_registry::{SearchConfig, TaughtPath};
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+use groundtrack_vehicle::{Frame, Pose2};
+
+/// The taught path and the repeat's frames, from a logged simulated run.
+fn repeat_frames() -> (TaughtPath, Frame, Vec<Captured>) {
+    let mut scenario = Scenario::build("straight", 1).expect("scenario");
+    scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
+    let config = SimConfig::default();
+    let cam = config.camera.clone();
+    let flat_field = cam.flat_field(200.0);
+    let info = RunInfo {
+        width: cam.width,
+        height: cam.height,
+        mm_per_px: cam.mm_per_px,
+        frame_period_s: cam.frame_period_s(),
+        legs: 1,
+        search_threads: 2,
+        quadrant_rule: true,
+        taught_here: true,
+        source: "bench".into(),
+    };
+    let file = std::env::temp_dir().join(format!("frame-path-{}.mcap", std::process::id()));
+    let attachments = vec![(FLAT_FIELD.to_string(), flat_field.data.clone())];
+    let (sink, logger) = mcap_log::start(&file, &info, attachments, 1, true).expect("log");
+    let outcome = simulate(SimRun {
+        scenario,
+        config,
+        legs: 1,
+        path: None,
+        save_path: None,
+        search: SearchConfig::default(),
+        search_threads: 2,
+        texture: "procedural".into(),
+        log: Some(sink),
+    })
+    .expect("simulated run");
+    logger.finish().expect("log finished");
+    let bytes = Arc::new(std::fs::read(&file).expect("log read"));
+    let _ = std::fs::remove_file(&file);
+    let mut frames = Vec::new();
+    stream_frames(&bytes, |f| {
+        if f.run == 1 {
+            frames.push(Captured {
+                frame: f.frame,
+                inputs: f.inputs,
+                truth: None,
+            });
+        }
+        true
+    })
+    .expect("frames");
+    (outcome.path, flat_field, frames)
+}
+
+fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
+    Setup {
+        path: path.clone(),
+        flat_field: flat_field.clone(),
+        search: SearchConfig::default(),
+        search_threads: 2,
+        lockstep: false,
+        frame_period: period,
+        legs: 1,
+        save: None,
+        frame_limit: u64::MAX,
+        log: None,
+    }
+}
+
+fn frame_path(c: &mut Criterion) {
+    let (path, flat_field, frames) = repeat_frames();
+    let period = Duration::from_secs_f64(1.0 / 70.0);
+    let mut times: Vec<Duration> = Vec::new();
+    let mut group = c.benchmark_group("frame_path");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(10));
+    group.bench_function("frame in to command out, search beside it", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut work = Realtime::new(setup(&path, &flat_field, period)).expect("setup");
+            let mut at = 0;
+            for _ in 0..iters {
+                if at == frames.len() {
+                    // The leg again from its start (not timed).
+                    work = Realtime::new(setup(&path, &flat_field, period)).expect("setup");
+                    at = 0;
+                }
+                let started = Instant::now();
+                let mut out = Duration::ZERO;
+                let answer = work
+                    .frame(&frames[at], None, |drive| {
+                        std::hint::black_box(drive);
+                        out = started.elapsed();
+                        Ok(())
+                    })
+                    .expect("frame");
+                std::hint::black_box(answer.record);
+                total += out;
+                times.push(out);
+                at += 1;
+            }
+            total
+        });
+    });
+    group.finish();
+    times.sort();
+    let p = |q: f64| times[((times.len() - 1) as f64 * q) as usize].as_secs_f64() * 1e3;
+    println!(
+        "frame_path: {} frames timed: median {:.3} ms, p99 {:.3} ms, max {:.3} ms (budget p99 3 ms)",
+        times.len(),
+        p(0.5),
+        p(0.99),
+        p(1.0)
+    );
+}
+
+criterion_group!(benches, frame_path);
+criterion_main!(benches);
