@@ -1,9 +1,11 @@
 //! Threads that notice when the machine itself stops running us: one on each CPU sleeps
-//! two milliseconds at a time and records every wake-up that came far too late. On a virtual
-//! machine the host takes the CPU away now and then (this one: 15–170 ms, about once a
-//! second, with nothing else running); a frame whose command was late while that happened
-//! missed its deadline because of the machine, not the pipeline, and the report counts the
-//! two apart.
+//! two milliseconds at a time and records the stretches in which its wake-ups came too
+//! late by 5 ms in all. On a virtual machine the host takes the CPU away now and then
+//! (this one: 15–170 ms, about once a second, with nothing else running, and at times in
+//! bursts of a few milliseconds, each shorter than a stall but adding up to one); a frame
+//! whose command was late while that happened missed its deadline because of the machine,
+//! not the pipeline, and the report counts the two apart. Our own threads cannot delay a
+//! watcher that long: it runs at the real-time thread's priority and, waking, preempts them.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,8 +16,11 @@ use anyhow::Result;
 
 use crate::priority::pin_current_thread;
 
-/// A wake-up this much later than asked for counts as a stall.
+/// Late wake-ups in a row adding up to this much lateness count as a stall.
 const STALL: Duration = Duration::from_millis(5);
+
+/// A wake-up later than this continues a stretch of late ones; one on time ends it.
+const LATE: Duration = Duration::from_millis(1);
 
 /// How often it wakes.
 const TICK: Duration = Duration::from_millis(2);
@@ -82,19 +87,56 @@ fn watch(cpu: usize, stop: &AtomicBool) -> Stalls {
         windows: Vec::with_capacity(1024),
         count: 0,
     };
+    let mut detector = Detector::default();
     let mut last = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         thread::sleep(TICK);
         let now = Instant::now();
-        if now - last > TICK + STALL {
-            stalls.count += 1;
-            if stalls.windows.len() < KEPT {
-                stalls.windows.push((last, now));
-            }
+        if let Some(window) = detector.wake(last, now) {
+            stalls.add(window);
         }
         last = now;
     }
+    if let Some(window) = detector.end() {
+        stalls.add(window);
+    }
     stalls
+}
+
+impl Stalls {
+    fn add(&mut self, window: (Instant, Instant)) {
+        self.count += 1;
+        if self.windows.len() < KEPT {
+            self.windows.push(window);
+        }
+    }
+}
+
+/// Sums the lateness of consecutive late wake-ups.
+#[derive(Default)]
+struct Detector {
+    /// The open stretch: when it began and its lateness so far.
+    open: Option<(Instant, Instant, Duration)>,
+}
+
+impl Detector {
+    /// A wake-up at `now` after one at `last`; a stall when it ended one.
+    fn wake(&mut self, last: Instant, now: Instant) -> Option<(Instant, Instant)> {
+        let late = (now - last).saturating_sub(TICK);
+        if late > LATE {
+            let (_, end, sum) = self.open.get_or_insert((last, now, Duration::ZERO));
+            *end = now;
+            *sum += late;
+            return None;
+        }
+        self.end()
+    }
+
+    /// Ends the open stretch; a stall when its lateness added up to one.
+    fn end(&mut self) -> Option<(Instant, Instant)> {
+        let (start, end, sum) = self.open.take()?;
+        (sum >= STALL).then_some((start, end))
+    }
 }
 
 #[cfg(test)]
@@ -114,5 +156,35 @@ mod tests {
         assert!(!stalls.overlaps(ms(41), ms(99)));
         assert!(stalls.overlaps(ms(110), ms(111)));
         assert!(!stalls.overlaps(ms(121), ms(200)));
+    }
+
+    /// Wake-ups at these times (ms) after a start; the stalls found, as (from, to) ms.
+    fn stalls_of(wakes: &[u64]) -> Vec<(u64, u64)> {
+        let t = Instant::now();
+        let ms = |n| t + Duration::from_millis(n);
+        let mut detector = Detector::default();
+        let mut found: Vec<_> = wakes
+            .windows(2)
+            .filter_map(|w| detector.wake(ms(w[0]), ms(w[1])))
+            .collect();
+        found.extend(detector.end());
+        found
+            .iter()
+            .map(|&(a, b)| ((a - t).as_millis() as u64, (b - t).as_millis() as u64))
+            .collect()
+    }
+
+    #[test]
+    fn one_long_late_wake_up_or_a_burst_of_short_ones_is_a_stall() {
+        // On time, every 2 ms: nothing.
+        assert_eq!(stalls_of(&[0, 2, 4, 6, 8]), vec![]);
+        // 2 ms late once (the scheduler): nothing.
+        assert_eq!(stalls_of(&[0, 2, 6, 8, 10]), vec![]);
+        // 18 ms late at once.
+        assert_eq!(stalls_of(&[0, 2, 22, 24]), vec![(2, 22)]);
+        // Three wake-ups 3.x ms late in a row add up to more than 5 ms.
+        assert_eq!(stalls_of(&[0, 2, 7, 12, 17, 19, 21]), vec![(2, 17)]);
+        // ... and at the end of the watch too.
+        assert_eq!(stalls_of(&[0, 2, 7, 12]), vec![(2, 12)]);
     }
 }
