@@ -8,13 +8,12 @@
 //! frames are logged once by a simulated teach and repeat and read back from the log; the
 //! bench prints the p99 of the frames it timed beside criterion's median.
 
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, stream_frames};
+use groundtrack::mcap_log::stream_frames;
 use groundtrack::pipeline::{Captured, Realtime, Setup};
-use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::{Frame, Pose2};
@@ -24,23 +23,9 @@ fn repeat_frames() -> (TaughtPath, Frame, Vec<Captured>) {
     let mut scenario = Scenario::build("straight", 1).expect("scenario");
     scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
     let config = SimConfig::default();
-    let cam = config.camera.clone();
-    let flat_field = cam.flat_field(200.0);
-    let info = RunInfo {
-        width: cam.width,
-        height: cam.height,
-        mm_per_px: cam.mm_per_px,
-        frame_period_s: cam.frame_period_s(),
-        legs: 1,
-        search_threads: 2,
-        quadrant_rule: true,
-        taught_here: true,
-        source: "bench".into(),
-    };
+    let flat_field = config.camera.flat_field(200.0);
     let file = std::env::temp_dir().join(format!("frame-path-{}.mcap", std::process::id()));
-    let attachments = vec![(FLAT_FIELD.to_string(), flat_field.data.clone())];
-    let (sink, logger) = mcap_log::start(&file, &info, attachments, 1, true).expect("log");
-    let outcome = simulate(SimRun {
+    let run = SimRun {
         scenario,
         config,
         legs: 1,
@@ -49,11 +34,10 @@ fn repeat_frames() -> (TaughtPath, Frame, Vec<Captured>) {
         search: SearchConfig::default(),
         search_threads: 2,
         texture: "procedural".into(),
-        log: Some(sink),
-    })
-    .expect("simulated run");
-    logger.finish().expect("log finished");
-    let bytes = Arc::new(std::fs::read(&file).expect("log read"));
+        log: None,
+    };
+    let (outcome, _) = simulate_logged(run, &file, 1, None).expect("simulated run");
+    let bytes = std::fs::read(&file).expect("log read");
     let _ = std::fs::remove_file(&file);
     let mut frames = Vec::new();
     stream_frames(&bytes, |f| {

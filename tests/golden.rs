@@ -14,9 +14,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH, read_outputs};
+use groundtrack::mcap_log::read_outputs;
 use groundtrack::replay_cmd::{compare, replay};
-use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::sim_run::{SimRun, simulate, simulate_logged};
 use groundtrack_registry::{SearchConfig, path_file};
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
@@ -64,39 +64,19 @@ fn write_golden(file: &Path, name: &str, straight_m: f64, arc_deg: f64) {
         log: None,
     })
     .unwrap();
-    let path_bytes = std::fs::read(&taught).unwrap();
-    let path = path_file::parse(&path_bytes).unwrap().path;
-    let config = small_camera();
-    let cam = &config.camera;
-    let info = RunInfo {
-        width: cam.width,
-        height: cam.height,
-        mm_per_px: cam.mm_per_px,
-        frame_period_s: cam.frame_period_s(),
-        legs: 1,
-        search_threads: 2,
-        quadrant_rule: true,
-        taught_here: false,
-        source: format!("golden {name} {straight_m} m + {arc_deg}°"),
-    };
-    let attachments = vec![
-        (FLAT_FIELD.to_string(), cam.flat_field(200.0).data),
-        (TAUGHT_PATH.to_string(), path_bytes),
-    ];
-    let (sink, logger) = mcap_log::start(file, &info, attachments, 1, true).unwrap();
-    let outcome = simulate(SimRun {
+    let path = path_file::load(&taught).unwrap().path;
+    let run = SimRun {
         scenario: scenario(name, straight_m, arc_deg),
-        config,
+        config: small_camera(),
         legs: 1,
         path: Some(path),
         save_path: None,
         search: SearchConfig::default(),
         search_threads: 2,
         texture: "procedural".into(),
-        log: Some(sink),
-    })
-    .unwrap();
-    logger.finish().unwrap();
+        log: None,
+    };
+    let (outcome, _) = simulate_logged(run, file, 1, Some(&taught)).unwrap();
     let _ = std::fs::remove_file(&taught);
     println!(
         "{}: {} bytes, {:?}",

@@ -11,9 +11,9 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, read_outputs, stream_frames};
+use groundtrack::mcap_log::{read_outputs, stream_frames};
 use groundtrack::replay_cmd::{compare, replay};
-use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::SearchConfig;
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
@@ -34,21 +34,7 @@ fn logged_run(file: &Path) {
     let mut config = SimConfig::default();
     let cam = &mut config.camera;
     (cam.width, cam.height, cam.mm_per_px) = (224, 216, 2.0 * cam.mm_per_px);
-    let cam = &config.camera;
-    let info = RunInfo {
-        width: cam.width,
-        height: cam.height,
-        mm_per_px: cam.mm_per_px,
-        frame_period_s: cam.frame_period_s(),
-        legs: 1,
-        search_threads: 2,
-        quadrant_rule: true,
-        taught_here: true,
-        source: "test straight 1 m".into(),
-    };
-    let attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
-    let (sink, logger) = mcap_log::start(file, &info, attachments, 1, true).unwrap();
-    let outcome = simulate(SimRun {
+    let run = SimRun {
         scenario,
         config,
         legs: 1,
@@ -57,10 +43,9 @@ fn logged_run(file: &Path) {
         search: SearchConfig::default(),
         search_threads: 2,
         texture: "procedural".into(),
-        log: Some(sink),
-    })
-    .unwrap();
-    let stats = logger.finish().unwrap();
+        log: None,
+    };
+    let (outcome, stats) = simulate_logged(run, file, 1, None).unwrap();
     assert_eq!(stats.images_dropped, 0);
     assert_eq!(outcome.report.repeat.completed_legs, 1);
     assert!(outcome.report.absolute_search.accepted >= 15);

@@ -95,7 +95,7 @@ pub fn compare(logged: &[Outputs], replayed: &[Outputs], cut: bool) -> Result<()
     for (a, b) in logged.iter().zip(replayed) {
         if let Some(topic) = a.differs(b) {
             return Err(CheckFailed(format!(
-                "frame {}: {topic} differs from the log:\n  logged   {}\n  replayed {}",
+                "frame {}: {topic} differs from the log: logged {}, replayed {}",
                 a.relative.seq,
                 describe(a, topic),
                 describe(b, topic)

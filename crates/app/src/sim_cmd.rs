@@ -15,9 +15,8 @@ use groundtrack_vehicle::sim::{
 use groundtrack_vehicle::{Camera, Frame};
 
 use crate::cli::SimArgs;
-use crate::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
 use crate::report::Report;
-use crate::sim_run::{SimRun, simulate};
+use crate::sim_run::{SimRun, simulate, simulate_logged};
 use crate::stats::MeanMax;
 
 /// What a drive-only run measured.
@@ -112,60 +111,31 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
             .collect();
         names.join(",")
     };
-    let search = SearchConfig::default();
-    let search_threads = 2;
-    let logger = match &args.log {
-        Some(file) => {
-            let cam = &config.camera;
-            let info = RunInfo {
-                width: cam.width,
-                height: cam.height,
-                mm_per_px: cam.mm_per_px,
-                frame_period_s: cam.frame_period_s(),
-                legs,
-                search_threads,
-                quadrant_rule: search.quadrant_rule,
-                taught_here: path.is_none(),
-                source: format!("sim {name} seed {} texture {texture}", args.seed),
-            };
-            let mut attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
-            if let Some(saved) = &args.path {
-                let bytes = fs::read(saved).with_context(|| saved.display().to_string())?;
-                attachments.push((TAUGHT_PATH.to_string(), bytes));
-            }
-            Some(mcap_log::start(
-                file,
-                &info,
-                attachments,
-                args.log_images,
-                true,
-            )?)
-        }
-        None => None,
-    };
-    let (sink, logger) = logger.unzip();
-    let outcome = simulate(SimRun {
+    let run = SimRun {
         scenario,
         config,
         legs,
         path,
         save_path: args.save_path.clone(),
-        search,
-        search_threads,
+        search: SearchConfig::default(),
+        search_threads: 2,
         texture,
-        log: sink,
-    });
-    // The log is finished whatever became of the run: what it holds is kept.
-    if let Some(logger) = logger {
-        let stats = logger.finish()?;
-        println!(
-            "log: {} ({} messages, {} images dropped)",
-            args.log.as_deref().unwrap_or(Path::new("")).display(),
-            stats.messages,
-            stats.images_dropped
-        );
-    }
-    let outcome = outcome?;
+        log: None,
+    };
+    let outcome = match &args.log {
+        Some(file) => {
+            let logged = simulate_logged(run, file, args.log_images, args.path.as_deref());
+            let (outcome, stats) = logged?;
+            println!(
+                "log: {} ({} messages, {} images dropped)",
+                file.display(),
+                stats.messages,
+                stats.images_dropped
+            );
+            outcome
+        }
+        None => simulate(run)?,
+    };
     let r = &outcome.report;
     print_table(r);
     if let Some(file) = &args.report {

@@ -6,7 +6,8 @@
 //! flight, as on the vehicle), so the camera renders one frame while the real-time
 //! thread works on the one before, and a run is the same from its seed every time.
 
-use std::path::PathBuf;
+use std::fs;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -15,7 +16,7 @@ use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld, Truth};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs};
 
-use crate::mcap_log::LogSink;
+use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
 use crate::pipeline::{self, DriveLink, FrameSource, Setup};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::report::{Report, ReportBuilder, RunFacts};
@@ -151,6 +152,43 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         report,
         path: done.path,
     })
+}
+
+/// [`simulate`] with its log in `file` (every `every`th image; 0: none), with the run's
+/// description and the attachments a replay needs: the flat field and, when a saved path
+/// is repeated, its file `path_file`. The log is finished whatever became of the run, so
+/// what it holds is kept; the run's error comes first.
+pub fn simulate_logged(
+    mut run: SimRun,
+    file: &Path,
+    every: u32,
+    path_file: Option<&Path>,
+) -> Result<(SimOutcome, LogStats)> {
+    let cam = &run.config.camera;
+    let info = RunInfo {
+        width: cam.width,
+        height: cam.height,
+        mm_per_px: cam.mm_per_px,
+        frame_period_s: cam.frame_period_s(),
+        legs: run.legs,
+        search_threads: run.search_threads,
+        quadrant_rule: run.search.quadrant_rule,
+        taught_here: run.path.is_none(),
+        source: format!(
+            "sim {} seed {} texture {}",
+            run.scenario.name, run.config.seed, run.texture
+        ),
+    };
+    let mut attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
+    if let (Some(saved), false) = (path_file, info.taught_here) {
+        let bytes = fs::read(saved).with_context(|| saved.display().to_string())?;
+        attachments.push((TAUGHT_PATH.to_string(), bytes));
+    }
+    let (sink, logger) = mcap_log::start(file, &info, attachments, every, true)?;
+    run.log = Some(sink);
+    let outcome = simulate(run);
+    let stats = logger.finish();
+    Ok((outcome?, stats?))
 }
 
 /// What the teach and repeat runs add up to.

@@ -96,7 +96,10 @@ impl LogSink {
             };
             match buffer {
                 Some(mut b) => {
-                    b.data.copy_from_slice(&frame.data);
+                    // The buffers are made for the run's frame size: no allocation.
+                    b.data.clear();
+                    b.data.extend_from_slice(&frame.data);
+                    (b.width, b.height, b.stride) = (frame.width, frame.height, frame.stride);
                     (b.seq, b.timestamp_ns) = (frame.seq, frame.timestamp_ns);
                     Some(b)
                 }

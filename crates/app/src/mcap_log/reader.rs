@@ -91,13 +91,19 @@ pub fn stream_frames(
         match message.channel.topic.as_str() {
             "/camera/image" => {
                 let raw = RawImage::decode(&message.data[..]).context("a /camera/image message")?;
-                if raw.encoding != "mono8" || raw.data.len() != (raw.step * raw.height) as usize {
+                let bytes = u64::from(raw.step) * u64::from(raw.height);
+                if raw.encoding != "mono8" || raw.step < raw.width || raw.data.len() as u64 != bytes
+                {
                     bail!("a /camera/image message is not a whole mono8 image");
                 }
-                let mut frame = Frame::new(raw.width, raw.height);
-                frame.stride = raw.step;
-                frame.data = raw.data.to_vec();
-                image = Some(frame);
+                image = Some(Frame {
+                    width: raw.width,
+                    height: raw.height,
+                    stride: raw.step,
+                    seq: 0,
+                    timestamp_ns: 0,
+                    data: raw.data.to_vec(),
+                });
             }
             "/vehicle/input" => {
                 let input: InputMsg =
