@@ -52,6 +52,16 @@ fn commands_still_to_come_exit_2_with_one_line() {
 }
 
 #[test]
+fn a_log_of_a_drive_only_run_is_refused() {
+    let o = groundtrack(&["sim", "--drive-only", "--log", "x.mcap"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("--drive-only"), "{e}");
+    assert!(!std::path::Path::new("x.mcap").exists());
+}
+
+#[test]
 fn unknown_scenario_exits_2_naming_it() {
     let o = groundtrack(&["sim", "--scenario", "moon", "--drive-only"]);
     assert_eq!(o.status.code(), Some(2));
