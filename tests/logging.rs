@@ -9,7 +9,7 @@
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
@@ -18,14 +18,6 @@ use groundtrack_control::Mode;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{Frame, InputState};
 use serde_json::Value;
-
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("groundtrack-logging-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn info() -> RunInfo {
     RunInfo {
@@ -66,7 +58,7 @@ fn record(seq: u64) -> FrameRecord {
 /// keep up, so images are left out — counted — while every frame's record is in the file.
 #[test]
 fn live_a_slow_disk_loses_images_not_records() {
-    let dir = scratch("live");
+    let dir = common::temp_dir("logging-live");
     let file = dir.join("live.mcap");
     let (sink, logger) = mcap_log::start(&file, &info(), Vec::new(), 1, false).unwrap();
     let mut frame = Frame::new(512, 480);
@@ -111,7 +103,7 @@ fn live_a_slow_disk_loses_images_not_records() {
 
 /// Runs `sim --scenario straight --trips 0.5` logged with `--log-images N`; the log's
 /// bytes and the report.
-fn logged_sim(dir: &std::path::Path, images: &str) -> (PathBuf, Value) {
+fn logged_sim(dir: &Path, images: &str) -> (PathBuf, Value) {
     let (log, report) = (dir.join("run.mcap"), dir.join("report.json"));
     let out = common::groundtrack(&[
         "sim",
@@ -137,7 +129,7 @@ fn logged_sim(dir: &std::path::Path, images: &str) -> (PathBuf, Value) {
 
 #[test]
 fn ten_minutes_without_images_stay_under_20_mb() {
-    let dir = scratch("size");
+    let dir = common::temp_dir("logging-size");
     let (log, report) = logged_sim(&dir, "0");
     let bytes = std::fs::read(&log).unwrap();
     let seconds = report["sim_seconds"].as_f64().unwrap();
@@ -172,7 +164,7 @@ fn a_reader_we_did_not_write_decodes_the_image_and_the_pose() {
         println!("skipped: pip install mcap mcap-protobuf-support (as .ci/run does) to run it");
         return;
     }
-    let dir = scratch("interop");
+    let dir = common::temp_dir("logging-interop");
     let (log, _) = logged_sim(&dir, "100");
     let bytes = std::fs::read(&log).unwrap();
     let pose_index = 3000;

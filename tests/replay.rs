@@ -8,7 +8,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use groundtrack::mcap_log::{read_outputs, stream_frames};
@@ -17,15 +17,6 @@ use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::SearchConfig;
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
-
-/// A fresh temporary directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("groundtrack-replay-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// Teaches 1 m of the straight scenario and repeats it once, logging to `file`.
 fn logged_run(file: &Path) {
@@ -65,7 +56,7 @@ fn frames_of(bytes: &[u8]) -> Vec<(u64, u32, Vec<u8>, String)> {
 
 #[test]
 fn the_same_seed_gives_the_same_log_and_replay_reproduces_it() {
-    let dir = scratch("same");
+    let dir = common::temp_dir("replay-same");
     let (a, b) = (dir.join("a.mcap"), dir.join("b.mcap"));
     logged_run(&a);
     logged_run(&b);
@@ -107,7 +98,7 @@ fn the_same_seed_gives_the_same_log_and_replay_reproduces_it() {
 
 #[test]
 fn a_log_cut_short_replays_up_to_its_last_complete_chunk() {
-    let dir = scratch("cut");
+    let dir = common::temp_dir("replay-cut");
     let file = dir.join("run.mcap");
     logged_run(&file);
     let bytes = std::fs::read(&file).unwrap();
@@ -125,7 +116,7 @@ fn a_log_cut_short_replays_up_to_its_last_complete_chunk() {
 
 #[test]
 fn a_file_that_is_not_a_log_is_refused() {
-    let dir = scratch("not");
+    let dir = common::temp_dir("replay-not");
     let file = dir.join("notes.mcap");
     std::fs::write(&file, b"these are not the frames you are looking for\n").unwrap();
     let out = common::groundtrack(&["replay", file.to_str().unwrap(), "--check"]);
