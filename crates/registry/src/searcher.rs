@@ -1,7 +1,9 @@
 //! Running absolute searches beside the real-time path: a rayon pool of its own (so the
 //! tracker thread keeps its core), at most one search in flight, and a newer request
 //! replacing one still waiting (a stale frame is not worth searching). Asking never
-//! blocks on a search; results come back through a channel.
+//! blocks on a search; results come back through a channel, each with the frame it
+//! searched, and a replaced request's frame comes back at once: the caller reuses them
+//! instead of allocating a frame per request.
 
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex, PoisonError};
@@ -45,6 +47,8 @@ pub struct SearchOutcome {
     pub result: Result<SearchResult, String>,
     /// How long it took, milliseconds.
     pub ms: f64,
+    /// The frame searched, handed back for reuse (`None` once taken).
+    pub frame: Option<HalfImage>,
 }
 
 #[derive(Debug, Default)]
@@ -94,14 +98,16 @@ impl Searcher {
         })
     }
 
-    /// Asks for a search; returns at once. A request still waiting is replaced.
-    pub fn request(&self, request: SearchRequest) {
+    /// Asks for a search; returns at once. A request still waiting is replaced, and its
+    /// frame given back.
+    pub fn request(&self, request: SearchRequest) -> Option<HalfImage> {
         let mut slot = self.slot.lock().unwrap_or_else(PoisonError::into_inner);
-        if slot.waiting.replace(request).is_some() {
+        let replaced = slot.waiting.replace(request).map(|r| r.frame);
+        if replaced.is_some() {
             slot.superseded += 1;
         }
         if slot.running {
-            return;
+            return replaced;
         }
         slot.running = true;
         drop(slot);
@@ -112,6 +118,7 @@ impl Searcher {
             self.done_tx.clone(),
         );
         self.pool.spawn(move || run(&slot, &pool, &config, &done));
+        replaced
     }
 
     /// A finished search, if one is ready; never waits.
@@ -167,6 +174,7 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
             estimate: request.estimate,
             result,
             ms: started.elapsed().as_secs_f64() * 1000.0,
+            frame: Some(request.frame),
         };
         // The receiver is gone only when the searcher is dropped: nothing to tell.
         let _ = done.send(outcome);
@@ -200,8 +208,9 @@ mod tests {
             .unwrap();
         let searcher = Searcher::new(SearchConfig::default(), 2).unwrap();
         let requests = 6u64;
+        let mut handed_back = 0;
         for seq in 0..requests {
-            searcher.request(SearchRequest {
+            let replaced = searcher.request(SearchRequest {
                 frame_seq: seq,
                 image_index: seq as usize,
                 reference: frame.patch(),
@@ -209,6 +218,7 @@ mod tests {
                 estimate: ImagePose::default(),
                 frame: frame.clone(),
             });
+            handed_back += u64::from(replaced.is_some());
         }
         let mut seen = Vec::new();
         // Every request has been made: those not replaced each give one result.
@@ -217,11 +227,13 @@ mod tests {
             let result = outcome.result.unwrap();
             assert_eq!(result.verdict, Verdict::Accepted);
             assert!(result.t_px.0.hypot(result.t_px.1) < 0.1, "{result:?}");
+            assert!(outcome.frame.is_some());
             seen.push(outcome.frame_seq);
         }
         // Each request either ran or was replaced by a newer one while it waited; the
         // last one ran; results come in the order asked.
         assert_eq!(seen.len() as u64 + searcher.superseded(), requests);
+        assert_eq!(handed_back, searcher.superseded());
         assert_eq!(seen.last(), Some(&(requests - 1)));
         assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
         assert!(

@@ -44,6 +44,9 @@ pub struct Localizer {
     path: TaughtPath,
     registrar: Registrar,
     searcher: Searcher,
+    /// Half images the searcher handed back, for the next requests (at most one running,
+    /// one waiting and one returned are out at a time).
+    spare: Vec<HalfImage>,
     pending: Option<Pending>,
     searched: Option<usize>,
     radius_px: f64,
@@ -80,6 +83,7 @@ impl Localizer {
             searcher: Searcher::with_thread_start(search, search_threads, |_| {
                 lower_current_thread(SEARCH_NICE);
             })?,
+            spare: Vec::with_capacity(4),
             pending: None,
             searched: None,
             radius_px: SEARCH_RADIUS_MM / mm_per_px,
@@ -151,15 +155,19 @@ impl Localizer {
             return Ok(None);
         };
         self.searched = Some(i);
-        self.half.load(&gray(frame)?)?;
-        self.searcher.request(SearchRequest {
+        // A frame a search handed back, loaded anew; a copy of ours only while the first
+        // searches are out.
+        let mut image = self.spare.pop().unwrap_or_else(|| self.half.clone());
+        image.load(&gray(frame)?)?;
+        let replaced = self.searcher.request(SearchRequest {
             frame_seq: seq,
             image_index: i,
             reference: *self.path.pixels(i),
             registered: self.path.poses()[i],
             estimate,
-            frame: self.half.clone(),
+            frame: image,
         });
+        self.spare.extend(replaced);
         self.pending = Some(Pending {
             seq,
             image_index: i,
@@ -171,11 +179,12 @@ impl Localizer {
     /// it has arrived), and applies an accepted one to the current estimate (eq. 5).
     pub fn collect(&mut self, wait: bool) -> Option<Collected> {
         self.pending?;
-        let outcome = if wait {
+        let mut outcome = if wait {
             self.searcher.wait_result()
         } else {
             self.searcher.try_result()
         }?;
+        self.spare.extend(outcome.frame.take());
         if self
             .pending
             .is_some_and(|p| p.seq == outcome.frame_seq && p.image_index == outcome.image_index)
