@@ -183,21 +183,10 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
     let (builder, collector) = done.monitor;
     let report = builder.report(RunFacts {
         scenario: config.source.clone(),
-        texture: String::new(),
-        seed: 0,
-        wall_seconds: totals.wall.as_secs_f64(),
         legs: config.legs,
         images: if config.path.is_some() { images } else { 0 },
-        gate_collisions: 0,
-        searches_skipped: totals.superseded,
-        deadline_misses: totals.deadline_misses,
-        deadline_misses_in_stalls: totals.deadline_misses_in_stalls,
-        machine_stalls: totals.machine_stalls,
-        latency_ms: totals.latency.summary(),
-        frames_dropped: totals.dropped,
-        records_dropped: totals.records_dropped,
-        log_images_dropped: None,
         stopped: done.stopped.map(|r| r.to_string()),
+        ..totals.facts()
     });
     Ok(Replayed {
         report,

@@ -46,7 +46,7 @@ pub struct Report {
     /// Of those, the ones late while the machine had stopped running us (a virtual
     /// machine's host taking the CPU away), which no code of ours can prevent.
     pub frame_deadline_misses_in_machine_stalls: u64,
-    /// Times the machine stopped running us for more than 5 ms.
+    /// Times the machine stopped running us for 5 ms or more (at once, or in a burst).
     pub machine_stalls: u64,
     /// Frame in → command out.
     pub latency_ms: MeanP99Max,

@@ -134,19 +134,12 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         scenario: name,
         texture,
         seed,
-        wall_seconds: totals.wall.as_secs_f64(),
         legs,
         images: if taught_here { 0 } else { images },
         gate_collisions: world.pole_contacts(),
-        searches_skipped: totals.superseded,
-        deadline_misses: totals.deadline_misses,
-        deadline_misses_in_stalls: totals.deadline_misses_in_stalls,
-        machine_stalls: totals.machine_stalls,
-        latency_ms: totals.latency.summary(),
-        frames_dropped: totals.dropped,
-        records_dropped: totals.records_dropped,
         log_images_dropped: log.as_ref().map(LogSink::images_dropped),
         stopped,
+        ..totals.facts()
     });
     Ok(SimOutcome {
         report,
@@ -214,6 +207,21 @@ impl Totals {
         self.latency.merge(&done.drive_stats.latency);
         self.dropped += done.camera.dropped;
         self.records_dropped += done.records_dropped;
+    }
+
+    /// The report's facts these give; the rest left at their defaults.
+    pub fn facts(&self) -> RunFacts {
+        RunFacts {
+            wall_seconds: self.wall.as_secs_f64(),
+            searches_skipped: self.superseded,
+            deadline_misses: self.deadline_misses,
+            deadline_misses_in_stalls: self.deadline_misses_in_stalls,
+            machine_stalls: self.machine_stalls,
+            latency_ms: self.latency.summary(),
+            frames_dropped: self.dropped,
+            records_dropped: self.records_dropped,
+            ..RunFacts::default()
+        }
     }
 }
 
