@@ -13,7 +13,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
-use groundtrack_vehicle::sim::{Scenario, SimConfig, SimWorld, Truth};
+use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld, Truth};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs};
 
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
@@ -93,7 +93,6 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     let mut world = SimWorld::new(scenario, config);
     let mut monitor = ReportBuilder::new(camera.mm_per_px);
     let mut totals = Totals::default();
-    let mut first_seq = 0;
 
     let (path, taught_here) = match path {
         Some(path) => (path, false),
@@ -112,18 +111,15 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             )
             .context("teaching")?;
             totals.add(&done);
-            first_seq = done.drive.last_seq.map_or(0, |s| s + 1);
             (world, monitor) = (done.source.world, done.monitor);
             (done.path, true)
         }
     };
     let images = path.len();
 
-    // The next day: the floor as found now, the vehicle back at the start. The camera
-    // thread may have rendered a frame past the last one teaching took (it renders ahead);
-    // the next day's clock goes on from the last one taken, so that a run is the same
-    // from its seed however the threads were scheduled.
-    let world = world.next_day(first_seq);
+    // The next day: the floor as found now, the vehicle back at the start.
+    world.set_phase(Phase::Repeat);
+    world.place_vehicle(world.scenario().route.start());
     let (source, drive) = link(world);
     let mut source = source;
     // The pilot has gone home; the operator presses PLAY.
@@ -239,13 +235,7 @@ fn link(world: SimWorld) -> (SimSource, SimDrive) {
         pilot_buttons: true,
         press_play: 0,
     };
-    (
-        source,
-        SimDrive {
-            commands: tx,
-            last_seq: None,
-        },
-    )
+    (source, SimDrive { commands: tx })
 }
 
 /// The simulated camera: renders the world, moved by the commands of two frames before.
@@ -291,16 +281,10 @@ impl FrameSource for SimSource {
 /// The simulated drive: commands go to the world, which applies them in lock-step.
 pub struct SimDrive {
     commands: Sender<Option<DriveCommand>>,
-    /// The last frame answered (the frames taken end there).
-    last_seq: Option<u64>,
 }
 
 impl DriveLink for SimDrive {
-    fn deliver(&mut self, seq: u64, command: Option<DriveCommand>) -> Result<()> {
-        // The real-time thread's stop on an error answers no frame.
-        if seq != u64::MAX {
-            self.last_seq = Some(seq);
-        }
+    fn deliver(&mut self, _seq: u64, command: Option<DriveCommand>) -> Result<()> {
         // The world has stopped taking frames when the run ends: nothing left to move.
         let _ = self.commands.send(command);
         Ok(())

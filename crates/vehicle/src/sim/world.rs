@@ -128,18 +128,6 @@ impl SimWorld {
         self.pilot.stage()
     }
 
-    /// The same world the next day: the floor as found then, the vehicle standing at the
-    /// route's start and the pilot gone home (nothing of today carried over), the clock
-    /// going on so that the next frame is number `first_seq`, `first_seq` frame periods
-    /// in.
-    pub fn next_day(self, first_seq: u64) -> SimWorld {
-        let mut world = SimWorld::new(self.scenario, self.config);
-        world.phase = Phase::Repeat;
-        world.seq = first_seq;
-        world.t_s = first_seq as f64 * world.config.camera.frame_period_s();
-        world
-    }
-
     /// Switches between the floor as taught and as found when repeating.
     pub fn set_phase(&mut self, phase: Phase) {
         self.phase = phase;
