@@ -40,7 +40,7 @@ pub struct CameraStats {
 
 /// The camera thread's ends of its channels.
 pub struct CameraChannels {
-    /// Frames out; capacity 1.
+    /// Frames out; capacity 1 live, 0 (a hand-over) in lock-step.
     pub out: Sender<Captured>,
     /// The receiving end of `out`, for dropping the stale frame live.
     pub drain: Receiver<Captured>,

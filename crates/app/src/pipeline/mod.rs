@@ -180,12 +180,16 @@ where
 {
     let started = Instant::now();
     let watch = StallWatch::start()?;
-    let (frames_tx, frames_rx) = bounded::<Captured>(1);
+    let lockstep = setup.lockstep;
+    let deadline = setup.frame_period;
+    // Live, the newest frame waits in the channel. In lock-step a frame is handed over
+    // only when the real-time thread takes it, so the world renders exactly one frame past
+    // the last one taken, however the threads are scheduled: the next job's world (the
+    // frame numbers, the noise, the camera-height jitter) is the same on every run.
+    let (frames_tx, frames_rx) = bounded::<Captured>(usize::from(!lockstep));
     let (free_tx, free_rx) = bounded::<Frame>(4);
     let (commands_tx, commands_rx) = bounded::<Command>(4);
     let (records_tx, records_rx) = bounded::<FrameRecord>(MONITOR_QUEUE);
-    let lockstep = setup.lockstep;
-    let deadline = setup.frame_period;
 
     let (ended_tx, ended_rx) = bounded::<()>(0);
     let camera_channels = camera::CameraChannels {
