@@ -6,6 +6,7 @@ use crate::config::TrackerConfig;
 use crate::fixed::Fixed;
 use crate::image::PaddedImage;
 use crate::kernels::{self, KernelError};
+use crate::occupancy::Occupancy;
 
 /// A rectangle of the frame, in pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +62,10 @@ pub(crate) struct Group {
     bases: Vec<u32>,
     /// Scratch: each pixel's offset from the centre during a search.
     offsets: Vec<(f64, f64)>,
+    /// Where the pixels are, so that one selected anew lands apart from the others.
+    occupancy: Occupancy,
+    /// Scratch: the pixels that wrapped in a frame, where they landed, and whether in x.
+    wrapped: Vec<(usize, f64, f64, bool)>,
     pub surface: Surface,
 }
 
@@ -87,6 +92,8 @@ impl Group {
             is_max: (0..n).map(|k| k % 2 == 0).collect(),
             bases: vec![0; n],
             offsets: Vec::with_capacity(n),
+            occupancy: Occupancy::new(area),
+            wrapped: Vec::with_capacity(n),
             surface: Surface::default(),
         }
     }
@@ -106,6 +113,7 @@ impl Group {
     /// Initial selection: in evenly spread columns of the area, the brightest and the
     /// darkest pixel.
     pub fn select(&mut self, img: &PaddedImage) {
+        self.occupancy.clear();
         let columns = self.count.div_ceil(2);
         for n in 0..self.count {
             let k = n / 2;
@@ -132,6 +140,7 @@ impl Group {
         self.tx[n] = self.fixed.from_f32(x as f32);
         self.ty[n] = self.fixed.from_f32(y as f32);
         self.intensity[n] = value;
+        self.occupancy.take(f64::from(x), f64::from(y));
     }
 
     fn reselect_in_column(&mut self, img: &PaddedImage, n: usize, x: i32) {
@@ -141,22 +150,24 @@ impl Group {
 
     fn reselect_in_column_span(&mut self, img: &PaddedImage, n: usize, x: i32, y0: i32, y1: i32) {
         let x = x.clamp(self.area.x0, self.area.x0 + self.area.w - 1);
-        let pick = extreme(
-            (y0..y1).map(|y| (y, img.get(x, y))),
-            self.is_max[n],
-            n % 4 < 2,
-        );
-        self.set(n, x, pick.0, pick.1);
+        let (max, upper) = (self.is_max[n], n % 4 < 2);
+        let free = (y0..y1).filter(|&y| self.occupancy.is_free(x, y));
+        let pick = extreme(free.map(|y| (y, img.get(x, y))), max, upper)
+            .or_else(|| extreme((y0..y1).map(|y| (y, img.get(x, y))), max, upper));
+        if let Some((y, value)) = pick {
+            self.set(n, x, y, value);
+        }
     }
 
     fn reselect_in_row_span(&mut self, img: &PaddedImage, n: usize, y: i32, x0: i32, x1: i32) {
         let y = y.clamp(self.area.y0, self.area.y0 + self.area.h - 1);
-        let pick = extreme(
-            (x0..x1).map(|x| (x, img.get(x, y))),
-            self.is_max[n],
-            n % 4 < 2,
-        );
-        self.set(n, pick.0, y, pick.1);
+        let (max, upper) = (self.is_max[n], n % 4 < 2);
+        let free = (x0..x1).filter(|&x| self.occupancy.is_free(x, y));
+        let pick = extreme(free.map(|x| (x, img.get(x, y))), max, upper)
+            .or_else(|| extreme((x0..x1).map(|x| (x, img.get(x, y))), max, upper));
+        if let Some((x, value)) = pick {
+            self.set(n, x, y, value);
+        }
     }
 
     /// Selects pixel `n` anew after it wrapped to `(x, y)`: the extreme of its kind along
@@ -264,23 +275,32 @@ impl Group {
         let a = self.area;
         let (x0, x1) = (f64::from(a.x0), f64::from(a.x0 + a.w));
         let (y0, y1) = (f64::from(a.y0), f64::from(a.y0 + a.h));
-        let (mut round_x, mut round_y, mut kept, mut wrapped) = (0.0, 0.0, 0usize, 0usize);
+        let (mut round_x, mut round_y, mut kept) = (0.0, 0.0, 0usize);
+        // The pixels that stay first, marking where they are; then those that wrapped are
+        // selected anew where none of them is.
+        self.occupancy.clear();
+        self.wrapped.clear();
         for n in 0..self.count {
             let (x, y) = self.position(n);
             let (dx, dy) = (x - ox, y - oy);
             let (nx, jumped_x) = wrap(ox + k * (c * dx - s * dy) + t.0, x0, x1);
             let (ny, jumped_y) = wrap(oy + k * (s * dx + c * dy) + t.1, y0, y1);
             if jumped_x || jumped_y {
-                self.reselect_wrapped(img, n, nx, ny, jumped_x);
-                wrapped += 1;
+                self.wrapped.push((n, nx, ny, jumped_x));
                 continue;
             }
             self.tx[n] = self.fixed.from_f32(nx as f32);
             self.ty[n] = self.fixed.from_f32(ny as f32);
             let (qx, qy) = self.position(n);
+            self.occupancy.take(qx, qy);
             round_x += qx - nx;
             round_y += qy - ny;
             kept += 1;
+        }
+        let wrapped = self.wrapped.len();
+        for w in 0..wrapped {
+            let (n, nx, ny, jumped_x) = self.wrapped[w];
+            self.reselect_wrapped(img, n, nx, ny, jumped_x);
         }
         let k = kept.max(1) as f64;
         ((round_x / k, round_y / k), wrapped)
@@ -305,7 +325,7 @@ fn wrap(v: f64, lo: f64, hi: f64) -> (f64, bool) {
 /// peak, and the fit would pull the pixels selected on the entering side all the same
 /// way, which turns the heading. `upper` takes the upper of an even run's two middles, so
 /// that callers can alternate.
-fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool, upper: bool) -> (i32, u8) {
+fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool, upper: bool) -> Option<(i32, u8)> {
     // (value, first position of its run, run length, whether the run is still open)
     let mut best: Option<(u8, i32, i32, bool)> = None;
     for (pos, v) in samples {
@@ -318,9 +338,7 @@ fn extreme(samples: impl Iterator<Item = (i32, u8)>, max: bool, upper: bool) -> 
             _ => Some((v, pos, 1, true)),
         };
     }
-    best.map_or((0, 0), |(v, start, len, _)| {
-        (start + (len - 1 + i32::from(upper)) / 2, v)
-    })
+    best.map(|(v, start, len, _)| (start + (len - 1 + i32::from(upper)) / 2, v))
 }
 
 #[cfg(test)]
@@ -336,13 +354,13 @@ mod tests {
                 upper,
             )
         };
-        assert_eq!(at(&[1, 5, 2, 5, 5, 5, 3], true, false), (1, 5));
-        assert_eq!(at(&[1, 3, 7, 7, 7, 2, 7], true, false), (3, 7));
-        assert_eq!(at(&[1, 3, 7, 7, 2], true, false), (2, 7));
-        assert_eq!(at(&[1, 3, 7, 7, 2], true, true), (3, 7));
-        assert_eq!(at(&[9, 4, 4, 4, 4, 8, 4], false, false), (2, 4));
-        assert_eq!(at(&[9, 4, 4, 4, 4, 8, 4], false, true), (3, 4));
-        assert_eq!(at(&[6], false, true), (0, 6));
-        assert_eq!(at(&[], true, true), (0, 0));
+        assert_eq!(at(&[1, 5, 2, 5, 5, 5, 3], true, false), Some((1, 5)));
+        assert_eq!(at(&[1, 3, 7, 7, 7, 2, 7], true, false), Some((3, 7)));
+        assert_eq!(at(&[1, 3, 7, 7, 2], true, false), Some((2, 7)));
+        assert_eq!(at(&[1, 3, 7, 7, 2], true, true), Some((3, 7)));
+        assert_eq!(at(&[9, 4, 4, 4, 4, 8, 4], false, false), Some((2, 4)));
+        assert_eq!(at(&[9, 4, 4, 4, 4, 8, 4], false, true), Some((3, 4)));
+        assert_eq!(at(&[6], false, true), Some((0, 6)));
+        assert_eq!(at(&[], true, true), None);
     }
 }

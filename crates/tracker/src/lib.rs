@@ -28,6 +28,7 @@ mod fixed;
 mod group;
 mod image;
 pub mod kernels;
+mod occupancy;
 mod pose;
 mod subpixel;
 mod tracker;

@@ -1,0 +1,84 @@
+//! Which pixels of a tracking area hold one of a group's reference pixels, with a margin
+//! round each: a pixel selected anew is put where no other of its group is, so that the
+//! group keeps as many distinct pixels as it has.
+//!
+//! Without it the group dwindles: two pixels of the same kind that wrap into the same
+//! column (rotation shifts columns against each other, reselection rounds them to whole
+//! pixels) pick the same extreme there, move together from then on and pick the same pixel
+//! at every wrap after. Outdoors, 768 pixels became 13 distinct ones over 60 000 frames,
+//! and the tracker, left with a dozen, took wrong motions without noticing.
+
+use crate::group::Area;
+
+/// Pixels within this distance (in x and in y) of a reference pixel count as taken.
+const MARGIN: i32 = 1;
+
+/// A map of an area's taken pixels.
+#[derive(Clone, Debug)]
+pub(crate) struct Occupancy {
+    area: Area,
+    taken: Vec<bool>,
+}
+
+impl Occupancy {
+    /// An empty map of `area`.
+    pub fn new(area: Area) -> Occupancy {
+        Occupancy {
+            area,
+            taken: vec![false; (area.w * area.h) as usize],
+        }
+    }
+
+    /// Nothing taken.
+    pub fn clear(&mut self) {
+        self.taken.fill(false);
+    }
+
+    /// Takes the pixel nearest `(x, y)` and those within the margin of it.
+    pub fn take(&mut self, x: f64, y: f64) {
+        let a = self.area;
+        let (xi, yi) = (
+            (x + 0.5).floor() as i32 - a.x0,
+            (y + 0.5).floor() as i32 - a.y0,
+        );
+        for v in (yi - MARGIN).max(0)..=(yi + MARGIN).min(a.h - 1) {
+            for u in (xi - MARGIN).max(0)..=(xi + MARGIN).min(a.w - 1) {
+                self.taken[(v * a.w + u) as usize] = true;
+            }
+        }
+    }
+
+    /// Whether pixel `(x, y)` is free (outside the area counts as taken).
+    pub fn is_free(&self, x: i32, y: i32) -> bool {
+        let a = self.area;
+        let (u, v) = (x - a.x0, y - a.y0);
+        (0..a.w).contains(&u) && (0..a.h).contains(&v) && !self.taken[(v * a.w + u) as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_taken_pixel_blocks_its_neighbours_and_nothing_beyond() {
+        let mut map = Occupancy::new(Area {
+            x0: 10,
+            y0: 20,
+            w: 8,
+            h: 6,
+        });
+        map.take(12.4, 21.6);
+        let taken: Vec<(i32, i32)> = (20..26)
+            .flat_map(|y| (10..18).map(move |x| (x, y)))
+            .filter(|&(x, y)| !map.is_free(x, y))
+            .collect();
+        let expected: Vec<(i32, i32)> = (21..24)
+            .flat_map(|y| (11..14).map(move |x| (x, y)))
+            .collect();
+        assert_eq!(taken, expected);
+        assert!(!map.is_free(9, 21), "outside the area");
+        map.clear();
+        assert!(map.is_free(12, 22));
+    }
+}
