@@ -22,6 +22,15 @@ pub struct RelativeMsg {
     pub pose: [f64; 3],
     /// Whether the tracker lost the floor.
     pub lost: bool,
+    /// Distinctness of the SAD minimum (the lower group's), 0–1.
+    #[serde(default)]
+    pub quality: f32,
+    /// Best SAD per pixel (the higher group's), DN.
+    #[serde(default)]
+    pub sad_per_px: f32,
+    /// The sub-pixel refinement failed: the frame was taken to move as the last did.
+    #[serde(default)]
+    pub unrefined: bool,
     /// A ground image registered on this frame.
     pub registered: Option<usize>,
     /// An absolute search asked for on this frame, of this image.
@@ -99,6 +108,9 @@ impl RelativeMsg {
             mode: format!("{:?}", r.mode),
             pose: pose(&r.estimate),
             lost: r.lost,
+            quality: r.quality,
+            sad_per_px: r.sad_per_px,
+            unrefined: r.unrefined,
             registered: r.registered,
             requested: r.requested,
             ms: r.relative_ms,
@@ -194,6 +206,9 @@ const RELATIVE_SCHEMA: &str = r#"{
     "mode": {"type": "string"},
     "pose": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
     "lost": {"type": "boolean"},
+    "quality": {"type": "number"},
+    "sad_per_px": {"type": "number"},
+    "unrefined": {"type": "boolean"},
     "registered": {"type": ["integer", "null"]},
     "requested": {"type": ["integer", "null"]},
     "ms": {"type": "number"}

@@ -114,6 +114,12 @@ pub struct FrameRecord {
     pub relative_ms: f64,
     /// Whether the tracker lost the floor.
     pub lost: bool,
+    /// The relative search's distinctness and SAD per pixel (see the tracker's `Step`).
+    pub quality: f32,
+    /// See `quality`.
+    pub sad_per_px: f32,
+    /// The sub-pixel refinement failed and the frame was taken to move as the last did.
+    pub unrefined: bool,
     /// A ground image registered on this frame.
     pub registered: Option<usize>,
     /// An absolute search asked for on this frame, of this image.
