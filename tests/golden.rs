@@ -14,7 +14,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use groundtrack::mcap_log::read_outputs;
+use groundtrack::mcap_log::{TAUGHT_PATH, read_head, read_outputs};
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate, simulate_logged};
 use groundtrack_registry::{SearchConfig, path_file};
@@ -102,6 +102,10 @@ fn the_golden_logs_replay_as_logged() {
         let bytes = std::fs::read(&file).unwrap();
         let logged = read_outputs(&bytes).unwrap();
         assert_eq!(logged.stopped, None, "{}", file.display());
+        let head = read_head(&bytes).unwrap();
+        let path = path_file::parse(&head.attachments[TAUGHT_PATH])
+            .unwrap()
+            .path;
         let replayed = replay(Arc::new(bytes), &file).unwrap();
         if let Err(e) = compare(&logged.frames, &replayed.outputs, false) {
             panic!("{}: {e}", file.display());
@@ -129,6 +133,20 @@ fn the_golden_logs_replay_as_logged() {
             "{}: largest correction {largest:.2} mm",
             file.display()
         );
+        // Each image searched where the estimate reached it: within a frame's travel at
+        // cruise (3.7 mm) of it, not 25 mm ahead.
+        let mm_per_px = small_camera().camera.mm_per_px;
+        for a in replayed.outputs.iter().filter_map(|o| o.absolute.as_ref()) {
+            let at = path.poses()[a.image_index];
+            let mm = (a.before[0] - at.x_px).hypot(a.before[1] - at.y_px) * mm_per_px;
+            assert!(
+                mm <= 4.0,
+                "{}: frame {} searched image {} {mm:.1} mm from it",
+                file.display(),
+                a.searched_seq,
+                a.image_index
+            );
+        }
         let throttle: Vec<i8> = (replayed.outputs.iter())
             .map(|o| o.command.drive.map_or(0, |d| d[2]))
             .collect();
