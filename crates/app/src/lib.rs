@@ -1,6 +1,6 @@
 //! The `groundtrack` application: the command line, the threaded pipeline that wires
 //! camera, tracker, registry, control and drive together, the report of a run, and the
-//! simulated teach-and-repeat run (MCAP logging and replay come later).
+//! simulated teach-and-repeat run, the MCAP logs and their replay.
 
 pub mod cli;
 pub mod mcap_log;
