@@ -150,22 +150,29 @@ impl Group {
 
     fn reselect_in_column_span(&mut self, img: &PaddedImage, n: usize, x: i32, y0: i32, y1: i32) {
         let x = x.clamp(self.area.x0, self.area.x0 + self.area.w - 1);
-        let (max, upper) = (self.is_max[n], n % 4 < 2);
-        let free = (y0..y1).filter(|&y| self.occupancy.is_free(x, y));
-        let pick = extreme(free.map(|y| (y, img.get(x, y))), max, upper)
-            .or_else(|| extreme((y0..y1).map(|y| (y, img.get(x, y))), max, upper));
-        if let Some((y, value)) = pick {
-            self.set(n, x, y, value);
-        }
+        self.reselect_among(img, n, (y0..y1).map(move |y| (x, y)));
     }
 
     fn reselect_in_row_span(&mut self, img: &PaddedImage, n: usize, y: i32, x0: i32, x1: i32) {
         let y = y.clamp(self.area.y0, self.area.y0 + self.area.h - 1);
+        self.reselect_among(img, n, (x0..x1).map(move |x| (x, y)));
+    }
+
+    /// Selects pixel `n` anew: the extreme of its kind among `cells` (a run of neighbours
+    /// along a column or a row), on a free one when any is free.
+    fn reselect_among(
+        &mut self,
+        img: &PaddedImage,
+        n: usize,
+        cells: impl Iterator<Item = (i32, i32)> + Clone,
+    ) {
         let (max, upper) = (self.is_max[n], n % 4 < 2);
-        let free = (x0..x1).filter(|&x| self.occupancy.is_free(x, y));
-        let pick = extreme(free.map(|x| (x, img.get(x, y))), max, upper)
-            .or_else(|| extreme((x0..x1).map(|x| (x, img.get(x, y))), max, upper));
-        if let Some((x, value)) = pick {
+        let sample = |(k, (x, y)): (usize, (i32, i32))| (k as i32, img.get(x, y));
+        let free = (cells.clone().enumerate()).filter(|&(_, (x, y))| self.occupancy.is_free(x, y));
+        let pick = extreme(free.map(sample), max, upper)
+            .or_else(|| extreme(cells.clone().enumerate().map(sample), max, upper));
+        let Some((k, value)) = pick else { return };
+        if let Some((x, y)) = cells.clone().nth(k as usize) {
             self.set(n, x, y, value);
         }
     }
