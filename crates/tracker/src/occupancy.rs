@@ -13,11 +13,13 @@ use crate::group::Area;
 /// Pixels within this distance (in x and in y) of a reference pixel count as taken.
 const MARGIN: i32 = 1;
 
-/// A map of an area's taken pixels.
+/// A map of an area's taken pixels. A pixel is taken when its stamp is the map's current
+/// one, so that emptying the map (every frame) touches no pixel.
 #[derive(Clone, Debug)]
 pub(crate) struct Occupancy {
     area: Area,
-    taken: Vec<bool>,
+    stamps: Vec<u16>,
+    now: u16,
 }
 
 impl Occupancy {
@@ -25,13 +27,19 @@ impl Occupancy {
     pub fn new(area: Area) -> Occupancy {
         Occupancy {
             area,
-            taken: vec![false; (area.w * area.h) as usize],
+            stamps: vec![0; (area.w * area.h) as usize],
+            now: 1,
         }
     }
 
     /// Nothing taken.
     pub fn clear(&mut self) {
-        self.taken.fill(false);
+        self.now = self.now.wrapping_add(1);
+        if self.now == 0 {
+            // Once in 65 535 frames: old stamps could pass for the new one.
+            self.stamps.fill(0);
+            self.now = 1;
+        }
     }
 
     /// Takes the pixel nearest `(x, y)` and those within the margin of it.
@@ -43,7 +51,7 @@ impl Occupancy {
         );
         for v in (yi - MARGIN).max(0)..=(yi + MARGIN).min(a.h - 1) {
             for u in (xi - MARGIN).max(0)..=(xi + MARGIN).min(a.w - 1) {
-                self.taken[(v * a.w + u) as usize] = true;
+                self.stamps[(v * a.w + u) as usize] = self.now;
             }
         }
     }
@@ -52,7 +60,9 @@ impl Occupancy {
     pub fn is_free(&self, x: i32, y: i32) -> bool {
         let a = self.area;
         let (u, v) = (x - a.x0, y - a.y0);
-        (0..a.w).contains(&u) && (0..a.h).contains(&v) && !self.taken[(v * a.w + u) as usize]
+        (0..a.w).contains(&u)
+            && (0..a.h).contains(&v)
+            && self.stamps[(v * a.w + u) as usize] != self.now
     }
 }
 
@@ -80,5 +90,20 @@ mod tests {
         assert!(!map.is_free(9, 21), "outside the area");
         map.clear();
         assert!(map.is_free(12, 22));
+    }
+
+    #[test]
+    fn the_stamps_wrapping_round_leave_nothing_taken() {
+        let mut map = Occupancy::new(Area {
+            x0: 0,
+            y0: 0,
+            w: 4,
+            h: 4,
+        });
+        map.take(1.0, 1.0);
+        for _ in 0..u16::MAX {
+            map.clear();
+        }
+        assert!((0..4).all(|y| (0..4).all(|x| map.is_free(x, y))));
     }
 }
