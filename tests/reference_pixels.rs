@@ -7,7 +7,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use groundtrack_tracker::{GrayImage, Tracker, TrackerConfig};
+mod common;
+
+use groundtrack_tracker::GrayImage;
 use groundtrack_vehicle::sim::{Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Frame};
 
@@ -28,13 +30,9 @@ fn closest_pair(pixels: &[(f64, f64, u8)]) -> f64 {
 #[test]
 fn the_reference_pixels_stay_apart_over_a_long_drive() {
     let config = SimConfig::default();
-    let cam = config.camera.clone();
+    let mut frame = Frame::new(config.camera.width, config.camera.height);
     let mut world = SimWorld::new(Scenario::build("indoor", 1).unwrap(), config);
-    let mut tracker = Tracker::new(TrackerConfig::for_frame(cam.width, cam.height)).unwrap();
-    let flat = cam.flat_field(200.0);
-    let flat = GrayImage::new(flat.width, flat.height, flat.stride as usize, &flat.data).unwrap();
-    tracker.set_flat_field(&flat).unwrap();
-    let mut frame = Frame::new(cam.width, cam.height);
+    let mut tracker = common::tracker_for(&world);
     let mut lost = 0;
     for k in 1..=FRAMES {
         world.capture(&mut frame).unwrap();
