@@ -8,11 +8,13 @@
 //! frames are logged once by a simulated teach and repeat and read back from the log; the
 //! bench prints the p99 of the frames it timed beside criterion's median.
 
+use std::num::NonZeroU32;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use groundtrack::clock::Clock;
 use groundtrack::mcap_log::stream_frames;
-use groundtrack::pipeline::{Captured, Realtime, Setup};
+use groundtrack::pipeline::{Captured, Job, Realtime, Setup};
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
@@ -25,17 +27,7 @@ fn repeat_frames() -> (TaughtPath, Frame, Vec<Captured>) {
     let config = SimConfig::default();
     let flat_field = config.camera.flat_field(200.0);
     let file = std::env::temp_dir().join(format!("frame-path-{}.mcap", std::process::id()));
-    let run = SimRun {
-        scenario,
-        config,
-        legs: 1,
-        path: None,
-        save_path: None,
-        search: SearchConfig::default(),
-        search_threads: 2,
-        texture: "procedural".into(),
-        log: None,
-    };
+    let run = SimRun::new(scenario, config);
     let (outcome, _) = simulate_logged(run, &file, 1, None).expect("simulated run");
     let bytes = std::fs::read(&file).expect("log read");
     let _ = std::fs::remove_file(&file);
@@ -56,14 +48,15 @@ fn repeat_frames() -> (TaughtPath, Frame, Vec<Captured>) {
 
 fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
     Setup {
-        path: path.clone(),
+        job: Job::Repeat {
+            path: path.clone(),
+            legs: NonZeroU32::MIN,
+        },
+        clock: Clock::live(),
         flat_field: flat_field.clone(),
         search: SearchConfig::default(),
         search_threads: 2,
-        lockstep: false,
         frame_period: period,
-        legs: 1,
-        save: None,
         frame_limit: u64::MAX,
         log: None,
     }

@@ -47,7 +47,7 @@ fn the_steering_law_follows_the_taught_path_both_ways() {
     });
     let steering = SteeringConfig::default();
     let speed = SpeedProfile::default();
-    let mut modes = Modes::new(2, true);
+    let mut modes = Modes::new(std::num::NonZeroU32::new(2).unwrap(), true);
     modes
         .handle(Event::Play {
             at_start: true,

@@ -17,7 +17,7 @@ use std::sync::Arc;
 use groundtrack::mcap_log::{TAUGHT_PATH, read_head, read_outputs};
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate, simulate_logged};
-use groundtrack_registry::{SearchConfig, path_file};
+use groundtrack_registry::path_file;
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
@@ -53,28 +53,14 @@ fn scenario(name: &str, straight_m: f64, arc_deg: f64) -> Scenario {
 fn write_golden(file: &Path, name: &str, straight_m: f64, arc_deg: f64) {
     let taught = std::env::temp_dir().join(format!("golden-{}.gtpath", std::process::id()));
     simulate(SimRun {
-        scenario: scenario(name, straight_m, arc_deg),
-        config: small_camera(),
-        legs: 1,
-        path: None,
         save_path: Some(taught.clone()),
-        search: SearchConfig::default(),
-        search_threads: 2,
-        texture: "procedural".into(),
-        log: None,
+        ..SimRun::new(scenario(name, straight_m, arc_deg), small_camera())
     })
     .unwrap();
     let path = path_file::load(&taught).unwrap().path;
     let run = SimRun {
-        scenario: scenario(name, straight_m, arc_deg),
-        config: small_camera(),
-        legs: 1,
         path: Some(path),
-        save_path: None,
-        search: SearchConfig::default(),
-        search_threads: 2,
-        texture: "procedural".into(),
-        log: None,
+        ..SimRun::new(scenario(name, straight_m, arc_deg), small_camera())
     };
     let (outcome, _) = simulate_logged(run, file, 1, Some(&taught)).unwrap();
     let _ = std::fs::remove_file(&taught);

@@ -12,8 +12,10 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use groundtrack::clock::Clock;
 use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
-use groundtrack::pipeline::{Decision, FrameRecord, to_world};
+use groundtrack::record::{Decision, FrameRecord};
+use groundtrack::world_frame::to_world;
 use groundtrack_control::Mode;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{Frame, InputState};
@@ -63,7 +65,7 @@ fn record(seq: u64) -> FrameRecord {
 fn live_a_slow_disk_loses_images_not_records() {
     let dir = common::temp_dir("logging-live");
     let file = dir.join("live.mcap");
-    let (sink, logger) = mcap_log::start(&file, &info(), Vec::new(), 1, false).unwrap();
+    let (sink, logger) = mcap_log::start(&file, &info(), Vec::new(), 1, &Clock::live()).unwrap();
     let mut frame = Frame::new(512, 480);
     let mut x = 0x9e37_79b9_7f4a_7c15u64;
     for v in &mut frame.data {

@@ -14,7 +14,6 @@ use std::sync::Arc;
 use groundtrack::mcap_log::{read_outputs, stream_frames};
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate_logged};
-use groundtrack_registry::SearchConfig;
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
@@ -25,17 +24,7 @@ fn logged_run(file: &Path) {
     let mut config = SimConfig::default();
     let cam = &mut config.camera;
     (cam.width, cam.height, cam.mm_per_px) = (224, 216, 2.0 * cam.mm_per_px);
-    let run = SimRun {
-        scenario,
-        config,
-        legs: 1,
-        path: None,
-        save_path: None,
-        search: SearchConfig::default(),
-        search_threads: 2,
-        texture: "procedural".into(),
-        log: None,
-    };
+    let run = SimRun::new(scenario, config);
     let (outcome, stats) = simulate_logged(run, file, 1, None).unwrap();
     assert_eq!(stats.images_dropped, 0);
     assert_eq!(outcome.report.repeat.completed_legs, 1);

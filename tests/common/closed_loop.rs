@@ -1,6 +1,8 @@
 //! Closed-loop simulation runs for the whole-system tests: one teach-and-repeat on the
 //! pipeline, its report printed as one JSON line, and the bounds every indoor run meets.
 
+use std::num::NonZeroU32;
+
 use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::SearchConfig;
@@ -9,15 +11,9 @@ use groundtrack_vehicle::sim::{Scenario, SimConfig};
 /// Teaches `scenario` (seed 1) and repeats `legs` legs; prints the report.
 pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
     let outcome = simulate(SimRun {
-        scenario: Scenario::build(scenario, 1).unwrap(),
-        config: SimConfig::default(),
-        legs,
-        path: None,
-        save_path: None,
+        legs: NonZeroU32::new(legs).unwrap(),
         search,
-        search_threads: 2,
-        texture: "procedural".into(),
-        log: None,
+        ..SimRun::new(Scenario::build(scenario, 1).unwrap(), SimConfig::default())
     })
     .unwrap();
     let r = outcome.report;

@@ -3,13 +3,16 @@
 //! simulated teach-and-repeat run, the MCAP logs and their replay.
 
 pub mod cli;
+pub mod clock;
 pub mod mcap_log;
 pub mod path_cmd;
 pub mod pipeline;
 pub mod priority;
+pub mod record;
 pub mod replay_cmd;
 pub mod report;
 pub mod sim_cmd;
 pub mod sim_run;
 pub mod stats;
 pub mod track_cmd;
+pub mod world_frame;

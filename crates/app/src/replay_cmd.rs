@@ -6,6 +6,7 @@
 //! A log cut short by a crash replays up to its last complete chunk, with a warning.
 
 use std::fs;
+use std::num::NonZeroU32;
 use std::path::Path;
 use std::sync::Arc;
 use std::thread;
@@ -14,15 +15,17 @@ use std::time::Duration;
 use anyhow::{Context, Result, anyhow, bail};
 use crossbeam_channel::{Receiver, bounded};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
-use groundtrack_vehicle::sim::Truth;
+use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{DriveCommand, Frame, InputState};
 
 use crate::cli::ReplayArgs;
+use crate::clock::Clock;
 use crate::mcap_log::{
     AbsoluteMsg, CommandMsg, FLAT_FIELD, LogHead, LoggedFrame, Outputs, RelativeMsg, TAUGHT_PATH,
     read_head, read_outputs, stream_frames,
 };
-use crate::pipeline::{self, DriveLink, FrameRecord, FrameSource, Monitor, Setup};
+use crate::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
+use crate::record::FrameRecord;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::sim_run::Totals;
 
@@ -157,13 +160,12 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
     let path = match config.path.clone() {
         Some(path) => path,
         None => {
-            let done = pipeline::run(
-                config.setup(TaughtPath::new(config.params.clone()), 0),
-                source,
-                NoDrive,
-                monitor,
-            )
-            .with_context(|| format!("{name}: replaying the teaching"))?;
+            let teach = Job::Teach {
+                params: config.params.clone(),
+                save: None,
+            };
+            let done = pipeline::run(config.setup(teach), source, NoDrive, monitor)
+                .with_context(|| format!("{name}: replaying the teaching"))?;
             totals.add(&done);
             (source, monitor) = (done.source, done.monitor);
             done.path
@@ -171,7 +173,11 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
     };
     let images = path.len();
     source.run = 1;
-    let done = pipeline::run(config.setup(path, config.legs), source, NoDrive, monitor)
+    let repeat = Job::Repeat {
+        path,
+        legs: config.legs,
+    };
+    let done = pipeline::run(config.setup(repeat), source, NoDrive, monitor)
         .with_context(|| format!("{name}: replaying the repeat"))?;
     totals.add(&done);
     // The reader ends once the source is dropped.
@@ -183,7 +189,7 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
     let (builder, collector) = done.monitor;
     let report = builder.report(RunFacts {
         scenario: config.source.clone(),
-        legs: config.legs,
+        legs: config.legs.get(),
         images: if config.path.is_some() { images } else { 0 },
         stopped: done.stopped.map(|r| r.to_string()),
         ..totals.facts()
@@ -199,7 +205,7 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
 struct ReplayConfig {
     params: PathParams,
     frame_period_s: f64,
-    legs: u32,
+    legs: NonZeroU32,
     search: SearchConfig,
     search_threads: usize,
     flat_field: Frame,
@@ -251,16 +257,14 @@ impl ReplayConfig {
         })
     }
 
-    fn setup(&self, path: TaughtPath, legs: u32) -> Setup {
+    fn setup(&self, job: Job) -> Setup {
         Setup {
-            path,
+            job,
+            clock: Clock::lock_step(),
             flat_field: self.flat_field.clone(),
             search: self.search.clone(),
             search_threads: self.search_threads,
-            lockstep: true,
             frame_period: Duration::from_secs_f64(self.frame_period_s),
-            legs,
-            save: None,
             frame_limit: u64::MAX,
             log: None,
         }

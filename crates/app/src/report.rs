@@ -9,8 +9,10 @@ use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::expected_image_motion;
 use serde::Serialize;
 
-use crate::pipeline::{FrameRecord, Monitor, SearchRecord, to_world};
+use crate::pipeline::Monitor;
+use crate::record::{FrameRecord, SearchRecord};
 use crate::stats::{Histogram, MeanMax, MeanP99Max, Stats};
+use crate::world_frame::to_world;
 
 /// An accepted correction that moves the estimate this much farther from the truth is a
 /// false acceptance (DESIGN.md).

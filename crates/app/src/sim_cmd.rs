@@ -4,15 +4,16 @@
 
 use std::fs;
 use std::io::{BufWriter, Write};
+use std::num::NonZeroU32;
 use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_registry::{SearchConfig, TaughtPath, path_file};
+use groundtrack_registry::{TaughtPath, path_file};
 use groundtrack_vehicle::sim::{
-    PilotStage, Scenario, SimConfig, SimWorld, Texture, Truth, expected_image_motion,
+    PilotStage, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
 };
-use groundtrack_vehicle::{Camera, Frame};
+use groundtrack_vehicle::{Camera, Frame, Truth};
 
 use crate::cli::SimArgs;
 use crate::report::Report;
@@ -115,15 +116,11 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         names.join(",")
     };
     let run = SimRun {
-        scenario,
-        config,
         legs,
         path,
         save_path: args.save_path.clone(),
-        search: SearchConfig::default(),
-        search_threads: 2,
         texture,
-        log: None,
+        ..SimRun::new(scenario, config)
     };
     let outcome = match &args.log {
         Some(file) => {
@@ -152,12 +149,12 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
 }
 
 /// Legs of `trips` round trips: two each, a half trip ends at the goal.
-pub fn legs_of(trips: f64) -> Result<u32> {
+pub fn legs_of(trips: f64) -> Result<NonZeroU32> {
     let legs = (2.0 * trips).round();
     if !(1.0..=10_000.0).contains(&legs) || (2.0 * trips - legs).abs() > 1e-9 {
         bail!("--trips must be a whole or half number from 0.5 to 5000, not {trips}");
     }
-    Ok(legs as u32)
+    NonZeroU32::new(legs as u32).context("--trips")
 }
 
 /// A saved path, refused when damaged or taught with another camera.

@@ -1,23 +1,29 @@
 //! Teach and repeat in simulation, on the threaded pipeline: the virtual pilot teaches the
 //! route (REC … STOP) while the pipeline records it; the next day — the floor as found
 //! then, the vehicle put back at the start — the simulated operator presses PLAY and the
-//! pipeline repeats the legs. The simulated world runs in lock-step with the pipeline:
-//! the command answering frame k moves the vehicle from frame k + 2 on (one frame in
-//! flight, as on the vehicle), so the camera renders one frame while the real-time
-//! thread works on the one before, and a run is the same from its seed every time.
+//! pipeline repeats the legs. On the lock-step clock the simulated world keeps step with
+//! the pipeline: the command answering frame k moves the vehicle from frame k + 2 on (one
+//! frame in flight, as on the vehicle), so the camera renders one frame while the
+//! real-time thread works on the one before, and a run is the same from its seed every
+//! time. On the live clock the world is paced in real time instead, a frame every frame
+//! period, and moved by whatever commands have arrived when it renders the next: the
+//! pipeline then runs as it will on the vehicle.
 
 use std::fs;
+use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::thread;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use crossbeam_channel::{Receiver, Sender, bounded};
+use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
-use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld, Truth};
-use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs};
+use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld};
+use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, Truth};
 
+use crate::clock::{Clock, Pace};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
-use crate::pipeline::{self, DriveLink, FrameSource, Setup};
+use crate::pipeline::{self, DriveLink, FrameSource, Job, Setup};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::stats::Histogram;
@@ -38,7 +44,7 @@ pub struct SimRun {
     /// Camera, vehicle, pilot and seed.
     pub config: SimConfig,
     /// Legs to repeat (two per round trip).
-    pub legs: u32,
+    pub legs: NonZeroU32,
     /// A path taught before (skip teaching), or `None` to teach one.
     pub path: Option<TaughtPath>,
     /// Keep the taught path in this file.
@@ -51,6 +57,27 @@ pub struct SimRun {
     pub texture: String,
     /// Where to log the run, if anywhere (teaching is run 0, the repeat run 1).
     pub log: Option<LogSink>,
+    /// Lock-step (as fast as it goes, reproducible) or live (paced in real time).
+    pub clock: Clock,
+}
+
+impl SimRun {
+    /// One leg of `scenario` taught and repeated in lock-step: the default search on two
+    /// threads, nothing saved or logged, the floor described as procedural.
+    pub fn new(scenario: Scenario, config: SimConfig) -> SimRun {
+        SimRun {
+            scenario,
+            config,
+            legs: NonZeroU32::MIN,
+            path: None,
+            save_path: None,
+            search: SearchConfig::default(),
+            search_threads: 2,
+            texture: "procedural".into(),
+            log: None,
+            clock: Clock::lock_step(),
+        }
+    }
 }
 
 /// What a run gives.
@@ -73,22 +100,28 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         search_threads,
         texture,
         log,
+        clock,
     } = run;
     let camera = config.camera.clone();
     let (name, seed) = (scenario.name.clone(), config.seed);
     let frames_per_leg =
         (scenario.route.length_m() / SLOWEST_MPS * camera.frame_rate_hz) as u64 + 1000;
-    let setup = |path: TaughtPath, legs: u32, save: Option<PathWriter>, run: u32| Setup {
-        path,
-        flat_field: camera.flat_field(200.0),
-        search: search.clone(),
-        search_threads,
-        lockstep: true,
-        frame_period: Duration::from_secs_f64(camera.frame_period_s()),
-        legs,
-        save,
-        frame_limit: frames_per_leg * u64::from(legs.max(1)),
-        log: log.as_ref().map(|l| l.for_run(run)),
+    let period = Duration::from_secs_f64(camera.frame_period_s());
+    let setup = |job: Job, run: u32| {
+        let legs = match &job {
+            Job::Teach { .. } => 1,
+            Job::Repeat { legs, .. } => u64::from(legs.get()),
+        };
+        Setup {
+            job,
+            clock: clock.clone(),
+            flat_field: camera.flat_field(200.0),
+            search: search.clone(),
+            search_threads,
+            frame_period: period,
+            frame_limit: frames_per_leg * legs,
+            log: log.as_ref().map(|l| l.for_run(run)),
+        }
     };
     let mut world = SimWorld::new(scenario, config);
     let mut monitor = ReportBuilder::new(camera.mm_per_px);
@@ -102,9 +135,9 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
                 Some(file) => Some(PathWriter::create(file, &params)?),
                 None => None,
             };
-            let (source, drive) = link(world);
+            let (source, drive) = link(world, clock.pace(), period);
             let done = pipeline::run(
-                setup(TaughtPath::new(params), 0, save, 0),
+                setup(Job::Teach { params, save }, 0),
                 source,
                 drive,
                 monitor,
@@ -120,13 +153,13 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     // The next day: the floor as found now, the vehicle back at the start.
     world.set_phase(Phase::Repeat);
     world.place_vehicle(world.scenario().route.start());
-    let (source, drive) = link(world);
+    let (source, drive) = link(world, clock.pace(), period);
     let mut source = source;
     // The pilot has gone home; the operator presses PLAY.
     source.pilot_buttons = false;
     source.press_play = PLAY_HOLD_FRAMES;
-    let done =
-        pipeline::run(setup(path, legs, None, 1), source, drive, monitor).context("repeating")?;
+    let repeat = Job::Repeat { path, legs };
+    let done = pipeline::run(setup(repeat, 1), source, drive, monitor).context("repeating")?;
     totals.add(&done);
     let stopped = done.stopped.map(|r| r.to_string());
     let world = done.source.world;
@@ -134,7 +167,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         scenario: name,
         texture,
         seed,
-        legs,
+        legs: legs.get(),
         images: if taught_here { 0 } else { images },
         gate_collisions: world.pole_contacts(),
         log_images_dropped: log.as_ref().map(LogSink::images_dropped),
@@ -163,7 +196,7 @@ pub fn simulate_logged(
         height: cam.height,
         mm_per_px: cam.mm_per_px,
         frame_period_s: cam.frame_period_s(),
-        legs: run.legs,
+        legs: run.legs.get(),
         search_threads: run.search_threads,
         quadrant_rule: run.search.quadrant_rule,
         taught_here: run.path.is_none(),
@@ -177,7 +210,7 @@ pub fn simulate_logged(
         let bytes = fs::read(saved).with_context(|| saved.display().to_string())?;
         attachments.push((TAUGHT_PATH.to_string(), bytes));
     }
-    let (sink, logger) = mcap_log::start(file, &info, attachments, every, true)?;
+    let (sink, logger) = mcap_log::start(file, &info, attachments, every, &run.clock)?;
     run.log = Some(sink);
     let outcome = simulate(run);
     let stats = logger.finish();
@@ -225,12 +258,23 @@ impl Totals {
     }
 }
 
-/// The simulated world as the pipeline's camera, and its drive.
-fn link(world: SimWorld) -> (SimSource, SimDrive) {
-    let (tx, rx) = bounded(COMMAND_LAG as usize + 2);
+/// The simulated world as the pipeline's camera, and its drive, kept in step (lock-step)
+/// or paced a frame every `period` (live).
+fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) {
+    // Live, the drive must never wait for the world: room for a second of commands.
+    let queue = match pace {
+        Pace::LockStep => COMMAND_LAG as usize + 2,
+        Pace::Live => 128,
+    };
+    let (tx, rx) = bounded(queue);
+    let pacing = match pace {
+        Pace::LockStep => Pacing::LockStep,
+        Pace::Live => Pacing::RealTime { period, next: None },
+    };
     let source = SimSource {
         world,
         commands: rx,
+        pacing,
         taken: 0,
         pilot_buttons: true,
         press_play: 0,
@@ -238,10 +282,24 @@ fn link(world: SimWorld) -> (SimSource, SimDrive) {
     (source, SimDrive { commands: tx })
 }
 
-/// The simulated camera: renders the world, moved by the commands of two frames before.
+/// When the simulated camera takes its next frame.
+enum Pacing {
+    /// Once the pipeline has answered the frame `COMMAND_LAG` before.
+    LockStep,
+    /// Every `period` of real time, moved by the commands arrived by then.
+    RealTime {
+        period: Duration,
+        /// When the next frame is due.
+        next: Option<Instant>,
+    },
+}
+
+/// The simulated camera: renders the world, moved by the commands of two frames before
+/// (lock-step) or by those that have arrived (live).
 pub struct SimSource {
     world: SimWorld,
     commands: Receiver<Option<DriveCommand>>,
+    pacing: Pacing,
     taken: u64,
     /// Whether the pilot's buttons count (teaching).
     pilot_buttons: bool,
@@ -255,12 +313,31 @@ impl FrameSource for SimSource {
             // The world is not the pipeline: it must not take the real-time thread's core.
             lower_current_thread(BACKGROUND_NICE);
         }
-        if self.taken >= COMMAND_LAG {
-            // Lock-step: the world waits for the pipeline's answer to an earlier frame.
-            match self.commands.recv() {
-                Ok(Some(command)) => self.world.send(&command)?,
-                Ok(None) => {}
-                Err(_) => return Ok(None),
+        match &mut self.pacing {
+            Pacing::LockStep if self.taken >= COMMAND_LAG => {
+                // The world waits for the pipeline's answer to an earlier frame.
+                match self.commands.recv() {
+                    Ok(Some(command)) => self.world.send(&command)?,
+                    Ok(None) => {}
+                    Err(_) => return Ok(None),
+                }
+            }
+            Pacing::LockStep => {}
+            Pacing::RealTime { period, next } => {
+                let now = Instant::now();
+                let due = next.map_or(now, |due| due.max(now));
+                thread::sleep(due - now);
+                // Behind by more than a frame (the machine stalled): start the beat anew
+                // rather than render frames in a burst.
+                *next = Some((due + *period).max(Instant::now()));
+                loop {
+                    match self.commands.try_recv() {
+                        Ok(Some(command)) => self.world.send(&command)?,
+                        Ok(None) => {}
+                        Err(TryRecvError::Empty) => break,
+                        Err(TryRecvError::Disconnected) => return Ok(None),
+                    }
+                }
             }
         }
         self.world.capture(frame)?;

@@ -3,6 +3,8 @@
 //! the goal backwards, and the vehicle shuttles between them for the preset number of
 //! legs, then stops. STOP or a failsafe stops it at any time.
 
+use std::num::NonZeroU32;
+
 use crate::failsafe::StopReason;
 use crate::leg::Direction;
 
@@ -59,16 +61,16 @@ pub enum Refusal {
 #[derive(Clone, Debug)]
 pub struct Modes {
     mode: Mode,
-    legs: u32,
+    legs: NonZeroU32,
     has_path: bool,
 }
 
 impl Modes {
     /// Idle, to repeat `legs` legs (the paper's 10.5 round trips are 21).
-    pub fn new(legs: u32, has_path: bool) -> Modes {
+    pub fn new(legs: NonZeroU32, has_path: bool) -> Modes {
         Modes {
             mode: Mode::Idle,
-            legs: legs.max(1),
+            legs,
             has_path,
         }
     }
@@ -99,7 +101,7 @@ impl Modes {
                 Repeating { leg: 0, direction }
             }
             (Repeating { leg, direction }, Event::LegDone) => {
-                if leg + 1 >= self.legs {
+                if leg + 1 >= self.legs.get() {
                     Idle
                 } else {
                     let direction = match direction {
@@ -126,7 +128,7 @@ mod tests {
 
     #[test]
     fn teach_then_shuttle_for_the_legs_asked() {
-        let mut m = Modes::new(3, false);
+        let mut m = Modes::new(NonZeroU32::new(3).unwrap(), false);
         let play_at_start = Event::Play {
             at_start: true,
             at_goal: false,

@@ -2,20 +2,12 @@
 //! Q9.7 coordinates and illuminance, selection by column maximum and minimum, the SAD
 //! search, the rigid update and the wrap-around with reselection.
 
+use crate::area::Area;
 use crate::config::TrackerConfig;
 use crate::fixed::Fixed;
 use crate::image::PaddedImage;
 use crate::kernels::{self, KernelError};
 use crate::occupancy::Occupancy;
-
-/// A rectangle of the frame, in pixels.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Area {
-    pub x0: i32,
-    pub y0: i32,
-    pub w: i32,
-    pub h: i32,
-}
 
 /// The SAD surface of one search: `sad[(k·n + j)·n + i]`, `n = 2·range + 1`.
 #[derive(Clone, Debug, Default)]

@@ -8,7 +8,7 @@
 //! at every wrap after. Outdoors, 768 pixels became 13 distinct ones over 60 000 frames,
 //! and the tracker, left with a dozen, took wrong motions without noticing.
 
-use crate::group::Area;
+use crate::area::Area;
 
 /// Pixels within this distance (in x and in y) of a reference pixel count as taken.
 const MARGIN: i32 = 1;

@@ -12,8 +12,10 @@ pub mod drive;
 pub mod inputs;
 pub mod pose;
 pub mod sim;
+pub mod truth;
 
 pub use camera::{Camera, CameraError, Frame};
 pub use drive::{Drive, DriveCommand, DriveError, SERVO_MAX};
 pub use inputs::{Buttons, InputError, InputState, Inputs, RcChannels};
 pub use pose::Pose2;
+pub use truth::Truth;

@@ -9,7 +9,7 @@ use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{DriveCommand, InputState};
 use serde::{Deserialize, Serialize};
 
-use crate::pipeline::FrameRecord;
+use crate::record::FrameRecord;
 
 /// `/search/relative`: the estimate after the frame (and any correction).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -8,8 +8,8 @@
 //!
 //! When the disk falls behind, images go first: live, a frame whose image finds no free
 //! buffer is logged without it (counted); records are never dropped (their queue holds
-//! two minutes). In lock-step simulation the real-time thread waits for a buffer instead,
-//! so a simulator log has every image and replays exactly.
+//! two minutes). In lock-step the real-time thread waits for a buffer instead (the
+//! clock's `take_buffer`), so a simulator log has every image and replays exactly.
 
 mod messages;
 mod reader;
@@ -31,8 +31,9 @@ pub use reader::{
 };
 pub use writer::RunInfo;
 
-use crate::pipeline::FrameRecord;
+use crate::clock::Clock;
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+use crate::record::FrameRecord;
 
 /// The attachment holding the camera's flat-field image (mono8, the frame's size).
 pub const FLAT_FIELD: &str = "flat_field.mono8";
@@ -67,8 +68,8 @@ pub struct LogSink {
     buffers: Receiver<Frame>,
     /// Log every `every`th frame's image (0: none).
     every: u64,
-    /// Wait for a free image buffer (lock-step) instead of dropping the image.
-    wait: bool,
+    /// Whether to wait for a free image buffer (lock-step) or drop the image (live).
+    clock: Clock,
     run: u32,
     images_dropped: Arc<AtomicU64>,
 }
@@ -89,12 +90,7 @@ impl LogSink {
         let image = if !due {
             None
         } else {
-            let buffer = if self.wait {
-                self.buffers.recv().ok()
-            } else {
-                self.buffers.try_recv().ok()
-            };
-            match buffer {
+            match self.clock.take_buffer(&self.buffers) {
                 Some(mut b) => {
                     // The buffers are made for the run's frame size: no allocation.
                     b.data.clear();
@@ -150,13 +146,14 @@ pub struct Logger {
 
 /// Starts a log in `file` (created anew): writes the run's description and the
 /// attachments first, then whatever the returned sink is given. `every`: log every Nth
-/// frame's image (0: none).
+/// frame's image (0: none); `clock`: the run's, which says whether a frame waits for an
+/// image buffer.
 pub fn start(
     file: &Path,
     info: &RunInfo,
     attachments: Vec<(String, Vec<u8>)>,
     every: u32,
-    lockstep: bool,
+    clock: &Clock,
 ) -> Result<(LogSink, Logger)> {
     let mut out = writer::LogWriter::create(file, info, &attachments)?;
     let (items_tx, items_rx) = bounded::<LogItem>(RECORD_QUEUE);
@@ -190,7 +187,7 @@ pub fn start(
         items: items_tx,
         buffers: free_rx,
         every: u64::from(every),
-        wait: lockstep,
+        clock: clock.clone(),
         run: 0,
         images_dropped: images_dropped.clone(),
     };

@@ -23,7 +23,8 @@ use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg, SCHEMAS};
-use crate::pipeline::{FrameRecord, to_world};
+use crate::record::FrameRecord;
+use crate::world_frame::to_world;
 
 /// How often a chunk is ended and written out.
 const FLUSH_EVERY: Duration = Duration::from_secs(1);

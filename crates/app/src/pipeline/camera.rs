@@ -1,11 +1,14 @@
 //! The camera thread: takes frames from a [`FrameSource`] into recycled buffers and hands
-//! them to the real-time thread. Live, the channel keeps only the newest frame (an old
-//! one is dropped and counted); in lock-step every frame is delivered.
+//! them to the real-time thread as the clock says (`Clock::hand_over`): live, the channel
+//! keeps only the newest frame (an old one is dropped and counted); in lock-step every
+//! frame is delivered.
 
 use anyhow::Result;
-use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, select};
-use groundtrack_vehicle::sim::Truth;
+use crossbeam_channel::{Receiver, Sender};
+use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{Frame, InputState};
+
+use crate::clock::{Clock, HandOver};
 
 /// A frame with what was seen with it.
 #[derive(Debug)]
@@ -40,7 +43,7 @@ pub struct CameraStats {
 
 /// The camera thread's ends of its channels.
 pub struct CameraChannels {
-    /// Frames out; capacity 1 live, 0 (a hand-over) in lock-step.
+    /// Frames out, of the clock's `frame_queue` capacity.
     pub out: Sender<Captured>,
     /// The receiving end of `out`, for dropping the stale frame live.
     pub drain: Receiver<Captured>,
@@ -50,11 +53,12 @@ pub struct CameraChannels {
     pub ended: Receiver<()>,
 }
 
-/// Runs the camera until the source ends or the real-time thread goes away.
+/// Runs the camera until the source ends or the real-time thread goes away; `clock` says
+/// how each frame is handed over.
 pub fn run<S: FrameSource>(
     source: &mut S,
     channels: &CameraChannels,
-    lockstep: bool,
+    clock: &Clock,
 ) -> Result<CameraStats> {
     let CameraChannels {
         out,
@@ -81,30 +85,13 @@ pub fn run<S: FrameSource>(
             inputs,
             truth,
         };
-        if lockstep {
-            // Every frame is delivered: wait for the real-time thread to take it, or end.
-            select! {
-                send(out, captured) -> sent => if sent.is_err() { return Ok(stats) },
-                recv(ended) -> _ => return Ok(stats),
+        match clock.hand_over(captured, out, drain, ended) {
+            HandOver::Sent => {}
+            HandOver::Replaced(stale) => {
+                stats.dropped += 1;
+                spare = Some(stale.frame);
             }
-            continue;
-        }
-        if let Err(TryRecvError::Disconnected) = ended.try_recv() {
-            return Ok(stats);
-        }
-        match out.try_send(captured) {
-            Ok(()) => {}
-            Err(TrySendError::Disconnected(_)) => return Ok(stats),
-            Err(TrySendError::Full(captured)) => {
-                // The real-time thread is behind: the newest frame replaces the old one.
-                if let Ok(stale) = drain.try_recv() {
-                    stats.dropped += 1;
-                    spare = Some(stale.frame);
-                }
-                if let Err(TrySendError::Disconnected(_)) = out.try_send(captured) {
-                    return Ok(stats);
-                }
-            }
+            HandOver::Ended => return Ok(stats),
         }
     }
 }

@@ -3,11 +3,16 @@
 //! speed profile and the steering law — one drive command a frame.
 
 use groundtrack_control::{
-    Deviation, Direction, Event, Failsafe, Leg, Mode, Modes, Pose, Refusal, SpeedProfile,
-    SteeringConfig, StopReason, deviation, steer,
+    Direction, Event, Failsafe, Leg, Mode, Modes, Pose, Refusal, SpeedProfile, SteeringConfig,
+    deviation, steer,
 };
+use std::num::NonZeroU32;
+
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{Buttons, DriveCommand};
+
+use crate::record::Decision;
+use crate::world_frame::to_world;
 
 /// PLAY counts as "at the start" (or goal) within this distance of it.
 const AT_END_M: f64 = 0.05;
@@ -25,21 +30,6 @@ const MEASURE_FROM_M: f64 = 0.5;
 /// ... to this far before its end (the paper's figures leave out the ends, where the
 /// vehicle speeds up and stops).
 const MEASURE_UNTIL_M: f64 = 0.05;
-
-/// What the control stage decided on one frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Decision {
-    /// The command; `None` while a person drives (the RC passes through).
-    pub drive: Option<DriveCommand>,
-    /// L and dA against the current segment, while repeating.
-    pub deviation: Option<Deviation>,
-    /// Whether this frame lies within a leg's measured span.
-    pub measured: bool,
-    /// A leg ended on this frame.
-    pub leg_done: bool,
-    /// The vehicle stopped on its own on this frame, and why.
-    pub stopped: Option<StopReason>,
-}
 
 /// The leg being driven.
 struct LegState {
@@ -66,9 +56,18 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller that repeats `legs` legs of the path through `way_points` (empty: no
-    /// path yet).
-    pub fn new(way_points: Vec<Pose>, legs: u32, mm_per_px: f64) -> Controller {
+    /// A controller for teaching: no path yet, so PLAY is refused until REC … STOP.
+    pub fn teach(mm_per_px: f64) -> Controller {
+        // The teach job ends at STOP, before any leg: the count is never reached.
+        Controller::new(Vec::new(), NonZeroU32::MIN, mm_per_px)
+    }
+
+    /// A controller that repeats `legs` legs of the path through `way_points`.
+    pub fn repeat(way_points: Vec<Pose>, legs: NonZeroU32, mm_per_px: f64) -> Controller {
+        Controller::new(way_points, legs, mm_per_px)
+    }
+
+    fn new(way_points: Vec<Pose>, legs: NonZeroU32, mm_per_px: f64) -> Controller {
         Controller {
             modes: Modes::new(legs, way_points.len() >= 2),
             way_points,
@@ -195,15 +194,5 @@ impl Controller {
         };
         decision.drive = Some(DriveCommand::from_units(front, rear, sign * v * 100.0));
         decision
-    }
-}
-
-/// The tracker's image pose in the control's right-handed frame (the first teach frame's
-/// camera): the camera looks down, so image x is the vehicle's −x and image y its +y.
-pub fn to_world(p: &ImagePose, mm_per_px: f64) -> Pose {
-    Pose {
-        x_m: -p.x_px * mm_per_px / 1000.0,
-        y_m: p.y_px * mm_per_px / 1000.0,
-        theta_rad: -p.theta_rad,
     }
 }

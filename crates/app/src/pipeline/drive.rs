@@ -2,12 +2,13 @@
 //! vehicle) and measures frame-in → command-out, counting frames whose command went out
 //! after the frame period.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::Result;
 use crossbeam_channel::Receiver;
 use groundtrack_vehicle::DriveCommand;
 
+use crate::clock::Clock;
 use crate::stats::Histogram;
 
 /// One frame's command.
@@ -15,8 +16,8 @@ use crate::stats::Histogram;
 pub struct Command {
     /// The frame it answers.
     pub seq: u64,
-    /// When the real-time thread took that frame.
-    pub frame_in: Instant,
+    /// When the real-time thread took that frame, by the run's clock.
+    pub frame_in: Duration,
     /// The command; `None` while a person drives.
     pub drive: Option<DriveCommand>,
 }
@@ -34,18 +35,19 @@ pub struct DriveStats {
     pub latency: Histogram,
     /// Commands that went out later than one frame period after their frame came in.
     pub deadline_misses: u64,
-    /// When each of the first of them came in and went out.
-    pub late: Vec<(Instant, Instant)>,
+    /// When each of the first of them came in and went out, by the run's clock.
+    pub late: Vec<(Duration, Duration)>,
 }
 
 /// Late frames whose times are kept (for telling the machine's stalls from ours).
 const LATE_KEPT: usize = 4096;
 
-/// Runs the drive until the real-time thread ends.
+/// Runs the drive until the real-time thread ends; command-out is read from `clock`.
 pub fn run<D: DriveLink>(
     drive: &mut D,
     commands: &Receiver<Command>,
     deadline: Duration,
+    clock: &Clock,
 ) -> Result<DriveStats> {
     let mut stats = DriveStats {
         late: Vec::with_capacity(LATE_KEPT),
@@ -53,8 +55,8 @@ pub fn run<D: DriveLink>(
     };
     for command in commands {
         drive.deliver(command.seq, command.drive)?;
-        let out = Instant::now();
-        let latency = out - command.frame_in;
+        let out = clock.now();
+        let latency = out.saturating_sub(command.frame_in);
         stats.latency.add(latency.as_secs_f64() * 1000.0);
         if latency > deadline {
             stats.deadline_misses += 1;

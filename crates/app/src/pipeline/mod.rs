@@ -5,15 +5,16 @@
 //! named and linked by bounded crossbeam channels; nothing on the real-time path waits for
 //! the search, the monitor or the disk, and no frame allocates (buffers are recycled).
 //!
-//! The clock decides when an absolute search's result is there. Live, it is applied on
-//! whatever frame it arrives (eq. 5 accounts for the motion since). In lock-step (the
-//! simulator) a result is due on the frame after the one searched — the search fits in
-//! one frame period — and the real-time thread waits for it before it takes that frame in,
-//! so a simulated run is the same from its seed on any machine, however fast; the wait is
+//! The run's [`Clock`] decides how the threads keep time with one another (live or
+//! lock-step) and where time comes from. Live, a search result is applied on whatever
+//! frame it arrives by (eq. 5 accounts for the motion since). In lock-step (the simulator,
+//! replay) a result is due on the frame after the one searched — the search fits in one
+//! frame period — and the real-time thread waits for it before it takes that frame in, so
+//! a simulated run is the same from its seed on any machine, however fast; the wait is
 //! simulated time passing and stays out of the frame-in → command-out latency.
 //!
-//! One run of the pipeline is one job: recording (from REC to STOP) or repeating (from
-//! PLAY until the legs are done or a failsafe stops the vehicle).
+//! One run of the pipeline is one [`Job`]: teaching (recording from REC to STOP) or
+//! repeating a path (from PLAY until its legs are done or a failsafe stops the vehicle).
 
 mod camera;
 mod controller;
@@ -22,22 +23,23 @@ mod localizer;
 mod realtime;
 mod stall_watch;
 
+use std::num::NonZeroU32;
 use std::thread;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
-use groundtrack_control::{Mode, StopReason};
-use groundtrack_registry::{PathWriter, SearchConfig, TaughtPath, Verdict};
-use groundtrack_tracker::ImagePose;
-use groundtrack_vehicle::sim::Truth;
-use groundtrack_vehicle::{DriveCommand, Frame, InputState};
+use groundtrack_control::StopReason;
+use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
+use groundtrack_vehicle::{DriveCommand, Frame};
 
+use crate::clock::Clock;
 use crate::mcap_log::LogSink;
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+use crate::record::FrameRecord;
 
 pub use camera::{CameraStats, Captured, FrameSource};
-pub use controller::{Controller, Decision, to_world};
+pub use controller::Controller;
 pub use drive::{Command, DriveLink, DriveStats};
 pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
 pub use realtime::{Answer, Realtime};
@@ -46,88 +48,54 @@ pub use stall_watch::{StallWatch, Stalls};
 /// Frame records the monitor may fall behind by before records are dropped (counted).
 const MONITOR_QUEUE: usize = 4096;
 
+/// What one run of the pipeline does.
+pub enum Job {
+    /// Record a path while a person drives, from REC to STOP, keeping each registered
+    /// image in `save` (synced) as it is taken, if there is one.
+    Teach {
+        /// The camera's frame size and scale, for the path.
+        params: PathParams,
+        /// Where to keep the path as it is taught.
+        save: Option<PathWriter>,
+    },
+    /// Repeat `path` from PLAY for `legs` legs (two per round trip), the estimate put at
+    /// its start.
+    Repeat {
+        /// The path taught.
+        path: TaughtPath,
+        /// Legs to drive.
+        legs: NonZeroU32,
+    },
+}
+
+impl Job {
+    /// The path's frame size and scale.
+    pub fn params(&self) -> &PathParams {
+        match self {
+            Job::Teach { params, .. } => params,
+            Job::Repeat { path, .. } => path.params(),
+        }
+    }
+}
+
 /// How a run is set up.
 pub struct Setup {
-    /// The path to repeat, or an empty one to record into.
-    pub path: TaughtPath,
+    /// Teach or repeat.
+    pub job: Job,
+    /// Live or lock-step, and the time.
+    pub clock: Clock,
     /// The camera's flat-field reference image.
     pub flat_field: Frame,
     /// The absolute search's parameters.
     pub search: SearchConfig,
     /// Threads of the absolute search's pool.
     pub search_threads: usize,
-    /// Lock-step (simulated clock) or live.
-    pub lockstep: bool,
     /// The camera's frame period: the deadline of each frame's command.
     pub frame_period: Duration,
-    /// Legs to repeat; 0 to record.
-    pub legs: u32,
-    /// Where to keep the path being recorded.
-    pub save: Option<PathWriter>,
     /// A run that has not ended after this many frames is stopped.
     pub frame_limit: u64,
     /// Where to log each frame, if anywhere.
     pub log: Option<LogSink>,
-}
-
-/// One absolute search as it was collected.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SearchRecord {
-    /// Which registered image.
-    pub image_index: usize,
-    /// The frame searched.
-    pub searched_seq: u64,
-    /// The verdict; `None` when the search could not run.
-    pub verdict: Option<Verdict>,
-    /// The pose error found, full-resolution pixels and radians.
-    pub t_px: (f64, f64),
-    /// See `t_px`.
-    pub theta_rad: f64,
-    /// How long it took.
-    pub ms: f64,
-    /// Whether it was applied.
-    pub applied: bool,
-    /// The estimate at the searched frame, before and after the correction.
-    pub before: ImagePose,
-    /// See `before`.
-    pub after: ImagePose,
-    /// In simulation: the truth at the searched frame.
-    pub truth: Option<Truth>,
-}
-
-/// What the real-time thread did on one frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrameRecord {
-    /// The frame's sequence number and timestamp.
-    pub seq: u64,
-    /// See `seq`.
-    pub timestamp_ns: u64,
-    /// The buttons and RC with the frame.
-    pub inputs: InputState,
-    /// The mode after this frame's buttons.
-    pub mode: Mode,
-    /// The estimate after any correction.
-    pub estimate: ImagePose,
-    /// In simulation: where the camera truly was.
-    pub truth: Option<Truth>,
-    /// The relative search's time, ms.
-    pub relative_ms: f64,
-    /// Whether the tracker lost the floor.
-    pub lost: bool,
-    /// The relative search's distinctness and SAD per pixel (see the tracker's `Step`).
-    pub quality: f32,
-    /// See `quality`.
-    pub sad_per_px: f32,
-    /// The sub-pixel refinement failed and the frame was taken to move as the last did.
-    pub unrefined: bool,
-    /// A ground image registered on this frame.
-    pub registered: Option<usize>,
-    /// An absolute search asked for on this frame, of this image.
-    pub requested: Option<usize>,
-    /// An absolute search collected on this frame.
-    pub search: Option<SearchRecord>,
-    /// What control decided.
-    pub decision: Decision,
 }
 
 /// Takes every frame record of a run (the report; the MCAP logger).
@@ -185,14 +153,10 @@ where
     M: Monitor + 'static,
 {
     let started = Instant::now();
-    let watch = StallWatch::start()?;
-    let lockstep = setup.lockstep;
+    let clock = setup.clock.clone();
+    let watch = StallWatch::start(&clock)?;
     let deadline = setup.frame_period;
-    // Live, the newest frame waits in the channel. In lock-step a frame is handed over
-    // only when the real-time thread takes it, so the world renders exactly one frame past
-    // the last one taken, however the threads are scheduled: the next job's world (the
-    // frame numbers, the noise, the camera-height jitter) is the same on every run.
-    let (frames_tx, frames_rx) = bounded::<Captured>(usize::from(!lockstep));
+    let (frames_tx, frames_rx) = bounded::<Captured>(clock.frame_queue());
     let (free_tx, free_rx) = bounded::<Frame>(4);
     let (commands_tx, commands_rx) = bounded::<Command>(4);
     let (records_tx, records_rx) = bounded::<FrameRecord>(MONITOR_QUEUE);
@@ -204,12 +168,14 @@ where
         free: free_rx,
         ended: ended_rx,
     };
+    let camera_clock = clock.clone();
     let camera = spawn("camera", move || {
-        let stats = camera::run(&mut source, &camera_channels, lockstep);
+        let stats = camera::run(&mut source, &camera_channels, &camera_clock);
         (source, stats)
     })?;
+    let drive_clock = clock.clone();
     let driver = spawn("drive", move || {
-        let stats = drive::run(&mut drive, &commands_rx, deadline);
+        let stats = drive::run(&mut drive, &commands_rx, deadline, &drive_clock);
         (drive, stats)
     })?;
     let monitor_thread = spawn("monitor", move || {
@@ -295,11 +261,12 @@ struct RealtimeRun {
 
 /// The real-time thread: on an error it stops the vehicle before it reports it.
 fn realtime(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
+    let clock = setup.clock.clone();
     let result = frames(setup, channels);
     if result.is_err() {
         let stop = Command {
             seq: u64::MAX,
-            frame_in: Instant::now(),
+            frame_in: clock.now(),
             drive: Some(DriveCommand::STOP),
         };
         // The drive thread may be gone already; then nothing can be told.
@@ -310,13 +277,17 @@ fn realtime(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
 
 /// Frame by frame until the job ends.
 fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
-    let lockstep = setup.lockstep;
+    let clock = setup.clock.clone();
     let mut work = Realtime::new(setup)?;
     let mut records_dropped = 0;
     for captured in &channels.frames {
         // Lock-step: the search asked for on the last frame is due now.
-        let waited = if lockstep { work.due() } else { None };
-        let frame_in = Instant::now();
+        let waited = if clock.waits_for_search() {
+            work.due()
+        } else {
+            None
+        };
+        let frame_in = clock.now();
         let seq = captured.frame.seq;
         let answer = work.frame(&captured, waited, |drive| {
             let command = Command {

@@ -6,19 +6,18 @@
 
 use std::thread;
 
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
 use crossbeam_channel::{Sender, bounded};
 use groundtrack_control::{Event, Mode, StopReason};
 use groundtrack_registry::{GroundImage, PathWriter, TaughtPath};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::DriveCommand;
-use groundtrack_vehicle::sim::Truth;
+use groundtrack_vehicle::Truth;
 
-use super::{
-    Captured, Collected, Controller, FrameRecord, Localizer, SearchRecord, Setup, join, spawn,
-    to_world,
-};
+use super::{Captured, Collected, Controller, Job, Localizer, Setup, join, spawn};
 use crate::mcap_log::LogSink;
+use crate::record::{FrameRecord, SearchRecord};
+use crate::world_frame::to_world;
 
 /// Registered images the path writer may fall behind by (51 m of path) before the
 /// real-time thread waits for the disk.
@@ -51,37 +50,49 @@ impl Realtime {
     /// Ready for the first frame of `setup`'s job.
     pub fn new(setup: Setup) -> Result<Realtime> {
         let Setup {
-            path,
+            job,
             flat_field,
             search,
             search_threads,
-            legs,
-            save,
             frame_limit,
             log,
             ..
         } = setup;
-        let mm_per_px = path.params().mm_per_px;
-        let way_points: Vec<_> = path
-            .poses()
-            .iter()
-            .map(|p| to_world(p, mm_per_px))
-            .collect();
-        let start = path.start();
-        let mut localizer = Localizer::new(path, &flat_field, search, search_threads)?;
-        if let Some(start) = start {
-            // Put back at the start: the estimate begins there.
-            localizer.restart(start);
-        }
-        let controller = Controller::new(way_points, legs, mm_per_px);
-        if let Some(log) = &log {
-            if !localizer.path().is_empty() {
-                log.path(localizer.path().poses())?;
+        let mm_per_px = job.params().mm_per_px;
+        let (localizer, controller, writer) = match job {
+            Job::Teach { params, save } => {
+                let localizer =
+                    Localizer::new(TaughtPath::new(params), &flat_field, search, search_threads)?;
+                let writer = match save {
+                    Some(writer) => Some(PathSaver::start(writer)?),
+                    None => None,
+                };
+                (localizer, Controller::teach(mm_per_px), writer)
             }
-        }
-        let writer = match save {
-            Some(writer) => Some(PathSaver::start(writer)?),
-            None => None,
+            Job::Repeat { path, legs } => {
+                if path.len() < 2 {
+                    bail!("the path to repeat holds {} registered images", path.len());
+                }
+                let way_points: Vec<_> = path
+                    .poses()
+                    .iter()
+                    .map(|p| to_world(p, mm_per_px))
+                    .collect();
+                let start = path.start();
+                let mut localizer = Localizer::new(path, &flat_field, search, search_threads)?;
+                if let Some(start) = start {
+                    // Put back at the start: the estimate begins there.
+                    localizer.restart(start);
+                }
+                if let Some(log) = &log {
+                    log.path(localizer.path().poses())?;
+                }
+                (
+                    localizer,
+                    Controller::repeat(way_points, legs, mm_per_px),
+                    None,
+                )
+            }
         };
         Ok(Realtime {
             localizer,

@@ -10,10 +10,11 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::Result;
 
+use crate::clock::Clock;
 use crate::priority::pin_current_thread;
 
 /// Late wake-ups in a row adding up to this much lateness count as a stall.
@@ -34,18 +35,19 @@ pub struct StallWatch {
     handles: Vec<thread::JoinHandle<Stalls>>,
 }
 
-/// The stalls seen: the time from the last wake-up before each to the first after it.
+/// The stalls seen: the time from the last wake-up before each to the first after it, by
+/// the run's clock (a clock that does not move sees none).
 #[derive(Clone, Debug, Default)]
 pub struct Stalls {
     /// Windows, in order of their start.
-    pub windows: Vec<(Instant, Instant)>,
+    pub windows: Vec<(Duration, Duration)>,
     /// All stalls, also those not kept.
     pub count: u64,
 }
 
 impl Stalls {
     /// Whether the interval `from..to` overlaps a stall.
-    pub fn overlaps(&self, from: Instant, to: Instant) -> bool {
+    pub fn overlaps(&self, from: Duration, to: Duration) -> bool {
         self.windows
             .iter()
             .any(|&(start, end)| start <= to && end >= from)
@@ -53,14 +55,17 @@ impl Stalls {
 }
 
 impl StallWatch {
-    /// Starts watching.
-    pub fn start() -> Result<StallWatch> {
+    /// Starts watching, on `clock`'s time.
+    pub fn start(clock: &Clock) -> Result<StallWatch> {
         let stop = Arc::new(AtomicBool::new(false));
         let cpus = thread::available_parallelism().map_or(1, |n| n.get());
         let handles = (0..cpus)
             .map(|cpu| {
                 let flag = Arc::clone(&stop);
-                super::spawn(&format!("stall-watch-{cpu}"), move || watch(cpu, &flag))
+                let clock = clock.clone();
+                super::spawn(&format!("stall-watch-{cpu}"), move || {
+                    watch(cpu, &flag, &clock)
+                })
             })
             .collect::<Result<_>>()?;
         Ok(StallWatch { stop, handles })
@@ -81,17 +86,17 @@ impl StallWatch {
 }
 
 /// One CPU's watch.
-fn watch(cpu: usize, stop: &AtomicBool) -> Stalls {
+fn watch(cpu: usize, stop: &AtomicBool, clock: &Clock) -> Stalls {
     pin_current_thread(cpu);
     let mut stalls = Stalls {
         windows: Vec::with_capacity(1024),
         count: 0,
     };
     let mut detector = Detector::default();
-    let mut last = Instant::now();
+    let mut last = clock.now();
     while !stop.load(Ordering::Relaxed) {
         thread::sleep(TICK);
-        let now = Instant::now();
+        let now = clock.now();
         if let Some(window) = detector.wake(last, now) {
             stalls.add(window);
         }
@@ -104,7 +109,7 @@ fn watch(cpu: usize, stop: &AtomicBool) -> Stalls {
 }
 
 impl Stalls {
-    fn add(&mut self, window: (Instant, Instant)) {
+    fn add(&mut self, window: (Duration, Duration)) {
         self.count += 1;
         if self.windows.len() < KEPT {
             self.windows.push(window);
@@ -116,13 +121,13 @@ impl Stalls {
 #[derive(Default)]
 struct Detector {
     /// The open stretch: when it began and its lateness so far.
-    open: Option<(Instant, Instant, Duration)>,
+    open: Option<(Duration, Duration, Duration)>,
 }
 
 impl Detector {
     /// A wake-up at `now` after one at `last`; a stall when it ended one.
-    fn wake(&mut self, last: Instant, now: Instant) -> Option<(Instant, Instant)> {
-        let late = (now - last).saturating_sub(TICK);
+    fn wake(&mut self, last: Duration, now: Duration) -> Option<(Duration, Duration)> {
+        let late = now.saturating_sub(last).saturating_sub(TICK);
         if late > LATE {
             let (_, end, sum) = self.open.get_or_insert((last, now, Duration::ZERO));
             *end = now;
@@ -133,7 +138,7 @@ impl Detector {
     }
 
     /// Ends the open stretch; a stall when its lateness added up to one.
-    fn end(&mut self) -> Option<(Instant, Instant)> {
+    fn end(&mut self) -> Option<(Duration, Duration)> {
         let (start, end, sum) = self.open.take()?;
         (sum >= STALL).then_some((start, end))
     }
@@ -145,7 +150,7 @@ mod tests {
 
     #[test]
     fn intervals_overlapping_a_stall_are_found() {
-        let t = Instant::now();
+        let t = Duration::from_secs(3);
         let ms = |n| t + Duration::from_millis(n);
         let stalls = Stalls {
             windows: vec![(ms(10), ms(40)), (ms(100), ms(120))],
@@ -160,7 +165,7 @@ mod tests {
 
     /// Wake-ups at these times (ms) after a start; the stalls found, as (from, to) ms.
     fn stalls_of(wakes: &[u64]) -> Vec<(u64, u64)> {
-        let t = Instant::now();
+        let t = Duration::from_secs(3);
         let ms = |n| t + Duration::from_millis(n);
         let mut detector = Detector::default();
         let mut found: Vec<_> = wakes

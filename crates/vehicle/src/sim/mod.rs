@@ -29,7 +29,7 @@ pub use route::{Route, Segment};
 pub use scenario::{SCENARIOS, Scenario};
 pub use stats::{TextureStats, texture_stats};
 pub use texture::Texture;
-pub use world::{SimConfig, SimWorld, Truth};
+pub use world::{SimConfig, SimWorld};
 
 /// What can go wrong building a simulated world.
 #[derive(Debug, thiserror::Error)]

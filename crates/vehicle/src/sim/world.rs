@@ -13,6 +13,7 @@ use crate::camera::{Camera, CameraError, Frame};
 use crate::drive::{Drive, DriveCommand, DriveError};
 use crate::inputs::{InputError, InputState, Inputs};
 use crate::pose::Pose2;
+use crate::truth::Truth;
 
 /// Everything configurable about the world besides the scenario.
 #[derive(Clone, Debug, PartialEq)]
@@ -39,25 +40,6 @@ impl Default for SimConfig {
             seed: 1,
         }
     }
-}
-
-/// The truth at one frame: what a perfect localizer would report.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Truth {
-    /// Frame sequence number.
-    pub seq: u64,
-    /// Simulated time of the frame (middle of its exposure).
-    pub t_s: f64,
-    /// Pose of the vehicle (axle midpoint).
-    pub vehicle: Pose2,
-    /// Pose of the camera.
-    pub camera: Pose2,
-    /// Signed speed.
-    pub speed_mps: f64,
-    /// Distance travelled so far (the true odometer).
-    pub distance_m: f64,
-    /// Relative image scale from camera-height jitter.
-    pub scale: f64,
 }
 
 /// The whole simulated world.

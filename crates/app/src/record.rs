@@ -1,0 +1,83 @@
+//! What the real-time thread did on each frame — the estimate, the searches, control's
+//! decision — as one plain record. A leaf: the pipeline makes these, and the report, the
+//! MCAP log and replay read them, without any of them depending on another.
+
+use groundtrack_control::{Deviation, Mode, StopReason};
+use groundtrack_registry::Verdict;
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::{DriveCommand, InputState, Truth};
+
+/// One absolute search as it was collected.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchRecord {
+    /// Which registered image.
+    pub image_index: usize,
+    /// The frame searched.
+    pub searched_seq: u64,
+    /// The verdict; `None` when the search could not run.
+    pub verdict: Option<Verdict>,
+    /// The pose error found, full-resolution pixels and radians.
+    pub t_px: (f64, f64),
+    /// See `t_px`.
+    pub theta_rad: f64,
+    /// How long it took.
+    pub ms: f64,
+    /// Whether it was applied.
+    pub applied: bool,
+    /// The estimate at the searched frame, before and after the correction.
+    pub before: ImagePose,
+    /// See `before`.
+    pub after: ImagePose,
+    /// In simulation: the truth at the searched frame.
+    pub truth: Option<Truth>,
+}
+
+/// What the real-time thread did on one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameRecord {
+    /// The frame's sequence number and timestamp.
+    pub seq: u64,
+    /// See `seq`.
+    pub timestamp_ns: u64,
+    /// The buttons and RC with the frame.
+    pub inputs: InputState,
+    /// The mode after this frame's buttons.
+    pub mode: Mode,
+    /// The estimate after any correction.
+    pub estimate: ImagePose,
+    /// In simulation: where the camera truly was.
+    pub truth: Option<Truth>,
+    /// The relative search's time, ms.
+    pub relative_ms: f64,
+    /// Whether the tracker lost the floor.
+    pub lost: bool,
+    /// The relative search's distinctness and SAD per pixel (see the tracker's `Step`).
+    pub quality: f32,
+    /// See `quality`.
+    pub sad_per_px: f32,
+    /// The sub-pixel refinement failed and the frame was taken to move as the last did.
+    pub unrefined: bool,
+    /// A ground image registered on this frame.
+    pub registered: Option<usize>,
+    /// An absolute search asked for on this frame, of this image.
+    pub requested: Option<usize>,
+    /// An absolute search collected on this frame.
+    pub search: Option<SearchRecord>,
+    /// What control decided.
+    pub decision: Decision,
+}
+
+/// What the control stage decided on one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Decision {
+    /// The command; `None` while a person drives (the RC passes through).
+    pub drive: Option<DriveCommand>,
+    /// L and dA against the current segment, while repeating.
+    pub deviation: Option<Deviation>,
+    /// Whether this frame lies within a leg's measured span.
+    pub measured: bool,
+    /// A leg ended on this frame.
+    pub leg_done: bool,
+    /// The vehicle stopped on its own on this frame, and why.
+    pub stopped: Option<StopReason>,
+}
