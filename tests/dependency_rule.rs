@@ -1,11 +1,14 @@
 //! The dependency rule of ARCHITECTURE.md, checked on the resolved dependency graph:
 //! tracker, registry and control never depend (even indirectly) on serialport, egui,
 //! eframe, mcap or the vehicle crate (which holds the simulator); registry may depend on
-//! the tracker; the vehicle crate depends on none of the algorithm crates.
+//! the tracker; the vehicle crate depends on none of the algorithm crates. And within each
+//! crate, modules that share a parent depend on one another one way only (read from the
+//! sources' `crate::` and `super::` paths).
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Normal (non-dev) dependencies of every package in the graph, by package name.
@@ -100,4 +103,140 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
     for k in ["tracker", "registry", "control", "vehicle"] {
         assert!(app.contains(&format!("groundtrack-{k}")));
     }
+}
+
+/// A module's path in its crate (`["pipeline", "realtime"]`) from its file under `src`.
+fn module_of(src: &Path, file: &Path) -> Vec<String> {
+    let rel = file.strip_prefix(src).unwrap().with_extension("");
+    let mut path: Vec<String> = rel
+        .iter()
+        .map(|c| c.to_string_lossy().into_owned())
+        .collect();
+    if matches!(
+        path.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
+        path.pop();
+    }
+    path
+}
+
+/// Every `.rs` file under `dir`.
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The modules a file's code (its tests and comments aside) names through `crate::` and
+/// `super::`, as paths from the crate root.
+fn references(module: &[String], is_mod_file: bool, text: &str) -> Vec<Vec<String>> {
+    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let mut found = Vec::new();
+    for line in code.lines() {
+        let line = line.split("//").next().unwrap_or("");
+        for (prefix, base) in [
+            ("crate::", Vec::new()),
+            // `super` of a file module is its parent; of a `mod.rs`, the parent's parent.
+            ("super::", {
+                let up = if is_mod_file { 1 } else { 0 };
+                module[..module.len().saturating_sub(1 + up)].to_vec()
+            }),
+        ] {
+            for (at, _) in line.match_indices(prefix) {
+                let before = line[..at].chars().last();
+                if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                    continue;
+                }
+                let rest = &line[at + prefix.len()..];
+                let mut path = base.clone();
+                for part in rest.split("::") {
+                    let name: String = part
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect();
+                    if name.is_empty() || name != part {
+                        if !name.is_empty() {
+                            path.push(name);
+                        }
+                        break;
+                    }
+                    path.push(name);
+                }
+                found.push(path);
+            }
+        }
+    }
+    found
+}
+
+/// Within each crate, modules that share a parent depend on one another one way only: a
+/// cycle (`pipeline` ↔ `mcap_log`, `group` ↔ `occupancy`) is a module that cannot be
+/// understood, tested or moved without the other. `cargo metadata` sees crates, not this.
+#[test]
+fn modules_depend_one_way() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut srcs = vec![root.join("crates/app/src")];
+    for krate in ["tracker", "registry", "control", "vehicle"] {
+        srcs.push(root.join("crates").join(krate).join("src"));
+    }
+    for src in srcs {
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(&src, f)).collect();
+        // (parent, from, to): `from` and `to` are children of `parent`.
+        let mut edges: BTreeSet<(Vec<String>, String, String)> = BTreeSet::new();
+        for file in &files {
+            let from = module_of(&src, file);
+            let is_mod_file = file.file_name().is_some_and(|n| n == "mod.rs");
+            let text = std::fs::read_to_string(file).unwrap();
+            for to in references(&from, is_mod_file, &text) {
+                let shared = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+                if shared >= from.len() || shared >= to.len() {
+                    continue; // itself, a parent or one of its own children
+                }
+                if modules.contains(&to[..=shared].to_vec()) {
+                    let parent = from[..shared].to_vec();
+                    edges.insert((parent, from[shared].clone(), to[shared].clone()));
+                }
+            }
+        }
+        assert!(
+            edges.len() >= 3,
+            "{}: too few references seen",
+            src.display()
+        );
+        for (parent, a, b) in &edges {
+            let back = reachable_children(&edges, parent, b);
+            assert!(
+                !back.contains(a),
+                "{}: {a} → {b} → … → {a} (modules of `crate::{}`)",
+                src.display(),
+                parent.join("::")
+            );
+        }
+    }
+}
+
+/// The children of `parent` that `from` reaches.
+fn reachable_children(
+    edges: &BTreeSet<(Vec<String>, String, String)>,
+    parent: &[String],
+    from: &str,
+) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut stack = vec![from.to_owned()];
+    while let Some(n) = stack.pop() {
+        for (p, a, b) in edges {
+            if p == parent && *a == n && seen.insert(b.clone()) {
+                stack.push(b.clone());
+            }
+        }
+    }
+    seen
 }
