@@ -200,7 +200,7 @@ fn modules_depend_one_way() {
                 if shared >= from.len() || shared >= to.len() {
                     continue; // itself, a parent or one of its own children
                 }
-                if modules.contains(&to[..=shared].to_vec()) {
+                if modules.contains(&to[..=shared]) {
                     let parent = from[..shared].to_vec();
                     edges.insert((parent, from[shared].clone(), to[shared].clone()));
                 }

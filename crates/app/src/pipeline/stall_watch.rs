@@ -10,7 +10,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::Result;
 
@@ -35,8 +35,9 @@ pub struct StallWatch {
     handles: Vec<thread::JoinHandle<Stalls>>,
 }
 
-/// The stalls seen: the time from the last wake-up before each to the first after it, by
-/// the run's clock (a clock that does not move sees none).
+/// The stalls seen: the time from the last wake-up before each to the first after it.
+/// Lateness is measured on the machine's own clock (it is the machine that stalls); the
+/// windows are stamped with the run's clock, the time the deadlines are measured in.
 #[derive(Clone, Debug, Default)]
 pub struct Stalls {
     /// Windows, in order of their start.
@@ -93,10 +94,14 @@ fn watch(cpu: usize, stop: &AtomicBool, clock: &Clock) -> Stalls {
         count: 0,
     };
     let mut detector = Detector::default();
-    let mut last = clock.now();
+    let stamp = || Stamp {
+        machine: Instant::now(),
+        run: clock.now(),
+    };
+    let mut last = stamp();
     while !stop.load(Ordering::Relaxed) {
         thread::sleep(TICK);
-        let now = clock.now();
+        let now = stamp();
         if let Some(window) = detector.wake(last, now) {
             stalls.add(window);
         }
@@ -117,20 +122,27 @@ impl Stalls {
     }
 }
 
+/// A wake-up's time on the machine's clock and on the run's.
+#[derive(Clone, Copy)]
+struct Stamp {
+    machine: Instant,
+    run: Duration,
+}
+
 /// Sums the lateness of consecutive late wake-ups.
 #[derive(Default)]
 struct Detector {
-    /// The open stretch: when it began and its lateness so far.
+    /// The open stretch: when it began and ended (the run's clock), its lateness so far.
     open: Option<(Duration, Duration, Duration)>,
 }
 
 impl Detector {
     /// A wake-up at `now` after one at `last`; a stall when it ended one.
-    fn wake(&mut self, last: Duration, now: Duration) -> Option<(Duration, Duration)> {
-        let late = now.saturating_sub(last).saturating_sub(TICK);
+    fn wake(&mut self, last: Stamp, now: Stamp) -> Option<(Duration, Duration)> {
+        let late = (now.machine - last.machine).saturating_sub(TICK);
         if late > LATE {
-            let (_, end, sum) = self.open.get_or_insert((last, now, Duration::ZERO));
-            *end = now;
+            let (_, end, sum) = self.open.get_or_insert((last.run, now.run, Duration::ZERO));
+            *end = now.run;
             *sum += late;
             return None;
         }
@@ -165,8 +177,11 @@ mod tests {
 
     /// Wake-ups at these times (ms) after a start; the stalls found, as (from, to) ms.
     fn stalls_of(wakes: &[u64]) -> Vec<(u64, u64)> {
-        let t = Duration::from_secs(3);
-        let ms = |n| t + Duration::from_millis(n);
+        let (start, t) = (Instant::now(), Duration::from_secs(3));
+        let ms = |n| Stamp {
+            machine: start + Duration::from_millis(n),
+            run: t + Duration::from_millis(n),
+        };
         let mut detector = Detector::default();
         let mut found: Vec<_> = wakes
             .windows(2)

@@ -1,0 +1,171 @@
+//! Live mode, the mode the vehicle runs in: the simulated world paced in real time at
+//! 70 Hz through the live clock — the camera thread sleeps to each frame's time, the
+//! real-time thread never waits on the absolute search or the log, and a frame it has not
+//! taken when the next one comes is dropped — teaching and repeating a short route; and the
+//! live clock's time injected, so that deadlines are measured on a clock the test moves.
+//! Alone in its binary (its threads keep real time); run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::Result;
+use crossbeam_channel::{Receiver, Sender, bounded};
+use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
+use groundtrack::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
+use groundtrack::record::FrameRecord;
+use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack_registry::{PathParams, SearchConfig};
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+use groundtrack_vehicle::{DriveCommand, Frame, InputState, Pose2, Truth};
+
+/// 2.1 m of wood: a metre straight, 30° of arc to the left (radius 1.2 m), half a metre
+/// straight; taught by the pilot and repeated once, all in real time (≈ 20 s).
+#[test]
+fn teach_and_repeat_paced_in_real_time() {
+    let mut scenario = Scenario::build("straight", 1).unwrap();
+    scenario.route = Route::from_segments(
+        Pose2::default(),
+        &[
+            Segment::Straight(1.0),
+            Segment::Arc {
+                radius_m: 1.2,
+                angle_deg: 30.0,
+            },
+            Segment::Straight(0.5),
+        ],
+    );
+    let outcome = simulate(SimRun {
+        clock: Clock::live(),
+        ..SimRun::new(scenario, SimConfig::default())
+    })
+    .unwrap();
+    let r = outcome.report;
+    println!("{}", serde_json::to_string(&r).unwrap());
+    assert_eq!(r.stopped, None);
+    assert_eq!(r.repeat.completed_legs, 1);
+    // Paced by the world, not by the machine.
+    assert!(
+        (0.9..=1.1).contains(&r.realtime_factor),
+        "{:.2}x real time",
+        r.realtime_factor
+    );
+    let dev = r.repeat.deviation_mm.unwrap();
+    assert!(dev.max <= 3.3, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 1.5, "deviation mean {:.2} mm", dev.mean);
+    let a = &r.absolute_search;
+    assert!(a.accepted >= 38, "{a:?}");
+    assert_eq!(a.false_accepted, 0);
+    // Nothing waits on the real-time path: no frame dropped, no record lost, and no
+    // command late but while the machine itself stalled.
+    assert_eq!(r.frames_dropped, 0);
+    assert_eq!(r.records_dropped, 0);
+    assert_eq!(
+        r.frame_deadline_misses - r.frame_deadline_misses_in_machine_stalls,
+        0,
+        "late with the machine running: {:?}",
+        r.latency_ms
+    );
+    assert!(r.latency_ms.p99 <= 4.0, "{:?}", r.latency_ms);
+}
+
+/// Frames that come only once the command for the one before has gone out, so that every
+/// frame-in is read after the drive has moved the clock on.
+struct Paced {
+    frames: u64,
+    sent: u64,
+    acks: Receiver<()>,
+}
+
+impl FrameSource for Paced {
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        // After the first frame: wait until the command for the last one has gone out.
+        if self.sent > 0 && self.acks.recv().is_err() || self.sent == self.frames {
+            return Ok(None);
+        }
+        self.sent += 1;
+        frame.seq = self.sent;
+        Ok(Some((InputState::default(), None)))
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (224, 216)
+    }
+}
+
+/// A drive whose every command takes `takes` of the manual clock to go out.
+struct SlowDrive {
+    time: Arc<ManualTime>,
+    takes: Duration,
+    acks: Sender<()>,
+}
+
+impl DriveLink for SlowDrive {
+    fn deliver(&mut self, _seq: u64, _command: Option<DriveCommand>) -> Result<()> {
+        self.time.advance(self.takes);
+        let _ = self.acks.send(());
+        Ok(())
+    }
+}
+
+struct Nothing;
+
+impl Monitor for Nothing {
+    fn record(&mut self, _record: &FrameRecord) {}
+}
+
+/// Frame-in and command-out are read from the run's clock: on a clock the drive moves on
+/// by 10 ms a command every frame is on time, by 20 ms every one is late (the deadline is
+/// the frame period, 14.3 ms), and the latency is exactly what the clock said.
+#[test]
+fn deadlines_are_measured_on_the_injected_clock() {
+    for (takes_ms, late) in [(10, false), (20, true)] {
+        let time = Arc::new(ManualTime::new());
+        let (acks_tx, acks) = bounded(1);
+        let frames = 40;
+        let mut flat_field = Frame::new(224, 216);
+        flat_field.data.fill(200);
+        let setup = Setup {
+            job: Job::Teach {
+                params: PathParams::new(224, 216, 0.78125),
+                save: None,
+            },
+            clock: Clock::new(Pace::Live, time.clone()),
+            flat_field,
+            search: SearchConfig::default(),
+            search_threads: 1,
+            frame_period: Duration::from_secs_f64(1.0 / 70.0),
+            frame_limit: u64::MAX,
+            log: None,
+        };
+        let drive = SlowDrive {
+            time: time.clone(),
+            takes: Duration::from_millis(takes_ms),
+            acks: acks_tx,
+        };
+        let done = pipeline::run(
+            setup,
+            Paced {
+                frames,
+                sent: 0,
+                acks,
+            },
+            drive,
+            Nothing,
+        )
+        .unwrap();
+        let stats = &done.drive_stats;
+        let latency = stats.latency.summary();
+        println!(
+            "{takes_ms} ms a command: {latency:?}, {} late",
+            stats.deadline_misses
+        );
+        assert_eq!(done.camera.frames, frames);
+        assert_eq!(done.camera.dropped, 0);
+        assert_eq!(latency.max, takes_ms as f64);
+        assert_eq!(latency.mean, takes_ms as f64);
+        assert_eq!(stats.deadline_misses, if late { frames } else { 0 });
+        assert_eq!(time.now(), Duration::from_millis(takes_ms * frames));
+    }
+}
