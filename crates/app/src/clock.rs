@@ -13,7 +13,7 @@
 //!
 //! The time itself (frame-in, command-out, the machine's stalls) is read from an injected
 //! [`TimeSource`], as copper-rs's `RobotClock` does: the machine's monotonic clock, or in a
-//! test a [`ManualTime`] that the test moves on itself.
+//! test a [`ManualTime`] that the test moves on itself. Why: decision 0009.
 
 use std::fmt;
 use std::sync::Arc;

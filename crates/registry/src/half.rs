@@ -94,7 +94,7 @@ impl HalfImage {
     }
 }
 
-/// The levels of the image evened out: its median brought to mid-grey and its spread (the
+/// The levels of the image evened out (decision 0005): its median brought to mid-grey and its spread (the
 /// mean absolute deviation from the median) to [`SPREAD_DN`]. The next day's light, or a
 /// camera's exposure, lifts or dulls the whole floor; the absolute search's sums of
 /// absolute differences must not see that as a mismatch everywhere.

@@ -20,7 +20,8 @@ pub struct SearchConfig {
     pub steps: i32,
     /// One rotation step, radians.
     pub step_rad: f64,
-    /// The four quadrants' best translations (at the whole image's best rotation) must lie
+    /// The four quadrants' best translations (at the whole image's best rotation: a
+    /// quadrant's own best rotation wanders on smooth floors, decision 0004) must lie
     /// within this many half-resolution pixels of one another, on each axis.
     pub agree_px: i32,
     /// ... and their own best rotations within this many steps (`None`, the default: not
@@ -364,7 +365,7 @@ impl Model {
 type Surfaces = [Vec<u32>; 4];
 
 /// Every rotation's quadrant surfaces, in order from `−steps` to `steps`. Rotation 0 is
-/// computed in full; each next step out only for the pixels whose rounded position it
+/// computed in full (decision 0012: 4.4 ms against 7.9 on two cores); each next step out only for the pixels whose rounded position it
 /// changes (a quarter of them, those far from the centre): the new surface is the last
 /// plus their sums at the new places minus their sums at the old, exactly. The two
 /// directions run side by side on the pool.

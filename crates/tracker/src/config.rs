@@ -40,7 +40,7 @@ pub struct TrackerConfig {
     /// The reference pixels are extremes, and their illuminance is kept until they wrap:
     /// unsmoothed, the sensor noise they were picked with pulls the fit the same way for
     /// every pixel selected on the same side, and the heading drifts (0.25 °/m on concrete
-    /// at 0.9 m/s). Turn it off only for a camera without visible noise.
+    /// at 0.9 m/s; decision 0001). Turn it off only for a camera without visible noise.
     pub smoothing: bool,
     /// Below this distinctness (1 − best SAD / mean SAD) a frame counts as lost.
     pub min_quality: f32,

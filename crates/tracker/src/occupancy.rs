@@ -6,7 +6,7 @@
 //! column (rotation shifts columns against each other, reselection rounds them to whole
 //! pixels) pick the same extreme there, move together from then on and pick the same pixel
 //! at every wrap after. Outdoors, 768 pixels became 13 distinct ones over 60 000 frames,
-//! and the tracker, left with a dozen, took wrong motions without noticing.
+//! and the tracker, left with a dozen, took wrong motions without noticing (decision 0002).
 
 use crate::area::Area;
 

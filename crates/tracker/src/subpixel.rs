@@ -1,7 +1,8 @@
 //! Refining a group's motion below a pixel and a rotation step, starting from the SAD
 //! search's minimum: a parabola per axis through the SAD surface, or Gauss–Newton on the
-//! bilinear-interpolated frame (the default), which carries the reference pixels'
-//! fractional Q9.7 positions into the estimate instead of rounding them away.
+//! Catmull–Rom-interpolated frame (the default; decision 0006), which carries the
+//! reference pixels' fractional Q9.7 positions into the estimate instead of rounding them
+//! away.
 
 use crate::group::{Found, Group};
 use crate::image::PaddedImage;
@@ -98,7 +99,7 @@ const MAX_ITERATIONS: usize = 6;
 const HUBER_DN: f32 = 12.0;
 
 /// Gauss–Newton on `Σ ρ(C((1 + σ)·R(θ)(T − O) + O + t) − I)` over the pixels of
-/// `groups`, with bilinear `C`, for one motion about `centre`, starting from `start`. The
+/// `groups`, with Catmull–Rom `C`, for one motion about `centre`, starting from `start`. The
 /// floor is one rigid plane, so both groups share the motion: fitting them together uses
 /// every pixel's lever arm for the rotation. The scale σ follows the camera's height as
 /// the floor's unevenness rocks the vehicle (about ±0.5 %): left out, it misaligns the

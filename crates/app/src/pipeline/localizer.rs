@@ -162,7 +162,7 @@ impl Localizer {
     /// Not as soon as the image is the nearest, as SPEC §4 reads: with images 5 cm apart
     /// that is 25 mm before it, where the frame shows the registered patch near its edge
     /// and matches it worse (indoors, SAD 10.7 DN/px there against 3.6 at 3 mm, and an
-    /// occasional rejection on the unchanged floor).
+    /// occasional rejection on the unchanged floor; decision 0003).
     pub fn request_search(&mut self, seq: u64, frame: &Frame) -> Result<Option<usize>> {
         let estimate = self.tracker.pose();
         let nearest = self

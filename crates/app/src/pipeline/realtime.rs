@@ -160,7 +160,8 @@ impl Realtime {
         let corrected = collected.as_ref().is_some_and(|c| c.applied);
         let decision = controller.step(&localizer.pose(), step.lost.is_some(), corrected);
         if decision.leg_done {
-            // Standing at the end: the next leg starts from fresh reference pixels.
+            // Standing at the end: the next leg starts from fresh reference pixels
+            // (they cost nothing standing; decision 0007).
             localizer.restart(localizer.pose());
         }
         if decision.stopped.is_some() {

@@ -6,6 +6,7 @@
 //! whose command was late while that happened missed its deadline because of the machine,
 //! not the pipeline, and the report counts the two apart. Our own threads cannot delay a
 //! watcher that long: it runs at the real-time thread's priority and, waking, preempts them.
+//! Why the misses are counted apart: decision 0010.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,4 +1,4 @@
-//! SAD kernels shared by the relative search and (later) the absolute search: for a set of
+//! SAD kernels shared by the relative search and the registry's absolute search: for a set of
 //! reference pixels, each with an intensity and a base address in an image, the sums of
 //! absolute differences over a grid of `nx × ny` translations, the x translation innermost
 //! so that every pixel reads contiguous bytes (the paper's loop-order shuffle).
