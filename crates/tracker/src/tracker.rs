@@ -101,6 +101,21 @@ fn moved(p: (f64, f64), origin: (f64, f64), m: Motion, scale: f64) -> (f64, f64)
     )
 }
 
+/// The largest predicted translation (px) the padded working image leaves room to search
+/// around (see [`PAD`]).
+const MAX_PREDICTION_PX: f64 = 36.0;
+
+/// A predicted translation, shortened to [`MAX_PREDICTION_PX`] if it is longer.
+fn clamp_prediction((x, y): (f64, f64)) -> (f64, f64) {
+    let length = x.hypot(y);
+    if length <= MAX_PREDICTION_PX {
+        (x, y)
+    } else {
+        let k = MAX_PREDICTION_PX / length;
+        (x * k, y * k)
+    }
+}
+
 /// Samples compared to detect a frozen camera: every this-many-th byte.
 const FROZEN_SAMPLE: usize = 61;
 
@@ -196,6 +211,14 @@ impl Tracker {
 
     /// Takes the next frame: measures its motion, or says why it could not.
     pub fn process(&mut self, frame: &GrayImage) -> Result<Step, TrackError> {
+        self.process_after(frame, 1)
+    }
+
+    /// Takes a frame `elapsed` frame periods after the last one taken (more than 1 when
+    /// frames were dropped between them, as live when the machine stalls): the motion is
+    /// predicted as the last frame's times `elapsed` (the vehicle keeps its speed over a
+    /// few periods), and the motion found is divided by it again for the next prediction.
+    pub fn process_after(&mut self, frame: &GrayImage, elapsed: u32) -> Result<Step, TrackError> {
         if frame.width() != self.config.width || frame.height() != self.config.height {
             return Err(TrackError::WrongSize {
                 width: self.config.width,
@@ -237,6 +260,15 @@ impl Tracker {
             return Ok(step);
         }
 
+        let k = f64::from(elapsed.max(1));
+        let prediction = self
+            .prediction
+            .map(|(x, y)| clamp_prediction((x * k, y * k)));
+        let last_motion = Motion {
+            t: clamp_prediction((self.last_motion.t.0 * k, self.last_motion.t.1 * k)),
+            theta: self.last_motion.theta * k,
+        };
+
         // The paper: an integer search per group, each group's own motion.
         let mut joint_motion = None;
         let mut motions = [Motion {
@@ -244,10 +276,10 @@ impl Tracker {
             theta: 0.0,
         }; 2];
         for (g, group) in self.groups.iter_mut().enumerate() {
-            let found = group.search(&self.image, self.prediction[g], &self.config)?;
+            let found = group.search(&self.image, prediction[g], &self.config)?;
             let start = subpixel::integer(
                 &found,
-                self.prediction[g],
+                prediction[g],
                 self.config.search_px,
                 self.config.search_steps,
                 self.config.step_rad,
@@ -293,7 +325,7 @@ impl Tracker {
             // pixel a frame) or, should that fail, from the paper's combination of the
             // integer results.
             let (v, _) = self.combine(motions[0].t, motions[1].t);
-            let predicted = self.last_motion;
+            let predicted = last_motion;
             // The searched translation with the predicted rotation: the groups' integer
             // translations are too coarse to give a rotation (1 px over D is 0.5°).
             let searched = Motion {
@@ -344,11 +376,14 @@ impl Tracker {
             step.groups[g].translation_px = t;
             step.groups[g].rotation_rad = motion.theta;
             step.groups[g].reselected = reselected;
-            self.prediction[g] = t;
+            self.prediction[g] = (t.0 / k, t.1 / k);
         }
         let (v, omega) = self.combine(step.groups[0].translation_px, step.groups[1].translation_px);
         self.pose.integrate(v, omega);
-        self.last_motion = Motion { t: v, theta: omega };
+        self.last_motion = Motion {
+            t: (v.0 / k, v.1 / k),
+            theta: omega / k,
+        };
         step.translation_px = v;
         step.rotation_rad = omega;
         step.pose = self.pose;

@@ -57,6 +57,8 @@ pub struct Localizer {
     approach: Option<(usize, f64)>,
     radius_px: f64,
     reached_px: f64,
+    /// The sequence number of the frame tracked last.
+    last_seq: Option<u64>,
 }
 
 impl Localizer {
@@ -96,13 +98,20 @@ impl Localizer {
             approach: None,
             radius_px: SEARCH_RADIUS_MM / mm_per_px,
             reached_px: REACHED_MM / mm_per_px,
+            last_seq: None,
         })
     }
 
-    /// The relative search on `frame`, and how long it took (ms).
+    /// The relative search on `frame`, and how long it took (ms). Frames dropped since the
+    /// last one (a gap in the sequence numbers, live) lengthen the motion predicted.
     pub fn track(&mut self, frame: &Frame) -> Result<(Step, f64)> {
         let started = Instant::now();
-        let step = self.tracker.process(&gray(frame)?)?;
+        let elapsed = match self.last_seq {
+            Some(last) if frame.seq > last => u32::try_from(frame.seq - last).unwrap_or(u32::MAX),
+            _ => 1,
+        };
+        self.last_seq = Some(frame.seq);
+        let step = self.tracker.process_after(&gray(frame)?, elapsed)?;
         Ok((step, started.elapsed().as_secs_f64() * 1000.0))
     }
 
