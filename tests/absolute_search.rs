@@ -99,7 +99,8 @@ fn a_known_pose_error_is_found() {
     for material in Material::ALL {
         let floor = Floor::uniform(material.generate(1, 2048).unwrap());
         let (worst_mm, worst_deg) = find_known_errors(&floor, material.name(), &mut rng);
-        assert!(worst_mm <= 0.3, "{}: {worst_mm:.3} mm", material.name());
+        // Worst measured: 0.076 mm (brick), 0.164° (concrete).
+        assert!(worst_mm <= 0.12, "{}: {worst_mm:.3} mm", material.name());
         assert!(worst_deg <= 0.25, "{}: {worst_deg:.3}°", material.name());
     }
 }
@@ -117,7 +118,8 @@ fn a_known_pose_error_is_found_in_duller_light() {
             offset: 6.0,
         };
         let (worst_mm, worst_deg) = find_known_errors(&floor, material.name(), &mut rng);
-        assert!(worst_mm <= 0.3, "{}: {worst_mm:.3} mm", material.name());
+        // Worst measured: 0.110 mm, 0.268° (brick).
+        assert!(worst_mm <= 0.17, "{}: {worst_mm:.3} mm", material.name());
         assert!(worst_deg <= 0.3, "{}: {worst_deg:.3}°", material.name());
     }
 }

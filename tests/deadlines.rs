@@ -22,9 +22,13 @@ fn indoor_round_trip_meets_its_deadlines() {
         "frames late with the machine running: latency {:?}",
         r.latency_ms
     );
-    assert!(r.latency_ms.p99 < 14.3, "{:?}", r.latency_ms);
-    // Teaching: the registry's interval and the odometry's figures of issue 3.
-    assert!((260..=275).contains(&r.teach.images), "{}", r.teach.images);
-    assert!(r.teach.odometry_distance_error_pct.unwrap().abs() < 0.3);
-    assert!(r.teach.odometry_heading_drift_deg_per_m.unwrap() < 0.2);
+    // Measured 2.3–2.7 ms (the deadline is 14.3 ms).
+    assert!(r.latency_ms.p99 <= 4.0, "{:?}", r.latency_ms);
+    // Teaching: one image every 5 cm of the 13.4 m (267 measured; the paper's 268), and
+    // the odometry over it (−0.135 %, 0.012 °/m measured).
+    assert!((264..=270).contains(&r.teach.images), "{}", r.teach.images);
+    let distance = r.teach.odometry_distance_error_pct.unwrap();
+    assert!(distance.abs() <= 0.2, "{distance:.3} %");
+    let heading = r.teach.odometry_heading_drift_deg_per_m.unwrap();
+    assert!(heading <= 0.02, "{heading:.4} °/m");
 }

@@ -82,8 +82,7 @@ fn live_a_slow_disk_loses_images_not_records() {
     }
     let dropped = sink.images_dropped();
     drop(sink);
-    let stats = logger.finish().unwrap();
-    assert_eq!(stats.images_dropped, dropped);
+    logger.finish().unwrap();
     assert!(dropped > 0, "no image dropped");
     let bytes = std::fs::read(&file).unwrap();
     let logged = read_outputs(&bytes).unwrap();

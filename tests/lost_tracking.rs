@@ -69,7 +69,7 @@ fn covered_lens_is_lost_without_false_motion_and_recovers() {
     assert!(o.steps[resume].lost.is_none() && o.steps[resume + 1].lost.is_none());
     let err = worst_motion_error(&o, resume + 2, 200);
     println!("worst frame-to-frame error after the cover: {err:.3} px");
-    assert!(err < 0.5);
+    assert!(err <= 0.15, "{err:.3} px"); // 0.09–0.10 px measured
     assert_eq!(o.lost_frames, frames);
 }
 
@@ -95,7 +95,7 @@ fn frozen_camera_is_lost_without_false_motion_and_recovers() {
     assert!(o.steps[resume + 1].lost.is_none());
     let err = worst_motion_error(&o, resume + 2, 200);
     println!("worst frame-to-frame error after the freeze: {err:.3} px");
-    assert!(err < 0.5);
+    assert!(err <= 0.15, "{err:.3} px"); // 0.09–0.10 px measured
 }
 
 #[test]

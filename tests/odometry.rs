@@ -1,7 +1,8 @@
 //! Accuracy of the relative search (visual odometry) on simulator runs with the realistic
 //! camera: 10 m straight at 0.26 m/s and at 0.9 m/s, and 10 m of S-curves both ways, on
-//! every procedural floor. Bounds (issue 3): distance error ≤ 0.5 %, heading drift
-//! ≤ 0.2 °/m (paper: 0.99 %, 0.44 °/m on wood grain). Run in release.
+//! every procedural floor. Bounds just above the worst measured (0.152 %, the barrel
+//! distortion; 0.106 °/m, wood of seed 2 in reverse), well inside issue 3's 0.5 % and
+//! 0.2 °/m (paper: 0.99 %, 0.44 °/m on wood grain). Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -10,8 +11,8 @@ mod common;
 use common::{Odometry, Script, floor_scenario, run, s_curves, straight};
 use groundtrack_vehicle::sim::{Floor, Material};
 
-const MAX_LENGTH_ERROR_PCT: f64 = 0.5;
-const MAX_HEADING_DRIFT_DEG_PER_M: f64 = 0.2;
+const MAX_LENGTH_ERROR_PCT: f64 = 0.23;
+const MAX_HEADING_DRIFT_DEG_PER_M: f64 = 0.16;
 
 fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, what: &str) -> Odometry {
     drive_seed(material, 1, throttle, steer, what)
@@ -171,5 +172,5 @@ fn a_smaller_camera_tracks_too() {
     );
     assert_eq!(o.lost_frames, 0);
     assert!(o.length_error_pct <= MAX_LENGTH_ERROR_PCT);
-    assert!(o.heading_drift_deg_per_m <= 2.0 * MAX_HEADING_DRIFT_DEG_PER_M);
+    assert!(o.heading_drift_deg_per_m <= MAX_HEADING_DRIFT_DEG_PER_M);
 }

@@ -77,13 +77,21 @@ fn teaching_indoor_registers_an_image_every_5_cm() {
         "{} images",
         path.len()
     );
-    assert!((taught_m - route_m).abs() / route_m < 0.01, "{taught_m} m");
+    // 0.31 % short measured (the barrel distortion; odometry's 0.14 % and the pilot's
+    // corner cutting).
+    assert!((taught_m - route_m).abs() / route_m < 0.005, "{taught_m} m");
     for (i, image) in images.iter().enumerate() {
         assert_eq!(path.poses()[i], image.pose);
         assert_eq!(path.pixels(i), &image.pixels);
     }
-    // 1960 bytes of image and pose, 9 of record framing each.
-    let size = std::fs::metadata(&file).unwrap().len() as usize;
-    let per_image = (size - (24 + 9)) / path.len();
-    assert_eq!(per_image, IMAGE_BYTES + 9);
+    // The header (as an empty path file has it), the goal's record (9 of framing, 24 of
+    // pose) and per image 1960 bytes of image and pose with 9 of framing: not a byte more.
+    let size = |f: &std::path::Path| std::fs::metadata(f).unwrap().len() as usize;
+    let empty = dir.join("empty.path");
+    drop(PathWriter::create(&empty, &params).unwrap());
+    let header = size(&empty);
+    assert_eq!(
+        size(&file),
+        header + (9 + 24) + path.len() * (IMAGE_BYTES + 9)
+    );
 }

@@ -106,7 +106,9 @@ fn a_saved_path_is_repeated_the_day_after() {
     let images = r["teach"]["images"].as_u64().unwrap();
     assert!((195..=205).contains(&images), "{images} images for 10 m");
     assert_eq!(r["repeat"]["completed_legs"], 1);
-    assert!(r["repeat"]["deviation_mm"]["max"].as_f64().unwrap() <= 10.0);
+    // 0.34 mm measured.
+    let deviation = r["repeat"]["deviation_mm"]["max"].as_f64().unwrap();
+    assert!(deviation <= 0.5, "{deviation:.2} mm");
 
     // The file holds what was taught: `path info` reads it whole.
     let info = groundtrack(&["path", "info", &s(&path)]);
@@ -127,13 +129,13 @@ fn a_saved_path_is_repeated_the_day_after() {
     // Without teaching, the truth of the taught path is not known: null, not made up.
     assert!(r["repeat"]["deviation_mm"].is_null());
     let accepted = r["absolute_search"]["accepted"].as_u64().unwrap();
-    assert!(accepted >= images * 9 / 10, "{accepted} of {images}");
-    assert!(
-        r["repeat"]["measured_deviation_mm"]["max"]
-            .as_f64()
-            .unwrap()
-            <= 10.0
-    );
+    assert!(accepted >= images * 99 / 100, "{accepted} of {images}");
+    // As the robot sees it: 0.36 mm at most when the path was taught in the run.
+    let measured = r["repeat"]["measured_deviation_mm"]["max"]
+        .as_f64()
+        .unwrap();
+    println!("the saved path repeated: measured deviation at most {measured:.2} mm");
+    assert!(measured <= 0.6, "{measured:.2} mm");
 }
 
 #[test]

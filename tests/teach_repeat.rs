@@ -28,10 +28,12 @@ fn carpet_with_the_four_quadrant_rule_stays_on_the_path() {
     let r = run("carpet", 1, SearchConfig::default());
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 1);
-    assert!(r.absolute_search.rejected >= 5, "{:?}", r.absolute_search);
+    // Measured: 12 of 200 rejected, 188 accepted; deviation 0.34 mm at most.
+    assert!(r.absolute_search.rejected >= 8, "{:?}", r.absolute_search);
+    assert!(r.absolute_search.accepted >= 180, "{:?}", r.absolute_search);
     assert_eq!(r.absolute_search.false_accepted, 0);
     let dev = r.repeat.deviation_mm.unwrap();
-    assert!(dev.max <= 10.0, "deviation max {:.2} mm", dev.max);
+    assert!(dev.max <= 0.5, "deviation max {:.2} mm", dev.max);
 }
 
 /// Without the rule, matches on the carpet are accepted and throw the vehicle off.
@@ -62,10 +64,14 @@ fn outdoor_after_a_brightness_change_and_leaves() {
     let r = run("outdoor", 1, SearchConfig::default());
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 1);
+    // Measured: deviation 0.25 mean, 1.64 max mm; 4430 searches accepted, 361 rejected
+    // (over leaves and dirt), none wrongly (issue 5's ceilings: 15 / 3 mm).
     let dev = r.repeat.deviation_mm.unwrap();
-    assert!(dev.max <= 15.0, "deviation max {:.2} mm", dev.max);
-    assert!(dev.mean <= 3.0, "deviation mean {:.2} mm", dev.mean);
-    assert_eq!(r.absolute_search.false_accepted, 0);
+    assert!(dev.max <= 2.5, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 0.4, "deviation mean {:.2} mm", dev.mean);
+    let a = &r.absolute_search;
+    assert!(a.accepted >= 4200 && a.rejected <= 540, "{a:?}");
+    assert_eq!(a.false_accepted, 0);
 }
 
 /// A simulated run is the same from its seed, however the threads were scheduled.
@@ -85,5 +91,6 @@ fn a_simulated_run_is_reproducible_from_its_seed() {
         r.machine_stalls = 0;
     }
     assert_eq!(a, b);
-    assert!(a.absolute_search.accepted > 100);
+    // Every one of the 200 registered images found again.
+    assert!(a.absolute_search.accepted >= 196, "{:?}", a.absolute_search);
 }

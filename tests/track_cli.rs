@@ -63,8 +63,8 @@ fn track_follows_frames_of_known_motion() {
         .collect();
     assert_eq!(rows.len(), 150);
     assert_eq!(&rows[0][..6], &[0.0; 6]);
-    // Position within 0.5 % of the distance so far (the odometry bound), heading within
-    // 0.05°: the signs and the pose convention are right.
+    // Position within 0.3 % of the distance so far and 0.3 px (0.6 of 0.5 % and 0.5 px),
+    // heading within 0.03°: the signs and the pose convention are right.
     let mut worst = (0.0f64, 0.0f64);
     for (row, cam) in rows.iter().zip(&truth) {
         let (x, y, th) = expected_image_motion(&truth[0], cam, 0.390625);
@@ -86,7 +86,8 @@ fn track_follows_frames_of_known_motion() {
         worst.1
     );
     assert!(last[1] < -1000.0, "moved about 1400 px");
-    assert!(worst.0 < 1.0 && worst.1 < 0.05);
+    // Measured: 0.37 of the position bound, 0.019° of heading.
+    assert!(worst.0 < 0.6 && worst.1 < 0.03, "{worst:?}");
 }
 
 #[test]

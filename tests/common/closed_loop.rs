@@ -21,27 +21,41 @@ pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
     r
 }
 
-/// The bounds every indoor run must meet (issue 5; paper: 20.3 / 4.4 mm, 0.69°, 0.63 mm).
+/// The bounds every indoor run must meet: just above what one and 10.5 round trips measure
+/// (deviation 1.40–1.42 mean, 3.44–3.51 max mm; heading 0.26°; correction found 0.13–0.19
+/// mm mean; true error after it 0.03 mm), well inside issue 5's ceilings (10 / 2 mm, 0.5°,
+/// 0.5 mm) and the paper's 20.3 / 4.4 mm, 0.69°, 0.63 mm.
 pub fn assert_indoor(r: &Report) {
     let rp = &r.repeat;
     assert_eq!(r.stopped, None);
     assert_eq!(rp.completed_legs, rp.legs);
     assert_eq!(rp.gate_collisions, 0, "a pole was touched");
     let dev = rp.deviation_mm.unwrap();
-    assert!(dev.max <= 10.0, "deviation max {:.2} mm", dev.max);
-    assert!(dev.mean <= 2.0, "deviation mean {:.2} mm", dev.mean);
+    assert!(dev.max <= 5.3, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 1.6, "deviation mean {:.2} mm", dev.mean);
     let heading = rp.heading_deviation_deg.unwrap();
-    assert!(heading.mean <= 0.5, "heading mean {:.2}°", heading.mean);
+    assert!(heading.mean <= 0.35, "heading mean {:.2}°", heading.mean);
     assert!(
-        rp.localization_error_mm.mean <= 0.5,
+        rp.localization_error_mm.mean <= 0.28,
         "correction found, mean {:.2} mm",
         rp.localization_error_mm.mean
+    );
+    let true_error = rp.true_localization_error_mm.unwrap();
+    assert!(
+        true_error.mean <= 0.05,
+        "true error after a correction, mean {:.3} mm",
+        true_error.mean
     );
     // The floor did not change: every search agrees, none wrongly.
     let a = &r.absolute_search;
     assert_eq!(a.rejected, 0);
     assert_eq!(a.false_accepted, 0);
-    assert!(a.accepted >= u64::from(rp.legs) * r.teach.images as u64 * 9 / 10);
+    let searched = u64::from(rp.legs) * r.teach.images as u64;
+    assert!(
+        a.accepted >= searched * 99 / 100,
+        "{} of {searched}",
+        a.accepted
+    );
     assert_eq!(r.frames_dropped, 0);
     assert_eq!(r.records_dropped, 0);
 }

@@ -78,8 +78,11 @@ fn minimum_turning_radius_is_three_quarters_of_a_metre() {
     println!("turning radius {radius:.4} m (±{spread:.4})");
     assert!((radius - 0.75).abs() <= 0.02, "{radius}");
     assert!(spread < 0.01);
-    // The centre lies to the left of the direction of travel.
     assert!((v.params.min_turning_radius_m() - 0.746).abs() < 0.001);
+    // Full left: the centre lies to the left of the direction of travel.
+    let heading = DVec2::new(v.pose.theta_rad.cos(), v.pose.theta_rad.sin());
+    let to_centre = centre - v.pose.position();
+    assert!(heading.perp_dot(to_centre) > 0.7, "centre not to the left");
 }
 
 #[test]
