@@ -217,7 +217,8 @@ impl Tracker {
     /// Takes a frame `elapsed` frame periods after the last one taken (more than 1 when
     /// frames were dropped between them, as live when the machine stalls): the motion is
     /// predicted as the last frame's times `elapsed` (the vehicle keeps its speed over a
-    /// few periods), and the motion found is divided by it again for the next prediction.
+    /// few periods), and the motion found is divided by it again for the next prediction
+    /// (decision 0013).
     pub fn process_after(&mut self, frame: &GrayImage, elapsed: u32) -> Result<Step, TrackError> {
         if frame.width() != self.config.width || frame.height() != self.config.height {
             return Err(TrackError::WrongSize {
