@@ -300,7 +300,7 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
         let (Some((dir, every)), Some(w)) = (dump, csv.as_mut()) else {
             continue;
         };
-        if frame.seq % u64::from(every) != 0 {
+        if !frame.seq.is_multiple_of(u64::from(every)) {
             continue;
         }
         let truth = world.truth();

@@ -47,16 +47,16 @@ fn procedural_textures_match_their_design() {
                 d.anisotropy
             ));
         }
-        if let Some(band) = d.peak_band {
-            if !within(s.peak_freq, band) || s.peak_prominence < 2.0 {
-                failures.push(format!(
-                    "{}: peak {:.3} c/t (x{:.1}) not in {:?}",
-                    m.name(),
-                    s.peak_freq,
-                    s.peak_prominence,
-                    band
-                ));
-            }
+        if let Some(band) = d.peak_band
+            && (!within(s.peak_freq, band) || s.peak_prominence < 2.0)
+        {
+            failures.push(format!(
+                "{}: peak {:.3} c/t (x{:.1}) not in {:?}",
+                m.name(),
+                s.peak_freq,
+                s.peak_prominence,
+                band
+            ));
         }
         // Not white noise: power falls with frequency.
         if s.spectral_slope > -0.5 && d.peak_band.is_none() {

@@ -86,7 +86,7 @@ impl LogSink {
     /// Logs one frame (and, when due, its image). Never allocates; waits only when the
     /// records are two minutes behind, or for an image buffer in lock-step.
     pub fn frame(&self, record: &FrameRecord, frame: &Frame) -> Result<()> {
-        let due = self.every > 0 && frame.seq % self.every == 0;
+        let due = self.every > 0 && frame.seq.is_multiple_of(self.every);
         let image = if !due {
             None
         } else {

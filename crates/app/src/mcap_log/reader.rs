@@ -209,10 +209,10 @@ pub fn read_outputs(bytes: &[u8]) -> Result<LoggedOutputs> {
             }
             _ => {}
         }
-        if let (Some(a), Some(last)) = (&absolute, frames.last_mut()) {
-            if a.seq == last.command.seq {
-                last.absolute = absolute.take();
-            }
+        if let (Some(a), Some(last)) = (&absolute, frames.last_mut())
+            && a.seq == last.command.seq
+        {
+            last.absolute = absolute.take();
         }
     }
     Ok(LoggedOutputs {
