@@ -9,7 +9,8 @@ pub enum SubPixel {
     None,
     /// A parabola through the SAD minimum and its neighbours, per axis.
     Parabola,
-    /// Gauss–Newton on the bilinear-interpolated frame, starting from the SAD minimum.
+    /// Gauss–Newton on the Catmull–Rom-interpolated frame, both groups as one motion
+    /// (decision 0006).
     Gradient,
 }
 

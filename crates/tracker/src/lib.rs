@@ -23,6 +23,7 @@
 //! assert!(step.lost.is_some()); // a black frame has no texture to track
 //! ```
 
+mod acquire;
 mod area;
 mod config;
 mod fixed;

@@ -4,6 +4,7 @@
 
 use thiserror::Error;
 
+use crate::acquire::Acquisition;
 use crate::config::{ConfigError, SubPixel, TrackerConfig};
 use crate::fixed::Fixed;
 use crate::group::Group;
@@ -101,6 +102,11 @@ fn moved(p: (f64, f64), origin: (f64, f64), m: Motion, scale: f64) -> (f64, f64)
     )
 }
 
+/// On the frame after the groups were selected, the reduced frames' translation replaces
+/// the prediction when the two differ by more than this (px): a standing start keeps its
+/// prediction of no motion as it was.
+const ACQUIRED_PX: f64 = 3.0;
+
 /// The largest predicted translation (px) the padded working image leaves room to search
 /// around (see [`PAD`]).
 const MAX_PREDICTION_PX: f64 = 36.0;
@@ -134,6 +140,8 @@ pub struct Tracker {
     samples_next: Vec<u8>,
     /// Scratch of the sub-pixel refinement.
     refine_scratch: Vec<(f32, f32, f32)>,
+    /// The motion found without a prediction, on the frame after a selection.
+    acquisition: Acquisition,
 }
 
 impl Tracker {
@@ -161,6 +169,7 @@ impl Tracker {
             samples: Vec::new(),
             samples_next: Vec::new(),
             refine_scratch: Vec::with_capacity(2 * config.pixels_per_group),
+            acquisition: Acquisition::default(),
             config,
         })
     }
@@ -194,6 +203,7 @@ impl Tracker {
     pub fn restart(&mut self, pose: ImagePose) {
         self.pose = pose;
         self.tracking = false;
+        self.acquisition.disarm();
         self.prediction = [(0.0, 0.0); 2];
         self.last_motion = Motion {
             t: (0.0, 0.0),
@@ -256,19 +266,34 @@ impl Tracker {
                 return Ok(step);
             }
             // The prediction is kept from before a loss: the vehicle is likely still moving
-            // as it was, and the search can find it again only around that motion.
+            // as it was. The next frame is compared with this one as well, in case it is
+            // not (decision 0014).
+            self.acquisition.remember(&self.image);
             self.tracking = true;
             return Ok(step);
         }
 
         let k = f64::from(elapsed.max(1));
-        let prediction = self
+        let mut prediction = self
             .prediction
             .map(|(x, y)| clamp_prediction((x * k, y * k)));
-        let last_motion = Motion {
+        let mut last_motion = Motion {
             t: clamp_prediction((self.last_motion.t.0 * k, self.last_motion.t.1 * k)),
             theta: self.last_motion.theta * k,
         };
+        if let Some(found) = self.acquisition.find(&self.image)? {
+            // The groups were selected on the last frame: nothing says the motion kept
+            // from before is still the vehicle's (decision 0014).
+            let kept = (
+                (prediction[0].0 + prediction[1].0) / 2.0,
+                (prediction[0].1 + prediction[1].1) / 2.0,
+            );
+            if (found.0 - kept.0).hypot(found.1 - kept.1) > ACQUIRED_PX {
+                let found = clamp_prediction(found);
+                prediction = [found; 2];
+                last_motion.t = found;
+            }
+        }
 
         // The paper: an integer search per group, each group's own motion.
         let mut joint_motion = None;

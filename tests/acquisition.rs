@@ -1,0 +1,138 @@
+//! The relative search finds the motion by itself when it has no prediction to trust: on
+//! sequences already moving at their first frame — 0.26, 0.5 and 0.9 m/s, straight and on
+//! an arc (about 1.5 m radius), forward and in reverse — on every procedural floor and the
+//! four photographs of `assets/textures`, it is locked from the first step on: every step
+//! within 0.45 px of the truth's (0.30 px measured at worst; issue 13 asks for 0.5 px from
+//! the third frame on). Run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use std::path::Path;
+
+use common::{floor_scenario, tracker_for};
+use groundtrack_tracker::GrayImage;
+use groundtrack_vehicle::sim::{
+    Floor, Material, SimConfig, SimWorld, Texture, expected_image_motion,
+};
+use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
+
+/// Frames driven (not rendered) before the tracker sees the first one: the speed settles
+/// (τ = 0.25 s).
+const WARM_UP: usize = 70;
+
+/// Frames tracked.
+const TRACKED: usize = 30;
+
+/// From this step on every step must be within [`LOCKED_PX`] of the truth's: step 1 is
+/// the frame after the first, the one with no prediction.
+const LOCKED_FROM: usize = 1;
+
+/// Locked (issue 13: 0.5 px; 0.30 px measured at worst).
+const LOCKED_PX: f64 = 0.45;
+
+/// The worst step error from [`LOCKED_FROM`] on, the frames lost and every step's error, for `floor` driven at
+/// `throttle` (servo units: 1 = 0.01 m/s; negative: reverse) with opposite-phase steering
+/// `steer`.
+fn moving_start(floor: &Floor, throttle: i8, steer: i8) -> (f64, usize, Vec<f64>) {
+    let mut world = SimWorld::new(floor_scenario(floor.clone()), SimConfig::default());
+    let mut tracker = tracker_for(&world);
+    let mm_per_px = world.config().camera.mm_per_px;
+    let mut frame = Frame::new(world.width(), world.height());
+    let command =
+        DriveCommand::from_units(f64::from(steer), -f64::from(steer), f64::from(throttle));
+    world.send(&command).unwrap();
+    for _ in 0..WARM_UP {
+        world.advance_frame();
+    }
+    let (mut lost, mut errors) = (0, Vec::new());
+    let mut first = None;
+    let mut last: Option<((f64, f64), (f64, f64))> = None;
+    for _ in 0..TRACKED {
+        world.capture(&mut frame).unwrap();
+        let camera = world.truth().camera;
+        let truth = expected_image_motion(first.get_or_insert(camera), &camera, mm_per_px);
+        let view = GrayImage::new(
+            frame.width,
+            frame.height,
+            frame.stride as usize,
+            &frame.data,
+        );
+        let step = tracker.process(&view.unwrap()).unwrap();
+        lost += usize::from(step.lost.is_some());
+        let now = ((truth.0, truth.1), (step.pose.x_px, step.pose.y_px));
+        if let Some((t0, e0)) = last {
+            let (dt, de) = (
+                (now.0.0 - t0.0, now.0.1 - t0.1),
+                (now.1.0 - e0.0, now.1.1 - e0.1),
+            );
+            errors.push((de.0 - dt.0).hypot(de.1 - dt.1));
+        }
+        last = Some(now);
+    }
+    // errors[k - 1] is step k's.
+    let worst = errors[LOCKED_FROM - 1..]
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    (worst, lost, errors)
+}
+
+fn floors() -> Vec<(String, Floor)> {
+    let mut floors: Vec<(String, Floor)> = Material::ALL
+        .iter()
+        .map(|m| {
+            (
+                m.name().to_string(),
+                Floor::uniform(m.generate(1, 2048).unwrap()),
+            )
+        })
+        .collect();
+    for name in [
+        "brick_wall_skimage",
+        "grass_skimage",
+        "rock_ufoai",
+        "dirt_ufoai",
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/textures")
+            .join(format!("{name}.png"));
+        floors.push((
+            name.into(),
+            Floor::uniform(Texture::load_png(&path, 0.390625).unwrap()),
+        ));
+    }
+    floors
+}
+
+#[test]
+fn already_moving_at_the_first_frame_it_is_locked_from_the_next() {
+    let mut failures = Vec::new();
+    let mut overall = 0.0f64;
+    for (name, floor) in floors() {
+        for throttle in [26i8, 50, 90] {
+            for (steer, way) in [(0i8, "straight"), (40, "arc")] {
+                for sign in [1i8, -1] {
+                    let (worst, lost, errors) = moving_start(&floor, sign * throttle, steer);
+                    let what = format!(
+                        "{name} {:.2} m/s {way} {}",
+                        f64::from(throttle) / 100.0,
+                        if sign > 0 { "forward" } else { "reverse" }
+                    );
+                    let first: Vec<String> =
+                        errors[..3].iter().map(|e| format!("{e:.2}")).collect();
+                    println!(
+                        "{what:40} first steps {first:?} px, then worst {worst:.3} px, {lost} lost"
+                    );
+                    overall = overall.max(worst);
+                    if worst > LOCKED_PX || lost > 0 {
+                        failures.push(what);
+                    }
+                }
+            }
+        }
+    }
+    println!("worst step error from step {LOCKED_FROM} on: {overall:.3} px");
+    assert!(failures.is_empty(), "not locked: {failures:?}");
+}
