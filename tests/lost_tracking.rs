@@ -1,6 +1,7 @@
 //! The relative search says when it cannot see: a covered lens and a frozen camera give
 //! `lost` (with the reason), no large false motion, and tracking resumes when texture
-//! returns. Frames dropped between two it is given do not lose it when it is told.
+//! returns; meanwhile the pose carries on at the last motion. Frames dropped between two
+//! it is given do not lose it when it is told.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -14,18 +15,38 @@ use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 /// Drives 3 m straight on wood at cruise speed; `tamper` may change frame k.
 fn drive(tamper: impl FnMut(usize, &mut Frame)) -> Odometry {
     let floor = Floor::uniform(Material::WoodGrain.generate(1, 2048).unwrap());
-    let mut world = SimWorld::new(floor_scenario(floor), SimConfig::default());
+    drive_on(&floor, 26, 3.0, tamper)
+}
+
+/// Drives `distance_m` straight on `floor` at `throttle`; `tamper` may change frame k.
+fn drive_on(
+    floor: &Floor,
+    throttle: i8,
+    distance_m: f64,
+    tamper: impl FnMut(usize, &mut Frame),
+) -> Odometry {
+    let mut world = SimWorld::new(floor_scenario(floor.clone()), SimConfig::default());
     let mut tracker = tracker_for(&world);
     run_with(
         &mut world,
         &mut tracker,
         &Script {
-            throttle: 26,
+            throttle,
             steer: straight,
-            distance_m: 3.0,
+            distance_m,
         },
         tamper,
     )
+}
+
+/// How far (px) the pose at frame `to` is from the truth, beyond how far it was at `from`.
+fn drift(o: &Odometry, from: usize, to: usize) -> f64 {
+    let off = |k: usize| {
+        let (t, e) = (o.truth[k], o.steps[k].pose);
+        (e.x_px - t.0, e.y_px - t.1)
+    };
+    let (a, b) = (off(from), off(to));
+    (b.0 - a.0).hypot(b.1 - a.1)
 }
 
 /// Frame-to-frame translation error after `from`, pixels: the worst over `count` frames.
@@ -42,7 +63,7 @@ fn worst_motion_error(o: &Odometry, from: usize, count: usize) -> f64 {
 }
 
 #[test]
-fn covered_lens_is_lost_without_false_motion_and_recovers() {
+fn covered_lens_is_lost_carried_over_and_recovers() {
     // 0.5 s under a dark cover: only read noise around 4 DN.
     let (start, frames) = (100, 35);
     let o = drive(|k, f| {
@@ -61,11 +82,14 @@ fn covered_lens_is_lost_without_false_motion_and_recovers() {
         lost.iter()
             .all(|l| matches!(l, Some(Lost::NoTexture | Lost::Mismatch | Lost::Ambiguous)))
     );
-    // No motion is made up while covered: the pose holds.
-    let (before, after) = (o.steps[start - 1].pose, o.steps[start + frames - 1].pose);
-    assert!((after.x_px - before.x_px).hypot(after.y_px - before.y_px) < 1.0);
-    // Tracking resumes at once and measures the motion again.
+    // While covered, and on the frame the groups are selected anew, the pose carries on at
+    // the last motion (decision 0015): it is as far from the truth after as before.
     let resume = start + frames;
+    assert!(o.steps[start..=resume].iter().all(|s| s.carried));
+    let drifted = drift(&o, start - 1, resume);
+    println!("drift over the cover: {drifted:.2} px");
+    assert!(drifted <= 0.5, "{drifted:.2} px"); // 0.32 px measured
+    // Tracking resumes at once and measures the motion again.
     assert!(o.steps[resume].lost.is_none() && o.steps[resume + 1].lost.is_none());
     let err = worst_motion_error(&o, resume + 2, 200);
     println!("worst frame-to-frame error after the cover: {err:.3} px");
@@ -74,7 +98,7 @@ fn covered_lens_is_lost_without_false_motion_and_recovers() {
 }
 
 #[test]
-fn frozen_camera_is_lost_without_false_motion_and_recovers() {
+fn frozen_camera_is_lost_carried_over_and_recovers() {
     let (start, frames) = (100, 10);
     let mut held: Option<Frame> = None;
     let o = drive(|k, f| {
@@ -89,9 +113,10 @@ fn frozen_camera_is_lost_without_false_motion_and_recovers() {
             .iter()
             .all(|s| s.lost == Some(Lost::Frozen))
     );
-    let (before, after) = (o.steps[start - 1].pose, o.steps[start + frames - 1].pose);
-    assert!((after.x_px - before.x_px).hypot(after.y_px - before.y_px) < 1e-9);
     let resume = start + frames;
+    let drifted = drift(&o, start - 1, resume);
+    println!("drift over the freeze: {drifted:.2} px");
+    assert!(drifted <= 0.1, "{drifted:.2} px"); // 0.03 px measured
     assert!(o.steps[resume + 1].lost.is_none());
     let err = worst_motion_error(&o, resume + 2, 200);
     println!("worst frame-to-frame error after the freeze: {err:.3} px");
@@ -125,8 +150,8 @@ fn blank_floor_is_lost_from_the_start() {
 
 /// Drives 2 m of S-curves on wood at cruise speed and hands the tracker every frame but
 /// those of `dropped` (first frame, how many), each taken frame with the periods since the
-/// last one when `told`. The worst step error (px, against the truth's motion between the
-/// frames taken) and the frames lost.
+/// last one when `told`. The worst error (px, against the truth's motion between the
+/// frames taken) of a step not lost, and the frames lost.
 fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
     let floor = Floor::uniform(Material::WoodGrain.generate(1, 2048).unwrap());
     let mut world = SimWorld::new(floor_scenario(floor), SimConfig::default());
@@ -163,7 +188,7 @@ fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
         elapsed = 1;
         lost += usize::from(step.lost.is_some());
         let now = ((truth.0, truth.1), (step.pose.x_px, step.pose.y_px));
-        if let Some((t0, e0)) = last {
+        if let (Some((t0, e0)), None) = (last, step.lost) {
             let error =
                 ((now.1.0 - e0.0) - (now.0.0 - t0.0)).hypot((now.1.1 - e0.1) - (now.0.1 - t0.1));
             worst = worst.max(error);
@@ -176,8 +201,9 @@ fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
 /// Frames dropped live (the machine stalled the real-time thread while the camera went
 /// on): told how many periods passed, the tracker predicts the motion over all of them and
 /// keeps its lock; not told, the motion of two frames (19 px at cruise speed) lies outside
-/// its ±8 px search around one frame's. Four periods (38 px) is as far as its padded
-/// working image lets it predict.
+/// its ±8 px search around one frame's, and the frame is lost rather than taken to move
+/// wrongly (the best match lies at the window's edge; decision 0016). Four periods (38 px)
+/// is as far as its padded working image lets it predict.
 #[test]
 fn dropped_frames_keep_the_lock_when_the_gap_is_known() {
     let dropped = [(100, 1), (200, 2), (300, 3)];
@@ -187,5 +213,83 @@ fn dropped_frames_keep_the_lock_when_the_gap_is_known() {
     assert!(worst <= 0.28, "{worst:.3} px");
     let (worst, lost) = with_frames_dropped(&dropped, false);
     println!("not told: worst step error {worst:.3} px, {lost} lost");
-    assert!(lost > 0 || worst > 1.0, "{worst:.3} px, {lost} lost");
+    assert!(lost > 0, "no frame lost");
+    assert!(worst <= 0.25, "a step {worst:.3} px off was not lost"); // 0.14 px measured
+}
+
+/// What covers the floor for a while.
+#[derive(Clone, Copy, Debug)]
+enum Gap {
+    /// The lens covered: read noise only.
+    Black,
+    /// The camera stalls: the frame before, again and again.
+    Frozen,
+    /// Glare: every pixel at 255.
+    Saturated,
+}
+
+/// At 0.9 m/s (33 px a frame) the floor goes for 1, 5 and 30 frames — black, frozen or
+/// saturated — on wood, concrete and the rock photograph: the pose carries on across the
+/// gap at the last motion, and from the second frame after it every step is within 0.5 px
+/// of the truth's again (issue 13, point 2).
+#[test]
+fn after_frames_without_floor_at_speed_it_locks_again() {
+    let rock =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
+    let floors = [
+        (
+            "wood",
+            Floor::uniform(Material::WoodGrain.generate(1, 2048).unwrap()),
+        ),
+        (
+            "concrete",
+            Floor::uniform(Material::Concrete.generate(1, 2048).unwrap()),
+        ),
+        (
+            "rock",
+            Floor::uniform(groundtrack_vehicle::sim::Texture::load_png(&rock, 0.390625).unwrap()),
+        ),
+    ];
+    let start = 80;
+    let (mut worst_step, mut worst_drift) = (0.0f64, 0.0f64);
+    for (name, floor) in &floors {
+        for gap in [Gap::Black, Gap::Frozen, Gap::Saturated] {
+            for frames in [1, 5, 30] {
+                let mut held: Option<Frame> = None;
+                let o = drive_on(floor, 90, 1.9, |k, f| {
+                    if k == start - 1 {
+                        held = Some(f.clone());
+                    } else if (start..start + frames).contains(&k) {
+                        match gap {
+                            Gap::Black => f.data.iter_mut().enumerate().for_each(|(i, p)| {
+                                *p = 2 + (((i * 2654435761 + k * 97) >> 16) % 5) as u8;
+                            }),
+                            Gap::Frozen => f.data.copy_from_slice(&held.as_ref().unwrap().data),
+                            Gap::Saturated => f.data.fill(255),
+                        }
+                    }
+                });
+                let resume = start + frames;
+                assert!(
+                    o.steps[start..start + frames]
+                        .iter()
+                        .all(|s| s.lost.is_some() && s.carried),
+                    "{name} {gap:?} {frames}: not lost and carried over while covered"
+                );
+                let steps = worst_motion_error(&o, resume + 1, 20);
+                let drifted = drift(&o, start - 1, resume);
+                println!(
+                    "{name:9} {gap:?} {frames:2} frames: drift {drifted:.2} px, then worst step {steps:.3} px"
+                );
+                worst_step = worst_step.max(steps);
+                worst_drift = worst_drift.max(drifted);
+            }
+        }
+    }
+    println!(
+        "worst step after a gap {worst_step:.3} px, worst drift across one {worst_drift:.2} px"
+    );
+    // Measured: 0.30 px, 9.1 px (0.9 % of the 1020 px driven over 30 frames).
+    assert!(worst_step <= 0.45, "{worst_step:.3} px");
+    assert!(worst_drift <= 14.0, "{worst_drift:.2} px");
 }

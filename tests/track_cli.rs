@@ -114,3 +114,42 @@ fn a_frame_of_another_size_is_named() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no PNG frames"));
 }
+
+/// A lens covered for three frames mid-drive: `track` names the gap on stderr and what the
+/// pose did across it (carried on at the last motion), and the CSV still has every frame.
+#[test]
+fn a_gap_in_the_floor_is_named() {
+    let dir = common::temp_dir("track-gap");
+    let floor = Floor::uniform(Material::Concrete.generate(1, 2048).unwrap());
+    let mut world = SimWorld::new(common::floor_scenario(floor), SimConfig::default());
+    let command = DriveCommand::from_units(0.0, 0.0, 50.0);
+    world.send(&command).unwrap();
+    let mut frame = Frame::new(512, 480);
+    for k in 0..12 {
+        world.capture(&mut frame).unwrap();
+        if (5..8).contains(&k) {
+            // Under a dark cover: read noise only.
+            for (i, p) in frame.data.iter_mut().enumerate() {
+                *p = 2 + (((i * 2654435761 + k * 97) >> 16) % 5) as u8;
+            }
+        }
+        save(&dir.join(format!("f{k:04}.png")), &frame);
+    }
+    let out = dir.join("track.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
+        .args(["track", "--frames"])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("frames 5-7 lost (Ambiguous, NoTexture): the pose carried on at the last"),
+        "{err}"
+    );
+    assert!(err.contains("tracking was lost on 3 of 12 frames"), "{err}");
+    let csv = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(csv.lines().count(), 13);
+}

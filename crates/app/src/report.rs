@@ -42,7 +42,7 @@ pub struct Report {
     /// The absolute search.
     pub absolute_search: AbsoluteSearch,
     /// The relative search.
-    pub relative_search: Timing,
+    pub relative_search: RelativeSearch,
     /// Frames whose command went out more than one frame period after the frame came in.
     pub frame_deadline_misses: u64,
     /// Of those, the ones late while the machine had stopped running us (a virtual
@@ -116,11 +116,14 @@ pub struct AbsoluteSearch {
     pub ms: MeanP99Max,
 }
 
-/// Time of one step.
+/// The relative search over the run: its time, and the frames on which it measured no
+/// motion (the tracker then carries the pose on at the last motion for a while).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct Timing {
+pub struct RelativeSearch {
     /// Mean, p99, max.
     pub ms: MeanP99Max,
+    /// Frames lost (no texture, ambiguous, a mismatch, a frozen camera).
+    pub lost_frames: u64,
 }
 
 /// Builds a [`Report`] from frame records (the monitor of a run).
@@ -152,6 +155,7 @@ pub struct ReportBuilder {
     false_accepted: u64,
     search_ms: Histogram,
     relative_ms: Histogram,
+    lost_frames: u64,
 }
 
 impl ReportBuilder {
@@ -258,8 +262,9 @@ impl ReportBuilder {
                 false_accepted: self.false_accepted,
                 ms: self.search_ms.summary(),
             },
-            relative_search: Timing {
+            relative_search: RelativeSearch {
                 ms: self.relative_ms.summary(),
+                lost_frames: self.lost_frames,
             },
             frame_deadline_misses: run.deadline_misses,
             frame_deadline_misses_in_machine_stalls: run.deadline_misses_in_stalls,
@@ -279,6 +284,7 @@ impl Monitor for ReportBuilder {
         self.first_ns.get_or_insert(r.timestamp_ns);
         self.last_ns = r.timestamp_ns;
         self.relative_ms.add(r.relative_ms);
+        self.lost_frames += u64::from(r.lost);
         let estimate = self.world(&r.estimate);
         let truth = r.truth.map(|t| (t.distance_m, self.true_pose(&t.camera)));
         let moved = self

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_tracker::{GrayImage, Tracker, TrackerConfig};
+use groundtrack_tracker::{GrayImage, Lost, Tracker, TrackerConfig};
 
 use crate::cli::TrackArgs;
 
@@ -34,7 +34,7 @@ pub fn run(args: &TrackArgs) -> Result<()> {
         Some(path) => Some(load_gray(path)?),
         None => None,
     };
-    let mut lost = 0usize;
+    let mut gaps = Gaps::default();
     for (k, path) in files.iter().enumerate() {
         let img = load_gray(path)?;
         let (w, h) = img.dimensions();
@@ -58,7 +58,7 @@ pub fn run(args: &TrackArgs) -> Result<()> {
             .process(&view)
             .with_context(|| format!("{}", path.display()))?;
         let micros = start.elapsed().as_micros();
-        lost += usize::from(step.lost.is_some());
+        gaps.frame(k, step.lost, step.carried);
         let p = step.pose;
         writeln!(
             out,
@@ -72,14 +72,75 @@ pub fn run(args: &TrackArgs) -> Result<()> {
         )?;
     }
     out.flush()?;
-    if lost > 1 {
-        eprintln!(
-            "groundtrack: tracking was lost on {} of {} frames",
-            lost - 1,
-            files.len()
-        );
-    }
+    gaps.report(files.len());
     Ok(())
+}
+
+/// Runs of frames on which the tracker measured no motion, for the operator.
+#[derive(Default)]
+struct Gaps {
+    runs: Vec<Gap>,
+}
+
+/// One run of lost frames.
+struct Gap {
+    first: usize,
+    last: usize,
+    /// Why, each reason once, in the order they came.
+    reasons: Vec<Lost>,
+    /// Frames whose pose carried on at the last motion.
+    carried: usize,
+}
+
+/// Gaps told one by one; more are summed up.
+const GAPS_TOLD: usize = 10;
+
+impl Gaps {
+    fn frame(&mut self, k: usize, lost: Option<Lost>, carried: bool) {
+        let Some(reason) = lost else { return };
+        match self.runs.last_mut() {
+            Some(gap) if gap.last + 1 == k => {
+                gap.last = k;
+                gap.carried += usize::from(carried);
+                if !gap.reasons.contains(&reason) {
+                    gap.reasons.push(reason);
+                }
+            }
+            _ => self.runs.push(Gap {
+                first: k,
+                last: k,
+                reasons: vec![reason],
+                carried: usize::from(carried),
+            }),
+        }
+    }
+
+    /// On stderr: each gap, what the pose did across it, and the total.
+    fn report(&self, frames: usize) {
+        for gap in self.runs.iter().take(GAPS_TOLD) {
+            let pose = match gap.carried {
+                0 => "the pose held".to_string(),
+                n if n == gap.last - gap.first + 1 => {
+                    "the pose carried on at the last motion".into()
+                }
+                n => format!("the pose carried on at the last motion for {n}, then held"),
+            };
+            let why: Vec<String> = gap.reasons.iter().map(|r| format!("{r:?}")).collect();
+            eprintln!(
+                "groundtrack: frames {}-{} lost ({}): {pose}",
+                gap.first,
+                gap.last,
+                why.join(", ")
+            );
+        }
+        if self.runs.len() > GAPS_TOLD {
+            eprintln!("groundtrack: and {} gaps more", self.runs.len() - GAPS_TOLD);
+        }
+        let lost: usize = self.runs.iter().map(|g| g.last - g.first + 1).sum();
+        if lost > 0 {
+            eprintln!("groundtrack: tracking was lost on {lost} of {frames} frames");
+        }
+    }
 }
 
 /// The PNG files of a directory, in name order.

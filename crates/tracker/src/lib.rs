@@ -39,4 +39,4 @@ pub use config::{ConfigError, SubPixel, TrackerConfig};
 pub use fixed::Fixed;
 pub use image::{GrayImage, ImageError, PaddedImage};
 pub use pose::ImagePose;
-pub use tracker::{GroupMotion, Lost, Step, TrackError, Tracker};
+pub use tracker::{GroupMotion, Lost, MAX_CARRIED_FRAMES, Step, TrackError, Tracker};

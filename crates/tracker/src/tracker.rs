@@ -28,6 +28,9 @@ pub enum Lost {
     Mismatch,
     /// The frame is byte for byte the previous one: the camera stalled.
     Frozen,
+    /// The best match lies at the edge of the search window: the floor moved farther
+    /// than the prediction allowed for, and the match found there is not to be trusted.
+    BeyondSearch,
 }
 
 /// One group's measured motion in a frame.
@@ -60,8 +63,11 @@ pub struct Step {
     pub quality: f32,
     /// The higher of the two groups' best SAD per pixel.
     pub sad_per_px: f32,
-    /// Set when this frame gave no motion, with the reason.
+    /// Set when this frame gave no motion, with the reason. The pose then carries on at
+    /// the last motion measured, for at most [`MAX_CARRIED_FRAMES`] in a row (`carried`).
     pub lost: Option<Lost>,
+    /// The pose moved by the last motion measured, not by one measured on this frame.
+    pub carried: bool,
     /// Each group's part.
     pub groups: [GroupMotion; 2],
     /// The sub-pixel refinement failed and the frame was taken to move as the last did.
@@ -101,6 +107,12 @@ fn moved(p: (f64, f64), origin: (f64, f64), m: Motion, scale: f64) -> (f64, f64)
         origin.1 + k * (s * dx + c * dy) + m.t.1 - p.1,
     )
 }
+
+/// Frames in a row whose motion is taken to be the last one measured (0.6 s at 70 Hz;
+/// decision 0015): over a bump, a glossy patch or a covered lens the vehicle keeps about
+/// its speed, while after longer it may have stopped (its speed settles in 0.25 s), and
+/// the pose then holds.
+pub const MAX_CARRIED_FRAMES: u32 = 42;
 
 /// On the frame after the groups were selected, the reduced frames' translation replaces
 /// the prediction when the two differ by more than this (px): a standing start keeps its
@@ -142,6 +154,8 @@ pub struct Tracker {
     refine_scratch: Vec<(f32, f32, f32)>,
     /// The motion found without a prediction, on the frame after a selection.
     acquisition: Acquisition,
+    /// Frames carried on at the last motion since one was measured.
+    carried: u32,
 }
 
 impl Tracker {
@@ -170,6 +184,7 @@ impl Tracker {
             samples_next: Vec::new(),
             refine_scratch: Vec::with_capacity(2 * config.pixels_per_group),
             acquisition: Acquisition::default(),
+            carried: 0,
             config,
         })
     }
@@ -204,6 +219,7 @@ impl Tracker {
         self.pose = pose;
         self.tracking = false;
         self.acquisition.disarm();
+        self.carried = 0;
         self.prediction = [(0.0, 0.0); 2];
         self.last_motion = Motion {
             t: (0.0, 0.0),
@@ -240,6 +256,7 @@ impl Tracker {
         }
         let frozen = self.frozen(frame);
         self.image.load(frame);
+        let k = f64::from(elapsed.max(1));
         let index = self.frames;
         self.frames += 1;
         let mut step = Step {
@@ -250,6 +267,7 @@ impl Tracker {
         if frozen {
             self.tracking = false;
             step.lost = Some(Lost::Frozen);
+            self.carry_on(&mut step, elapsed);
             return Ok(step);
         }
         if !self.tracking {
@@ -263,6 +281,7 @@ impl Tracker {
                 .fold(f32::MAX, f32::min);
             if texture < self.config.min_texture_dn {
                 step.lost = Some(Lost::NoTexture);
+                self.carry_on(&mut step, elapsed);
                 return Ok(step);
             }
             // The prediction is kept from before a loss: the vehicle is likely still moving
@@ -270,10 +289,11 @@ impl Tracker {
             // not (decision 0014).
             self.acquisition.remember(&self.image);
             self.tracking = true;
+            // Nothing to measure this frame's motion against.
+            self.carry_on(&mut step, elapsed);
             return Ok(step);
         }
 
-        let k = f64::from(elapsed.max(1));
         let mut prediction = self
             .prediction
             .map(|(x, y)| clamp_prediction((x * k, y * k)));
@@ -301,8 +321,11 @@ impl Tracker {
             t: (0.0, 0.0),
             theta: 0.0,
         }; 2];
+        let mut at_edge = false;
+        let last = (2 * self.config.search_px) as usize;
         for (g, group) in self.groups.iter_mut().enumerate() {
             let found = group.search(&self.image, prediction[g], &self.config)?;
+            at_edge |= found.i == 0 || found.j == 0 || found.i == last || found.j == last;
             let start = subpixel::integer(
                 &found,
                 prediction[g],
@@ -335,6 +358,10 @@ impl Tracker {
             Some(Lost::Ambiguous)
         } else if step.sad_per_px > self.config.max_sad_per_px {
             Some(Lost::Mismatch)
+        } else if at_edge {
+            // A distinct match at the window's edge would be a confident wrong answer: the
+            // floor moved farther than the prediction allowed for (decision 0016).
+            Some(Lost::BeyondSearch)
         } else {
             None
         };
@@ -343,6 +370,7 @@ impl Tracker {
             // there as `NoTexture`).
             self.tracking = false;
             step.lost = Some(reason);
+            self.carry_on(&mut step, elapsed);
             return Ok(step);
         }
         if self.config.subpixel == SubPixel::Gradient {
@@ -410,10 +438,34 @@ impl Tracker {
             t: (v.0 / k, v.1 / k),
             theta: omega / k,
         };
+        self.carried = 0;
         step.translation_px = v;
         step.rotation_rad = omega;
         step.pose = self.pose;
         Ok(step)
+    }
+
+    /// A frame whose motion is not measured: the pose moves on at the last motion measured
+    /// (times the periods elapsed), unless it has done so for [`MAX_CARRIED_FRAMES`] already.
+    fn carry_on(&mut self, step: &mut Step, elapsed: u32) {
+        let elapsed = elapsed.max(1);
+        if self.carried + elapsed > MAX_CARRIED_FRAMES {
+            return;
+        }
+        if self.last_motion.t == (0.0, 0.0) && self.last_motion.theta == 0.0 {
+            return; // standing, or nothing measured yet
+        }
+        self.carried += elapsed;
+        let k = f64::from(elapsed);
+        let (v, omega) = (
+            (self.last_motion.t.0 * k, self.last_motion.t.1 * k),
+            self.last_motion.theta * k,
+        );
+        self.pose.integrate(v, omega);
+        step.translation_px = v;
+        step.rotation_rad = omega;
+        step.pose = self.pose;
+        step.carried = true;
     }
 
     /// The image centre, about which the frame's motion is expressed.
