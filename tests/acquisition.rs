@@ -14,7 +14,7 @@ use std::path::Path;
 use common::{floor_scenario, tracker_for};
 use groundtrack_tracker::GrayImage;
 use groundtrack_vehicle::sim::{
-    Floor, Material, SimConfig, SimWorld, Texture, expected_image_motion,
+    Floor, Material, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
@@ -29,14 +29,14 @@ const TRACKED: usize = 30;
 /// the frame after the first, the one with no prediction.
 const LOCKED_FROM: usize = 1;
 
-/// Locked (issue 13: 0.5 px; 0.30 px measured at worst).
+/// Locked at the highest speed (issue 13: 0.5 px; 0.30 px measured at worst).
 const LOCKED_PX: f64 = 0.45;
 
 /// The worst step error from [`LOCKED_FROM`] on, the frames lost and every step's error, for `floor` driven at
 /// `throttle` (servo units: 1 = 0.01 m/s; negative: reverse) with opposite-phase steering
 /// `steer`.
-fn moving_start(floor: &Floor, throttle: i8, steer: i8) -> (f64, usize, Vec<f64>) {
-    let mut world = SimWorld::new(floor_scenario(floor.clone()), SimConfig::default());
+fn moving_start(scenario: &Scenario, throttle: i8, steer: i8) -> (f64, usize, Vec<f64>) {
+    let mut world = SimWorld::new(scenario.clone(), SimConfig::default());
     let mut tracker = tracker_for(&world);
     let mm_per_px = world.config().camera.mm_per_px;
     let mut frame = Frame::new(world.width(), world.height());
@@ -67,7 +67,15 @@ fn moving_start(floor: &Floor, throttle: i8, steer: i8) -> (f64, usize, Vec<f64>
                 (now.0.0 - t0.0, now.0.1 - t0.1),
                 (now.1.0 - e0.0, now.1.1 - e0.1),
             );
-            errors.push((de.0 - dt.0).hypot(de.1 - dt.1));
+            let error = (de.0 - dt.0).hypot(de.1 - dt.1);
+            // No confident wrong answer (issue 13, point 3): a step off by more than a
+            // pixel must say it is lost.
+            assert!(
+                error <= 1.0 || step.lost.is_some(),
+                "a step {error:.2} px off with quality {:.2}",
+                step.quality
+            );
+            errors.push(error);
         }
         last = Some(now);
     }
@@ -79,7 +87,8 @@ fn moving_start(floor: &Floor, throttle: i8, steer: i8) -> (f64, usize, Vec<f64>
     (worst, lost, errors)
 }
 
-fn floors() -> Vec<(String, Floor)> {
+/// Each floor under the straight scenario (built once: its own wood grain takes a while).
+fn floors() -> Vec<(String, Scenario)> {
     let mut floors: Vec<(String, Floor)> = Material::ALL
         .iter()
         .map(|m| {
@@ -103,18 +112,27 @@ fn floors() -> Vec<(String, Floor)> {
             Floor::uniform(Texture::load_png(&path, 0.390625).unwrap()),
         ));
     }
+    let base = floor_scenario(floors[0].1.clone());
     floors
+        .into_iter()
+        .map(|(name, floor)| {
+            let mut scenario = base.clone();
+            scenario.floor = floor;
+            (name, scenario)
+        })
+        .collect()
 }
 
-#[test]
-fn already_moving_at_the_first_frame_it_is_locked_from_the_next() {
+/// Every floor, straight and on the arc, forward and in reverse, at `throttle`: every
+/// step from [`LOCKED_FROM`] on within `bound` px of the truth's.
+fn locked_at(throttle: i8, bound: f64) {
     let mut failures = Vec::new();
     let mut overall = 0.0f64;
-    for (name, floor) in floors() {
-        for throttle in [26i8, 50, 90] {
+    for (name, scenario) in floors() {
+        {
             for (steer, way) in [(0i8, "straight"), (40, "arc")] {
                 for sign in [1i8, -1] {
-                    let (worst, lost, errors) = moving_start(&floor, sign * throttle, steer);
+                    let (worst, lost, errors) = moving_start(&scenario, sign * throttle, steer);
                     let what = format!(
                         "{name} {:.2} m/s {way} {}",
                         f64::from(throttle) / 100.0,
@@ -126,7 +144,7 @@ fn already_moving_at_the_first_frame_it_is_locked_from_the_next() {
                         "{what:40} first steps {first:?} px, then worst {worst:.3} px, {lost} lost"
                     );
                     overall = overall.max(worst);
-                    if worst > LOCKED_PX || lost > 0 {
+                    if worst > bound || lost > 0 {
                         failures.push(what);
                     }
                 }
@@ -135,4 +153,21 @@ fn already_moving_at_the_first_frame_it_is_locked_from_the_next() {
     }
     println!("worst step error from step {LOCKED_FROM} on: {overall:.3} px");
     assert!(failures.is_empty(), "not locked: {failures:?}");
+}
+
+// Bounds 1.5 times the worst measured: 0.09, 0.18 and 0.30 px.
+
+#[test]
+fn already_moving_at_0_26_m_s_it_is_locked_from_the_next_frame() {
+    locked_at(26, 0.14);
+}
+
+#[test]
+fn already_moving_at_0_5_m_s_it_is_locked_from_the_next_frame() {
+    locked_at(50, 0.27);
+}
+
+#[test]
+fn already_moving_at_0_9_m_s_it_is_locked_from_the_next_frame() {
+    locked_at(90, LOCKED_PX);
 }

@@ -270,6 +270,17 @@ fn after_frames_without_floor_at_speed_it_locks_again() {
                     }
                 });
                 let resume = start + frames;
+                // No confident wrong answer (issue 13, point 3): a step off by more than
+                // a pixel says it is lost, or carried on without being measured.
+                for k in 1..o.steps.len() {
+                    let error = worst_motion_error(&o, k, 1);
+                    let s = &o.steps[k];
+                    assert!(
+                        error <= 1.0 || s.lost.is_some() || s.carried,
+                        "{name} {gap:?} {frames}: step {k} {error:.2} px off, quality {:.2}",
+                        s.quality
+                    );
+                }
                 assert!(
                     o.steps[start..start + frames]
                         .iter()
