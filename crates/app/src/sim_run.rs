@@ -261,16 +261,12 @@ impl Totals {
 /// The simulated world as the pipeline's camera, and its drive, kept in step (lock-step)
 /// or paced a frame every `period` (live).
 fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) {
-    // Live, the drive must never wait for the world: room for a second of commands.
-    let queue = match pace {
-        Pace::LockStep => COMMAND_LAG as usize + 2,
-        Pace::Live => 128,
+    // Live, the drive must never wait for the world: room for two seconds of commands.
+    let (queue, pacing) = match pace {
+        Pace::LockStep => (COMMAND_LAG as usize + 2, Pacing::LockStep),
+        Pace::Live => (128, Pacing::RealTime { period, next: None }),
     };
     let (tx, rx) = bounded(queue);
-    let pacing = match pace {
-        Pace::LockStep => Pacing::LockStep,
-        Pace::Live => Pacing::RealTime { period, next: None },
-    };
     let source = SimSource {
         world,
         commands: rx,

@@ -449,7 +449,7 @@ impl Tracker {
     /// (times the periods elapsed), unless it has done so for [`MAX_CARRIED_FRAMES`] already.
     fn carry_on(&mut self, step: &mut Step, elapsed: u32) {
         let elapsed = elapsed.max(1);
-        if self.carried + elapsed > MAX_CARRIED_FRAMES {
+        if self.carried.saturating_add(elapsed) > MAX_CARRIED_FRAMES {
             return;
         }
         if self.last_motion.t == (0.0, 0.0) && self.last_motion.theta == 0.0 {
