@@ -87,11 +87,10 @@ impl Reduced {
             image.height() as usize / BLOCK,
         );
         let (pad, stride, data) = (image.pad() as usize, image.stride(), image.data());
-        let out = self;
-        out.width = w;
-        out.height = h;
-        out.data.clear();
-        out.data.resize(w * h + ROW_READ, 0);
+        self.width = w;
+        self.height = h;
+        self.data.clear();
+        self.data.resize(w * h + ROW_READ, 0);
         sums.resize(w, 0);
         for by in 0..h {
             sums.fill(0);
@@ -102,7 +101,7 @@ impl Reduced {
                 }
             }
             let n = (BLOCK * BLOCK) as u32;
-            for (d, &s) in out.data[by * w..(by + 1) * w].iter_mut().zip(sums.iter()) {
+            for (d, &s) in self.data[by * w..(by + 1) * w].iter_mut().zip(sums.iter()) {
                 *d = ((s + n / 2) / n) as u8;
             }
         }
