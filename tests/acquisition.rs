@@ -11,11 +11,9 @@ mod common;
 
 use std::path::Path;
 
-use common::{floor_scenario, tracker_for};
+use common::{StepErrors, floor_scenario, tracker_for};
 use groundtrack_tracker::GrayImage;
-use groundtrack_vehicle::sim::{
-    Floor, Material, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
-};
+use groundtrack_vehicle::sim::{Floor, Material, Scenario, SimConfig, SimWorld, Texture};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 /// Frames driven (not rendered) before the tracker sees the first one: the speed settles
@@ -47,12 +45,9 @@ fn moving_start(scenario: &Scenario, throttle: i8, steer: i8) -> (f64, usize, Ve
         world.advance_frame();
     }
     let (mut lost, mut errors) = (0, Vec::new());
-    let mut first = None;
-    let mut last: Option<((f64, f64), (f64, f64))> = None;
+    let mut steps = StepErrors::default();
     for _ in 0..TRACKED {
         world.capture(&mut frame).unwrap();
-        let camera = world.truth().camera;
-        let truth = expected_image_motion(first.get_or_insert(camera), &camera, mm_per_px);
         let view = GrayImage::new(
             frame.width,
             frame.height,
@@ -61,13 +56,7 @@ fn moving_start(scenario: &Scenario, throttle: i8, steer: i8) -> (f64, usize, Ve
         );
         let step = tracker.process(&view.unwrap()).unwrap();
         lost += usize::from(step.lost.is_some());
-        let now = ((truth.0, truth.1), (step.pose.x_px, step.pose.y_px));
-        if let Some((t0, e0)) = last {
-            let (dt, de) = (
-                (now.0.0 - t0.0, now.0.1 - t0.1),
-                (now.1.0 - e0.0, now.1.1 - e0.1),
-            );
-            let error = (de.0 - dt.0).hypot(de.1 - dt.1);
+        if let Some(error) = steps.next(world.truth().camera, step.pose, mm_per_px) {
             // No confident wrong answer (issue 13, point 3): a step off by more than a
             // pixel must say it is lost.
             assert!(
@@ -77,7 +66,6 @@ fn moving_start(scenario: &Scenario, throttle: i8, steer: i8) -> (f64, usize, Ve
             );
             errors.push(error);
         }
-        last = Some(now);
     }
     // errors[k - 1] is step k's.
     let worst = errors[LOCKED_FROM - 1..]

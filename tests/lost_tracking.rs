@@ -7,9 +7,9 @@
 
 mod common;
 
-use common::{Odometry, Script, floor_scenario, run_with, straight, tracker_for};
+use common::{Odometry, Script, StepErrors, floor_scenario, run_with, straight, tracker_for};
 use groundtrack_tracker::{GrayImage, Lost};
-use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld, expected_image_motion};
+use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 /// Drives 3 m straight on wood at cruise speed; `tamper` may change frame k.
@@ -159,8 +159,7 @@ fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
     let mm_per_px = world.config().camera.mm_per_px;
     let mut frame = Frame::new(world.width(), world.height());
     let (mut worst, mut lost, mut k, mut elapsed) = (0.0f64, 0, 0, 1);
-    let mut first = None;
-    let mut last: Option<((f64, f64), (f64, f64))> = None;
+    let mut steps = StepErrors::default();
     while world.truth().distance_m < 2.0 {
         let steer = common::s_curves(world.truth().distance_m);
         let command = DriveCommand::from_units(steer, -steer, 26.0);
@@ -172,8 +171,6 @@ fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
             elapsed += 1;
             continue;
         }
-        let camera = world.truth().camera;
-        let truth = expected_image_motion(first.get_or_insert(camera), &camera, mm_per_px);
         let view = GrayImage::new(
             frame.width,
             frame.height,
@@ -187,13 +184,10 @@ fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
         };
         elapsed = 1;
         lost += usize::from(step.lost.is_some());
-        let now = ((truth.0, truth.1), (step.pose.x_px, step.pose.y_px));
-        if let (Some((t0, e0)), None) = (last, step.lost) {
-            let error =
-                ((now.1.0 - e0.0) - (now.0.0 - t0.0)).hypot((now.1.1 - e0.1) - (now.0.1 - t0.1));
+        let error = steps.next(world.truth().camera, step.pose, mm_per_px);
+        if let (Some(error), None) = (error, step.lost) {
             worst = worst.max(error);
         }
-        last = Some(now);
     }
     (worst, lost)
 }

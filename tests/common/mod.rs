@@ -14,7 +14,7 @@ pub fn groundtrack(args: &[&str]) -> std::process::Output {
         .expect("run groundtrack")
 }
 
-use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
+use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
 use groundtrack_vehicle::sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 
@@ -184,4 +184,27 @@ pub fn straight(_: f64) -> f64 {
 /// S-curves both ways: left and right turns of about 1.5 m radius, 5 m a period.
 pub fn s_curves(s: f64) -> f64 {
     40.0 * (std::f64::consts::TAU * s / 5.0).sin()
+}
+
+/// Each tracked frame's step measured against the truth's: the camera's true image motion
+/// since the first frame given, in the `track` convention, beside the tracker's pose.
+#[derive(Default)]
+pub struct StepErrors {
+    first: Option<Pose2>,
+    last: Option<((f64, f64), (f64, f64))>,
+}
+
+impl StepErrors {
+    /// The frame whose camera truly was at `camera` and whose estimate is `pose`: how far
+    /// (px) the estimate's step from the frame before is from the truth's (`None` on the
+    /// first frame).
+    pub fn next(&mut self, camera: Pose2, pose: ImagePose, mm_per_px: f64) -> Option<f64> {
+        let truth = expected_image_motion(self.first.get_or_insert(camera), &camera, mm_per_px);
+        let now = ((truth.0, truth.1), (pose.x_px, pose.y_px));
+        let error = self.last.map(|(t0, e0)| {
+            ((now.1.0 - e0.0) - (now.0.0 - t0.0)).hypot((now.1.1 - e0.1) - (now.0.1 - t0.1))
+        });
+        self.last = Some(now);
+        error
+    }
 }
