@@ -14,6 +14,16 @@ pub enum SubPixel {
     Gradient,
 }
 
+/// Which part of the search grid each frame is searched over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SearchWindow {
+    /// The paper: the whole ±`search_px` × ±`search_steps` window every frame.
+    Full,
+    /// After a measured frame, first ±2 px and ±1 rotation step about the predicted motion;
+    /// the whole window when that minimum is not inside and distinct (decision 0017).
+    NearFirst,
+}
+
 /// The relative search's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackerConfig {
@@ -37,6 +47,8 @@ pub struct TrackerConfig {
     pub step_rad: f64,
     /// Sub-pixel refinement.
     pub subpixel: SubPixel,
+    /// The part of the window searched.
+    pub window: SearchWindow,
     /// Smooth each frame with a binomial 3×3 kernel before tracking (beyond the paper).
     /// The reference pixels are extremes, and their illuminance is kept until they wrap:
     /// unsmoothed, the sensor noise they were picked with pulls the fit the same way for
@@ -69,6 +81,7 @@ impl TrackerConfig {
             search_steps: 5,
             step_rad: (1.0f64 / 128.0).atan(),
             subpixel: SubPixel::Gradient,
+            window: SearchWindow::NearFirst,
             smoothing: true,
             min_quality: 0.12,
             max_sad_per_px: 40.0,

@@ -23,14 +23,18 @@ impl Fixed {
         (1u32 << self.frac_bits) as f32
     }
 
-    /// The nearest representable value (clamped to the `u16` range).
+    /// The nearest representable value (clamped to the `u16` range; halves round up).
     pub fn from_f32(self, v: f32) -> u16 {
-        (v * self.one()).round().clamp(0.0, f32::from(u16::MAX)) as u16
+        // Clamped first, the value is not negative, and truncation after adding a half
+        // rounds it without the library call `round` is on x86-64's baseline.
+        ((v * self.one()).clamp(0.0, f32::from(u16::MAX)) + 0.5) as u16
     }
 
     /// The value as a real number of pixels.
     pub fn to_f32(self, q: u16) -> f32 {
-        f32::from(q) / self.one()
+        // Times 2^−frac_bits, built from its exponent: exact, as dividing would be, and
+        // without a division for every coordinate.
+        f32::from(q) * f32::from_bits(127u32.saturating_sub(self.frac_bits) << 23)
     }
 
     /// The pixel a coordinate addresses: its integer part.
@@ -52,5 +56,11 @@ mod tests {
         assert_eq!(Fixed::for_side(1024).frac_bits, 6);
         assert_eq!(Fixed::for_side(320).frac_bits, 7);
         assert_eq!(Fixed::for_side(256).frac_bits, 8);
+        for frac_bits in 0..=16 {
+            let f = Fixed { frac_bits };
+            for v in [0u16, 1, 77, 12345, u16::MAX] {
+                assert_eq!(f.to_f32(v), f32::from(v) / f.one());
+            }
+        }
     }
 }

@@ -2,14 +2,40 @@
 //! Q9.7 coordinates and illuminance, selection by column maximum and minimum, the SAD
 //! search, the rigid update and the wrap-around with reselection.
 
-use crate::area::Area;
+use crate::area::{Area, nearest_pixel};
 use crate::config::TrackerConfig;
 use crate::fixed::Fixed;
 use crate::image::PaddedImage;
 use crate::kernels::{self, KernelError};
 use crate::occupancy::Occupancy;
 
-/// The SAD surface of one search: `sad[(k·n + j)·n + i]`, `n = 2·range + 1`.
+/// The part of the grid of translations and rotations one search covers: whole pixels
+/// `-reach..=reach` about the predicted translation in x and in y, and rotation steps
+/// `-turns..=turns` about `centre_rad`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Window {
+    pub reach: i32,
+    pub turns: i32,
+    pub centre_rad: f64,
+}
+
+impl Window {
+    /// The paper's search: ±`search_px` and ±`search_steps` about no rotation.
+    pub fn full(config: &TrackerConfig) -> Window {
+        Window {
+            reach: config.search_px,
+            turns: config.search_steps,
+            centre_rad: 0.0,
+        }
+    }
+
+    /// Translations and rotations on a side.
+    fn sides(&self) -> (usize, usize) {
+        ((2 * self.reach + 1) as usize, (2 * self.turns + 1) as usize)
+    }
+}
+
+/// The SAD surface of one search: `sad[(k·n + j)·n + i]`, `n = 2·reach + 1`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Surface {
     pub sad: Vec<u32>,
@@ -34,6 +60,28 @@ pub(crate) struct Found {
     pub best: u32,
     /// Mean SAD over the whole search.
     pub mean: f64,
+}
+
+impl Found {
+    /// Distinctness of the minimum: 1 − best / mean SAD over the window.
+    pub fn quality(&self) -> f32 {
+        if self.mean > 0.0 {
+            (1.0 - f64::from(self.best) / self.mean) as f32
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether the minimum lies on the window's edge in translation.
+    pub fn at_translation_edge(&self, window: &Window) -> bool {
+        let last = 2 * window.reach as usize;
+        self.i == 0 || self.j == 0 || self.i == last || self.j == last
+    }
+
+    /// Whether the minimum lies inside the window in every direction, rotation included.
+    pub fn inside(&self, window: &Window) -> bool {
+        !self.at_translation_edge(window) && self.k > 0 && self.k < 2 * window.turns as usize
+    }
 }
 
 /// A group of reference pixels.
@@ -175,7 +223,7 @@ impl Group {
     /// frame do not all pick the same one.
     fn reselect_wrapped(&mut self, img: &PaddedImage, n: usize, x: f64, y: f64, jumped_x: bool) {
         let a = self.area;
-        let (xi, yi) = ((x + 0.5).floor() as i32, (y + 0.5).floor() as i32);
+        let (xi, yi) = (nearest_pixel(x), nearest_pixel(y));
         if jumped_x {
             let half = (a.h / 4).max(1);
             let y0 = (yi - half).clamp(a.y0, a.y0 + a.h - 1);
@@ -189,17 +237,17 @@ impl Group {
         }
     }
 
-    /// Evaluates E(i, j, k) over the whole search range around `prediction`, filling
-    /// `self.surface`, and returns the minimum.
+    /// Evaluates E(i, j, k) over `window` around `prediction`, filling `self.surface`, and
+    /// returns the minimum.
     pub fn search(
         &mut self,
         img: &PaddedImage,
         prediction: (f64, f64),
-        config: &TrackerConfig,
+        window: &Window,
+        step_rad: f64,
     ) -> Result<Found, KernelError> {
-        let r = config.search_px;
-        let n = (2 * r + 1) as usize;
-        let steps = (2 * config.search_steps + 1) as usize;
+        let r = window.reach;
+        let (n, steps) = window.sides();
         self.surface.n = n;
         self.surface.steps = steps;
         self.surface.sad.clear();
@@ -216,8 +264,8 @@ impl Group {
             let (x, y) = self.position(m);
             self.offsets.push((x - ox, y - oy));
         }
-        for (ki, k) in (-config.search_steps..=config.search_steps).enumerate() {
-            let (s, c) = (f64::from(k) * config.step_rad).sin_cos();
+        for (ki, k) in (-window.turns..=window.turns).enumerate() {
+            let (s, c) = (window.centre_rad + f64::from(k) * step_rad).sin_cos();
             for (m, &(dx, dy)) in self.offsets.iter().enumerate() {
                 // Addressing rounds (the integer part of the coordinate plus half a pixel);
                 // shifted into the padded buffer and clamped there, truncation floors.
@@ -276,7 +324,15 @@ impl Group {
         let (y0, y1) = (f64::from(a.y0), f64::from(a.y0 + a.h));
         let (mut round_x, mut round_y, mut kept) = (0.0, 0.0, 0usize);
         // The pixels that stay first, marking where they are; then those that wrapped are
-        // selected anew where none of them is.
+        // selected anew where none of them is. A wrapped pixel lands no farther from the
+        // side it enters by than any pixel moved, and looks along the row or column it
+        // lands on: only kept pixels that close to a side (and a pixel for the map's
+        // margin and the rounding) can be in its way, and only they are marked.
+        let corner = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
+            .map(|(x, y)| (x - ox).hypot(y - oy))
+            .into_iter()
+            .fold(0.0, f64::max);
+        let band = t.0.hypot(t.1) + (scale.abs() + k * theta.abs()) * corner + 2.0;
         self.occupancy.clear();
         self.wrapped.clear();
         for n in 0..self.count {
@@ -291,7 +347,9 @@ impl Group {
             self.tx[n] = self.fixed.from_f32(nx as f32);
             self.ty[n] = self.fixed.from_f32(ny as f32);
             let (qx, qy) = self.position(n);
-            self.occupancy.take(qx, qy);
+            if qx - x0 < band || x1 - qx < band || qy - y0 < band || y1 - qy < band {
+                self.occupancy.take(qx, qy);
+            }
             round_x += qx - nx;
             round_y += qy - ny;
             kept += 1;

@@ -99,16 +99,20 @@ pub struct PaddedImage {
     pad: u32,
     stride: usize,
     data: Vec<u8>,
-    /// Flat-field gain per pixel, 8.8 fixed point (256 = unity); empty for none.
+    /// Flat-field gain per pixel, 4.12 fixed point (4096 = unity, at most 16); empty for
+    /// none.
     gain: Vec<u16>,
     /// Whether frames are smoothed as they are loaded.
     smooth: bool,
     /// Scratch for the smoothing's horizontal pass, one row more above and below.
     rows: Vec<u16>,
+    /// Scratch: a corrected row with its ends repeated, in quarter levels.
+    corrected: Vec<u16>,
 }
 
 impl PaddedImage {
-    /// An empty (black) working image for frames of `width × height`.
+    /// An empty (black) working image for frames of `width × height`, with a border of
+    /// `pad` pixels.
     pub fn new(width: u32, height: u32, pad: u32) -> Self {
         let stride = (width + 2 * pad) as usize;
         PaddedImage {
@@ -120,6 +124,7 @@ impl PaddedImage {
             gain: Vec::new(),
             smooth: false,
             rows: Vec::new(),
+            corrected: Vec::new(),
         }
     }
 
@@ -134,6 +139,8 @@ impl PaddedImage {
             0
         };
         self.rows.resize(needed, 0);
+        self.corrected
+            .resize(if on { self.width as usize + 2 } else { 0 }, 0);
     }
 
     /// Uses `reference` (the camera's image of a uniform target) to even out the lighting:
@@ -155,9 +162,9 @@ impl PaddedImage {
         self.gain = (0..self.height)
             .flat_map(|y| reference.row(y))
             .map(|&v| {
-                (mean / f64::from(v.max(1)) * 256.0)
+                (mean / f64::from(v.max(1)) * 4096.0)
                     .round()
-                    .clamp(0.0, 4095.0) as u16
+                    .clamp(0.0, 65535.0) as u16
             })
             .collect();
         Ok(())
@@ -165,48 +172,70 @@ impl PaddedImage {
 
     /// Copies `frame` in (same size as configured), correcting and padding it.
     pub fn load(&mut self, frame: &GrayImage) {
+        if self.width == 0 || self.height == 0 {
+            return;
+        }
+        if self.smooth {
+            self.load_smoothed(frame);
+        } else {
+            self.load_plain(frame);
+        }
+        self.pad_rows();
+    }
+
+    /// Each pixel corrected by its gain, rounded.
+    fn load_plain(&mut self, frame: &GrayImage) {
         let (w, pad, stride) = (self.width as usize, self.pad as usize, self.stride);
         for y in 0..self.height as usize {
             let src = frame.row(y as u32);
-            let row = &mut self.data[(y + pad) * stride..(y + pad + 1) * stride];
-            let (left, rest) = row.split_at_mut(pad);
-            let (mid, right) = rest.split_at_mut(w);
+            let mid = &mut self.data[(y + pad) * stride + pad..][..w];
             if self.gain.is_empty() {
                 mid.copy_from_slice(&src[..w]);
             } else {
                 let gains = &self.gain[y * w..(y + 1) * w];
                 for ((d, &s), &g) in mid.iter_mut().zip(src).zip(gains) {
-                    *d = ((u32::from(s) * u32::from(g) + 128) >> 8).min(255) as u8;
+                    *d = ((u32::from(s) * u32::from(g) + 2048) >> 12).min(255) as u8;
                 }
             }
-            let (first, last) = (mid[0], mid[w - 1]);
-            left.fill(first);
-            right.fill(last);
-        }
-        self.pad_rows();
-        if self.smooth {
-            self.smooth_frame();
+            self.fill_row_ends(y);
         }
     }
 
-    /// The binomial 3×3 filter over the frame (not the border, which then copies the
-    /// smoothed edges anew). The border gives every edge pixel its neighbours.
-    fn smooth_frame(&mut self) {
+    /// The binomial 3×3 filter over the corrected frame, whose edges repeat beyond it. The
+    /// correction keeps a quarter level (rounded down) into the filter, which rounds once at
+    /// the end: in 16-bit lanes, the gain is the high half of a 16 × 16-bit product, which
+    /// SIMD takes eight or sixteen at a time.
+    fn load_smoothed(&mut self, frame: &GrayImage) {
         let (w, h, pad, stride) = (
             self.width as usize,
             self.height as usize,
             self.pad as usize,
             self.stride,
         );
-        // Horizontal pass, rows −1 ..= h, into `rows` (at most 4·255: fits u16).
-        for (y, out) in self.rows.chunks_exact_mut(w).enumerate() {
-            let start = (y + pad - 1) * stride + pad - 1;
-            let src = &self.data[start..start + w + 2];
-            for (o, t) in out.iter_mut().zip(src.windows(3)) {
-                *o = u16::from(t[0]) + 2 * u16::from(t[1]) + u16::from(t[2]);
+        // Horizontal pass, rows −1 ..= h (the edge rows repeated), into `rows`, in quarter
+        // levels: at most 4·4·255, which fits u16 with the vertical pass's 4 on top.
+        let corrected = &mut self.corrected;
+        for (r, out) in self.rows.chunks_exact_mut(w).enumerate() {
+            let y = r.saturating_sub(1).min(h - 1);
+            let src = &frame.row(y as u32)[..w];
+            let inner = &mut corrected[1..=w];
+            if self.gain.is_empty() {
+                for (c, &s) in inner.iter_mut().zip(src) {
+                    *c = u16::from(s) * 4;
+                }
+            } else {
+                let gains = &self.gain[y * w..(y + 1) * w];
+                for ((c, &s), &g) in inner.iter_mut().zip(src).zip(gains) {
+                    let product = u32::from(u16::from(s) * 64) * u32::from(g);
+                    *c = ((product >> 16) as u16).min(4 * 255);
+                }
+            }
+            (corrected[0], corrected[w + 1]) = (corrected[1], corrected[w]);
+            for (o, t) in out.iter_mut().zip(corrected.windows(3)) {
+                *o = t[0] + 2 * t[1] + t[2];
             }
         }
-        // Vertical pass back into the frame, rounded.
+        // Vertical pass into the frame, rounded to whole levels.
         for y in 0..h {
             let (above, here, below) = (
                 &self.rows[y * w..(y + 1) * w],
@@ -215,14 +244,19 @@ impl PaddedImage {
             );
             let row = &mut self.data[(y + pad) * stride + pad..][..w];
             for (((d, &a), &b), &c) in row.iter_mut().zip(above).zip(here).zip(below) {
-                *d = ((a + 2 * b + c + 8) >> 4) as u8;
+                *d = ((a + 2 * b + c + 32) >> 6) as u8;
             }
-            let (first, last) = (row[0], row[w - 1]);
-            let full = &mut self.data[(y + pad) * stride..(y + pad + 1) * stride];
-            full[..pad].fill(first);
-            full[pad + w..].fill(last);
+            self.fill_row_ends(y);
         }
-        self.pad_rows();
+    }
+
+    /// Fills the border left and right of frame row `y` with its first and last pixel.
+    fn fill_row_ends(&mut self, y: usize) {
+        let (w, pad, stride) = (self.width as usize, self.pad as usize, self.stride);
+        let full = &mut self.data[(y + pad) * stride..(y + pad + 1) * stride];
+        let (first, last) = (full[pad], full[pad + w - 1]);
+        full[..pad].fill(first);
+        full[pad + w..].fill(last);
     }
 
     /// Fills the border above and below the frame with copies of its first and last row.
@@ -338,6 +372,68 @@ impl PaddedImage {
     }
 }
 
+/// Points sampled at once by [`PaddedImage::sample_lanes_with_gradient`].
+pub const LANES: usize = 8;
+
+impl PaddedImage {
+    /// [`PaddedImage::sample_with_gradient`] at [`LANES`] points at once, with the same
+    /// result bit for bit at each: written lane by lane, so that the compiler keeps the
+    /// arithmetic in SIMD registers (three times faster than point by point). Returns the
+    /// values and the gradients in x and y.
+    #[inline]
+    pub fn sample_lanes_with_gradient(
+        &self,
+        x: &[f32; LANES],
+        y: &[f32; LANES],
+    ) -> [[f32; LANES]; 3] {
+        let pad = self.pad as f32;
+        let max_x = (self.stride - 3) as f32;
+        let max_y = (self.height + 2 * self.pad - 3) as f32;
+        let (mut fx, mut fy, mut start) = ([0.0f32; LANES], [0.0f32; LANES], [0usize; LANES]);
+        for l in 0..LANES {
+            let px = (x[l] + pad).clamp(1.0, max_x);
+            let py = (y[l] + pad).clamp(1.0, max_y);
+            let (ix, iy) = (px as usize, py as usize);
+            fx[l] = px - ix as f32;
+            fy[l] = py - iy as f32;
+            start[l] = (iy - 1) * self.stride + ix - 1;
+        }
+        // The 4 × 4 neighbourhood of every point, a row of four bytes in one word.
+        let mut words = [[0u32; LANES]; 4];
+        for (l, &at) in start.iter().enumerate() {
+            for (r, row) in words.iter_mut().enumerate() {
+                let b = &self.data[at + r * self.stride..][..4];
+                row[l] = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            }
+        }
+        let (mut wx, mut dwx) = ([[0.0f32; LANES]; 4], [[0.0f32; LANES]; 4]);
+        let (mut wy, mut dwy) = ([[0.0f32; LANES]; 4], [[0.0f32; LANES]; 4]);
+        for l in 0..LANES {
+            let ((ax, dax), (ay, day)) = (catmull_rom(fx[l]), catmull_rom(fy[l]));
+            for c in 0..4 {
+                (wx[c][l], dwx[c][l], wy[c][l], dwy[c][l]) = (ax[c], dax[c], ay[c], day[c]);
+            }
+        }
+        let mut out = [[0.0f32; LANES]; 3];
+        for (r, row) in words.iter().enumerate() {
+            let (mut value, mut slope) = ([0.0f32; LANES], [0.0f32; LANES]);
+            for c in 0..4 {
+                for l in 0..LANES {
+                    let p = ((row[l] >> (8 * c)) & 0xff) as i32 as f32;
+                    value[l] += wx[c][l] * p;
+                    slope[l] += dwx[c][l] * p;
+                }
+            }
+            for l in 0..LANES {
+                out[0][l] += wy[r][l] * value[l];
+                out[1][l] += wy[r][l] * slope[l];
+                out[2][l] += dwy[r][l] * value[l];
+            }
+        }
+        out
+    }
+}
+
 /// Catmull–Rom weights of the four samples around a fraction `t` and their derivatives.
 #[inline]
 fn catmull_rom(t: f32) -> ([f32; 4], [f32; 4]) {
@@ -395,6 +491,36 @@ mod tests {
         p.load(&flat);
         assert_eq!((p.get(0, 0), p.get(1, 0)), (120, 120));
         assert!(GrayImage::new(4, 3, 4, &data[..10]).is_err());
+    }
+
+    /// The lanes give every point's [`PaddedImage::sample_with_gradient`] bit for bit, at
+    /// the border's clamps too.
+    #[test]
+    fn lanes_sample_as_points_do() {
+        let data: Vec<u8> = (0..40 * 30u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 11) as u8)
+            .collect();
+        let mut p = PaddedImage::new(40, 30, 4);
+        p.load(&GrayImage::new(40, 30, 40, &data).unwrap());
+        for seed in 0..50u32 {
+            let at = |l: usize, scale: f32| {
+                let h = (seed * 31 + l as u32 * 7919).wrapping_mul(2654435761);
+                (h >> 8) as f32 / (1u32 << 24) as f32 * scale - 6.0
+            };
+            let x: [f32; LANES] = std::array::from_fn(|l| at(l, 52.0));
+            let y: [f32; LANES] = std::array::from_fn(|l| at(l + 8, 42.0));
+            let lanes = p.sample_lanes_with_gradient(&x, &y);
+            for l in 0..LANES {
+                let (v, gx, gy) = p.sample_with_gradient(x[l], y[l]);
+                assert_eq!(
+                    [v, gx, gy].map(f32::to_bits),
+                    [lanes[0][l], lanes[1][l], lanes[2][l]].map(f32::to_bits),
+                    "at ({}, {})",
+                    x[l],
+                    y[l]
+                );
+            }
+        }
     }
 
     #[test]

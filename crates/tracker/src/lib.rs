@@ -35,7 +35,7 @@ mod pose;
 mod subpixel;
 mod tracker;
 
-pub use config::{ConfigError, SubPixel, TrackerConfig};
+pub use config::{ConfigError, SearchWindow, SubPixel, TrackerConfig};
 pub use fixed::Fixed;
 pub use image::{GrayImage, ImageError, PaddedImage};
 pub use pose::ImagePose;

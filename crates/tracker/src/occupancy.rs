@@ -8,7 +8,7 @@
 //! at every wrap after. Outdoors, 768 pixels became 13 distinct ones over 60 000 frames,
 //! and the tracker, left with a dozen, took wrong motions without noticing (decision 0002).
 
-use crate::area::Area;
+use crate::area::{Area, nearest_pixel};
 
 /// Pixels within this distance (in x and in y) of a reference pixel count as taken.
 const MARGIN: i32 = 1;
@@ -45,10 +45,7 @@ impl Occupancy {
     /// Takes the pixel nearest `(x, y)` and those within the margin of it.
     pub fn take(&mut self, x: f64, y: f64) {
         let a = self.area;
-        let (xi, yi) = (
-            (x + 0.5).floor() as i32 - a.x0,
-            (y + 0.5).floor() as i32 - a.y0,
-        );
+        let (xi, yi) = (nearest_pixel(x) - a.x0, nearest_pixel(y) - a.y0);
         for v in (yi - MARGIN).max(0)..=(yi + MARGIN).min(a.h - 1) {
             for u in (xi - MARGIN).max(0)..=(xi + MARGIN).min(a.w - 1) {
                 self.stamps[(v * a.w + u) as usize] = self.now;

@@ -4,8 +4,8 @@
 //! reference pixels' fractional Q9.7 positions into the estimate instead of rounding them
 //! away.
 
-use crate::group::{Found, Group};
-use crate::image::PaddedImage;
+use crate::group::{Found, Group, Window};
+use crate::image::{LANES, PaddedImage};
 
 /// A group's refined rigid motion about its centre: translation (pixels) and rotation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,16 +18,15 @@ pub(crate) struct Motion {
 pub(crate) fn integer(
     found: &Found,
     prediction: (f64, f64),
-    range: i32,
-    steps: i32,
+    window: &Window,
     step_rad: f64,
 ) -> Motion {
     Motion {
         t: (
-            prediction.0 + (found.i as i32 - range) as f64,
-            prediction.1 + (found.j as i32 - range) as f64,
+            prediction.0 + f64::from(found.i as i32 - window.reach),
+            prediction.1 + f64::from(found.j as i32 - window.reach),
         ),
-        theta: f64::from(found.k as i32 - steps) * step_rad,
+        theta: window.centre_rad + f64::from(found.k as i32 - window.turns) * step_rad,
     }
 }
 
@@ -106,7 +105,7 @@ const HUBER_DN: f32 = 12.0;
 /// pixels far from the centre by up to a pixel and the fit turns jumpy. `None` when the fit
 /// ends more than a pixel or `max_turn_rad` from `start`. Returns the motion, the scale
 /// change and the final robust cost (mean Huber loss per pixel). `pixels` is scratch space
-/// (kept by the caller so that a frame allocates nothing).
+/// (kept by the caller).
 pub(crate) fn gradient(
     groups: &[Group],
     centre: (f64, f64),
@@ -114,17 +113,10 @@ pub(crate) fn gradient(
     start: Motion,
     prior: &Prior,
     max_turn_rad: f64,
-    pixels: &mut Vec<(f32, f32, f32)>,
+    pixels: &mut FitPixels,
 ) -> Option<(Motion, f64, f64)> {
     let (ox, oy) = centre;
-    // Offsets from the centre and references of every pixel, once.
-    pixels.clear();
-    for g in groups {
-        for n in 0..g.len() {
-            let (x, y) = g.position(n);
-            pixels.push(((x - ox) as f32, (y - oy) as f32, f32::from(g.intensity[n])));
-        }
-    }
+    pixels.fill(groups, centre);
     let pixels = &*pixels;
     let mut m = start;
     let mut scale = 0.0f64;
@@ -138,40 +130,63 @@ pub(crate) fn gradient(
         let mut h = [0.0f64; 10];
         let mut g = [0.0f64; 4];
         let mut loss = 0.0f64;
-        // f32 within chunks of 64 pixels (exact enough), f64 across them.
-        for chunk in pixels.chunks(64) {
-            let mut hc = [0.0f32; 10];
-            let mut gc = [0.0f32; 4];
-            let mut lc = 0.0f32;
-            for &(dx, dy, reference) in chunk {
-                let (rx, ry) = (c * dx - s * dy, s * dx + c * dy);
-                let (v, gx, gy) = img.sample_with_gradient(k * rx + tx, k * ry + ty);
-                let r = v - reference;
-                let j = [gx, gy, k * (gy * rx - gx * ry), gx * rx + gy * ry];
-                let (w, l) = if r.abs() <= HUBER_DN {
-                    (1.0, 0.5 * r * r)
-                } else {
-                    (HUBER_DN / r.abs(), HUBER_DN * (r.abs() - 0.5 * HUBER_DN))
-                };
-                lc += l;
+        // f32 within blocks of 64 pixels (exact enough), f64 across them.
+        for block in pixels.lanes.chunks(64 / LANES) {
+            let mut hc = [[0.0f32; LANES]; 10];
+            let mut gc = [[0.0f32; LANES]; 4];
+            let mut lc = [0.0f32; LANES];
+            for p in block {
+                let (mut rx, mut ry) = ([0.0f32; LANES], [0.0f32; LANES]);
+                let (mut sx, mut sy) = ([0.0f32; LANES], [0.0f32; LANES]);
+                for l in 0..LANES {
+                    rx[l] = c * p.dx[l] - s * p.dy[l];
+                    ry[l] = s * p.dx[l] + c * p.dy[l];
+                    sx[l] = k * rx[l] + tx;
+                    sy[l] = k * ry[l] + ty;
+                }
+                let [v, gx, gy] = img.sample_lanes_with_gradient(&sx, &sy);
+                // Residuals, Huber weights and the Jacobian, lane by lane.
+                let (mut r, mut w) = ([0.0f32; LANES], [0.0f32; LANES]);
+                let mut j = [[0.0f32; LANES]; 4];
+                for l in 0..LANES {
+                    r[l] = v[l] - p.reference[l];
+                    let a = r[l].abs();
+                    // Lanes past the last pixel weigh nothing.
+                    w[l] = (HUBER_DN / a).min(1.0) * p.weight[l];
+                    let e = if a <= HUBER_DN {
+                        0.5 * r[l] * r[l]
+                    } else {
+                        HUBER_DN * (a - 0.5 * HUBER_DN)
+                    };
+                    lc[l] += e * p.weight[l];
+                    j[0][l] = gx[l];
+                    j[1][l] = gy[l];
+                    j[2][l] = k * (gy[l] * rx[l] - gx[l] * ry[l]);
+                    j[3][l] = gx[l] * rx[l] + gy[l] * ry[l];
+                }
                 let mut idx = 0;
                 for a in 0..4 {
-                    gc[a] += w * j[a] * r;
+                    for l in 0..LANES {
+                        gc[a][l] += w[l] * j[a][l] * r[l];
+                    }
                     for b in a..4 {
-                        hc[idx] += w * j[a] * j[b];
+                        for l in 0..LANES {
+                            hc[idx][l] += w[l] * j[a][l] * j[b][l];
+                        }
                         idx += 1;
                     }
                 }
             }
-            for (acc, v) in h.iter_mut().zip(hc) {
-                *acc += f64::from(v);
+            let sum = |lanes: &[f32; LANES]| lanes.iter().map(|&v| f64::from(v)).sum::<f64>();
+            for (acc, v) in h.iter_mut().zip(&hc) {
+                *acc += sum(v);
             }
-            for (acc, v) in g.iter_mut().zip(gc) {
-                *acc += f64::from(v);
+            for (acc, v) in g.iter_mut().zip(&gc) {
+                *acc += sum(v);
             }
-            loss += f64::from(lc);
+            loss += sum(&lc);
         }
-        cost = loss / pixels.len().max(1) as f64;
+        cost = loss / pixels.count.max(1) as f64;
         // The prior pulls each parameter toward the predicted motion, with a weight that
         // only matters where the texture says little (along wood grain, say).
         let offsets = [
@@ -214,6 +229,46 @@ pub(crate) fn gradient(
         return None;
     }
     Some((m, scale, cost))
+}
+
+/// [`LANES`] of the refinement's pixels: offsets from the centre, references, and a weight
+/// of 1, or 0 for the lanes past the last pixel.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Lanes {
+    dx: [f32; LANES],
+    dy: [f32; LANES],
+    reference: [f32; LANES],
+    weight: [f32; LANES],
+}
+
+/// The pixels the refinement fits, [`LANES`] at a time: the caller keeps them, so that a
+/// frame allocates nothing.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct FitPixels {
+    lanes: Vec<Lanes>,
+    count: usize,
+}
+
+impl FitPixels {
+    /// Every pixel of `groups`, as offsets from `centre`.
+    fn fill(&mut self, groups: &[Group], centre: (f64, f64)) {
+        self.count = groups.iter().map(Group::len).sum();
+        self.lanes.clear();
+        self.lanes
+            .resize(self.count.div_ceil(LANES), Lanes::default());
+        let all = groups
+            .iter()
+            .flat_map(|g| (0..g.len()).map(move |n| (g, n)));
+        for (i, (g, n)) in all.enumerate() {
+            let (x, y) = g.position(n);
+            let lanes = &mut self.lanes[i / LANES];
+            let l = i % LANES;
+            lanes.dx[l] = (x - centre.0) as f32;
+            lanes.dy[l] = (y - centre.1) as f32;
+            lanes.reference[l] = f32::from(g.intensity[n]);
+            lanes.weight[l] = 1.0;
+        }
+    }
 }
 
 /// Solves a small symmetric positive definite system by Cholesky; `None` when singular.

@@ -5,9 +5,9 @@
 use thiserror::Error;
 
 use crate::acquire::Acquisition;
-use crate::config::{ConfigError, SubPixel, TrackerConfig};
+use crate::config::{ConfigError, SearchWindow, SubPixel, TrackerConfig};
 use crate::fixed::Fixed;
-use crate::group::Group;
+use crate::group::{Group, Window};
 use crate::image::{GrayImage, PaddedImage};
 use crate::kernels::KernelError;
 use crate::pose::ImagePose;
@@ -134,6 +134,22 @@ fn clamp_prediction((x, y): (f64, f64)) -> (f64, f64) {
     }
 }
 
+/// The window searched first after a measured frame: ±2 px about the predicted
+/// translation, which at 70 Hz is off by a fraction of a pixel (by 1 px under the vehicle's
+/// hardest braking), and ±1 rotation step about the predicted rotation (decision 0017).
+const NEAR_REACH_PX: i32 = 2;
+const NEAR_TURNS: i32 = 1;
+
+/// What the prediction for the next frame rests on, which decides the window it is
+/// searched with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Basis {
+    /// The motion measured on the frame just before.
+    LastFrame,
+    /// Anything less: a selection, a carried or lost frame, an acquisition.
+    Older,
+}
+
 /// Samples compared to detect a frozen camera: every this-many-th byte.
 const FROZEN_SAMPLE: usize = 61;
 
@@ -151,11 +167,13 @@ pub struct Tracker {
     samples: Vec<u8>,
     samples_next: Vec<u8>,
     /// Scratch of the sub-pixel refinement.
-    refine_scratch: Vec<(f32, f32, f32)>,
+    refine_scratch: subpixel::FitPixels,
     /// The motion found without a prediction, on the frame after a selection.
     acquisition: Acquisition,
     /// Frames carried on at the last motion since one was measured.
     carried: u32,
+    /// What the prediction rests on.
+    basis: Basis,
 }
 
 impl Tracker {
@@ -182,9 +200,10 @@ impl Tracker {
             frames: 0,
             samples: Vec::new(),
             samples_next: Vec::new(),
-            refine_scratch: Vec::with_capacity(2 * config.pixels_per_group),
+            refine_scratch: subpixel::FitPixels::default(),
             acquisition: Acquisition::default(),
             carried: 0,
+            basis: Basis::Older,
             config,
         })
     }
@@ -254,9 +273,12 @@ impl Tracker {
                 got_height: frame.height(),
             });
         }
-        let frozen = self.frozen(frame);
         self.image.load(frame);
+        // Sampled once the copy has brought the frame into the cache (20 µs before).
+        let frozen = self.frozen(frame);
         let k = f64::from(elapsed.max(1));
+        // Only a measured frame makes the prediction for the next one.
+        let basis = std::mem::replace(&mut self.basis, Basis::Older);
         let index = self.frames;
         self.frames += 1;
         let mut step = Step {
@@ -315,24 +337,35 @@ impl Tracker {
             }
         }
 
-        // The paper: an integer search per group, each group's own motion.
+        // The paper: an integer search per group, each group's own motion. After a measured
+        // frame the prediction is off by a fraction of a pixel and of a rotation step, so a
+        // small window about it is searched first, and the paper's whole window only when its
+        // minimum is not inside and distinct (decision 0017).
+        let full = Window::full(&self.config);
+        let near = (self.config.window == SearchWindow::NearFirst
+            && basis == Basis::LastFrame
+            && elapsed == 1)
+            .then_some(Window {
+                reach: NEAR_REACH_PX,
+                turns: NEAR_TURNS,
+                centre_rad: last_motion.theta,
+            });
         let mut joint_motion = None;
         let mut motions = [Motion {
             t: (0.0, 0.0),
             theta: 0.0,
         }; 2];
         let mut at_edge = false;
-        let last = (2 * self.config.search_px) as usize;
+        let (step_rad, min_quality) = (self.config.step_rad, self.config.min_quality);
         for (g, group) in self.groups.iter_mut().enumerate() {
-            let found = group.search(&self.image, prediction[g], &self.config)?;
-            at_edge |= found.i == 0 || found.j == 0 || found.i == last || found.j == last;
-            let start = subpixel::integer(
-                &found,
-                prediction[g],
-                self.config.search_px,
-                self.config.search_steps,
-                self.config.step_rad,
-            );
+            let mut window = near.unwrap_or(full);
+            let mut found = group.search(&self.image, prediction[g], &window, step_rad)?;
+            if window != full && !(found.inside(&window) && found.quality() >= min_quality) {
+                window = full;
+                found = group.search(&self.image, prediction[g], &window, step_rad)?;
+            }
+            at_edge |= found.at_translation_edge(&window);
+            let start = subpixel::integer(&found, prediction[g], &window, step_rad);
             motions[g] = match self.config.subpixel {
                 SubPixel::Parabola => {
                     subpixel::parabola(group, &found, start, self.config.step_rad)
@@ -344,11 +377,7 @@ impl Tracker {
                 translation_px: motions[g].t,
                 rotation_rad: motions[g].theta,
                 sad_per_px: found.best as f32 / n,
-                quality: if found.mean > 0.0 {
-                    (1.0 - f64::from(found.best) / found.mean) as f32
-                } else {
-                    0.0
-                },
+                quality: found.quality(),
                 reselected: 0,
             };
         }
@@ -439,6 +468,7 @@ impl Tracker {
             theta: omega / k,
         };
         self.carried = 0;
+        self.basis = Basis::LastFrame;
         step.translation_px = v;
         step.rotation_rad = omega;
         step.pose = self.pose;
