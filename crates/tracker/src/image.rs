@@ -104,7 +104,7 @@ pub struct PaddedImage {
     gain: Vec<u16>,
     /// Whether frames are smoothed as they are loaded.
     smooth: bool,
-    /// Scratch for the smoothing's horizontal pass, one row more above and below.
+    /// Scratch: three rows of the smoothing's horizontal pass, used in turn.
     rows: Vec<u16>,
     /// Scratch: a corrected row with its ends repeated, in quarter levels.
     corrected: Vec<u16>,
@@ -133,12 +133,7 @@ impl PaddedImage {
     /// hardly changes (it is coarser than a pixel once the motion blur is in).
     pub fn set_smoothing(&mut self, on: bool) {
         self.smooth = on;
-        let needed = if on {
-            self.width as usize * (self.height as usize + 2)
-        } else {
-            0
-        };
-        self.rows.resize(needed, 0);
+        self.rows.resize(if on { 3 * self.width as usize } else { 0 }, 0);
         self.corrected
             .resize(if on { self.width as usize + 2 } else { 0 }, 0);
     }
@@ -204,7 +199,8 @@ impl PaddedImage {
     /// The binomial 3×3 filter over the corrected frame, whose edges repeat beyond it. The
     /// correction keeps a quarter level (rounded down) into the filter, which rounds once at
     /// the end: in 16-bit lanes, the gain is the high half of a 16 × 16-bit product, which
-    /// SIMD takes eight or sixteen at a time.
+    /// SIMD takes eight or sixteen at a time. The horizontal pass goes through three rows
+    /// kept in turn, so that its sums stay in the cache.
     fn load_smoothed(&mut self, frame: &GrayImage) {
         let (w, h, pad, stride) = (
             self.width as usize,
@@ -212,36 +208,36 @@ impl PaddedImage {
             self.pad as usize,
             self.stride,
         );
-        // Horizontal pass, rows −1 ..= h (the edge rows repeated), into `rows`, in quarter
-        // levels: at most 4·4·255, which fits u16 with the vertical pass's 4 on top.
-        let corrected = &mut self.corrected;
-        for (r, out) in self.rows.chunks_exact_mut(w).enumerate() {
+        // Rows −1 ..= h of the horizontal pass (the edge rows repeated), in quarter levels:
+        // at most 4·4·255, which fits u16 with the vertical pass's 4 on top.
+        for r in 0..h + 2 {
             let y = r.saturating_sub(1).min(h - 1);
             let src = &frame.row(y as u32)[..w];
-            let inner = &mut corrected[1..=w];
+            let corrected = &mut self.corrected[1..=w];
             if self.gain.is_empty() {
-                for (c, &s) in inner.iter_mut().zip(src) {
+                for (c, &s) in corrected.iter_mut().zip(src) {
                     *c = u16::from(s) * 4;
                 }
             } else {
                 let gains = &self.gain[y * w..(y + 1) * w];
-                for ((c, &s), &g) in inner.iter_mut().zip(src).zip(gains) {
+                for ((c, &s), &g) in corrected.iter_mut().zip(src).zip(gains) {
                     let product = u32::from(u16::from(s) * 64) * u32::from(g);
                     *c = ((product >> 16) as u16).min(4 * 255);
                 }
             }
+            let corrected = &mut self.corrected;
             (corrected[0], corrected[w + 1]) = (corrected[1], corrected[w]);
+            let out = &mut self.rows[(r % 3) * w..(r % 3 + 1) * w];
             for (o, t) in out.iter_mut().zip(corrected.windows(3)) {
                 *o = t[0] + 2 * t[1] + t[2];
             }
-        }
-        // Vertical pass into the frame, rounded to whole levels.
-        for y in 0..h {
-            let (above, here, below) = (
-                &self.rows[y * w..(y + 1) * w],
-                &self.rows[(y + 1) * w..(y + 2) * w],
-                &self.rows[(y + 2) * w..(y + 3) * w],
-            );
+            if r < 2 {
+                continue;
+            }
+            // Frame row r − 2 from the horizontal sums of rows r − 3, r − 2 and r − 1.
+            let y = r - 2;
+            let at = |k: usize| &self.rows[(k % 3) * w..(k % 3 + 1) * w];
+            let (above, here, below) = (at(r - 2), at(r - 1), at(r));
             let row = &mut self.data[(y + pad) * stride + pad..][..w];
             for (((d, &a), &b), &c) in row.iter_mut().zip(above).zip(here).zip(below) {
                 *d = ((a + 2 * b + c + 32) >> 6) as u8;
