@@ -84,6 +84,13 @@ impl Found {
     }
 }
 
+/// The direction of a run of pixels a reference pixel is selected anew from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Along {
+    Column,
+    Row,
+}
+
 /// A group of reference pixels.
 #[derive(Clone, Debug)]
 pub(crate) struct Group {
@@ -106,6 +113,8 @@ pub(crate) struct Group {
     occupancy: Occupancy,
     /// Scratch: the pixels that wrapped in a frame, where they landed, and whether in x.
     wrapped: Vec<(usize, f64, f64, bool)>,
+    /// Scratch: a run's levels, and whether each pixel is free.
+    run: Vec<(u8, bool)>,
     pub surface: Surface,
 }
 
@@ -134,6 +143,7 @@ impl Group {
             offsets: Vec::with_capacity(n),
             occupancy: Occupancy::new(area),
             wrapped: Vec::with_capacity(n),
+            run: Vec::with_capacity(config.area_width.max(config.area_height) as usize),
             surface: Surface::default(),
         }
     }
@@ -190,31 +200,49 @@ impl Group {
 
     fn reselect_in_column_span(&mut self, img: &PaddedImage, n: usize, x: i32, y0: i32, y1: i32) {
         let x = x.clamp(self.area.x0, self.area.x0 + self.area.w - 1);
-        self.reselect_among(img, n, (y0..y1).map(move |y| (x, y)));
+        self.reselect_along(img, n, (x, y0), Along::Column, y1 - y0);
     }
 
     fn reselect_in_row_span(&mut self, img: &PaddedImage, n: usize, y: i32, x0: i32, x1: i32) {
         let y = y.clamp(self.area.y0, self.area.y0 + self.area.h - 1);
-        self.reselect_among(img, n, (x0..x1).map(move |x| (x, y)));
+        self.reselect_along(img, n, (x0, y), Along::Row, x1 - x0);
     }
 
-    /// Selects pixel `n` anew: the extreme of its kind among `cells` (a run of neighbours
-    /// along a column or a row), on a free one when any is free.
-    fn reselect_among(
+    /// Selects pixel `n` anew: the extreme of its kind among the `len` pixels from `first`
+    /// along a column or a row of the area, on a free one when any is free.
+    fn reselect_along(
         &mut self,
         img: &PaddedImage,
         n: usize,
-        cells: impl Iterator<Item = (i32, i32)> + Clone,
+        first: (i32, i32),
+        along: Along,
+        len: i32,
     ) {
         let (max, upper) = (self.is_max[n], n % 4 < 2);
-        let sample = |(k, (x, y)): (usize, (i32, i32))| (k as i32, img.get(x, y));
-        let free = (cells.clone().enumerate()).filter(|&(_, (x, y))| self.occupancy.is_free(x, y));
-        let pick = extreme(free.map(sample), max, upper)
-            .or_else(|| extreme(cells.clone().enumerate().map(sample), max, upper));
-        let Some((k, value)) = pick else { return };
-        if let Some((x, y)) = cells.clone().nth(k as usize) {
-            self.set(n, x, y, value);
+        let cell = |k: i32| match along {
+            Along::Column => (first.0, first.1 + k),
+            Along::Row => (first.0 + k, first.1),
+        };
+        // The run lies inside the area, and so inside the frame: read straight from it.
+        let pad = img.pad() as i32;
+        let step = match along {
+            Along::Column => img.stride(),
+            Along::Row => 1,
+        };
+        let start = (first.1 + pad) as usize * img.stride() + (first.0 + pad) as usize;
+        self.run.clear();
+        for k in 0..len.max(0) {
+            let (x, y) = cell(k);
+            let value = img.data()[start + k as usize * step];
+            self.run.push((value, self.occupancy.is_free(x, y)));
         }
+        let sample = |(k, &(v, _)): (usize, &(u8, bool))| (k as i32, v);
+        let free = self.run.iter().enumerate().filter(|(_, (_, free))| *free);
+        let pick = extreme(free.map(sample), max, upper)
+            .or_else(|| extreme(self.run.iter().enumerate().map(sample), max, upper));
+        let Some((k, value)) = pick else { return };
+        let (x, y) = cell(k);
+        self.set(n, x, y, value);
     }
 
     /// Selects pixel `n` anew after it wrapped to `(x, y)`: the extreme of its kind along
