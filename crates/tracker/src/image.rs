@@ -133,7 +133,8 @@ impl PaddedImage {
     /// hardly changes (it is coarser than a pixel once the motion blur is in).
     pub fn set_smoothing(&mut self, on: bool) {
         self.smooth = on;
-        self.rows.resize(if on { 3 * self.width as usize } else { 0 }, 0);
+        self.rows
+            .resize(if on { 3 * self.width as usize } else { 0 }, 0);
         self.corrected
             .resize(if on { self.width as usize + 2 } else { 0 }, 0);
     }
@@ -171,6 +172,16 @@ impl PaddedImage {
             return;
         }
         if self.smooth {
+            #[cfg(target_arch = "x86_64")]
+            if crate::kernels::active_kernel() == crate::kernels::Kernel::Avx2 {
+                #[allow(unsafe_code)]
+                // SAFETY: the active kernel is AVX2 only on a CPU that has it.
+                unsafe {
+                    self.load_smoothed_avx2(frame)
+                };
+                self.pad_rows();
+                return;
+            }
             self.load_smoothed(frame);
         } else {
             self.load_plain(frame);
@@ -196,11 +207,20 @@ impl PaddedImage {
         }
     }
 
+    /// [`PaddedImage::load_smoothed`] compiled for AVX2: sixteen lanes instead of eight,
+    /// the same integers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn load_smoothed_avx2(&mut self, frame: &GrayImage) {
+        self.load_smoothed(frame);
+    }
+
     /// The binomial 3×3 filter over the corrected frame, whose edges repeat beyond it. The
     /// correction keeps a quarter level (rounded down) into the filter, which rounds once at
     /// the end: in 16-bit lanes, the gain is the high half of a 16 × 16-bit product, which
     /// SIMD takes eight or sixteen at a time. The horizontal pass goes through three rows
     /// kept in turn, so that its sums stay in the cache.
+    #[inline(always)]
     fn load_smoothed(&mut self, frame: &GrayImage) {
         let (w, h, pad, stride) = (
             self.width as usize,
@@ -376,7 +396,7 @@ impl PaddedImage {
     /// result bit for bit at each: written lane by lane, so that the compiler keeps the
     /// arithmetic in SIMD registers (three times faster than point by point). Returns the
     /// values and the gradients in x and y.
-    #[inline]
+    #[inline(always)]
     pub fn sample_lanes_with_gradient(
         &self,
         x: &[f32; LANES],
@@ -431,7 +451,7 @@ impl PaddedImage {
 }
 
 /// Catmull–Rom weights of the four samples around a fraction `t` and their derivatives.
-#[inline]
+#[inline(always)]
 fn catmull_rom(t: f32) -> ([f32; 4], [f32; 4]) {
     let (t2, t3) = (t * t, t * t * t);
     (
@@ -517,6 +537,37 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The smoothed, corrected frame is the same byte for byte with AVX2 as without.
+    #[test]
+    fn smoothing_does_not_depend_on_the_lanes() {
+        let (w, h) = (77, 41);
+        let data: Vec<u8> = (0..w * h)
+            .map(|i: u32| (i.wrapping_mul(2654435761) >> 13) as u8)
+            .collect();
+        let frame = GrayImage::new(w, h, w as usize, &data).unwrap();
+        let reference: Vec<u8> = (0..w * h).map(|i| 120 + (i % 97) as u8).collect();
+        let mut loaded = Vec::new();
+        for avx2 in [false, true] {
+            let mut p = PaddedImage::new(w, h, 5);
+            p.set_smoothing(true);
+            p.set_flat_field(&GrayImage::new(w, h, w as usize, &reference).unwrap())
+                .unwrap();
+            #[cfg(target_arch = "x86_64")]
+            if avx2 && is_x86_feature_detected!("avx2") {
+                #[allow(unsafe_code)]
+                // SAFETY: the CPU has AVX2.
+                unsafe {
+                    p.load_smoothed_avx2(&frame)
+                };
+                loaded.push(p.data().to_vec());
+                continue;
+            }
+            p.load_smoothed(&frame);
+            loaded.push(p.data().to_vec());
+        }
+        assert_eq!(loaded[0], loaded[1]);
     }
 
     #[test]

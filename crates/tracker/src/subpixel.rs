@@ -126,66 +126,8 @@ pub(crate) fn gradient(
         let k = (1.0 + scale) as f32;
         let (s, c) = (s as f32, c as f32);
         let (tx, ty) = ((ox + m.t.0) as f32, (oy + m.t.1) as f32);
-        // Upper triangle of the normal matrix, row by row, and the gradient.
-        let mut h = [0.0f64; 10];
-        let mut g = [0.0f64; 4];
-        let mut loss = 0.0f64;
-        // f32 within blocks of 64 pixels (exact enough), f64 across them.
-        for block in pixels.lanes.chunks(64 / LANES) {
-            let mut hc = [[0.0f32; LANES]; 10];
-            let mut gc = [[0.0f32; LANES]; 4];
-            let mut lc = [0.0f32; LANES];
-            for p in block {
-                let (mut rx, mut ry) = ([0.0f32; LANES], [0.0f32; LANES]);
-                let (mut sx, mut sy) = ([0.0f32; LANES], [0.0f32; LANES]);
-                for l in 0..LANES {
-                    rx[l] = c * p.dx[l] - s * p.dy[l];
-                    ry[l] = s * p.dx[l] + c * p.dy[l];
-                    sx[l] = k * rx[l] + tx;
-                    sy[l] = k * ry[l] + ty;
-                }
-                let [v, gx, gy] = img.sample_lanes_with_gradient(&sx, &sy);
-                // Residuals, Huber weights and the Jacobian, lane by lane.
-                let (mut r, mut w) = ([0.0f32; LANES], [0.0f32; LANES]);
-                let mut j = [[0.0f32; LANES]; 4];
-                for l in 0..LANES {
-                    r[l] = v[l] - p.reference[l];
-                    let a = r[l].abs();
-                    // Lanes past the last pixel weigh nothing.
-                    w[l] = (HUBER_DN / a).min(1.0) * p.weight[l];
-                    let e = if a <= HUBER_DN {
-                        0.5 * r[l] * r[l]
-                    } else {
-                        HUBER_DN * (a - 0.5 * HUBER_DN)
-                    };
-                    lc[l] += e * p.weight[l];
-                    j[0][l] = gx[l];
-                    j[1][l] = gy[l];
-                    j[2][l] = k * (gy[l] * rx[l] - gx[l] * ry[l]);
-                    j[3][l] = gx[l] * rx[l] + gy[l] * ry[l];
-                }
-                let mut idx = 0;
-                for a in 0..4 {
-                    for l in 0..LANES {
-                        gc[a][l] += w[l] * j[a][l] * r[l];
-                    }
-                    for b in a..4 {
-                        for l in 0..LANES {
-                            hc[idx][l] += w[l] * j[a][l] * j[b][l];
-                        }
-                        idx += 1;
-                    }
-                }
-            }
-            let sum = |lanes: &[f32; LANES]| lanes.iter().map(|&v| f64::from(v)).sum::<f64>();
-            for (acc, v) in h.iter_mut().zip(&hc) {
-                *acc += sum(v);
-            }
-            for (acc, v) in g.iter_mut().zip(&gc) {
-                *acc += sum(v);
-            }
-            loss += sum(&lc);
-        }
+        let warp = Warp { c, s, k, tx, ty };
+        let Normal { h, mut g, loss } = normal_equations(pixels, img, &warp);
         cost = loss / pixels.count.max(1) as f64;
         // The prior pulls each parameter toward the predicted motion, with a weight that
         // only matters where the texture says little (along wood grain, say).
@@ -229,6 +171,110 @@ pub(crate) fn gradient(
         return None;
     }
     Some((m, scale, cost))
+}
+
+/// The motion a fit iteration linearizes at, as the warp of a pixel's offset `d` from the
+/// centre: `k·R·d + (tx, ty)`, `R` with cosine `c` and sine `s`.
+struct Warp {
+    c: f32,
+    s: f32,
+    k: f32,
+    tx: f32,
+    ty: f32,
+}
+
+/// The fit's normal equations at one motion: the upper triangle of `JᵀWJ` row by row, the
+/// gradient `JᵀWr` and the summed Huber loss.
+struct Normal {
+    h: [f64; 10],
+    g: [f64; 4],
+    loss: f64,
+}
+
+/// [`accumulate`] with AVX2 where the CPU has it (the kernel in use is AVX2): the same
+/// arithmetic in eight lanes instead of four, no fused multiply-adds, so the same result
+/// bit for bit.
+fn normal_equations(pixels: &FitPixels, img: &PaddedImage, warp: &Warp) -> Normal {
+    #[cfg(target_arch = "x86_64")]
+    if crate::kernels::active_kernel() == crate::kernels::Kernel::Avx2 {
+        #[allow(unsafe_code)]
+        // SAFETY: the active kernel is AVX2 only on a CPU that has it.
+        return unsafe { accumulate_avx2(pixels, img, warp) };
+    }
+    accumulate(pixels, img, warp)
+}
+
+/// [`accumulate`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn accumulate_avx2(pixels: &FitPixels, img: &PaddedImage, warp: &Warp) -> Normal {
+    accumulate(pixels, img, warp)
+}
+
+/// The normal equations over every pixel, [`LANES`] at a time.
+#[inline(always)]
+fn accumulate(pixels: &FitPixels, img: &PaddedImage, warp: &Warp) -> Normal {
+    let Warp { c, s, k, tx, ty } = *warp;
+    let mut h = [0.0f64; 10];
+    let mut g = [0.0f64; 4];
+    let mut loss = 0.0f64;
+    // f32 within blocks of 64 pixels (exact enough), f64 across them.
+    for block in pixels.lanes.chunks(64 / LANES) {
+        let mut hc = [[0.0f32; LANES]; 10];
+        let mut gc = [[0.0f32; LANES]; 4];
+        let mut lc = [0.0f32; LANES];
+        for p in block {
+            let (mut rx, mut ry) = ([0.0f32; LANES], [0.0f32; LANES]);
+            let (mut sx, mut sy) = ([0.0f32; LANES], [0.0f32; LANES]);
+            for l in 0..LANES {
+                rx[l] = c * p.dx[l] - s * p.dy[l];
+                ry[l] = s * p.dx[l] + c * p.dy[l];
+                sx[l] = k * rx[l] + tx;
+                sy[l] = k * ry[l] + ty;
+            }
+            let [v, gx, gy] = img.sample_lanes_with_gradient(&sx, &sy);
+            // Residuals, Huber weights and the Jacobian, lane by lane.
+            let (mut r, mut w) = ([0.0f32; LANES], [0.0f32; LANES]);
+            let mut j = [[0.0f32; LANES]; 4];
+            for l in 0..LANES {
+                r[l] = v[l] - p.reference[l];
+                let a = r[l].abs();
+                // Lanes past the last pixel weigh nothing.
+                w[l] = (HUBER_DN / a).min(1.0) * p.weight[l];
+                let e = if a <= HUBER_DN {
+                    0.5 * r[l] * r[l]
+                } else {
+                    HUBER_DN * (a - 0.5 * HUBER_DN)
+                };
+                lc[l] += e * p.weight[l];
+                j[0][l] = gx[l];
+                j[1][l] = gy[l];
+                j[2][l] = k * (gy[l] * rx[l] - gx[l] * ry[l]);
+                j[3][l] = gx[l] * rx[l] + gy[l] * ry[l];
+            }
+            let mut idx = 0;
+            for a in 0..4 {
+                for l in 0..LANES {
+                    gc[a][l] += w[l] * j[a][l] * r[l];
+                }
+                for b in a..4 {
+                    for l in 0..LANES {
+                        hc[idx][l] += w[l] * j[a][l] * j[b][l];
+                    }
+                    idx += 1;
+                }
+            }
+        }
+        let sum = |lanes: &[f32; LANES]| lanes.iter().map(|&v| f64::from(v)).sum::<f64>();
+        for (acc, v) in h.iter_mut().zip(&hc) {
+            *acc += sum(v);
+        }
+        for (acc, v) in g.iter_mut().zip(&gc) {
+            *acc += sum(v);
+        }
+        loss += sum(&lc);
+    }
+    Normal { h, g, loss }
 }
 
 /// [`LANES`] of the refinement's pixels: offsets from the centre, references, and a weight
@@ -302,6 +348,46 @@ fn solve<const N: usize>(a: [[f64; N]; N], b: [f64; N]) -> Option<[f64; N]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::image::GrayImage;
+
+    /// The fit's sums are the same bit for bit in eight lanes (AVX2) as in four, over a
+    /// last block of lanes only partly filled.
+    #[test]
+    fn the_normal_equations_do_not_depend_on_the_lanes() {
+        let data: Vec<u8> = (0..96 * 80u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 9) as u8)
+            .collect();
+        let mut img = PaddedImage::new(96, 80, 8);
+        img.load(&GrayImage::new(96, 80, 96, &data).unwrap());
+        let count: usize = 203;
+        let mut pixels = FitPixels {
+            lanes: vec![Lanes::default(); count.div_ceil(LANES)],
+            count,
+        };
+        for i in 0..count {
+            let h = (i as u32).wrapping_mul(2246822519);
+            let lanes = &mut pixels.lanes[i / LANES];
+            let l = i % LANES;
+            lanes.dx[l] = (h % 9000) as f32 / 100.0 - 45.0;
+            lanes.dy[l] = (h / 9000 % 7000) as f32 / 100.0 - 35.0;
+            lanes.reference[l] = (h % 251) as f32;
+            lanes.weight[l] = 1.0;
+        }
+        let warp = Warp {
+            c: 0.9998,
+            s: 0.02,
+            k: 1.003,
+            tx: 48.3,
+            ty: 40.7,
+        };
+        let four = accumulate(&pixels, &img, &warp);
+        let best = normal_equations(&pixels, &img, &warp);
+        println!("kernel {:?}", crate::kernels::active_kernel());
+        assert_eq!(four.h.map(f64::to_bits), best.h.map(f64::to_bits));
+        assert_eq!(four.g.map(f64::to_bits), best.g.map(f64::to_bits));
+        assert_eq!(four.loss.to_bits(), best.loss.to_bits());
+        assert!(four.loss > 0.0 && four.h[0] > 0.0);
+    }
 
     #[test]
     fn parabola_vertex_and_solver() {
