@@ -4,7 +4,7 @@
 //! realistic camera), live — the absolute search running on its own pool beside it, its
 //! results collected when they are ready. The frames follow one another without waiting
 //! for the frame period, so a search (one every 5 cm) runs beside most frames: harder
-//! than on the vehicle, where it runs beside one frame in two. Budget: p99 ≤ 3 ms (DESIGN), goal 1 ms. The
+//! than on the vehicle, where it runs beside one frame in two. Budget: p99 ≤ 1 ms (DESIGN), goal 0.5 ms. The
 //! frames are logged once by a simulated teach and repeat and read back from the log; the
 //! bench prints the p99 of the frames it timed beside criterion's median.
 
@@ -102,7 +102,7 @@ fn frame_path(c: &mut Criterion) {
     times.sort();
     let p = |q: f64| times[((times.len() - 1) as f64 * q) as usize].as_secs_f64() * 1e3;
     println!(
-        "frame_path: {} frames timed: median {:.3} ms, p99 {:.3} ms, max {:.3} ms (budget p99 3 ms)",
+        "frame_path: {} frames timed: median {:.3} ms, p99 {:.3} ms, max {:.3} ms (budget p99 1 ms)",
         times.len(),
         p(0.5),
         p(0.99),

@@ -99,7 +99,8 @@ fn a_known_pose_error_is_found() {
     for material in Material::ALL {
         let floor = Floor::uniform(material.generate(1, 2048).unwrap());
         let (worst_mm, worst_deg) = find_known_errors(&floor, material.name(), &mut rng);
-        // Worst measured: 0.076 mm (brick), 0.164° (concrete).
+        // Worst measured: 0.103 mm (wood), 0.185° (concrete); 0.076 mm and 0.164° before
+        // decision 0017 changed the flat field's rounding.
         assert!(worst_mm <= 0.12, "{}: {worst_mm:.3} mm", material.name());
         assert!(worst_deg <= 0.25, "{}: {worst_deg:.3}°", material.name());
     }
@@ -118,7 +119,8 @@ fn a_known_pose_error_is_found_in_duller_light() {
             offset: 6.0,
         };
         let (worst_mm, worst_deg) = find_known_errors(&floor, material.name(), &mut rng);
-        // Worst measured: 0.110 mm, 0.268° (brick).
+        // Worst measured: 0.108 mm, 0.279° (brick); 0.110 mm and 0.268° before decision
+        // 0017 changed the flat field's rounding.
         assert!(worst_mm <= 0.17, "{}: {worst_mm:.3} mm", material.name());
         assert!(worst_deg <= 0.3, "{}: {worst_deg:.3}°", material.name());
     }

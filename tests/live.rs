@@ -67,7 +67,8 @@ fn teach_and_repeat_paced_in_real_time() {
         "late with the machine running: {:?}",
         r.latency_ms
     );
-    assert!(r.latency_ms.p99 <= 4.0, "{:?}", r.latency_ms);
+    // 1.16–1.71 ms measured alone (2.5–2.7 before decision 0017 made a frame 0.22 ms).
+    assert!(r.latency_ms.p99 <= 2.6, "{:?}", r.latency_ms);
 }
 
 /// Frames that come only once the command for the one before has gone out, so that every

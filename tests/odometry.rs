@@ -1,7 +1,8 @@
 //! Accuracy of the relative search (visual odometry) on simulator runs with the realistic
 //! camera: 10 m straight at 0.26 m/s and at 0.9 m/s, and 10 m of S-curves both ways, on
 //! every procedural floor. Bounds just above the worst measured (0.152 %, the barrel
-//! distortion; 0.106 °/m, wood of seed 2 in reverse), well inside issue 3's 0.5 % and
+//! distortion; 0.125 °/m, wood of seed 2 at 0.9 m/s, 0.106 before decision 0017's change
+//! of rounding moved it), well inside issue 3's 0.5 % and
 //! 0.2 °/m (paper: 0.99 %, 0.44 °/m on wood grain). Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap

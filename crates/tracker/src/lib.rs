@@ -11,8 +11,10 @@
 //! Beyond the paper: a sub-pixel refinement of each group's motion (carried in the Q9.7
 //! coordinates), a quality figure per frame and a `lost` state instead of a silent wrong
 //! motion, flat-field correction, smoothing of each frame against the sensor noise (the
-//! reference pixels are extremes, and unsmoothed their noise turns the heading), and SIMD
-//! kernels (AVX2, NEON) checked against the scalar reference.
+//! reference pixels are extremes, and unsmoothed their noise turns the heading), finding the
+//! motion without a prediction on reduced frames, a small window (±2 px, ±1 step) about a
+//! measured prediction searched before the paper's whole one, and SIMD (AVX2, NEON) checked
+//! against the scalar reference: 0.22 ms a frame on one core.
 //!
 //! ```
 //! use groundtrack_tracker::{Tracker, TrackerConfig, GrayImage};

@@ -166,6 +166,58 @@ fn sensor_noise_and_led_falloff_are_as_configured() {
     assert_eq!(ff.get(0, 0), Some(150));
 }
 
+/// Brightness that changes: every frame's level moves within the configured flicker (±3 %,
+/// ±5 DN) about a drift of ±20 % over ten seconds, and the same frame always gets the
+/// same draw; with both off (the default) every frame of a flat floor has the same level.
+#[test]
+fn flicker_and_drift_change_each_frames_brightness_as_configured() {
+    let config = CameraConfig {
+        read_noise_dn: 0.0,
+        shot_noise_dn2_per_dn: 0.0,
+        led_falloff: 0.0,
+        flicker_gain: 0.03,
+        flicker_offset_dn: 5.0,
+        drift_gain: 0.2,
+        drift_period_s: 10.0,
+        ..CameraConfig::default()
+    };
+    let floor = flat_floor(100);
+    let level = |config: &CameraConfig, seq: u64| {
+        f64::from(
+            render(&floor, config, &[Pose2::default()], seq)
+                .get(256, 240)
+                .unwrap(),
+        )
+    };
+    let (mut lowest, mut highest, mut jumps) = (f64::MAX, 0.0f64, 0.0f64);
+    let mut last = level(&config, 0);
+    for seq in 0..700 {
+        let t = seq as f64 / 70.0;
+        let drift = 100.0 * (1.0 + 0.2 * (std::f64::consts::TAU * t / 10.0).sin());
+        let v = level(&config, seq);
+        // Within ±3 % and ±5 DN (and a level's rounding) of the drift.
+        assert!(
+            (v - drift).abs() <= 0.03 * drift + 5.5,
+            "frame {seq}: {v} about {drift:.1}"
+        );
+        lowest = lowest.min(v);
+        highest = highest.max(v);
+        jumps = jumps.max((v - last).abs());
+        last = v;
+    }
+    println!("levels {lowest}..{highest}, largest jump between frames {jumps} DN");
+    assert!(lowest < 80.0 && highest > 120.0, "the drift spans ±20 %");
+    assert!(jumps > 8.0, "the flicker moves frames apart");
+    assert_eq!(level(&config, 123), level(&config, 123));
+    let steady = CameraConfig {
+        read_noise_dn: 0.0,
+        shot_noise_dn2_per_dn: 0.0,
+        led_falloff: 0.0,
+        ..CameraConfig::default()
+    };
+    assert!((0..50).all(|seq| level(&steady, seq) == 100.0));
+}
+
 /// Motion blur spreads a sharp edge over the distance moved during the exposure (4.6 px at
 /// 0.9 m/s with 2 ms), and the exposure's sub-steps are what the world passes in.
 #[test]

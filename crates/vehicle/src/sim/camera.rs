@@ -51,6 +51,16 @@ pub struct CameraConfig {
     pub height_jitter: f64,
     /// The two frequencies of the height jitter, Hz (the floor's unevenness at speed).
     pub height_jitter_hz: [f64; 2],
+    /// Brightness that changes from frame to frame (exposure flicker, LED ripple): each
+    /// frame's signal is scaled by 1 plus a uniform draw within ±this.
+    pub flicker_gain: f32,
+    /// ... and shifted by a uniform draw within ±this many DN.
+    pub flicker_offset_dn: f32,
+    /// Brightness that drifts over seconds (sunlight under the shield, a sagging battery):
+    /// the peak relative gain change ...
+    pub drift_gain: f32,
+    /// ... over this period, seconds.
+    pub drift_period_s: f64,
 }
 
 impl Default for CameraConfig {
@@ -69,6 +79,10 @@ impl Default for CameraConfig {
             barrel_distortion: 0.005,
             height_jitter: 0.005,
             height_jitter_hz: [1.3, 2.7],
+            flicker_gain: 0.0,
+            flicker_offset_dn: 0.0,
+            drift_gain: 0.0,
+            drift_period_s: 20.0,
         }
     }
 }
@@ -83,6 +97,9 @@ impl CameraConfig {
             led_falloff: 0.0,
             barrel_distortion: 0.0,
             height_jitter: 0.0,
+            flicker_gain: 0.0,
+            flicker_offset_dn: 0.0,
+            drift_gain: 0.0,
             ..CameraConfig::default()
         }
     }
@@ -98,6 +115,25 @@ impl CameraConfig {
         let tau = std::f64::consts::TAU;
         1.0 + self.height_jitter
             * (0.6 * (tau * f1 * t_s + phase).sin() + 0.4 * (tau * f2 * t_s + 2.0 * phase).sin())
+    }
+
+    /// Frame `seq`'s brightness as `(gain, offset DN)` applied to its signal: the slow
+    /// drift times a draw of the flicker, from `seed` (the same for the same frame).
+    pub fn brightness(&self, seq: u64, seed: u64) -> (f32, f32) {
+        let t = seq as f64 / self.frame_rate_hz;
+        let drift =
+            self.drift_gain as f64 * (std::f64::consts::TAU * t / self.drift_period_s).sin();
+        let mut rng =
+            Pcg64Mcg::seed_from_u64(seed.wrapping_mul(0xA24B_AED4_963E_E407) ^ seq ^ 0x666c_6963);
+        let mut draw = |half: f32| {
+            if half > 0.0 {
+                rng.random_range(-half..=half)
+            } else {
+                0.0
+            }
+        };
+        let (flicker, offset) = (draw(self.flicker_gain), draw(self.flicker_offset_dn));
+        ((1.0 + drift) as f32 * (1.0 + flicker), offset)
     }
 
     /// The LED illumination at pixel `(u, v)`, relative to the centre.
@@ -403,6 +439,7 @@ impl CameraRenderer {
             cfg.read_noise_dn * cfg.read_noise_dn,
             cfg.shot_noise_dn2_per_dn,
         );
+        let (light_gain, light_offset) = cfg.brightness(seq, self.seed);
         let w = cfg.width as usize;
         self.noise_row.resize(w, 0.0);
         if read2 == 0.0 && shot == 0.0 {
@@ -430,7 +467,7 @@ impl CameraRenderer {
                 .zip(gains)
                 .zip(&self.noise_row)
             {
-                let signal = (r * g).max(0.0);
+                let signal = (r * g * light_gain + light_offset).max(0.0);
                 let value = signal + z * (read2 + shot * signal).sqrt();
                 *o = to_fixed_8(value.clamp(0.0, 255.0) / 256.0) as u8;
             }
