@@ -15,6 +15,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack::clock::Clock;
 use groundtrack::mcap_log::stream_frames;
 use groundtrack::pipeline::{Captured, Job, Realtime, Setup};
+use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
@@ -56,6 +57,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         flat_field: flat_field.clone(),
         search: SearchConfig::default(),
         search_threads: 2,
+        relative: RelativeSearch::Ours,
         frame_period: period,
         frame_limit: u64::MAX,
         log: None,

@@ -1,13 +1,14 @@
 //! The relative search on simulator frames (wood grain, realistic camera, 0.26 m/s): one
 //! frame, both groups, on one core. Budget (DESIGN): median ≤ 0.25 ms; goal ≤ 0.1 ms
 //! (paper: 3.5 ms mean on a 2011 laptop). Also the SAD kernel alone over the paper's whole
-//! window, SIMD against the scalar reference.
+//! window, SIMD against the scalar reference; and the paper's search as published
+//! (`--search paper`), to compare.
 
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack_tracker::kernels::{self, Kernel};
-use groundtrack_tracker::{GrayImage, SubPixel, Tracker, TrackerConfig};
+use groundtrack_tracker::{GrayImage, Tracker, TrackerConfig};
 use groundtrack_vehicle::sim::{Floor, Material, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
@@ -41,9 +42,9 @@ fn view(f: &Frame) -> GrayImage<'_> {
 fn relative_search(c: &mut Criterion) {
     let (frames, flat) = frames(400);
     let mut group = c.benchmark_group("relative_search");
-    for (name, subpixel) in [
-        ("frame", SubPixel::Gradient),
-        ("frame_integer_only", SubPixel::None),
+    for (name, config) in [
+        ("frame", TrackerConfig::for_frame(512, 480)),
+        ("frame_papers_search", TrackerConfig::paper(512, 480)),
     ] {
         group.bench_function(name, |b| {
             b.iter_custom(|iters| {
@@ -53,11 +54,7 @@ fn relative_search(c: &mut Criterion) {
                 let mut k = 0;
                 for _ in 0..iters {
                     if tracker.is_none() || k == frames.len() {
-                        let config = TrackerConfig {
-                            subpixel,
-                            ..TrackerConfig::for_frame(512, 480)
-                        };
-                        let mut t = Tracker::new(config).expect("tracker");
+                        let mut t = Tracker::new(config.clone()).expect("tracker");
                         t.set_flat_field(&view(&flat)).expect("flat field");
                         t.process(&view(&frames[0])).expect("first frame");
                         tracker = Some(t);

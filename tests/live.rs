@@ -15,6 +15,7 @@ use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
 use groundtrack::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
 use groundtrack::record::FrameRecord;
+use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::{PathParams, SearchConfig};
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
@@ -136,6 +137,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
             flat_field,
             search: SearchConfig::default(),
             search_threads: 1,
+            relative: RelativeSearch::Ours,
             frame_period: Duration::from_secs_f64(1.0 / 70.0),
             frame_limit: u64::MAX,
             log: None,

@@ -15,6 +15,7 @@ use std::process::Command;
 use groundtrack::clock::Clock;
 use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
 use groundtrack::record::{Decision, FrameRecord};
+use groundtrack::relative_search::RelativeSearch;
 use groundtrack::world_frame::to_world;
 use groundtrack_control::Mode;
 use groundtrack_tracker::ImagePose;
@@ -29,6 +30,7 @@ fn info() -> RunInfo {
         frame_period_s: 1.0 / 70.0,
         legs: 1,
         search_threads: 2,
+        relative: RelativeSearch::Ours,
         quadrant_rule: true,
         taught_here: true,
         source: "test".into(),

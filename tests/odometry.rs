@@ -9,7 +9,8 @@
 
 mod common;
 
-use common::{Odometry, Script, floor_scenario, run, s_curves, straight};
+use common::{Odometry, Script, floor_scenario, run, run_config, s_curves, straight};
+use groundtrack_tracker::TrackerConfig;
 use groundtrack_vehicle::sim::{Floor, Material};
 
 const MAX_LENGTH_ERROR_PCT: f64 = 0.23;
@@ -174,4 +175,59 @@ fn a_smaller_camera_tracks_too() {
     assert_eq!(o.lost_frames, 0);
     assert!(o.length_error_pct <= MAX_LENGTH_ERROR_PCT);
     assert!(o.heading_drift_deg_per_m <= MAX_HEADING_DRIFT_DEG_PER_M);
+}
+
+/// The paper's search as published (`--search paper`: the whole window every frame, whole
+/// pixels and steps, no smoothing) beside ours on the same drives of every floor: ours
+/// measures the distance better on every drive, and drifts less in heading over them all
+/// (the paper's can be the better on a drive: wood's S-curves at 0.9 m/s, brick and gravel
+/// straight). Measured:
+/// 1.665 °/m summed against ours 0.299, 5.6 times; 145 s, so run with `--ignored`.
+#[test]
+#[ignore = "a comparison for the README, 145 s: run with --ignored"]
+fn the_papers_search_beside_ours() {
+    let (mut ours_total, mut paper_total) = (0.0, 0.0);
+    for material in Material::ALL {
+        for (throttle, steer, what) in [
+            (26, straight as fn(f64) -> f64, "straight 0.26 m/s"),
+            (90, s_curves, "S-curves 0.9 m/s"),
+        ] {
+            let floor = || Floor::uniform(material.generate(1, 2048).unwrap());
+            let script = Script {
+                throttle,
+                steer,
+                distance_m: 10.0,
+            };
+            let ours = run(floor_scenario(floor()), &script, 1);
+            let paper = run_config(
+                floor_scenario(floor()),
+                &script,
+                1,
+                TrackerConfig::paper(512, 480),
+            );
+            println!(
+                "{:8} {what:18} paper's search {:.3} % / {:.3} °/m, lost {}; ours {:.3} % / {:.3} °/m",
+                material.name(),
+                paper.length_error_pct,
+                paper.heading_drift_deg_per_m,
+                paper.lost_frames,
+                ours.length_error_pct,
+                ours.heading_drift_deg_per_m
+            );
+            assert!(
+                ours.length_error_pct <= paper.length_error_pct + 0.001,
+                "{} {what}",
+                material.name()
+            );
+            ours_total += ours.heading_drift_deg_per_m;
+            paper_total += paper.heading_drift_deg_per_m;
+        }
+    }
+    println!(
+        "heading drift summed over the drives: paper's {paper_total:.3} °/m, ours {ours_total:.3}"
+    );
+    assert!(
+        paper_total >= 3.7 * ours_total,
+        "paper's {paper_total:.3}, ours {ours_total:.3}"
+    );
 }

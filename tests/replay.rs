@@ -12,6 +12,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use groundtrack::mcap_log::{read_outputs, stream_frames};
+use groundtrack::relative_search::RelativeSearch;
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_vehicle::Pose2;
@@ -19,16 +20,43 @@ use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
 /// Teaches 1 m of the straight scenario and repeats it once, logging to `file`.
 fn logged_run(file: &Path) {
+    logged_run_with(file, RelativeSearch::Ours);
+}
+
+/// [`logged_run`] with the relative search `relative`.
+fn logged_run_with(file: &Path, relative: RelativeSearch) {
     let mut scenario = Scenario::build("straight", 1).unwrap();
     scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
     let mut config = SimConfig::default();
     let cam = &mut config.camera;
     (cam.width, cam.height, cam.mm_per_px) = (224, 216, 2.0 * cam.mm_per_px);
-    let run = SimRun::new(scenario, config);
+    let run = SimRun {
+        relative,
+        ..SimRun::new(scenario, config)
+    };
     let (outcome, stats) = simulate_logged(run, file, 1, None).unwrap();
     assert_eq!(stats.images_dropped, 0);
     assert_eq!(outcome.report.repeat.completed_legs, 1);
     assert!(outcome.report.absolute_search.accepted >= 15);
+}
+
+/// A run with the paper's relative search (`--search paper`) says so in its log, and its
+/// replay runs the paper's search again: every output the same.
+#[test]
+fn a_run_with_the_papers_search_replays_with_it() {
+    let dir = common::temp_dir("replay-paper");
+    let file = dir.join("paper.mcap");
+    logged_run_with(&file, RelativeSearch::Paper);
+    let bytes = std::fs::read(&file).unwrap();
+    let head = groundtrack::mcap_log::read_head(&bytes).unwrap();
+    assert_eq!(
+        head.info.get("relative_search").map(String::as_str),
+        Some("paper")
+    );
+    let logged = read_outputs(&bytes).unwrap();
+    let replayed = replay(Arc::new(bytes), &file).unwrap();
+    compare(&logged.frames, &replayed.outputs, false).unwrap();
+    assert_eq!(replayed.report.repeat.completed_legs, 1);
 }
 
 /// Every frame's image (its bytes), inputs and sequence number, in order.

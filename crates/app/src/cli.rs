@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::relative_search::RelativeSearch;
+
 /// Teach-and-repeat path tracking with only a downward-facing camera.
 #[derive(Debug, Parser)]
 #[command(name = "groundtrack", version, about)]
@@ -83,6 +85,9 @@ pub struct SimArgs {
     /// With --dump-frames: write every Nth frame.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub every: u32,
+    /// The relative search: ours, or the paper's as published (to compare).
+    #[arg(long, value_enum, default_value_t = RelativeSearch::Ours)]
+    pub search: RelativeSearch,
 }
 
 /// `groundtrack track`.
@@ -101,6 +106,9 @@ pub struct TrackArgs {
     /// lighting; `sim --dump-frames` writes one under `DIR/calibration/`.
     #[arg(long, value_name = "PNG")]
     pub flat_field: Option<PathBuf>,
+    /// The relative search: ours, or the paper's as published (to compare).
+    #[arg(long, value_enum, default_value_t = RelativeSearch::Ours)]
+    pub search: RelativeSearch,
 }
 
 /// `groundtrack replay`.

@@ -9,6 +9,7 @@ pub mod path_cmd;
 pub mod pipeline;
 pub mod priority;
 pub mod record;
+pub mod relative_search;
 pub mod replay_cmd;
 pub mod report;
 pub mod sim_cmd;

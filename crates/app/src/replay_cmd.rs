@@ -26,6 +26,7 @@ use crate::mcap_log::{
 };
 use crate::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
 use crate::record::FrameRecord;
+use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::sim_run::Totals;
 
@@ -206,6 +207,7 @@ struct ReplayConfig {
     params: PathParams,
     frame_period_s: f64,
     legs: NonZeroU32,
+    relative: RelativeSearch,
     search: SearchConfig,
     search_threads: usize,
     flat_field: Frame,
@@ -245,10 +247,16 @@ impl ReplayConfig {
             quadrant_rule: head.get("quadrant_rule")?,
             ..SearchConfig::default()
         };
+        // Logs written before the key existed ran ours.
+        let relative = match head.info.contains_key("relative_search") {
+            true => head.get("relative_search")?,
+            false => RelativeSearch::Ours,
+        };
         Ok(ReplayConfig {
             params,
             frame_period_s: head.get("frame_period_s")?,
             legs: head.get("legs")?,
+            relative,
             search,
             search_threads: head.get("search_threads")?,
             flat_field,
@@ -262,6 +270,7 @@ impl ReplayConfig {
             job,
             clock: Clock::lock_step(),
             flat_field: self.flat_field.clone(),
+            relative: self.relative,
             search: self.search.clone(),
             search_threads: self.search_threads,
             frame_period: Duration::from_secs_f64(self.frame_period_s),

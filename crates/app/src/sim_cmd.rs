@@ -120,6 +120,7 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         path,
         save_path: args.save_path.clone(),
         texture,
+        relative: args.search,
         ..SimRun::new(scenario, config)
     };
     let outcome = match &args.log {

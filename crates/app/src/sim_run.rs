@@ -25,6 +25,7 @@ use crate::clock::{Clock, Pace};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
 use crate::pipeline::{self, DriveLink, FrameSource, Job, Setup};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::stats::Histogram;
 
@@ -49,6 +50,8 @@ pub struct SimRun {
     pub path: Option<TaughtPath>,
     /// Keep the taught path in this file.
     pub save_path: Option<PathBuf>,
+    /// The relative search's method.
+    pub relative: RelativeSearch,
     /// The absolute search's parameters.
     pub search: SearchConfig,
     /// Threads of the absolute search's pool.
@@ -71,6 +74,7 @@ impl SimRun {
             legs: NonZeroU32::MIN,
             path: None,
             save_path: None,
+            relative: RelativeSearch::Ours,
             search: SearchConfig::default(),
             search_threads: 2,
             texture: "procedural".into(),
@@ -96,6 +100,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         legs,
         path,
         save_path,
+        relative,
         search,
         search_threads,
         texture,
@@ -116,6 +121,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             job,
             clock: clock.clone(),
             flat_field: camera.flat_field(200.0),
+            relative,
             search: search.clone(),
             search_threads,
             frame_period: period,
@@ -198,6 +204,7 @@ pub fn simulate_logged(
         frame_period_s: cam.frame_period_s(),
         legs: run.legs.get(),
         search_threads: run.search_threads,
+        relative: run.relative,
         quadrant_rule: run.search.quadrant_rule,
         taught_here: run.path.is_none(),
         source: format!(

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_tracker::{GrayImage, Lost, Tracker, TrackerConfig};
+use groundtrack_tracker::{GrayImage, Lost, Tracker};
 
 use crate::cli::TrackArgs;
 
@@ -41,7 +41,7 @@ pub fn run(args: &TrackArgs) -> Result<()> {
         let t = match tracker.as_mut() {
             Some(t) => t,
             None => {
-                let mut t = Tracker::new(TrackerConfig::for_frame(w, h))
+                let mut t = Tracker::new(args.search.tracker_config(w, h))
                     .with_context(|| format!("{}: frame size {w}x{h}", path.display()))?;
                 if let Some(f) = &flat {
                     let view =

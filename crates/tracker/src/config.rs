@@ -89,6 +89,18 @@ impl TrackerConfig {
         }
     }
 
+    /// The paper's relative search as published, for comparison: the whole window every
+    /// frame, whole pixels and rotation steps, no smoothing (the flat field, the `lost`
+    /// rules and the acquisition on reduced frames stay).
+    pub fn paper(width: u32, height: u32) -> TrackerConfig {
+        TrackerConfig {
+            subpixel: SubPixel::None,
+            window: SearchWindow::Full,
+            smoothing: false,
+            ..TrackerConfig::for_frame(width, height)
+        }
+    }
+
     /// Checks that the parameters fit together and fit the frame.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |what: String| Err(ConfigError(what));

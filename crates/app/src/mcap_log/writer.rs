@@ -24,6 +24,7 @@ use serde::Serialize;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg, SCHEMAS};
 use crate::record::FrameRecord;
+use crate::relative_search::RelativeSearch;
 use crate::world_frame::to_world;
 
 /// How often a chunk is ended and written out.
@@ -44,6 +45,8 @@ pub struct RunInfo {
     pub legs: u32,
     /// Threads of the absolute search's pool.
     pub search_threads: usize,
+    /// The relative search's method.
+    pub relative: RelativeSearch,
     /// Whether the four-quadrant rule was on.
     pub quadrant_rule: bool,
     /// Whether the path was taught in this run (else it is attached as `path.gtpath`).
@@ -63,6 +66,7 @@ impl RunInfo {
         m.insert("frame_period_s".into(), self.frame_period_s.to_string());
         m.insert("legs".into(), self.legs.to_string());
         m.insert("search_threads".into(), self.search_threads.to_string());
+        m.insert("relative_search".into(), self.relative.to_string());
         m.insert("quadrant_rule".into(), self.quadrant_rule.to_string());
         m.insert("taught_here".into(), self.taught_here.to_string());
         m.insert("source".into(), self.source.clone());

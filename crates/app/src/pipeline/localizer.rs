@@ -10,10 +10,11 @@ use groundtrack_registry::{
     Geometry, GroundImage, HalfImage, PathParams, Registrar, SearchConfig, SearchOutcome,
     SearchRequest, Searcher, TaughtPath, Verdict, corrected,
 };
-use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
+use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker};
 use groundtrack_vehicle::Frame;
 
 use crate::priority::{SEARCH_NICE, lower_current_thread};
+use crate::relative_search::RelativeSearch;
 
 /// The absolute search is asked for within this distance of a registered image (SPEC §4).
 pub const SEARCH_RADIUS_MM: f64 = 25.0;
@@ -63,10 +64,12 @@ pub struct Localizer {
 
 impl Localizer {
     /// A localizer for `path` (empty to record one) whose camera's flat field is
-    /// `flat_field`; the search runs on `search_threads` threads of its own.
+    /// `flat_field`, tracking with the `relative` search; the absolute search runs on
+    /// `search_threads` threads of its own.
     pub fn new(
         path: TaughtPath,
         flat_field: &Frame,
+        relative: RelativeSearch,
         search: SearchConfig,
         search_threads: usize,
     ) -> Result<Localizer> {
@@ -76,7 +79,7 @@ impl Localizer {
             mm_per_px,
             ..
         } = *path.params();
-        let mut tracker = Tracker::new(TrackerConfig::for_frame(width, height))?;
+        let mut tracker = Tracker::new(relative.tracker_config(width, height))?;
         let geometry = Geometry::new(width, height)
             .ok_or_else(|| anyhow!("a {width}x{height} camera is too small"))?;
         let mut half = HalfImage::new(geometry);

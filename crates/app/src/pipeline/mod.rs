@@ -37,6 +37,7 @@ use crate::clock::Clock;
 use crate::mcap_log::LogSink;
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::record::FrameRecord;
+use crate::relative_search::RelativeSearch;
 
 pub use camera::{CameraStats, Captured, FrameSource};
 pub use controller::Controller;
@@ -86,6 +87,8 @@ pub struct Setup {
     pub clock: Clock,
     /// The camera's flat-field reference image.
     pub flat_field: Frame,
+    /// The relative search's method.
+    pub relative: RelativeSearch,
     /// The absolute search's parameters.
     pub search: SearchConfig,
     /// Threads of the absolute search's pool.

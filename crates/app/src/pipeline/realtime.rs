@@ -52,6 +52,7 @@ impl Realtime {
         let Setup {
             job,
             flat_field,
+            relative,
             search,
             search_threads,
             frame_limit,
@@ -61,8 +62,13 @@ impl Realtime {
         let mm_per_px = job.params().mm_per_px;
         let (localizer, controller, writer) = match job {
             Job::Teach { params, save } => {
-                let localizer =
-                    Localizer::new(TaughtPath::new(params), &flat_field, search, search_threads)?;
+                let localizer = Localizer::new(
+                    TaughtPath::new(params),
+                    &flat_field,
+                    relative,
+                    search,
+                    search_threads,
+                )?;
                 let writer = match save {
                     Some(writer) => Some(PathSaver::start(writer)?),
                     None => None,
@@ -79,7 +85,8 @@ impl Realtime {
                     .map(|p| to_world(p, mm_per_px))
                     .collect();
                 let start = path.start();
-                let mut localizer = Localizer::new(path, &flat_field, search, search_threads)?;
+                let mut localizer =
+                    Localizer::new(path, &flat_field, relative, search, search_threads)?;
                 if let Some(start) = start {
                     // Put back at the start: the estimate begins there.
                     localizer.restart(start);
