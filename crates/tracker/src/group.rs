@@ -78,9 +78,11 @@ impl Found {
         self.i == 0 || self.j == 0 || self.i == last || self.j == last
     }
 
-    /// Whether the minimum lies inside the window in every direction, rotation included.
+    /// Whether the minimum lies inside the window in every direction, rotation included
+    /// (when it searches rotations).
     pub fn inside(&self, window: &Window) -> bool {
-        !self.at_translation_edge(window) && self.k > 0 && self.k < 2 * window.turns as usize
+        let turns = 2 * window.turns as usize;
+        !self.at_translation_edge(window) && (turns == 0 || (self.k > 0 && self.k < turns))
     }
 }
 

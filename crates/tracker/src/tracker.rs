@@ -24,7 +24,8 @@ pub enum Lost {
     NoTexture,
     /// The SAD minimum is not distinct: the floor could have moved in several ways.
     Ambiguous,
-    /// Even the best match differs too much: the floor in view is not the one selected.
+    /// Even the best match differs too much, or much more than it has been: the floor in
+    /// view is not the one selected, or not the part of it the prediction says.
     Mismatch,
     /// The frame is byte for byte the previous one: the camera stalled.
     Frozen,
@@ -150,6 +151,11 @@ enum Basis {
     Older,
 }
 
+/// A frame's best SAD per pixel above this many times the usual since the selection, plus
+/// [`UNUSUAL_SAD_MARGIN_DN`], is a mismatch: another part of the floor that looks alike.
+const UNUSUAL_SAD_FACTOR: f32 = 2.0;
+const UNUSUAL_SAD_MARGIN_DN: f32 = 2.0;
+
 /// Samples compared to detect a frozen camera: every this-many-th byte.
 const FROZEN_SAMPLE: usize = 61;
 
@@ -174,6 +180,9 @@ pub struct Tracker {
     carried: u32,
     /// What the prediction rests on.
     basis: Basis,
+    /// The running mean of the measured frames' best SAD per pixel since the selection (0
+    /// for none yet).
+    usual_sad: f32,
 }
 
 impl Tracker {
@@ -204,6 +213,7 @@ impl Tracker {
             acquisition: Acquisition::default(),
             carried: 0,
             basis: Basis::Older,
+            usual_sad: 0.0,
             config,
         })
     }
@@ -296,6 +306,7 @@ impl Tracker {
             for g in &mut self.groups {
                 g.select(&self.image);
             }
+            self.usual_sad = 0.0;
             let texture = self
                 .groups
                 .iter()
@@ -346,8 +357,9 @@ impl Tracker {
             && basis == Basis::LastFrame
             && elapsed == 1)
             .then_some(Window {
-                reach: NEAR_REACH_PX,
-                turns: NEAR_TURNS,
+                // No wider than the configured window.
+                reach: NEAR_REACH_PX.min(full.reach),
+                turns: NEAR_TURNS.min(full.turns),
                 centre_rad: last_motion.theta,
             });
         let mut joint_motion = None;
@@ -383,9 +395,15 @@ impl Tracker {
         }
         step.quality = step.groups[0].quality.min(step.groups[1].quality);
         step.sad_per_px = step.groups[0].sad_per_px.max(step.groups[1].sad_per_px);
+        // The floor matches its references about as well from frame to frame; a match
+        // several times worse than usual is another part of the floor that looks alike
+        // (along wood grain, 19 px from the truth with frames dropped unseen: 7.4 DN a
+        // pixel against 2).
+        let unusual = self.usual_sad > 0.0
+            && step.sad_per_px > UNUSUAL_SAD_FACTOR * self.usual_sad + UNUSUAL_SAD_MARGIN_DN;
         let lost = if step.quality < self.config.min_quality {
             Some(Lost::Ambiguous)
-        } else if step.sad_per_px > self.config.max_sad_per_px {
+        } else if step.sad_per_px > self.config.max_sad_per_px || unusual {
             Some(Lost::Mismatch)
         } else if at_edge {
             // A distinct match at the window's edge would be a confident wrong answer: the
@@ -469,6 +487,11 @@ impl Tracker {
         };
         self.carried = 0;
         self.basis = Basis::LastFrame;
+        self.usual_sad = if self.usual_sad == 0.0 {
+            step.sad_per_px
+        } else {
+            0.9 * self.usual_sad + 0.1 * step.sad_per_px
+        };
         step.translation_px = v;
         step.rotation_rad = omega;
         step.pose = self.pose;
