@@ -24,6 +24,17 @@ pub enum SearchWindow {
     NearFirst,
 }
 
+/// Which levels the reference pixels are compared at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Brightness {
+    /// The paper: the levels they were selected with.
+    AsSelected,
+    /// Their levels relative to the mean and spread of the frame they were selected on,
+    /// put into each frame's own: flicker and drift in the light do not count as a
+    /// mismatch (decision 0018).
+    Followed,
+}
+
 /// The relative search's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackerConfig {
@@ -49,6 +60,8 @@ pub struct TrackerConfig {
     pub subpixel: SubPixel,
     /// The part of the window searched.
     pub window: SearchWindow,
+    /// The levels the reference pixels are compared at.
+    pub brightness: Brightness,
     /// Smooth each frame with a binomial 3×3 kernel before tracking (beyond the paper).
     /// The reference pixels are extremes, and their illuminance is kept until they wrap:
     /// unsmoothed, the sensor noise they were picked with pulls the fit the same way for
@@ -82,6 +95,7 @@ impl TrackerConfig {
             step_rad: (1.0f64 / 128.0).atan(),
             subpixel: SubPixel::Gradient,
             window: SearchWindow::NearFirst,
+            brightness: Brightness::Followed,
             smoothing: true,
             min_quality: 0.12,
             max_sad_per_px: 40.0,
@@ -90,12 +104,13 @@ impl TrackerConfig {
     }
 
     /// The paper's relative search as published, for comparison: the whole window every
-    /// frame, whole pixels and rotation steps, no smoothing (the flat field, the `lost`
+    /// frame, whole pixels and rotation steps, levels as selected, no smoothing (the flat field, the `lost`
     /// rules and the acquisition on reduced frames stay).
     pub fn paper(width: u32, height: u32) -> TrackerConfig {
         TrackerConfig {
             subpixel: SubPixel::None,
             window: SearchWindow::Full,
+            brightness: Brightness::AsSelected,
             smoothing: false,
             ..TrackerConfig::for_frame(width, height)
         }

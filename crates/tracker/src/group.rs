@@ -7,6 +7,7 @@ use crate::config::TrackerConfig;
 use crate::fixed::Fixed;
 use crate::image::PaddedImage;
 use crate::kernels::{self, KernelError};
+use crate::light::Light;
 use crate::occupancy::Occupancy;
 
 /// The part of the grid of translations and rotations one search covers: whole pixels
@@ -104,8 +105,14 @@ pub(crate) struct Group {
     /// Coordinates, Q9.7 (or the frame's fixed format).
     pub tx: Vec<u16>,
     pub ty: Vec<u16>,
-    /// Illuminance each pixel was selected with.
+    /// Each pixel's level on the references' scale: that of the frame the group was
+    /// selected on.
+    reference: Vec<f32>,
+    /// Each pixel's level as the current frame's light shows it: what the search compares
+    /// (decision 0018).
     pub intensity: Vec<u8>,
+    /// The current frame's light against the references' scale.
+    light: Light,
     /// Whether a pixel is a column maximum (else a minimum): its reselection keeps the kind.
     is_max: Vec<bool>,
     bases: Vec<u32>,
@@ -139,7 +146,9 @@ impl Group {
             count: n,
             tx: vec![0; n],
             ty: vec![0; n],
+            reference: vec![0.0; n],
             intensity: vec![0; n],
+            light: Light::SAME,
             is_max: (0..n).map(|k| k % 2 == 0).collect(),
             bases: vec![0; n],
             offsets: Vec::with_capacity(n),
@@ -163,8 +172,9 @@ impl Group {
     }
 
     /// Initial selection: in evenly spread columns of the area, the brightest and the
-    /// darkest pixel.
+    /// darkest pixel. Their levels become the references' scale.
     pub fn select(&mut self, img: &PaddedImage) {
+        self.light = Light::SAME;
         self.occupancy.clear();
         let columns = self.count.div_ceil(2);
         for n in 0..self.count {
@@ -188,10 +198,20 @@ impl Group {
         sum as f32 / pairs as f32
     }
 
+    /// Takes the current frame's light against the references' scale: the levels the next
+    /// search compares, and the light a pixel selected anew is seen in.
+    pub fn set_light(&mut self, light: Light) {
+        self.light = light;
+        for (i, &r) in self.intensity.iter_mut().zip(&self.reference) {
+            *i = light.level(r);
+        }
+    }
+
     fn set(&mut self, n: usize, x: i32, y: i32, value: u8) {
         self.tx[n] = self.fixed.from_f32(x as f32);
         self.ty[n] = self.fixed.from_f32(y as f32);
         self.intensity[n] = value;
+        self.reference[n] = self.light.reference(value);
         self.occupancy.take(f64::from(x), f64::from(y));
     }
 

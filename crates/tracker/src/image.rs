@@ -286,6 +286,20 @@ impl PaddedImage {
         }
     }
 
+    /// Row `y` from column `x0`, `w` levels, clipped to the frame and its border.
+    pub fn row(&self, y: i32, x0: i32, w: u32) -> &[u8] {
+        let pad = self.pad as i32;
+        let rows = (self.height + 2 * self.pad) as i32;
+        let y = y + pad;
+        if !(0..rows).contains(&y) {
+            return &[];
+        }
+        let start = (x0 + pad).clamp(0, self.stride as i32) as usize;
+        let end = (x0 + pad + w as i32).clamp(0, self.stride as i32) as usize;
+        let row = y as usize * self.stride;
+        &self.data[row + start..row + end.max(start)]
+    }
+
     /// The frame's histogram of levels (the border not counted).
     pub fn histogram(&self) -> [u32; 256] {
         let (w, pad, stride) = (self.width as usize, self.pad as usize, self.stride);

@@ -32,12 +32,13 @@ mod fixed;
 mod group;
 mod image;
 pub mod kernels;
+mod light;
 mod occupancy;
 mod pose;
 mod subpixel;
 mod tracker;
 
-pub use config::{ConfigError, SearchWindow, SubPixel, TrackerConfig};
+pub use config::{Brightness, ConfigError, SearchWindow, SubPixel, TrackerConfig};
 pub use fixed::Fixed;
 pub use image::{GrayImage, ImageError, PaddedImage};
 pub use pose::ImagePose;

@@ -5,11 +5,12 @@
 use thiserror::Error;
 
 use crate::acquire::Acquisition;
-use crate::config::{ConfigError, SearchWindow, SubPixel, TrackerConfig};
+use crate::config::{Brightness, ConfigError, SearchWindow, SubPixel, TrackerConfig};
 use crate::fixed::Fixed;
 use crate::group::{Group, Window};
 use crate::image::{GrayImage, PaddedImage};
 use crate::kernels::KernelError;
+use crate::light::{Levels, Light};
 use crate::pose::ImagePose;
 use crate::subpixel::{self, Motion};
 
@@ -183,6 +184,13 @@ pub struct Tracker {
     /// The running mean of the measured frames' best SAD per pixel since the selection (0
     /// for none yet).
     usual_sad: f32,
+    /// The rectangle over both tracking areas the frame's light is measured on.
+    light_area: (u32, u32, u32, u32),
+    /// The current frame's light against the references' scale.
+    light: Light,
+    /// The last frame's levels over `light_area` (`None` before a frame is measured, or
+    /// when the references' levels are kept as selected).
+    last_levels: Option<Levels>,
 }
 
 impl Tracker {
@@ -214,6 +222,14 @@ impl Tracker {
             carried: 0,
             basis: Basis::Older,
             usual_sad: 0.0,
+            light_area: (
+                origins[0].0.min(origins[1].0),
+                origins[0].1.min(origins[1].1),
+                config.area_width + origins[0].0.abs_diff(origins[1].0),
+                config.area_height + origins[0].1.abs_diff(origins[1].1),
+            ),
+            light: Light::SAME,
+            last_levels: None,
             config,
         })
     }
@@ -306,6 +322,8 @@ impl Tracker {
             for g in &mut self.groups {
                 g.select(&self.image);
             }
+            self.light = Light::SAME;
+            self.last_levels = self.levels((0, 0));
             self.usual_sad = 0.0;
             let texture = self
                 .groups
@@ -345,6 +363,21 @@ impl Tracker {
                 let found = clamp_prediction(found);
                 prediction = [found; 2];
                 last_motion.t = found;
+            }
+        }
+
+        if let Some(last) = self.last_levels {
+            // The same floor as the last frame's levels were measured on, where it moved to.
+            let shift = (
+                last_motion.t.0.round() as i32,
+                last_motion.t.1.round() as i32,
+            );
+            if let Some(change) = self.levels(shift).and_then(|now| last.change_to(now)) {
+                self.light = self.light.then(change);
+            }
+            self.last_levels = self.levels((0, 0));
+            for g in &mut self.groups {
+                g.set_light(self.light);
             }
         }
 
@@ -519,6 +552,13 @@ impl Tracker {
         step.rotation_rad = omega;
         step.pose = self.pose;
         step.carried = true;
+    }
+
+    /// The current frame's levels over the tracking areas moved by `shift`, when the
+    /// references' levels follow the light.
+    fn levels(&self, shift: (i32, i32)) -> Option<Levels> {
+        (self.config.brightness == Brightness::Followed)
+            .then(|| Levels::measure(&self.image, self.light_area, shift))
     }
 
     /// The image centre, about which the frame's motion is expressed.
