@@ -1,7 +1,7 @@
 //! Brightness that changes (issue 13, point 5): the simulated camera's signal scaled by
 //! ±3 % and shifted by ±5 DN at random from frame to frame, on top of a drift of ±20 % over
 //! ten seconds. The relative search is to hold the odometry test's bounds on every floor,
-//! with the heading as good as without the flicker. Run in release, with `--ignored`.
+//! with the heading as good as without the flicker. Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -11,7 +11,8 @@ use common::{Odometry, Script, floor_scenario, run_sim, s_curves, straight};
 use groundtrack_tracker::TrackerConfig;
 use groundtrack_vehicle::sim::{CameraConfig, Floor, Material, SimConfig};
 
-/// A 10 m run on `material` with the camera's brightness `flickering` or steady.
+/// A 10 m run on `material` with the camera's brightness `flickering` or steady (not even
+/// the default camera's modest flicker).
 fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, flickering: bool) -> Odometry {
     let floor = Floor::uniform(material.generate(1, 2048).unwrap());
     let camera = if flickering {
@@ -23,7 +24,12 @@ fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, flickering: bo
             ..CameraConfig::default()
         }
     } else {
-        CameraConfig::default()
+        CameraConfig {
+            flicker_gain: 0.0,
+            flicker_offset_dn: 0.0,
+            drift_gain: 0.0,
+            ..CameraConfig::default()
+        }
     };
     run_sim(
         floor_scenario(floor),
@@ -41,43 +47,75 @@ fn drive(material: Material, throttle: i8, steer: fn(f64) -> f64, flickering: bo
     )
 }
 
-/// The acceptance test of issue 13's point 5, which does not hold yet: measured on
-/// 2026-12-15, wood grain drifted 0.262 °/m straight at 0.26 m/s (0.003 in steady light)
-/// and lost 2 frames, concrete lost 30 and 3 frames (`Ambiguous`: the ±20 % drift makes the
-/// search's minimum indistinct on its low contrast); the other floors held. The reference
-/// pixels are extremes, so a level that is off by a few DN moves the fit off their peaks.
-#[test]
-#[ignore = "issue 13 point 5 is open: wood drifts 0.26 °/m and concrete loses frames"]
-fn flicker_holds_the_odometry_bounds_on_every_floor() {
-    for material in Material::ALL {
-        for (throttle, steer, what) in [
-            (26, straight as fn(f64) -> f64, "straight 0.26 m/s"),
-            (90, s_curves, "S-curves 0.9 m/s"),
-        ] {
-            let steady = drive(material, throttle, steer, false);
-            let o = drive(material, throttle, steer, true);
-            println!(
-                "{:8} {what:18} flickering: {:.3} % / {:.3} °/m, lost {}; steady {:.3} % / {:.3} °/m",
-                material.name(),
-                o.length_error_pct,
-                o.heading_drift_deg_per_m,
-                o.lost_frames,
-                steady.length_error_pct,
-                steady.heading_drift_deg_per_m
-            );
-            let name = format!("{} {what}", material.name());
-            assert_eq!(o.lost_frames, 0, "{name}: lost frames");
-            assert!(
-                o.length_error_pct <= 0.23,
-                "{name}: {:.3} %",
-                o.length_error_pct
-            );
-            // As good as in steady light, within the spread between floors of a kind.
-            assert!(
-                o.heading_drift_deg_per_m <= (steady.heading_drift_deg_per_m + 0.03).min(0.16),
-                "{name}: {:.3} °/m",
-                o.heading_drift_deg_per_m
-            );
-        }
+/// Issue 13's point 5 on `material`: straight at 0.26 m/s and S-curves at 0.9 m/s, 10 m
+/// each. Measured on 2026-12-15 (decision 0018), flickering against steady: heading drift
+/// within 0.011 °/m of steady light on every floor but wood's S-curves (0.082 against
+/// 0.062), length error within 0.002 %, no frame lost. Before the references' levels
+/// followed the light, wood drifted 0.262 °/m straight (0.003 steady) and concrete lost 30
+/// and 3 frames.
+fn holds_in_flicker(material: Material) {
+    for (throttle, steer, what) in [
+        (26, straight as fn(f64) -> f64, "straight 0.26 m/s"),
+        (90, s_curves, "S-curves 0.9 m/s"),
+    ] {
+        let steady = drive(material, throttle, steer, false);
+        let o = drive(material, throttle, steer, true);
+        println!(
+            "{:8} {what:18} flickering: {:.3} % / {:.3} °/m, lost {}; steady {:.3} % / {:.3} °/m",
+            material.name(),
+            o.length_error_pct,
+            o.heading_drift_deg_per_m,
+            o.lost_frames,
+            steady.length_error_pct,
+            steady.heading_drift_deg_per_m
+        );
+        let name = format!("{} {what}", material.name());
+        assert_eq!(o.lost_frames, 0, "{name}: lost frames");
+        assert!(
+            o.length_error_pct <= 0.23,
+            "{name}: {:.3} %",
+            o.length_error_pct
+        );
+        // As good as in steady light, within the spread between floors of a kind.
+        assert!(
+            o.heading_drift_deg_per_m <= (steady.heading_drift_deg_per_m + 0.03).min(0.16),
+            "{name}: {:.3} °/m",
+            o.heading_drift_deg_per_m
+        );
     }
+}
+
+#[test]
+fn wood_grain() {
+    holds_in_flicker(Material::WoodGrain);
+}
+
+#[test]
+fn carpet_tile() {
+    holds_in_flicker(Material::CarpetTile);
+}
+
+#[test]
+fn asphalt() {
+    holds_in_flicker(Material::Asphalt);
+}
+
+#[test]
+fn concrete() {
+    holds_in_flicker(Material::Concrete);
+}
+
+#[test]
+fn brick_pavers() {
+    holds_in_flicker(Material::BrickPavers);
+}
+
+#[test]
+fn gravel() {
+    holds_in_flicker(Material::Gravel);
+}
+
+#[test]
+fn grass_soil() {
+    holds_in_flicker(Material::GrassSoil);
 }

@@ -62,6 +62,36 @@ const MIN_SPREAD_DN: f32 = 2.0;
 const MAX_GAIN_CHANGE: f32 = 1.5;
 const MAX_OFFSET_CHANGE_DN: f32 = 40.0;
 
+/// The sum of a row's levels and of their squares.
+fn row_sums(row: &[u8]) -> (u64, u64) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::kernels::active_kernel() == crate::kernels::Kernel::Avx2 {
+        #[allow(unsafe_code)]
+        // SAFETY: the active kernel is AVX2 only on a CPU that has it.
+        return unsafe { row_sums_avx2(row) };
+    }
+    row_sums_lanes(row)
+}
+
+/// [`row_sums_lanes`] compiled for AVX2 (integers: the same result).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn row_sums_avx2(row: &[u8]) -> (u64, u64) {
+    row_sums_lanes(row)
+}
+
+/// The sums, in 32 bits over 1024 levels at a time (which the compiler vectorises).
+#[inline(always)]
+fn row_sums_lanes(row: &[u8]) -> (u64, u64) {
+    let (mut sum, mut squares) = (0u64, 0u64);
+    for part in row.chunks(1024) {
+        sum += u64::from(part.iter().map(|&v| u32::from(v)).sum::<u32>());
+        let square = |&v: &u8| u32::from(v) * u32::from(v);
+        squares += u64::from(part.iter().map(square).sum::<u32>());
+    }
+    (sum, squares)
+}
+
 impl Levels {
     /// Measures the levels of `img` over the rectangle `(x0, y0, width, height)` moved by
     /// `shift` (within the frame's border), every [`ROW_STEP`]-th row.
@@ -74,16 +104,8 @@ impl Levels {
         let (mut sum, mut squares, mut count) = (0u64, 0u64, 0u64);
         for y in (y0..y0 + h as i32).step_by(ROW_STEP as usize) {
             let row = img.row(y, x0, w);
-            // At most 1024 levels at a time: the sums fit 32 bits, and vectorise.
-            for part in row.chunks(1024) {
-                sum += u64::from(part.iter().map(|&v| u32::from(v)).sum::<u32>());
-                squares += u64::from(
-                    part.iter()
-                        .map(|&v| u32::from(v) * u32::from(v))
-                        .sum::<u32>(),
-                );
-            }
-            count += row.len() as u64;
+            let (s, q) = row_sums(row);
+            (sum, squares, count) = (sum + s, squares + q, count + row.len() as u64);
         }
         let n = count.max(1) as f64;
         let mean = sum as f64 / n;
@@ -128,6 +150,18 @@ mod tests {
         let twice = light.then(light);
         assert!((twice.gain - 1.44).abs() < 1e-6);
         assert!((twice.offset - (-7.0 * 1.2 - 7.0)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_rows_sums_are_exact_in_every_length() {
+        let row: Vec<u8> = (0..2500u32).map(|i| (i * 97 % 256) as u8).collect();
+        for len in [0, 1, 15, 1024, 1025, 2500] {
+            let part = &row[..len];
+            let sum = part.iter().map(|&v| u64::from(v)).sum::<u64>();
+            let squares = part.iter().map(|&v| u64::from(v).pow(2)).sum::<u64>();
+            assert_eq!(row_sums(part), (sum, squares), "{len}");
+            assert_eq!(row_sums_lanes(part), (sum, squares), "{len}");
+        }
     }
 
     /// A frame 10 % brighter and 6 DN up, its content moved by (3, −2) px: the change is

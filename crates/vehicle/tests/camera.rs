@@ -141,7 +141,13 @@ fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
 /// the flat-field reference image that undoes it.
 #[test]
 fn sensor_noise_and_led_falloff_are_as_configured() {
-    let config = CameraConfig::default();
+    // The default camera, its flicker aside (tested below).
+    let config = CameraConfig {
+        flicker_gain: 0.0,
+        flicker_offset_dn: 0.0,
+        drift_gain: 0.0,
+        ..CameraConfig::default()
+    };
     let f = render(&flat_floor(128), &config, &[Pose2::default()], 0);
     let patch = |u0: u32, v0: u32| {
         let f = &f;
@@ -168,7 +174,7 @@ fn sensor_noise_and_led_falloff_are_as_configured() {
 
 /// Brightness that changes: every frame's level moves within the configured flicker (±3 %,
 /// ±5 DN) about a drift of ±20 % over ten seconds, and the same frame always gets the
-/// same draw; with both off (the default) every frame of a flat floor has the same level.
+/// same draw; with both off every frame of a flat floor has the same level.
 #[test]
 fn flicker_and_drift_change_each_frames_brightness_as_configured() {
     let config = CameraConfig {
@@ -213,6 +219,9 @@ fn flicker_and_drift_change_each_frames_brightness_as_configured() {
         read_noise_dn: 0.0,
         shot_noise_dn2_per_dn: 0.0,
         led_falloff: 0.0,
+        flicker_gain: 0.0,
+        flicker_offset_dn: 0.0,
+        drift_gain: 0.0,
         ..CameraConfig::default()
     };
     assert!((0..50).all(|seq| level(&steady, seq) == 100.0));

@@ -22,7 +22,8 @@ use crate::camera::Frame;
 use crate::pose::Pose2;
 
 /// Everything about the simulated camera. [`CameraConfig::default`] is realistic (SPEC §1
-/// chosen values); [`CameraConfig::ideal`] turns every imperfection off.
+/// chosen values, and a modest flicker); [`CameraConfig::ideal`] turns every imperfection
+/// off.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraConfig {
     /// Image width in pixels.
@@ -79,9 +80,12 @@ impl Default for CameraConfig {
             barrel_distortion: 0.005,
             height_jitter: 0.005,
             height_jitter_hz: [1.3, 2.7],
-            flicker_gain: 0.0,
-            flicker_offset_dn: 0.0,
-            drift_gain: 0.0,
+            // Modest, as a camera at fixed exposure under its own constant-current LEDs
+            // shows: 1 % ripple and 1 DN of black level from frame to frame, 5 % over
+            // 20 s as the battery sags or daylight leaks under the shield (decision 0018).
+            flicker_gain: 0.01,
+            flicker_offset_dn: 1.0,
+            drift_gain: 0.05,
             drift_period_s: 20.0,
         }
     }
