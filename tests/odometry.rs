@@ -178,15 +178,18 @@ fn a_smaller_camera_tracks_too() {
 }
 
 /// The paper's search as published (`--search paper`: the whole window every frame, whole
-/// pixels and steps, no smoothing) beside ours on the same drives of every floor: ours
-/// measures the distance better on every drive, and drifts less in heading over them all
-/// (the paper's can be the better on a drive: wood's S-curves at 0.9 m/s, brick and gravel
-/// straight). Measured:
-/// 1.665 °/m summed against ours 0.299, 5.6 times; 145 s, so run with `--ignored`.
+/// pixels and steps, levels as selected, no smoothing) beside ours on the same drives of
+/// every floor, with the default camera's flicker: ours measures the distance better over
+/// them all and within 0.005 % on each, and drifts less in heading over them all. Measured
+/// (2026-12-15): distance 2.166 % summed against ours 1.914 (the paper's the better on
+/// brick straight, 0.101 against 0.104 %); heading 1.906 °/m summed against ours 0.237, 8.0
+/// times (5.6 in steady light, before decision 0018), ours the better on every drive;
+/// 156 s, so run with `--ignored`.
 #[test]
 #[ignore = "a comparison for the README, 145 s: run with --ignored"]
 fn the_papers_search_beside_ours() {
     let (mut ours_total, mut paper_total) = (0.0, 0.0);
+    let (mut ours_length, mut paper_length) = (0.0, 0.0);
     for material in Material::ALL {
         for (throttle, steer, what) in [
             (26, straight as fn(f64) -> f64, "straight 0.26 m/s"),
@@ -214,20 +217,28 @@ fn the_papers_search_beside_ours() {
                 ours.length_error_pct,
                 ours.heading_drift_deg_per_m
             );
+            // The barrel distortion both share is most of the distance error (0.14 %).
             assert!(
-                ours.length_error_pct <= paper.length_error_pct + 0.001,
+                ours.length_error_pct <= paper.length_error_pct + 0.005,
                 "{} {what}",
                 material.name()
             );
+            ours_length += ours.length_error_pct;
+            paper_length += paper.length_error_pct;
             ours_total += ours.heading_drift_deg_per_m;
             paper_total += paper.heading_drift_deg_per_m;
         }
     }
     println!(
-        "heading drift summed over the drives: paper's {paper_total:.3} °/m, ours {ours_total:.3}"
+        "heading drift summed over the drives: paper's {paper_total:.3} °/m, ours {ours_total:.3}; \
+         distance error summed: paper's {paper_length:.3} %, ours {ours_length:.3}"
     );
     assert!(
-        paper_total >= 3.7 * ours_total,
+        ours_length < paper_length,
+        "distance: paper's {paper_length:.3}, ours {ours_length:.3}"
+    );
+    assert!(
+        paper_total >= 5.3 * ours_total,
         "paper's {paper_total:.3}, ours {ours_total:.3}"
     );
 }

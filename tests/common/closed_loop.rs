@@ -22,7 +22,7 @@ pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
 }
 
 /// The bounds every indoor run must meet: just above what one and 10.5 round trips measure
-/// (deviation 1.40–1.42 mean, 3.44–3.51 max mm; heading 0.26°; correction found 0.13–0.19
+/// (deviation 1.41–1.42 mean, 3.39–3.44 max mm; heading 0.26°; correction found 0.13–0.19
 /// mm mean; true error after it 0.03 mm), well inside issue 5's ceilings (10 / 2 mm, 0.5°,
 /// 0.5 mm) and the paper's 20.3 / 4.4 mm, 0.69°, 0.63 mm.
 pub fn assert_indoor(r: &Report) {
@@ -46,11 +46,14 @@ pub fn assert_indoor(r: &Report) {
         "true error after a correction, mean {:.3} mm",
         true_error.mean
     );
-    // The floor did not change: every search agrees, none wrongly.
+    // The floor did not change: the searches agree, none wrongly. With the camera's
+    // flicker one quadrant in a few thousand searches disagrees (1 of 5607 over 10.5 round
+    // trips, where the whole image's error was 0.15 px; none in steady light): rejected, and
+    // the vehicle drives on by odometry to the next image.
     let a = &r.absolute_search;
-    assert_eq!(a.rejected, 0);
-    assert_eq!(a.false_accepted, 0);
     let searched = u64::from(rp.legs) * r.teach.images as u64;
+    assert!(a.rejected <= searched / 2000, "{a:?}");
+    assert_eq!(a.false_accepted, 0);
     assert!(
         a.accepted >= searched * 99 / 100,
         "{} of {searched}",
