@@ -86,36 +86,36 @@ fn holds_in_flicker(material: Material) {
 }
 
 #[test]
-fn wood_grain() {
+fn wood_grain_in_flicker() {
     holds_in_flicker(Material::WoodGrain);
 }
 
 #[test]
-fn carpet_tile() {
+fn carpet_tile_in_flicker() {
     holds_in_flicker(Material::CarpetTile);
 }
 
 #[test]
-fn asphalt() {
+fn asphalt_in_flicker() {
     holds_in_flicker(Material::Asphalt);
 }
 
 #[test]
-fn concrete() {
+fn concrete_in_flicker() {
     holds_in_flicker(Material::Concrete);
 }
 
 #[test]
-fn brick_pavers() {
+fn brick_pavers_in_flicker() {
     holds_in_flicker(Material::BrickPavers);
 }
 
 #[test]
-fn gravel() {
+fn gravel_in_flicker() {
     holds_in_flicker(Material::Gravel);
 }
 
 #[test]
-fn grass_soil() {
+fn grass_soil_in_flicker() {
     holds_in_flicker(Material::GrassSoil);
 }

@@ -13,8 +13,9 @@
 //! motion, flat-field correction, smoothing of each frame against the sensor noise (the
 //! reference pixels are extremes, and unsmoothed their noise turns the heading), finding the
 //! motion without a prediction on reduced frames, a small window (±2 px, ±1 step) about a
-//! measured prediction searched before the paper's whole one, and SIMD (AVX2, NEON) checked
-//! against the scalar reference: 0.22 ms a frame on one core.
+//! measured prediction searched before the paper's whole one, the reference pixels' levels
+//! following the frame's light, and SIMD (AVX2, NEON) checked against the scalar
+//! reference: about 0.25 ms a frame on one core.
 //!
 //! ```
 //! use groundtrack_tracker::{Tracker, TrackerConfig, GrayImage};
