@@ -29,8 +29,8 @@ pub enum SearchWindow {
 pub enum Brightness {
     /// The paper: the levels they were selected with.
     AsSelected,
-    /// Their levels relative to the mean and spread of the frame they were selected on,
-    /// put into each frame's own: flicker and drift in the light do not count as a
+    /// The levels they show in each frame's light, the change of light measured on the
+    /// same floor in the last frame and this one: flicker and drift do not count as a
     /// mismatch (decision 0018).
     Followed,
 }
@@ -104,8 +104,8 @@ impl TrackerConfig {
     }
 
     /// The paper's relative search as published, for comparison: the whole window every
-    /// frame, whole pixels and rotation steps, levels as selected, no smoothing (the flat field, the `lost`
-    /// rules and the acquisition on reduced frames stay).
+    /// frame, whole pixels and rotation steps, levels as selected, no smoothing (the flat
+    /// field, the `lost` rules and the acquisition on reduced frames stay).
     pub fn paper(width: u32, height: u32) -> TrackerConfig {
         TrackerConfig {
             subpixel: SubPixel::None,

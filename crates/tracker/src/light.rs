@@ -1,10 +1,12 @@
 //! The frame's brightness (decision 0018): exposure flicker, LED ripple and slow drifts
 //! change every level of a frame by a gain and an offset, and a SAD search that compares
-//! absolute levels takes that for a misalignment. Each frame's levels over the tracking
-//! areas are summed up as their mean and spread; a reference pixel keeps its level relative
-//! to those of the frame it was selected on, and each frame the search compares the level
-//! that makes in this frame's light. Each frame is measured on its own, so an error does
-//! not add up from frame to frame. A leaf module: the groups and the tracker use it.
+//! absolute levels takes that for a misalignment. The levels of the rectangle over both
+//! tracking areas are summed up each frame as their mean and spread; in the next frame the
+//! same rectangle moved by the predicted motion shows the same floor, and the two give the
+//! change of gain and offset from one frame to the next. Chained from the selection on,
+//! the changes are the frame's light against the reference pixels' levels, which stay on
+//! the scale of the frame they were selected on. A leaf module: the groups and the tracker
+//! use it.
 
 use crate::image::PaddedImage;
 
