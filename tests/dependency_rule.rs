@@ -1,7 +1,8 @@
 //! The dependency rule of ARCHITECTURE.md, checked on the resolved dependency graph:
 //! tracker, registry and control never depend (even indirectly) on serialport, egui,
-//! eframe, mcap or the vehicle crate (which holds the simulator); registry may depend on
-//! the tracker; the vehicle crate depends on none of the algorithm crates. And within each
+//! eframe, mcap, the link or the vehicle crate (which holds the simulator); registry may
+//! depend on the tracker; the vehicle crate depends on none of the algorithm crates, the
+//! link (which runs on the microcontroller too) on none of ours. And within each
 //! crate, modules that share a parent depend on one another one way only (read from the
 //! sources' `crate::` and `super::` paths).
 
@@ -73,6 +74,7 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
         "eframe",
         "mcap",
         "groundtrack-vehicle",
+        "groundtrack-link",
         "groundtrack",
     ];
     for krate in [
@@ -98,6 +100,10 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
         ["groundtrack-tracker"]
     );
     assert!(ours(&reachable(&g, "groundtrack-vehicle")).is_empty());
+    // The link runs on the microcontroller too: none of ours, only its framing and checksum.
+    let link = reachable(&g, "groundtrack-link");
+    assert!(ours(&link).is_empty());
+    assert!(!link.contains("serialport"));
     // Only the app depends on everything.
     let app = reachable(&g, "groundtrack");
     for k in ["tracker", "registry", "control", "vehicle"] {
@@ -182,7 +188,7 @@ fn references(module: &[String], is_mod_file: bool, text: &str) -> Vec<Vec<Strin
 fn modules_depend_one_way() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut srcs = vec![root.join("crates/app/src")];
-    for krate in ["tracker", "registry", "control", "vehicle"] {
+    for krate in ["tracker", "registry", "control", "vehicle", "link"] {
         srcs.push(root.join("crates").join(krate).join("src"));
     }
     for src in srcs {
