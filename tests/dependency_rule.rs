@@ -187,11 +187,14 @@ fn references(module: &[String], is_mod_file: bool, text: &str) -> Vec<Vec<Strin
 #[test]
 fn modules_depend_one_way() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut srcs = vec![root.join("crates/app/src")];
-    for krate in ["tracker", "registry", "control", "vehicle", "link"] {
-        srcs.push(root.join("crates").join(krate).join("src"));
+    // Each crate with the fewest references between its modules the scan must see (that it
+    // sees none would say the scan is broken): the link has two modules, one way.
+    let mut srcs = vec![(root.join("crates/app/src"), 3)];
+    for krate in ["tracker", "registry", "control", "vehicle"] {
+        srcs.push((root.join("crates").join(krate).join("src"), 3));
     }
-    for src in srcs {
+    srcs.push((root.join("crates/link/src"), 1));
+    for (src, least) in srcs {
         let mut files = Vec::new();
         rust_files(&src, &mut files);
         let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(&src, f)).collect();
@@ -213,7 +216,7 @@ fn modules_depend_one_way() {
             }
         }
         assert!(
-            edges.len() >= 3,
+            edges.len() >= least,
             "{}: too few references seen",
             src.display()
         );
