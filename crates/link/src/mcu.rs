@@ -57,7 +57,7 @@ impl Debounced {
 pub struct Tick {
     /// The outputs to apply (servo units, clamped).
     pub outputs: Outputs,
-    /// Whether the status is due now (send [`Mcu::status_frame`]).
+    /// Whether the status fell due at this tick ([`Mcu::outgoing`] sends it).
     pub status_due: bool,
 }
 
@@ -78,6 +78,7 @@ pub struct Mcu {
     seq: u8,
     next_status_ms: Option<u32>,
     hello_due: bool,
+    status_due: bool,
 }
 
 impl Default for Mcu {
@@ -96,6 +97,7 @@ impl Default for Mcu {
             seq: 0,
             next_status_ms: None,
             hello_due: false,
+            status_due: false,
         }
     }
 }
@@ -159,6 +161,7 @@ impl Mcu {
             .is_none_or(|t| now_ms.wrapping_sub(t) < u32::MAX / 2);
         if due {
             self.next_status_ms = Some(now_ms.wrapping_add(STATUS_PERIOD_MS));
+            self.status_due = true;
         }
         Tick {
             outputs: self.applied,
@@ -180,17 +183,14 @@ impl Mcu {
         }
     }
 
-    /// The next frame to send, if any: the answer to a hello first, else the status when
-    /// `status_due`. Writes it into `out` and returns its bytes.
-    pub fn outgoing<'a>(
-        &mut self,
-        status_due: bool,
-        out: &'a mut [u8; MAX_FRAME],
-    ) -> Option<&'a [u8]> {
+    /// The next frame to send, if any: the answer to a hello first, then the status once it
+    /// is due. Writes it into `out` and returns its bytes; call it until it returns `None`.
+    pub fn outgoing<'a>(&mut self, out: &'a mut [u8; MAX_FRAME]) -> Option<&'a [u8]> {
         let message = if self.hello_due {
             self.hello_due = false;
             Message::HelloAck
-        } else if status_due {
+        } else if self.status_due {
+            self.status_due = false;
             Message::Status(self.status())
         } else {
             return None;
@@ -342,14 +342,23 @@ mod tests {
             .count();
         assert_eq!(due, 5);
         send(&mut mcu, Message::Hello, 0, 100);
-        let bytes = mcu.outgoing(false, &mut out).unwrap();
+        assert!(mcu.tick(100, RawInputs::default()).status_due);
+        // The answer first, then the status that fell due with it, then nothing.
         let mut d = Decoder::default();
-        let got = bytes.iter().find_map(|&b| d.push(b)).unwrap().unwrap();
+        let mut read = |mcu: &mut Mcu| {
+            let bytes = mcu.outgoing(&mut out)?;
+            bytes.iter().find_map(|&b| d.push(b)).and_then(Result::ok)
+        };
+        let hello = read(&mut mcu).unwrap();
         assert_eq!(
-            (got.version, got.message),
+            (hello.version, hello.message),
             (wire::VERSION, Message::HelloAck)
         );
-        assert!(mcu.outgoing(false, &mut out).is_none());
+        assert!(matches!(
+            read(&mut mcu).unwrap().message,
+            Message::Status(_)
+        ));
+        assert!(read(&mut mcu).is_none());
         // Garbage is counted, never acted on.
         for b in [0x13u8, 0x37, 0x00, 0xFF, 0x00] {
             mcu.receive(b, 101);
