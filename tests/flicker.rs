@@ -76,6 +76,14 @@ fn holds_in_flicker(material: Material) {
             "{name}: {:.3} %",
             o.length_error_pct
         );
+        // The odometry test's bound is far above what either measures (0.10–0.15 %): the
+        // flicker moves the length by 0.002 % at most.
+        assert!(
+            (o.length_error_pct - steady.length_error_pct).abs() <= 0.005,
+            "{name}: {:.3} % against {:.3} in steady light",
+            o.length_error_pct,
+            steady.length_error_pct
+        );
         // As good as in steady light, within the spread between floors of a kind.
         assert!(
             o.heading_drift_deg_per_m <= (steady.heading_drift_deg_per_m + 0.03).min(0.16),

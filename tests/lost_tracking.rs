@@ -9,7 +9,7 @@ mod common;
 
 use common::{Odometry, Script, StepErrors, floor_scenario, run_with, straight, tracker_for};
 use groundtrack_tracker::{GrayImage, Lost};
-use groundtrack_vehicle::sim::{CameraConfig, Floor, Material, SimConfig, SimWorld};
+use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 /// Drives 3 m straight on wood at cruise speed; `tamper` may change frame k.
@@ -170,21 +170,8 @@ fn blank_floor_is_lost_from_the_start() {
 /// last one when `told`. The worst error (px, against the truth's motion between the
 /// frames taken) of a step not lost, and the frames lost.
 fn with_frames_dropped(dropped: &[(usize, usize)], told: bool) -> (f64, usize) {
-    with_frames_dropped_seen_by(dropped, told, CameraConfig::default())
-}
-
-/// [`with_frames_dropped`] with the camera `camera`.
-fn with_frames_dropped_seen_by(
-    dropped: &[(usize, usize)],
-    told: bool,
-    camera: CameraConfig,
-) -> (f64, usize) {
     let floor = Floor::uniform(Material::WoodGrain.generate(1, 2048).unwrap());
-    let config = SimConfig {
-        camera,
-        ..SimConfig::default()
-    };
-    let mut world = SimWorld::new(floor_scenario(floor), config);
+    let mut world = SimWorld::new(floor_scenario(floor), SimConfig::default());
     let mut tracker = tracker_for(&world);
     let mm_per_px = world.config().camera.mm_per_px;
     let mut frame = Frame::new(world.width(), world.height());
@@ -227,7 +214,10 @@ fn with_frames_dropped_seen_by(
 /// keeps its lock; not told, the motion of two frames (19 px at cruise speed) lies outside
 /// its ±8 px search around one frame's, and the frame is lost rather than taken to move
 /// wrongly (the best match lies at the window's edge; decision 0016). Four periods (38 px)
-/// is as far as its padded working image lets it predict.
+/// is as far as its padded working image lets it predict. With the default camera's
+/// flicker the tracker, not told, once took a match along the grain 19 px from the truth,
+/// as distinct as 0.46 but with a SAD of 7.4 DN a pixel where it had been 2: a match that
+/// much worse than usual is a mismatch, and lost (0.126 px at worst, 3 lost, measured).
 #[test]
 fn dropped_frames_keep_the_lock_when_the_gap_is_known() {
     let dropped = [(100, 1), (200, 2), (300, 3)];
@@ -238,26 +228,7 @@ fn dropped_frames_keep_the_lock_when_the_gap_is_known() {
     let (worst, lost) = with_frames_dropped(&dropped, false);
     println!("not told: worst step error {worst:.3} px, {lost} lost");
     assert!(lost > 0, "no frame lost");
-    assert!(worst <= 0.25, "a step {worst:.3} px off was not lost"); // 0.14 px measured
-}
-
-/// The same with a flickering camera (±1 % and ±1 DN from frame to frame, 5 % over 20 s):
-/// not told of the gaps, the tracker once took a match along the grain 19 px from the
-/// truth, as distinct as 0.46 but with a SAD of 7.4 DN a pixel where it had been 2. A
-/// match that much worse than usual is a mismatch, and lost.
-#[test]
-fn frames_dropped_unseen_under_flicker_are_lost_not_taken() {
-    let camera = CameraConfig {
-        flicker_gain: 0.01,
-        flicker_offset_dn: 1.0,
-        drift_gain: 0.05,
-        drift_period_s: 20.0,
-        ..CameraConfig::default()
-    };
-    let (worst, lost) = with_frames_dropped_seen_by(&[(100, 1), (200, 2), (300, 3)], false, camera);
-    println!("not told, flickering: worst step error {worst:.3} px, {lost} lost");
-    assert!(lost > 0, "no frame lost");
-    assert!(worst <= 0.25, "a step {worst:.3} px off was not lost");
+    assert!(worst <= 0.19, "a step {worst:.3} px off was not lost");
 }
 
 /// What covers the floor for a while.

@@ -10,11 +10,12 @@ use groundtrack_tracker::TrackerConfig;
 /// The relative search's method.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum RelativeSearch {
-    /// Ours: the small window first, the sub-pixel fit, smoothed frames (decisions 0001,
-    /// 0006, 0017).
+    /// Ours: the small window first, the sub-pixel fit, smoothed frames, levels following
+    /// the light (decisions 0001, 0006, 0017, 0018).
     #[default]
     Ours,
-    /// The paper's: the ±8 px × ±5 step window every frame, whole pixels and steps.
+    /// The paper's: the ±8 px × ±5 step window every frame, whole pixels and steps, levels
+    /// as selected.
     Paper,
 }
 
