@@ -99,7 +99,12 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
         ours(&reachable(&g, "groundtrack-registry")),
         ["groundtrack-tracker"]
     );
-    assert!(ours(&reachable(&g, "groundtrack-vehicle")).is_empty());
+    // The hardware's side: none of the algorithm crates, the link's protocol for the serial
+    // port.
+    assert_eq!(
+        ours(&reachable(&g, "groundtrack-vehicle")),
+        ["groundtrack-link"]
+    );
     // The link runs on the microcontroller too: none of ours, only its framing and checksum.
     let link = reachable(&g, "groundtrack-link");
     assert!(ours(&link).is_empty());

@@ -70,6 +70,8 @@ pub struct Mcu {
     /// When the last valid command arrived.
     last_command_ms: Option<u32>,
     command_seq: u8,
+    /// Valid commands received (wrapping).
+    commands: u32,
     rc: Option<Outputs>,
     applied: Outputs,
     buttons: [Debounced; 3],
@@ -89,6 +91,7 @@ impl Default for Mcu {
             command: Outputs::NEUTRAL,
             last_command_ms: None,
             command_seq: 0,
+            commands: 0,
             rc: None,
             applied: Outputs::NEUTRAL,
             buttons: [Debounced::default(); 3],
@@ -119,6 +122,7 @@ impl Mcu {
                 self.mode = mode;
                 self.command = outputs.clamped();
                 self.command_seq = frame.seq;
+                self.commands = self.commands.wrapping_add(1);
                 self.last_command_ms = Some(now_ms);
             }
             // The PC's own messages only; the MCU's are not for it.
@@ -167,6 +171,11 @@ impl Mcu {
             outputs: self.applied,
             status_due: due,
         }
+    }
+
+    /// Valid commands received since power-up (wrapping); not on the wire.
+    pub fn commands(&self) -> u32 {
+        self.commands
     }
 
     /// The status as it is now.

@@ -43,6 +43,14 @@ pub enum InputError {
         /// The serial port or other link name.
         port: String,
     },
+    /// The link is there but says nothing, or nothing valid.
+    #[error("inputs {port}: {why}")]
+    Lost {
+        /// The serial port or other link name.
+        port: String,
+        /// What went wrong.
+        why: String,
+    },
 }
 
 /// A source of operator inputs: the microcontroller, the simulator's virtual pilot, a log.

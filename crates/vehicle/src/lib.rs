@@ -3,7 +3,7 @@
 //!
 //! The algorithm crates (tracker, registry, control) never depend on this crate; the app
 //! wires a [`Camera`], a [`Drive`] and an [`Inputs`] to them. On the robot these are a V4L2
-//! camera and a serial link to the microcontroller (later issues); in simulation they are
+//! camera (a later issue) and [`serial`], the link to the microcontroller; in simulation they are
 //! [`sim::SimWorld`], which renders the floor under a simulated camera, moves a
 //! four-wheel-steering vehicle and plays the person holding the RC transmitter.
 
@@ -11,6 +11,7 @@ pub mod camera;
 pub mod drive;
 pub mod inputs;
 pub mod pose;
+pub mod serial;
 pub mod sim;
 pub mod truth;
 

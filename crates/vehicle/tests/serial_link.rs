@@ -1,0 +1,222 @@
+//! The serial link over a pseudo-terminal pair against the microcontroller's logic (the
+//! link crate's `Mcu` in a `VirtualMcu`): commands at the frame rate, garbage on the
+//! line, either end closing, the port coming back.
+
+#![allow(clippy::unwrap_used)]
+
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use groundtrack_link::{Buttons, Mode, Outputs, RawInputs};
+use groundtrack_vehicle::serial::virtual_mcu::VirtualMcu;
+use groundtrack_vehicle::serial::{BAUD, LinkLoss, LinkState, STATUS_TIMEOUT, SerialLink};
+use groundtrack_vehicle::{Drive, DriveCommand, Inputs};
+use rand::{RngCore, SeedableRng};
+
+const FRAME: Duration = Duration::from_nanos(1_000_000_000 / 70);
+
+fn forward(throttle: i8) -> DriveCommand {
+    DriveCommand {
+        steer_front: -12,
+        steer_rear: 12,
+        throttle,
+    }
+}
+
+fn connected() -> (VirtualMcu, SerialLink) {
+    let mcu = VirtualMcu::on_pty(None).unwrap();
+    let link = SerialLink::open(mcu.path(), BAUD).unwrap();
+    assert_eq!(link.state(), LinkState::Connected);
+    (mcu, link)
+}
+
+/// A command each frame at 70 Hz for two seconds: every one arrives, in order, applied as
+/// sent, and the MCU's watchdog never trips.
+#[test]
+fn a_command_per_frame_arrives_at_70_hz() {
+    let (mcu, link) = connected();
+    let mut drive = link.drive();
+    let start = Instant::now();
+    let mut worst = Duration::ZERO;
+    for k in 0..140u32 {
+        let due = start + FRAME * k;
+        std::thread::sleep(due.saturating_duration_since(Instant::now()));
+        let throttle = (k % 50) as i8 + 1;
+        let sent = Instant::now();
+        drive.send(&forward(throttle)).unwrap();
+        let (board, arrived) = mcu.wait_for(Duration::from_millis(50), |b| {
+            b.commands == u64::from(k) + 1 && b.status.applied.throttle == throttle
+        });
+        let arrived = arrived.unwrap_or_else(|| panic!("command {k} not applied: {board:?}"));
+        worst = worst.max(arrived - sent);
+        assert_eq!(board.status.mode, Mode::Autonomous);
+    }
+    let board = mcu.snapshot();
+    println!("140 commands, worst send → applied {worst:?}");
+    assert_eq!(board.commands, 140);
+    assert_eq!(board.status.watchdog_trips, 0);
+    assert_eq!(board.status.bad_frames, 0);
+    // A frame period is the budget of the whole frame path; the wire takes a sliver of it.
+    assert!(worst < Duration::from_millis(5), "{worst:?}");
+    assert_eq!(link.counters().commands, 140);
+}
+
+/// 1 kB of random bytes from the MCU's side: counted, dropped, and the framing recovers
+/// within one message — at most one status lost — with the link connected throughout.
+#[test]
+fn a_burst_of_garbage_costs_at_most_one_status() {
+    let (mcu, link) = connected();
+    let mut garbage = vec![0u8; 1024];
+    rand_pcg::Pcg64::seed_from_u64(14).fill_bytes(&mut garbage);
+    std::thread::sleep(Duration::from_millis(100));
+    let before = link.counters();
+    mcu.inject(&garbage);
+    std::thread::sleep(Duration::from_millis(200));
+    let after = link.counters();
+    println!("before {before:?}\nafter  {after:?}");
+    assert_eq!(link.state(), LinkState::Connected);
+    assert!(after.bad_frames > before.bad_frames, "garbage not seen");
+    assert!(after.statuses_missed - before.statuses_missed <= 1);
+    // Statuses came on after the burst (ten are due in 200 ms).
+    assert!(after.statuses - before.statuses >= 8);
+}
+
+/// The PC stops sending (its drive thread stalls, the process dies) while the vehicle
+/// drives: the MCU's watchdog stops it 100 ms after the last command.
+#[test]
+fn the_mcu_stops_the_vehicle_100_ms_after_the_last_command() {
+    let (mcu, link) = connected();
+    let mut drive = link.drive();
+    for _ in 0..20 {
+        drive.send(&forward(30)).unwrap();
+        std::thread::sleep(FRAME);
+    }
+    let (board, _) = mcu.wait_for(Duration::from_millis(50), |b| b.commands == 20);
+    let last = board.last_command.unwrap();
+    assert_eq!(board.status.applied.throttle, 30);
+    let (board, stopped) = mcu.wait_for(Duration::from_millis(300), |b| {
+        b.status.mode == Mode::Stopped && b.status.applied == Outputs::NEUTRAL
+    });
+    let after = stopped.unwrap() - last;
+    println!("stopped {after:?} after the last command");
+    assert!(after >= Duration::from_millis(100), "{after:?}");
+    assert!(after < Duration::from_millis(115), "{after:?}");
+    assert_eq!(board.status.watchdog_trips, 1);
+    // Closing the link on purpose says "stopped" at once.
+    drive.send(&forward(30)).unwrap();
+    mcu.wait_for(Duration::from_millis(50), |b| {
+        b.status.applied.throttle == 30
+    });
+    let closed = Instant::now();
+    drop(link);
+    let (_, stopped) = mcu.wait_for(Duration::from_millis(50), |b| {
+        b.status.mode == Mode::Stopped && b.status.applied == Outputs::NEUTRAL
+    });
+    assert!(stopped.unwrap() - closed < Duration::from_millis(20));
+}
+
+/// The MCU hangs with the port open: 200 ms without a status and the PC's link is lost —
+/// the inputs say why (the run stops on it) and the drive refuses.
+#[test]
+fn the_pc_gives_up_200_ms_after_the_last_status() {
+    let (mcu, link) = connected();
+    let mut inputs = link.inputs();
+    assert!(inputs.poll().is_ok());
+    std::thread::sleep(Duration::from_millis(50));
+    mcu.freeze(true);
+    let frozen = Instant::now();
+    let state = link.wait_for(Duration::from_millis(500), |s| s != &LinkState::Connected);
+    let after = frozen.elapsed();
+    println!("lost {after:?} after the board hung");
+    assert_eq!(state, LinkState::Lost(LinkLoss::Silent));
+    assert!(
+        after >= STATUS_TIMEOUT - Duration::from_millis(25),
+        "{after:?}"
+    );
+    assert!(
+        after < STATUS_TIMEOUT + Duration::from_millis(30),
+        "{after:?}"
+    );
+    let error = inputs.poll().unwrap_err().to_string();
+    assert!(
+        error.contains(mcu.path()) && error.contains("200 ms"),
+        "{error}"
+    );
+    assert!(link.drive().send(&forward(30)).is_err());
+    // It answers the repeated hello when it wakes, and holds.
+    mcu.freeze(false);
+    let state = link.wait_for(Duration::from_millis(500), |s| s == &LinkState::Holds);
+    assert_eq!(state, LinkState::Holds);
+}
+
+/// A path in a directory of its own that can be pointed at a new pseudo-terminal, as a
+/// udev symlink follows a board that was unplugged and plugged in again.
+fn symlink_to(mcu: &VirtualMcu, link: &std::path::Path) {
+    let _ = std::fs::remove_file(link);
+    std::os::unix::fs::symlink(mcu.path(), link).unwrap();
+}
+
+/// The port goes away (the board is unplugged) and comes back: the PC sees the loss at
+/// once, opens the port again when it is there, and holds the vehicle until PLAY.
+#[test]
+fn the_port_coming_back_reconnects_and_holds_until_play() {
+    static N: AtomicU32 = AtomicU32::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "groundtrack-serial-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let port = dir.join("mcu");
+    let first = VirtualMcu::on_pty(None).unwrap();
+    symlink_to(&first, &port);
+    let link = SerialLink::open(port.to_str().unwrap(), BAUD).unwrap();
+    let mut drive = link.drive();
+    drive.send(&forward(30)).unwrap();
+    first.wait_for(Duration::from_millis(50), |b| {
+        b.status.applied.throttle == 30
+    });
+
+    let unplugged = Instant::now();
+    drop(first);
+    let state = link.wait_for(Duration::from_millis(500), |s| s != &LinkState::Connected);
+    let after = unplugged.elapsed();
+    println!("lost {after:?} after the port closed: {state:?}");
+    assert!(
+        matches!(state, LinkState::Lost(LinkLoss::PortFailed(_))),
+        "{state:?}"
+    );
+    assert!(after < STATUS_TIMEOUT, "{after:?}");
+    assert!(drive.send(&forward(30)).is_err());
+
+    let second = VirtualMcu::on_pty(None).unwrap();
+    symlink_to(&second, &port);
+    let state = link.wait_for(Duration::from_millis(500), |s| s == &LinkState::Holds);
+    assert_eq!(state, LinkState::Holds);
+    // Held: the command goes out as "stopped".
+    drive.send(&forward(30)).unwrap();
+    let (board, _) = second.wait_for(Duration::from_millis(50), |b| b.commands == 1);
+    assert_eq!(board.status.mode, Mode::Stopped);
+    assert_eq!(board.status.applied, Outputs::NEUTRAL);
+    // PLAY, held past the debouncing: the link drives again.
+    second.set_inputs(RawInputs {
+        buttons: Buttons {
+            play: true,
+            ..Buttons::default()
+        },
+        rc: None,
+    });
+    let state = link.wait_for(Duration::from_millis(200), |s| s == &LinkState::Connected);
+    assert_eq!(state, LinkState::Connected);
+    assert!(link.inputs().poll().unwrap().buttons.play);
+    drive.send(&forward(30)).unwrap();
+    let (board, applied) = second.wait_for(Duration::from_millis(50), |b| {
+        b.status.applied.throttle == 30
+    });
+    assert!(applied.is_some(), "{board:?}");
+    assert_eq!(board.status.mode, Mode::Autonomous);
+    let counters = link.counters();
+    assert_eq!((counters.losses, counters.reconnects), (1, 1));
+    drop(link);
+    let _ = std::fs::remove_dir_all(&dir);
+}
