@@ -27,8 +27,9 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Run on the vehicle (V4L2 camera, serial microcontroller).
     Run(RunArgs),
-    /// A virtual microcontroller on a serial port.
-    McuSim(PassArgs),
+    /// A virtual microcontroller on a pseudo-terminal or a serial port, its buttons and RC
+    /// from a script.
+    McuSim(McuSimArgs),
     /// Calibrate the camera: `flat-field` or `scale`.
     Calibrate(PassArgs),
     /// Inspect a recorded path.
@@ -178,6 +179,26 @@ pub enum PathCommand {
         /// The path file.
         file: PathBuf,
     },
+}
+
+/// `groundtrack mcu-sim`.
+#[derive(Debug, Args)]
+pub struct McuSimArgs {
+    /// Serve this serial port instead of a new pseudo-terminal.
+    #[arg(long, value_name = "PATH")]
+    pub port: Option<String>,
+    /// The port's baud rate.
+    #[arg(long, default_value_t = groundtrack_vehicle::serial::BAUD)]
+    pub baud: u32,
+    /// Timed button presses and RC channels (see assets/mcu-sim-teach-repeat.txt).
+    #[arg(long, value_name = "FILE")]
+    pub script: Option<PathBuf>,
+    /// Print every command received and every change of mode, instead of a line a second.
+    #[arg(long)]
+    pub log: bool,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long = "for", value_name = "SECONDS")]
+    pub for_s: Option<f64>,
 }
 
 /// Arguments of a subcommand still to come, taken as they are.

@@ -5,6 +5,8 @@
 pub mod cli;
 pub mod clock;
 pub mod mcap_log;
+pub mod mcu_script;
+pub mod mcu_sim_cmd;
 pub mod path_cmd;
 pub mod pipeline;
 pub mod priority;

@@ -1,0 +1,118 @@
+//! `groundtrack mcu-sim`: a virtual microcontroller — the link crate's logic, as the
+//! firmware runs it — on a new pseudo-terminal (it prints the path to connect to) or on a
+//! given serial port, with the buttons and RC channels a script gives (`mcu_script`).
+//! It prints a line a second — mode, commands received, outputs applied, buttons, RC,
+//! counters — or with `--log` every command and every change of mode as it happens.
+
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use groundtrack_link::{Mode, Outputs};
+use groundtrack_vehicle::serial::virtual_mcu::{McuEvent, McuSnapshot, VirtualMcu};
+
+use crate::cli::McuSimArgs;
+use crate::mcu_script::{Script, buttons_shown};
+
+/// The script is read this often.
+const STEP: Duration = Duration::from_millis(5);
+
+/// Runs `groundtrack mcu-sim`.
+pub fn run(args: &McuSimArgs) -> Result<()> {
+    let script = match &args.script {
+        Some(path) => Script::load(path)?,
+        None => Script::default(),
+    };
+    if let Some(s) = args.for_s
+        && !(s > 0.0 && s <= 86_400.0)
+    {
+        bail!("--for: expected seconds from 0 to 86400, found {s}");
+    }
+    let (log_tx, log_rx) = mpsc::channel();
+    let log = args.log.then_some(log_tx);
+    let mcu = match &args.port {
+        Some(port) => VirtualMcu::on_port(port, args.baud, log)?,
+        None => VirtualMcu::on_pty(log).context("opening a pseudo-terminal")?,
+    };
+    println!("mcu-sim: connect to {}", mcu.path());
+    if args.script.is_none() {
+        println!("mcu-sim: no script: buttons up, transmitter off");
+    }
+    let start = Instant::now();
+    let mut next_line = 1.0;
+    let mut commands_before = 0;
+    loop {
+        let t = start.elapsed().as_secs_f64();
+        if args.for_s.is_some_and(|end| t >= end) {
+            return Ok(());
+        }
+        mcu.set_inputs(script.inputs_at(t));
+        for event in log_rx.try_iter() {
+            println!("{}", event_line(&event));
+        }
+        let board = mcu.snapshot();
+        if let Some(why) = board.port_error {
+            bail!("serial port {}: {why}", mcu.path());
+        }
+        if !args.log && t >= next_line {
+            println!(
+                "{}",
+                status_line(t, &board, board.commands - commands_before)
+            );
+            commands_before = board.commands;
+            next_line += 1.0;
+        }
+        std::thread::sleep(STEP);
+    }
+}
+
+fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Stopped => "stopped",
+        Mode::PassThrough => "pass-through",
+        Mode::Autonomous => "autonomous",
+    }
+}
+
+fn outputs_shown(o: Outputs) -> String {
+    format!("{:+4} {:+4} {:+4}", o.steer_front, o.steer_rear, o.throttle)
+}
+
+/// The line a second.
+fn status_line(t: f64, board: &McuSnapshot, commands: u64) -> String {
+    let s = &board.status;
+    let rc = s.rc.map_or_else(|| "off".to_owned(), outputs_shown);
+    format!(
+        "{t:7.1} s  {:<12}  {commands:3} commands/s  applied {}  buttons {}  rc {rc}  \
+         bad frames {}  watchdog trips {}",
+        mode_name(s.mode),
+        outputs_shown(s.applied),
+        buttons_shown(s.buttons),
+        s.bad_frames,
+        s.watchdog_trips
+    )
+}
+
+/// A `--log` line.
+fn event_line(event: &McuEvent) -> String {
+    match *event {
+        McuEvent::Command {
+            at_ms,
+            seq,
+            mode,
+            applied,
+        } => format!(
+            "{:9.3} s  command seq {seq:3}  {:<12}  applied {}",
+            f64::from(at_ms) / 1000.0,
+            mode_name(mode),
+            outputs_shown(applied)
+        ),
+        McuEvent::Mode { at_ms, mode } => {
+            format!(
+                "{:9.3} s  mode {}",
+                f64::from(at_ms) / 1000.0,
+                mode_name(mode)
+            )
+        }
+    }
+}
