@@ -1,6 +1,7 @@
 //! The `groundtrack` application: the command line, the threaded pipeline that wires
 //! camera, tracker, registry, control and drive together, the report of a run, and the
-//! simulated teach-and-repeat run, the MCAP logs and their replay.
+//! simulated teach-and-repeat run (also through the serial link), the MCAP logs and their
+//! replay.
 
 pub mod cli;
 pub mod clock;
@@ -14,6 +15,7 @@ pub mod record;
 pub mod relative_search;
 pub mod replay_cmd;
 pub mod report;
+pub mod serial_sim;
 pub mod sim_cmd;
 pub mod sim_run;
 pub mod stats;

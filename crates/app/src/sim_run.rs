@@ -271,7 +271,7 @@ fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) 
     // Live, the drive must never wait for the world: room for two seconds of commands.
     let (queue, pacing) = match pace {
         Pace::LockStep => (COMMAND_LAG as usize + 2, Pacing::LockStep),
-        Pace::Live => (128, Pacing::RealTime { period, next: None }),
+        Pace::Live => (128, Pacing::RealTime(Beat::new(period))),
     };
     let (tx, rx) = bounded(queue);
     let source = SimSource {
@@ -289,12 +289,32 @@ fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) 
 enum Pacing {
     /// Once the pipeline has answered the frame `COMMAND_LAG` before.
     LockStep,
-    /// Every `period` of real time, moved by the commands arrived by then.
-    RealTime {
-        period: Duration,
-        /// When the next frame is due.
-        next: Option<Instant>,
-    },
+    /// Every frame period of real time, moved by the commands arrived by then.
+    RealTime(Beat),
+}
+
+/// A frame every `period` of real time.
+pub(crate) struct Beat {
+    period: Duration,
+    /// When the next frame is due.
+    next: Option<Instant>,
+}
+
+impl Beat {
+    /// The first frame at once, the next `period` later.
+    pub fn new(period: Duration) -> Beat {
+        Beat { period, next: None }
+    }
+
+    /// Waits until the next frame is due.
+    pub fn wait(&mut self) {
+        let now = Instant::now();
+        let due = self.next.map_or(now, |due| due.max(now));
+        thread::sleep(due - now);
+        // Behind by more than a frame (the machine stalled): start the beat anew rather
+        // than render frames in a burst.
+        self.next = Some((due + self.period).max(Instant::now()));
+    }
 }
 
 /// The simulated camera: renders the world, moved by the commands of two frames before
@@ -326,13 +346,8 @@ impl FrameSource for SimSource {
                 }
             }
             Pacing::LockStep => {}
-            Pacing::RealTime { period, next } => {
-                let now = Instant::now();
-                let due = next.map_or(now, |due| due.max(now));
-                thread::sleep(due - now);
-                // Behind by more than a frame (the machine stalled): start the beat anew
-                // rather than render frames in a burst.
-                *next = Some((due + *period).max(Instant::now()));
+            Pacing::RealTime(beat) => {
+                beat.wait();
                 loop {
                     match self.commands.try_recv() {
                         Ok(Some(command)) => self.world.send(&command)?,

@@ -416,6 +416,14 @@ pub struct SerialInputs {
     shared: Arc<Shared>,
 }
 
+impl SerialInputs {
+    /// The last valid Status, if one has arrived: among the rest, the outputs the MCU
+    /// applies.
+    pub fn status(&self) -> Option<Status> {
+        self.shared.lock().status
+    }
+}
+
 impl Inputs for SerialInputs {
     fn poll(&mut self) -> Result<InputState, InputError> {
         let inner = self.shared.lock();

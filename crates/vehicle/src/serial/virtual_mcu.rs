@@ -164,6 +164,12 @@ impl VirtualMcu {
         self.shared.lock().frozen = frozen;
     }
 
+    /// Closes the port, as a board that is unplugged: its thread ends, and on a
+    /// pseudo-terminal the PC's end sees the hangup.
+    pub fn close(&self) {
+        self.shared.lock().closing = true;
+    }
+
     /// The board now.
     pub fn snapshot(&self) -> McuSnapshot {
         self.shared.lock().snapshot

@@ -1,0 +1,90 @@
+//! The simulated world driven through the real serial code, in real time: the world is the
+//! camera; the pipeline's commands go out through [`SerialDrive`] to a microcontroller (a
+//! `VirtualMcu` on a pseudo-terminal, or `groundtrack mcu-sim`), its buttons and RC come
+//! back through [`SerialInputs`]; and the world moves by the outputs the microcontroller
+//! reports it applied — what its servos would get. Whoever plays the person at the vehicle
+//! (the virtual pilot, in tests) sets the board's pins through `operator`. A loss of the
+//! link ends the run with the inputs' error, which names the port and says why.
+
+use std::time::Duration;
+
+use anyhow::Result;
+use groundtrack_vehicle::serial::{SerialDrive, SerialInputs};
+use groundtrack_vehicle::sim::SimWorld;
+use groundtrack_vehicle::{
+    Camera, Drive, DriveCommand, DriveError, Frame, InputState, Inputs, Truth,
+};
+
+use crate::pipeline::{DriveLink, FrameSource};
+use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+use crate::sim_run::Beat;
+
+/// The world as the camera, moved by what the microcontroller applies.
+pub struct SerialSim<F> {
+    world: SimWorld,
+    inputs: SerialInputs,
+    operator: F,
+    beat: Beat,
+    taken: u64,
+}
+
+impl<F: FnMut(&InputState) + Send> SerialSim<F> {
+    /// `world` at a frame every `period`, its inputs from `inputs`; `operator` is given the
+    /// world's pilot's inputs each frame, to put on the board's pins.
+    pub fn new(world: SimWorld, inputs: SerialInputs, operator: F, period: Duration) -> Self {
+        SerialSim {
+            world,
+            inputs,
+            operator,
+            beat: Beat::new(period),
+            taken: 0,
+        }
+    }
+
+    /// The world, after the run.
+    pub fn into_world(self) -> SimWorld {
+        self.world
+    }
+}
+
+impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        if self.taken == 0 {
+            // The world is not the pipeline: it must not take the real-time thread's core.
+            lower_current_thread(BACKGROUND_NICE);
+        }
+        self.beat.wait();
+        let applied = self.inputs.status().map(|s| s.applied).unwrap_or_default();
+        self.world.send(&DriveCommand {
+            steer_front: applied.steer_front,
+            steer_rear: applied.steer_rear,
+            throttle: applied.throttle,
+        })?;
+        self.world.capture(frame)?;
+        self.taken += 1;
+        (self.operator)(&self.world.poll()?);
+        let inputs = self.inputs.poll()?;
+        Ok(Some((inputs, Some(self.world.truth()))))
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (self.world.width(), self.world.height())
+    }
+}
+
+/// The pipeline's commands over the serial link: none while a person drives (the
+/// microcontroller passes the RC through), the controller's while repeating.
+impl DriveLink for SerialDrive {
+    fn deliver(&mut self, _seq: u64, command: Option<DriveCommand>) -> Result<()> {
+        let sent = match command {
+            None => self.pass_through(),
+            Some(command) => self.send(&command),
+        };
+        match sent {
+            // A lost link ends the run through the inputs, which say why; the command has
+            // nowhere to go meanwhile (and the microcontroller's watchdog has stopped it).
+            Err(DriveError::Disconnected { .. }) => Ok(()),
+            other => Ok(other?),
+        }
+    }
+}
