@@ -233,6 +233,9 @@ impl PaddedImage {
         for r in 0..h + 2 {
             let y = r.saturating_sub(1).min(h - 1);
             let src = &frame.row(y as u32)[..w];
+            if y + PREFETCH_ROWS < h {
+                prefetch(&frame.row((y + PREFETCH_ROWS) as u32)[..w]);
+            }
             let corrected = &mut self.corrected[1..=w];
             if self.gain.is_empty() {
                 for (c, &s) in corrected.iter_mut().zip(src) {
@@ -462,6 +465,27 @@ impl PaddedImage {
         }
         out
     }
+}
+
+/// Rows the smoothing asks for ahead of the one it reads: the frame comes from memory the
+/// camera wrote, not from the cache, and the wait for it was a quarter of the relative
+/// search's time (decision 0019).
+const PREFETCH_ROWS: usize = 4;
+
+/// Asks the CPU to bring `bytes` into the cache (nothing where there is no such hint).
+#[inline(always)]
+fn prefetch(bytes: &[u8]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in bytes.chunks(64) {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        #[allow(unsafe_code)]
+        // SAFETY: a prefetch only hints; the address is inside `bytes`.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(line.as_ptr().cast())
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = bytes;
 }
 
 /// Catmull–Rom weights of the four samples around a fraction `t` and their derivatives.
