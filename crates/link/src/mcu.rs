@@ -318,6 +318,20 @@ mod tests {
         );
         assert_eq!(mcu.status().mode, Mode::Stopped);
         assert_eq!(mcu.tick(502, rc).outputs, Outputs::NEUTRAL);
+        // The PC goes on asking for pass-through each frame: the vehicle stands while the
+        // signal is lost, and the transmitter drives again once it is back.
+        let pass = Message::Command {
+            mode: Mode::PassThrough,
+            outputs: Outputs::NEUTRAL,
+        };
+        send(&mut mcu, pass, 2, 503);
+        assert_eq!(
+            mcu.tick(504, RawInputs::default()).outputs,
+            Outputs::NEUTRAL
+        );
+        send(&mut mcu, pass, 3, 517);
+        assert_eq!(mcu.tick(518, rc).outputs, DRIVE);
+        assert_eq!(mcu.status().mode, Mode::PassThrough);
     }
 
     #[test]
