@@ -15,7 +15,7 @@ use groundtrack::pipeline::{self, Job, Monitor, Setup};
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::serial_sim::SerialSim;
-use groundtrack_link::{Buttons, Mode, Outputs, RawInputs};
+use groundtrack_link::{Mode, RawInputs};
 use groundtrack_registry::{PathParams, SearchConfig};
 use groundtrack_vehicle::InputState;
 use groundtrack_vehicle::serial::virtual_mcu::{McuSnapshot, VirtualMcu};
@@ -28,23 +28,6 @@ struct Frames(u64);
 impl Monitor for Frames {
     fn record(&mut self, _: &FrameRecord) {
         self.0 += 1;
-    }
-}
-
-/// The pilot's hands on the board's pins.
-fn pins(pilot: &InputState) -> RawInputs {
-    let b = pilot.buttons;
-    RawInputs {
-        buttons: Buttons {
-            rec: b.rec,
-            stop: b.stop,
-            play: b.play,
-        },
-        rc: pilot.rc.map(|rc| Outputs {
-            steer_front: rc.steer_front,
-            steer_rear: rc.steer_rear,
-            throttle: rc.throttle,
-        }),
     }
 }
 
@@ -61,7 +44,7 @@ fn teach_until(trouble: fn(&VirtualMcu)) -> (McuSnapshot, String, Duration) {
     let source = SerialSim::new(
         world,
         link.inputs(),
-        move |pilot: &InputState| board.set_inputs(pins(pilot)),
+        move |pilot: &InputState| board.set_inputs(RawInputs::from(*pilot)),
         period,
     );
     let setup = Setup {

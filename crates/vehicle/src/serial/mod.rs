@@ -18,6 +18,7 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use groundtrack_link as link;
 use groundtrack_link::wire::{self, MAX_FRAME};
 use groundtrack_link::{Frame, Message, Mode, Outputs, Status};
 use serialport::SerialPort;
@@ -238,34 +239,22 @@ impl SerialLink {
             shared,
             reader: Some(handle),
         };
-        let deadline = Instant::now() + CONNECT_TIMEOUT;
-        let mut inner = link.shared.lock();
-        loop {
-            match &inner.state {
-                LinkState::Connected | LinkState::Holds => break,
-                LinkState::Lost(loss @ LinkLoss::Version(_)) => {
-                    return Err(SerialError::Refused {
-                        port: port.to_owned(),
-                        loss: loss.clone(),
-                    });
-                }
-                LinkState::Connecting | LinkState::Lost(_) => {}
-            }
-            let now = Instant::now();
-            if now >= deadline {
-                return Err(SerialError::NoAnswer {
-                    port: port.to_owned(),
-                });
-            }
-            inner = link
-                .shared
-                .changed
-                .wait_timeout(inner, deadline - now)
-                .unwrap_or_else(|e| e.into_inner())
-                .0;
+        let answered = |s: &LinkState| {
+            matches!(
+                s,
+                LinkState::Connected | LinkState::Holds | LinkState::Lost(LinkLoss::Version(_))
+            )
+        };
+        match link.wait_for(CONNECT_TIMEOUT, answered) {
+            LinkState::Connected | LinkState::Holds => Ok(link),
+            LinkState::Lost(loss @ LinkLoss::Version(_)) => Err(SerialError::Refused {
+                port: port.to_owned(),
+                loss,
+            }),
+            LinkState::Connecting | LinkState::Lost(_) => Err(SerialError::NoAnswer {
+                port: port.to_owned(),
+            }),
         }
-        drop(inner);
-        Ok(link)
     }
 
     /// The port's path.
@@ -283,16 +272,10 @@ impl SerialLink {
         let deadline = Instant::now() + timeout;
         let mut inner = self.shared.lock();
         while !done(&inner.state) {
-            let now = Instant::now();
-            if now >= deadline {
-                break;
+            match wait_until(&self.shared.changed, inner, deadline) {
+                Ok(more) => inner = more,
+                Err(late) => return late.state.clone(),
             }
-            inner = self
-                .shared
-                .changed
-                .wait_timeout(inner, deadline - now)
-                .unwrap_or_else(|e| e.into_inner())
-                .0;
         }
         inner.state.clone()
     }
@@ -340,6 +323,23 @@ impl Drop for SerialLink {
             let _ = reader.join();
         }
     }
+}
+
+/// Waits on `changed` with `guard` until it is signalled or `deadline` has passed; the
+/// guard back, as `Err` when the deadline had passed already.
+fn wait_until<'a, T>(
+    changed: &Condvar,
+    guard: MutexGuard<'a, T>,
+    deadline: Instant,
+) -> Result<MutexGuard<'a, T>, MutexGuard<'a, T>> {
+    let now = Instant::now();
+    if now >= deadline {
+        return Err(guard);
+    }
+    Ok(changed
+        .wait_timeout(guard, deadline - now)
+        .unwrap_or_else(|e| e.into_inner())
+        .0)
 }
 
 /// An open port, or one half of it.
@@ -441,17 +441,58 @@ impl Inputs for SerialInputs {
 
 /// The inputs a Status reports.
 fn input_state(status: &Status) -> InputState {
-    let b = status.buttons;
     InputState {
-        buttons: Buttons {
+        buttons: status.buttons.into(),
+        rc: status.rc.map(RcChannels::from),
+    }
+}
+
+impl From<link::Buttons> for Buttons {
+    fn from(b: link::Buttons) -> Buttons {
+        Buttons {
             rec: b.rec,
             stop: b.stop,
             play: b.play,
-        },
-        rc: status.rc.map(|rc| RcChannels {
+        }
+    }
+}
+
+impl From<Buttons> for link::Buttons {
+    fn from(b: Buttons) -> link::Buttons {
+        link::Buttons {
+            rec: b.rec,
+            stop: b.stop,
+            play: b.play,
+        }
+    }
+}
+
+impl From<Outputs> for RcChannels {
+    fn from(o: Outputs) -> RcChannels {
+        RcChannels {
+            steer_front: o.steer_front,
+            steer_rear: o.steer_rear,
+            throttle: o.throttle,
+        }
+    }
+}
+
+impl From<RcChannels> for Outputs {
+    fn from(rc: RcChannels) -> Outputs {
+        Outputs {
             steer_front: rc.steer_front,
             steer_rear: rc.steer_rear,
             throttle: rc.throttle,
-        }),
+        }
+    }
+}
+
+/// The board's pins as a person's hands set them: the buttons held and the RC channels.
+impl From<InputState> for link::RawInputs {
+    fn from(inputs: InputState) -> link::RawInputs {
+        link::RawInputs {
+            buttons: inputs.buttons.into(),
+            rc: inputs.rc.map(Outputs::from),
+        }
     }
 }

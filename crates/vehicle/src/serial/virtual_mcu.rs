@@ -14,6 +14,8 @@ use groundtrack_link::wire::MAX_FRAME;
 use groundtrack_link::{Mcu, Mode, Outputs, RawInputs, Status};
 use serialport::{SerialPort, TTYPort};
 
+use super::wait_until;
+
 /// A read waits at most this long: the MCU's tick.
 const TICK: Duration = Duration::from_millis(1);
 
@@ -188,16 +190,10 @@ impl VirtualMcu {
             if done(&board.snapshot) {
                 return (board.snapshot, Some(Instant::now()));
             }
-            let now = Instant::now();
-            if now >= deadline {
-                return (board.snapshot, None);
+            match wait_until(&self.shared.changed, board, deadline) {
+                Ok(more) => board = more,
+                Err(late) => return (late.snapshot, None),
             }
-            board = self
-                .shared
-                .changed
-                .wait_timeout(board, deadline - now)
-                .unwrap_or_else(|e| e.into_inner())
-                .0;
         }
     }
 }
