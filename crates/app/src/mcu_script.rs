@@ -26,6 +26,9 @@ const PRESS_S: f64 = 0.1;
 /// A script can be at most this long, seconds (a day).
 const MAX_TIME_S: f64 = 86_400.0;
 
+/// A script file can be at most this big (a line a second for a day is 2 MB).
+pub const MAX_BYTES: u64 = 4 << 20;
+
 /// One of the three buttons.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Button {
@@ -53,11 +56,22 @@ pub struct Script {
 }
 
 impl Script {
-    /// Reads and checks `path`.
+    /// Reads and checks `path`: a regular file of at most [`MAX_BYTES`].
     pub fn load(path: &Path) -> Result<Script> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("script {}", path.display()))?;
-        Script::parse(&text).with_context(|| format!("script {}", path.display()))
+        let name = || format!("script {}", path.display());
+        let meta = std::fs::metadata(path).with_context(name)?;
+        if !meta.is_file() {
+            bail!("{}: not a regular file", name());
+        }
+        if meta.len() > MAX_BYTES {
+            bail!(
+                "{}: {} bytes, more than a script's {MAX_BYTES}",
+                name(),
+                meta.len()
+            );
+        }
+        let text = std::fs::read_to_string(path).with_context(name)?;
+        Script::parse(&text).with_context(name)
     }
 
     /// Parses a script's text; the error names the line.
@@ -193,6 +207,14 @@ mod tests {
         assert!(at(3.4).buttons.play && !at(3.6).buttons.play);
         assert_eq!(at(3.0).rc, None);
         assert_eq!(s.end_s(), 3.5);
+    }
+
+    #[test]
+    fn only_a_regular_file_of_a_sane_size_is_read() {
+        let err = format!("{:#}", Script::load(Path::new("/dev/zero")).unwrap_err());
+        assert_eq!(err, "script /dev/zero: not a regular file");
+        let err = format!("{:#}", Script::load(Path::new("no/such.txt")).unwrap_err());
+        assert!(err.starts_with("script no/such.txt: "), "{err}");
     }
 
     #[test]

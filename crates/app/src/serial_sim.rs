@@ -40,11 +40,6 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
             taken: 0,
         }
     }
-
-    /// The world, after the run.
-    pub fn into_world(self) -> SimWorld {
-        self.world
-    }
 }
 
 impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {

@@ -176,7 +176,7 @@ impl Shared {
 }
 
 impl Inner {
-    /// Writes `message` with the next `seq`; on failure the link is lost.
+    /// Writes `message` with the next `seq` (a port that fails is found lost by the reader).
     fn send(&mut self, message: Message) -> std::io::Result<()> {
         let frame = Frame {
             version: wire::VERSION,
