@@ -47,12 +47,12 @@ pub enum McuEvent {
 pub struct McuSnapshot {
     /// Its status (what it last sent, or would send now).
     pub status: Status,
-    /// Valid commands received (counted by their `seq`).
+    /// Valid commands received (the MCU logic's own count).
     pub commands: u64,
     /// When the last of them arrived.
     pub last_command: Option<Instant>,
-    /// Statuses sent.
-    pub statuses: u64,
+    /// Frames sent: statuses and answers to hellos.
+    pub frames_sent: u64,
     /// Why the port failed, if it did (the board then stops).
     pub port_error: Option<&'static str>,
 }
@@ -124,7 +124,7 @@ impl VirtualMcu {
                     status: mcu.status(),
                     commands: 0,
                     last_command: None,
-                    statuses: 0,
+                    frames_sent: 0,
                     port_error: None,
                 },
                 noise: Vec::new(),
@@ -285,7 +285,7 @@ fn run(
         let mut board = shared.lock();
         let snapshot = &mut board.snapshot;
         snapshot.status = status;
-        snapshot.statuses += sent;
+        snapshot.frames_sent += sent;
         if new_commands > 0 {
             snapshot.commands += new_commands;
             snapshot.last_command = Some(Instant::now());
