@@ -468,8 +468,8 @@ impl PaddedImage {
 }
 
 /// Rows the smoothing asks for ahead of the one it reads: the frame comes from memory the
-/// camera wrote, not from the cache, and the wait for it was a quarter of the relative
-/// search's time (decision 0019).
+/// camera wrote, not from the cache; loading it was a quarter of the relative search's
+/// time, much of it waiting for memory (decision 0019).
 const PREFETCH_ROWS: usize = 4;
 
 /// Asks the CPU to bring `bytes` into the cache (nothing where there is no such hint).
