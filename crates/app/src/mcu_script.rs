@@ -17,14 +17,14 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_link::{Buttons, Outputs, RawInputs};
+use groundtrack_link::{Outputs, RawInputs};
 
 /// How long `press` holds a button, seconds: past the MCU's 20 ms debouncing, shorter than
 /// a person's deliberate hold.
 const PRESS_S: f64 = 0.1;
 
 /// A script can be at most this long, seconds (a day).
-const MAX_TIME_S: f64 = 86_400.0;
+pub const MAX_TIME_S: f64 = 86_400.0;
 
 /// A script file can be at most this big (a line a second for a day is 2 MB).
 pub const MAX_BYTES: u64 = 4 << 20;
@@ -173,14 +173,6 @@ fn button_named(word: &str) -> Result<Button> {
         "play" => Ok(Button::Play),
         _ => bail!("expected a button (rec, stop or play), found `{word}`"),
     }
-}
-
-/// The buttons pressed, as `R S P` or `-` each.
-pub fn buttons_shown(b: Buttons) -> String {
-    [(b.rec, 'R'), (b.stop, 'S'), (b.play, 'P')]
-        .iter()
-        .map(|&(on, c)| if on { c } else { '-' })
-        .collect()
 }
 
 #[cfg(test)]

@@ -8,11 +8,11 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use groundtrack_link::{Mode, Outputs};
+use groundtrack_link::{Buttons, Mode, Outputs};
 use groundtrack_vehicle::serial::virtual_mcu::{McuEvent, McuSnapshot, VirtualMcu};
 
 use crate::cli::McuSimArgs;
-use crate::mcu_script::{Script, buttons_shown};
+use crate::mcu_script::{MAX_TIME_S, Script};
 
 /// The script is read this often.
 const STEP: Duration = Duration::from_millis(5);
@@ -24,9 +24,9 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         None => Script::default(),
     };
     if let Some(s) = args.for_s
-        && !(s > 0.0 && s <= 86_400.0)
+        && !(s > 0.0 && s <= MAX_TIME_S)
     {
-        bail!("--for: expected seconds from 0 to 86400, found {s}");
+        bail!("--for: expected seconds from 0 to {MAX_TIME_S}, found {s}");
     }
     let (log_tx, log_rx) = mpsc::channel();
     let log = args.log.then_some(log_tx);
@@ -72,6 +72,14 @@ fn mode_name(mode: Mode) -> &'static str {
         Mode::PassThrough => "pass-through",
         Mode::Autonomous => "autonomous",
     }
+}
+
+/// The buttons pressed, as `R S P` or `-` each.
+fn buttons_shown(b: Buttons) -> String {
+    [(b.rec, 'R'), (b.stop, 'S'), (b.play, 'P')]
+        .iter()
+        .map(|&(on, c)| if on { c } else { '-' })
+        .collect()
 }
 
 fn outputs_shown(o: Outputs) -> String {

@@ -50,11 +50,7 @@ impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
         }
         self.beat.wait();
         let applied = self.inputs.status().map(|s| s.applied).unwrap_or_default();
-        self.world.send(&DriveCommand {
-            steer_front: applied.steer_front,
-            steer_rear: applied.steer_rear,
-            throttle: applied.throttle,
-        })?;
+        self.world.send(&applied.into())?;
         self.world.capture(frame)?;
         self.taken += 1;
         (self.operator)(&self.world.poll()?);

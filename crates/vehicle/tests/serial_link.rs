@@ -15,6 +15,9 @@ use rand::{RngCore, SeedableRng};
 
 const FRAME: Duration = Duration::from_nanos(1_000_000_000 / 70);
 
+/// Send → applied over the pty, median of 140: 26–115 µs measured, idle or loaded.
+const MEDIAN_BOUND_US: u64 = 175;
+
 fn forward(throttle: i8) -> DriveCommand {
     DriveCommand {
         steer_front: -12,
@@ -37,7 +40,7 @@ fn a_command_per_frame_arrives_at_70_hz() {
     let (mcu, link) = connected();
     let mut drive = link.drive();
     let start = Instant::now();
-    let mut worst = Duration::ZERO;
+    let mut latencies = Vec::with_capacity(140);
     for k in 0..140u32 {
         let due = start + FRAME * k;
         std::thread::sleep(due.saturating_duration_since(Instant::now()));
@@ -48,16 +51,23 @@ fn a_command_per_frame_arrives_at_70_hz() {
             b.commands == u64::from(k) + 1 && b.status.applied.throttle == throttle
         });
         let arrived = arrived.unwrap_or_else(|| panic!("command {k} not applied: {board:?}"));
-        worst = worst.max(arrived - sent);
+        latencies.push(arrived - sent);
         assert_eq!(board.status.mode, Mode::Autonomous);
     }
     let board = mcu.snapshot();
-    println!("140 commands, worst send → applied {worst:?}");
+    latencies.sort();
+    let (median, worst) = (latencies[70], latencies[139]);
+    println!("140 commands, send → applied median {median:?}, worst {worst:?}");
     assert_eq!(board.commands, 140);
     assert_eq!(board.status.watchdog_trips, 0);
     assert_eq!(board.status.bad_frames, 0);
-    // A frame period is the budget of the whole frame path; the wire takes a sliver of it.
-    assert!(worst < Duration::from_millis(5), "{worst:?}");
+    // Every command is applied before the next frame's; the worst of 140 is the machine's
+    // scheduling (up to 5 ms with both cores loaded by another process), the median ours.
+    assert!(worst < FRAME, "{worst:?}");
+    assert!(
+        median < Duration::from_micros(MEDIAN_BOUND_US),
+        "{median:?}"
+    );
     assert_eq!(link.counters().commands, 140);
 }
 

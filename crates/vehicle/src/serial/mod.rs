@@ -401,12 +401,7 @@ impl SerialDrive {
 
 impl Drive for SerialDrive {
     fn send(&mut self, command: &DriveCommand) -> Result<(), DriveError> {
-        let outputs = Outputs {
-            steer_front: command.steer_front,
-            steer_rear: command.steer_rear,
-            throttle: command.throttle,
-        };
-        self.command(Mode::Autonomous, outputs)
+        self.command(Mode::Autonomous, (*command).into())
     }
 }
 
@@ -483,6 +478,26 @@ impl From<RcChannels> for Outputs {
             steer_front: rc.steer_front,
             steer_rear: rc.steer_rear,
             throttle: rc.throttle,
+        }
+    }
+}
+
+impl From<DriveCommand> for Outputs {
+    fn from(c: DriveCommand) -> Outputs {
+        Outputs {
+            steer_front: c.steer_front,
+            steer_rear: c.steer_rear,
+            throttle: c.throttle,
+        }
+    }
+}
+
+impl From<Outputs> for DriveCommand {
+    fn from(o: Outputs) -> DriveCommand {
+        DriveCommand {
+            steer_front: o.steer_front,
+            steer_rear: o.steer_rear,
+            throttle: o.throttle,
         }
     }
 }
