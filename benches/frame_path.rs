@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack::clock::Clock;
 use groundtrack::mcap_log::stream_frames;
-use groundtrack::pipeline::{Captured, Job, Realtime, Setup};
+use groundtrack::pipeline::{Captured, End, Job, Realtime, Setup};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{SearchConfig, TaughtPath};
@@ -52,6 +52,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         job: Job::Repeat {
             path: path.clone(),
             legs: NonZeroU32::MIN,
+            from: End::Start,
         },
         clock: Clock::live(),
         flat_field: flat_field.clone(),
@@ -61,6 +62,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         frame_period: period,
         frame_limit: u64::MAX,
         log: None,
+        control: Default::default(),
     }
 }
 

@@ -141,6 +141,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
             frame_period: Duration::from_secs_f64(1.0 / 70.0),
             frame_limit: u64::MAX,
             log: None,
+            control: Default::default(),
         };
         let drive = SlowDrive {
             time: time.clone(),

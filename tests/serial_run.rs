@@ -60,6 +60,7 @@ fn teach_until(trouble: fn(&VirtualMcu)) -> (McuSnapshot, String, Duration) {
         frame_period: period,
         frame_limit: 70 * 60,
         log: None,
+        control: Default::default(),
     };
     let board = Arc::clone(&mcu);
     let troublemaker = thread::spawn(move || {

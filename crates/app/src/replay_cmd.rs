@@ -24,7 +24,7 @@ use crate::mcap_log::{
     AbsoluteMsg, CommandMsg, FLAT_FIELD, LogHead, LoggedFrame, Outputs, RelativeMsg, TAUGHT_PATH,
     read_head, read_outputs, stream_frames,
 };
-use crate::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
+use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Setup};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
@@ -177,6 +177,7 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
     let repeat = Job::Repeat {
         path,
         legs: config.legs,
+        from: End::Start,
     };
     let done = pipeline::run(config.setup(repeat), source, NoDrive, monitor)
         .with_context(|| format!("{name}: replaying the repeat"))?;
@@ -276,6 +277,7 @@ impl ReplayConfig {
             frame_period: Duration::from_secs_f64(self.frame_period_s),
             frame_limit: u64::MAX,
             log: None,
+            control: Default::default(),
         }
     }
 }

@@ -23,7 +23,7 @@ use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputStat
 
 use crate::clock::{Clock, Pace};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
-use crate::pipeline::{self, DriveLink, FrameSource, Job, Setup};
+use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Setup};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
@@ -127,6 +127,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             frame_period: period,
             frame_limit: frames_per_leg * legs,
             log: log.as_ref().map(|l| l.for_run(run)),
+            control: Default::default(),
         }
     };
     let mut world = SimWorld::new(scenario, config);
@@ -164,7 +165,11 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     // The pilot has gone home; the operator presses PLAY.
     source.pilot_buttons = false;
     source.press_play = PLAY_HOLD_FRAMES;
-    let repeat = Job::Repeat { path, legs };
+    let repeat = Job::Repeat {
+        path,
+        legs,
+        from: End::Start,
+    };
     let done = pipeline::run(setup(repeat, 1), source, drive, monitor).context("repeating")?;
     totals.add(&done);
     let stopped = done.stopped.map(|r| r.to_string());

@@ -31,6 +31,32 @@ const MEASURE_FROM_M: f64 = 0.5;
 /// vehicle speeds up and stops).
 const MEASURE_UNTIL_M: f64 = 0.05;
 
+/// What a person may tune of the control law: the speed profile and the steering gains
+/// (SPEC §5's K_p and K_r, and the servo limit). The path gives the scale.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlParams {
+    /// Speeds and ramps.
+    pub speed: SpeedProfile,
+    /// Servo units per pixel of lateral deviation.
+    pub kp: f64,
+    /// Servo units per degree of heading deviation.
+    pub kr: f64,
+    /// Largest steering command either way, servo units.
+    pub limit: f64,
+}
+
+impl Default for ControlParams {
+    fn default() -> Self {
+        let steering = SteeringConfig::default();
+        ControlParams {
+            speed: SpeedProfile::default(),
+            kp: steering.kp,
+            kr: steering.kr,
+            limit: steering.limit,
+        }
+    }
+}
+
 /// The leg being driven.
 struct LegState {
     leg: Leg,
@@ -57,26 +83,38 @@ pub struct Controller {
 
 impl Controller {
     /// A controller for teaching: no path yet, so PLAY is refused until REC … STOP.
-    pub fn teach(mm_per_px: f64) -> Controller {
+    pub fn teach(mm_per_px: f64, params: ControlParams) -> Controller {
         // The teach job ends at STOP, before any leg: the count is never reached.
-        Controller::new(Vec::new(), NonZeroU32::MIN, mm_per_px)
+        Controller::new(Vec::new(), NonZeroU32::MIN, mm_per_px, params)
     }
 
     /// A controller that repeats `legs` legs of the path through `way_points`.
-    pub fn repeat(way_points: Vec<Pose>, legs: NonZeroU32, mm_per_px: f64) -> Controller {
-        Controller::new(way_points, legs, mm_per_px)
+    pub fn repeat(
+        way_points: Vec<Pose>,
+        legs: NonZeroU32,
+        mm_per_px: f64,
+        params: ControlParams,
+    ) -> Controller {
+        Controller::new(way_points, legs, mm_per_px, params)
     }
 
-    fn new(way_points: Vec<Pose>, legs: NonZeroU32, mm_per_px: f64) -> Controller {
+    fn new(
+        way_points: Vec<Pose>,
+        legs: NonZeroU32,
+        mm_per_px: f64,
+        params: ControlParams,
+    ) -> Controller {
         Controller {
             modes: Modes::new(legs, way_points.len() >= 2),
             way_points,
             mm_per_px,
             steering: SteeringConfig {
+                kp: params.kp,
+                kr: params.kr,
                 mm_per_px,
-                ..SteeringConfig::default()
+                limit: params.limit,
             },
-            speed: SpeedProfile::default(),
+            speed: params.speed,
             failsafe: Failsafe::default(),
             buttons: Buttons::default(),
             leg: None,

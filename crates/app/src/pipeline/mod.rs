@@ -40,7 +40,7 @@ use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 
 pub use camera::{CameraStats, Captured, FrameSource};
-pub use controller::Controller;
+pub use controller::{ControlParams, Controller};
 pub use drive::{Command, DriveLink, DriveStats};
 pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
 pub use realtime::{Answer, Realtime};
@@ -60,13 +60,24 @@ pub enum Job {
         save: Option<PathWriter>,
     },
     /// Repeat `path` from PLAY for `legs` legs (two per round trip), the estimate put at
-    /// its start.
+    /// the end `from` where the vehicle stands.
     Repeat {
         /// The path taught.
         path: TaughtPath,
         /// Legs to drive.
         legs: NonZeroU32,
+        /// Where the vehicle stands when the job begins.
+        from: End,
     },
+}
+
+/// An end of a taught path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// Where REC was pressed: PLAY here drives forward.
+    Start,
+    /// Where STOP was pressed: PLAY here drives in reverse.
+    Goal,
 }
 
 impl Job {
@@ -99,6 +110,8 @@ pub struct Setup {
     pub frame_limit: u64,
     /// Where to log each frame, if anywhere.
     pub log: Option<LogSink>,
+    /// The speed profile and steering gains.
+    pub control: ControlParams,
 }
 
 /// Takes every frame record of a run (the report; the MCAP logger).

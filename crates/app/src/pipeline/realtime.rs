@@ -14,7 +14,7 @@ use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::DriveCommand;
 use groundtrack_vehicle::Truth;
 
-use super::{Captured, Collected, Controller, Job, Localizer, Setup, join, spawn};
+use super::{Captured, Collected, Controller, End, Job, Localizer, Setup, join, spawn};
 use crate::mcap_log::LogSink;
 use crate::record::{FrameRecord, SearchRecord};
 use crate::world_frame::to_world;
@@ -57,6 +57,7 @@ impl Realtime {
             search_threads,
             frame_limit,
             log,
+            control,
             ..
         } = setup;
         let mm_per_px = job.params().mm_per_px;
@@ -73,9 +74,9 @@ impl Realtime {
                     Some(writer) => Some(PathSaver::start(writer)?),
                     None => None,
                 };
-                (localizer, Controller::teach(mm_per_px), writer)
+                (localizer, Controller::teach(mm_per_px, control), writer)
             }
-            Job::Repeat { path, legs } => {
+            Job::Repeat { path, legs, from } => {
                 if path.len() < 2 {
                     bail!("the path to repeat holds {} registered images", path.len());
                 }
@@ -84,19 +85,22 @@ impl Realtime {
                     .iter()
                     .map(|p| to_world(p, mm_per_px))
                     .collect();
-                let start = path.start();
+                let at = match from {
+                    End::Start => path.start(),
+                    End::Goal => path.goal(),
+                };
                 let mut localizer =
                     Localizer::new(path, &flat_field, relative, search, search_threads)?;
-                if let Some(start) = start {
-                    // Put back at the start: the estimate begins there.
-                    localizer.restart(start);
+                if let Some(at) = at {
+                    // Standing at that end: the estimate begins there.
+                    localizer.restart(at);
                 }
                 if let Some(log) = &log {
                     log.path(localizer.path().poses())?;
                 }
                 (
                     localizer,
-                    Controller::repeat(way_points, legs, mm_per_px),
+                    Controller::repeat(way_points, legs, mm_per_px, control),
                     None,
                 )
             }
