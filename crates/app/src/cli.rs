@@ -179,6 +179,14 @@ pub enum PathCommand {
         /// The path file.
         file: PathBuf,
     },
+    /// The paths kept in a directory: name, length, images, date.
+    List {
+        /// The directory (default: the config's `paths.dir`, else `paths`).
+        dir: Option<PathBuf>,
+        /// Take the directory from this `run` config.
+        #[arg(long, value_name = "FILE.toml", conflicts_with = "dir")]
+        config: Option<PathBuf>,
+    },
 }
 
 /// `groundtrack mcu-sim`.

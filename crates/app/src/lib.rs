@@ -5,10 +5,12 @@
 
 pub mod cli;
 pub mod clock;
+pub mod config;
 pub mod mcap_log;
 pub mod mcu_script;
 pub mod mcu_sim_cmd;
 pub mod path_cmd;
+pub mod path_store;
 pub mod pipeline;
 pub mod priority;
 pub mod record;

@@ -1,18 +1,70 @@
 //! `groundtrack path info FILE`: what a recorded path holds (images, length, bytes per
 //! image, start and goal) and whether it is damaged; a damaged file exits 2 after the
-//! report, naming the offset of the first bad record.
+//! report, naming the offset of the first bad record. `groundtrack path list [DIR]`: the
+//! paths a vehicle keeps, with their length, image count and date.
+
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow};
 use groundtrack_registry::{IMAGE_BYTES, path_file};
 use groundtrack_tracker::ImagePose;
 
 use crate::cli::{PathArgs, PathCommand};
+use crate::config::RunConfig;
+use crate::path_store::{PathStore, utc_minute};
 
 /// Runs `groundtrack path …`.
 pub fn run(args: &PathArgs) -> Result<()> {
     match &args.command {
         PathCommand::Info { file } => info(file),
+        PathCommand::List { dir, config } => {
+            let dir = match (dir, config) {
+                (Some(dir), _) => dir.clone(),
+                (None, Some(config)) => RunConfig::load(config)?.paths_dir,
+                (None, None) => PathBuf::from("paths"),
+            };
+            list(&dir)
+        }
     }
+}
+
+fn list(dir: &Path) -> Result<()> {
+    if !dir.is_dir() {
+        return Err(anyhow!("paths directory {}: not found", dir.display()));
+    }
+    let entries = PathStore::open(dir)?.list()?;
+    if entries.is_empty() {
+        println!("no paths in {}", dir.display());
+        return Ok(());
+    }
+    println!(
+        "{:<24} {:>9} {:>7}  taught (UTC)      state",
+        "name", "length", "images"
+    );
+    for entry in entries {
+        let when = utc_minute(entry.modified);
+        match path_file::load(&entry.file) {
+            Ok(loaded) => {
+                let path = &loaded.path;
+                let m = path.length_px() * path.params().mm_per_px / 1000.0;
+                let state = match (&loaded.damage, path.has_goal()) {
+                    (Some(d), _) => format!("damaged at byte {}", d.offset),
+                    (None, false) => "no goal (cut short)".to_owned(),
+                    (None, true) => "ok".to_owned(),
+                };
+                println!(
+                    "{:<24} {m:>7.2} m {:>7}  {when}  {state}",
+                    entry.name,
+                    path.len()
+                );
+            }
+            Err(e) => println!(
+                "{:<24} {:>9} {:>7}  {when}  unreadable: {e}",
+                entry.name, "", ""
+            ),
+        }
+    }
+    Ok(())
 }
 
 fn info(file: &std::path::Path) -> Result<()> {

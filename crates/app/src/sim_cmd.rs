@@ -9,13 +9,14 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_registry::{TaughtPath, path_file};
+use groundtrack_registry::PathParams;
 use groundtrack_vehicle::sim::{
     PilotStage, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame, Truth};
 
 use crate::cli::SimArgs;
+use crate::path_store;
 use crate::report::Report;
 use crate::sim_run::{SimRun, simulate, simulate_logged};
 use crate::stats::MeanMax;
@@ -89,7 +90,11 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         ..SimConfig::default()
     };
     let path = match &args.path {
-        Some(file) => Some(saved_path(file, &config)?),
+        Some(file) => {
+            let cam = &config.camera;
+            let params = PathParams::new(cam.width, cam.height, cam.mm_per_px);
+            Some(path_store::load_for(file, &params)?)
+        }
         None => None,
     };
     let name = scenario.name.clone();
@@ -156,36 +161,6 @@ pub fn legs_of(trips: f64) -> Result<NonZeroU32> {
         bail!("--trips must be a whole or half number from 0.5 to 5000, not {trips}");
     }
     NonZeroU32::new(legs as u32).context("--trips")
-}
-
-/// A saved path, refused when damaged or taught with another camera.
-fn saved_path(file: &Path, config: &SimConfig) -> Result<TaughtPath> {
-    let loaded = path_file::load(file)?;
-    if let Some(message) = loaded.damage_message(file) {
-        bail!("{message} (not repeating a damaged path)");
-    }
-    let (p, cam) = (loaded.path.params(), &config.camera);
-    if (p.width, p.height) != (cam.width, cam.height) || (p.mm_per_px - cam.mm_per_px).abs() > 1e-9
-    {
-        bail!(
-            "{}: taught with {}x{} frames at {} mm/px; this camera is {}x{} at {} mm/px",
-            file.display(),
-            p.width,
-            p.height,
-            p.mm_per_px,
-            cam.width,
-            cam.height,
-            cam.mm_per_px
-        );
-    }
-    if loaded.path.len() < 2 {
-        bail!(
-            "{}: a path of {} images cannot be repeated",
-            file.display(),
-            loaded.path.len()
-        );
-    }
-    Ok(loaded.path)
 }
 
 /// The short table: our figures beside the paper's.

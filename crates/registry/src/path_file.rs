@@ -106,8 +106,26 @@ impl PathWriter {
     /// Creates (or truncates) `file` and writes the header. Each record is then written
     /// and flushed to the disk (`sync_data`) as it comes.
     pub fn create(file: &Path, params: &PathParams) -> Result<PathWriter, PathFileError> {
+        PathWriter::open(
+            file,
+            params,
+            File::options().write(true).create(true).truncate(true),
+        )
+    }
+
+    /// As [`PathWriter::create`], but fails if `file` exists: a path kept is never
+    /// overwritten.
+    pub fn create_new(file: &Path, params: &PathParams) -> Result<PathWriter, PathFileError> {
+        PathWriter::open(file, params, File::options().write(true).create_new(true))
+    }
+
+    fn open(
+        file: &Path,
+        params: &PathParams,
+        options: &std::fs::OpenOptions,
+    ) -> Result<PathWriter, PathFileError> {
         let fail = |e: std::io::Error| error(file, PathFileErrorKind::Io(e));
-        let mut out = BufWriter::new(File::create(file).map_err(fail)?);
+        let mut out = BufWriter::new(options.open(file).map_err(fail)?);
         out.write_all(&header_bytes(params)).map_err(fail)?;
         let mut writer = PathWriter {
             file: file.to_path_buf(),

@@ -1,0 +1,199 @@
+//! The config file as it is written: one struct a table, every key with its default (the
+//! defaults of SPEC.md come from the crates that own them), unknown keys refused. Nothing
+//! here is checked beyond its type; [`super::RunConfig`] checks the values.
+
+use std::path::PathBuf;
+
+use groundtrack_control::SpeedProfile;
+use serde::{Deserialize, Serialize};
+
+use crate::pipeline::ControlParams;
+
+/// The whole file.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawConfig {
+    /// `[camera]`.
+    pub camera: RawCamera,
+    /// `[sim]`.
+    pub sim: RawSim,
+    /// `[serial]`.
+    pub serial: RawSerial,
+    /// `[paths]`.
+    pub paths: RawPaths,
+    /// `[repeat]`.
+    pub repeat: RawRepeat,
+    /// `[speed]`.
+    pub speed: RawSpeed,
+    /// `[steering]`.
+    pub steering: RawSteering,
+    /// `[realtime]`.
+    pub realtime: RawRealtime,
+}
+
+/// Where frames come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SourceKind {
+    /// A V4L2 device.
+    #[default]
+    V4l2,
+    /// The simulated world.
+    Sim,
+    /// A directory of PNG frames.
+    Frames,
+}
+
+/// `[camera]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawCamera {
+    pub source: SourceKind,
+    pub device: String,
+    pub frames: Option<PathBuf>,
+    pub width: u32,
+    pub height: u32,
+    pub frame_rate_hz: f64,
+    pub exposure_us: u32,
+    pub gain: Option<i32>,
+    pub mm_per_px: f64,
+    pub flat_field: Option<PathBuf>,
+}
+
+impl Default for RawCamera {
+    fn default() -> Self {
+        // SPEC §1's camera, as the simulator's default camera has it.
+        let sim = groundtrack_vehicle::sim::CameraConfig::default();
+        RawCamera {
+            source: SourceKind::V4l2,
+            device: "/dev/video0".into(),
+            frames: None,
+            width: sim.width,
+            height: sim.height,
+            frame_rate_hz: sim.frame_rate_hz,
+            exposure_us: (sim.exposure_ms * 1000.0).round() as u32,
+            gain: None,
+            mm_per_px: sim.mm_per_px,
+            flat_field: None,
+        }
+    }
+}
+
+/// `[sim]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSim {
+    pub scenario: String,
+    pub seed: u64,
+}
+
+impl Default for RawSim {
+    fn default() -> Self {
+        RawSim {
+            scenario: "indoor".into(),
+            seed: 1,
+        }
+    }
+}
+
+/// `[serial]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSerial {
+    pub port: String,
+    pub baud: u32,
+    pub script: Option<PathBuf>,
+}
+
+impl Default for RawSerial {
+    fn default() -> Self {
+        RawSerial {
+            port: "/dev/ttyACM0".into(),
+            baud: groundtrack_vehicle::serial::BAUD,
+            script: None,
+        }
+    }
+}
+
+/// `[paths]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawPaths {
+    pub dir: PathBuf,
+    pub select: Option<String>,
+}
+
+impl Default for RawPaths {
+    fn default() -> Self {
+        RawPaths {
+            dir: "paths".into(),
+            select: None,
+        }
+    }
+}
+
+/// `[repeat]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawRepeat {
+    pub trips: f64,
+}
+
+impl Default for RawRepeat {
+    fn default() -> Self {
+        RawRepeat { trips: 1.0 }
+    }
+}
+
+/// `[speed]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSpeed {
+    pub cruise_mps: f64,
+    pub accel_mps2: f64,
+    pub creep_mps: f64,
+}
+
+impl Default for RawSpeed {
+    fn default() -> Self {
+        let speed = SpeedProfile::default();
+        RawSpeed {
+            cruise_mps: speed.cruise_mps,
+            accel_mps2: speed.accel_mps2,
+            creep_mps: speed.creep_mps,
+        }
+    }
+}
+
+/// `[steering]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSteering {
+    pub kp: f64,
+    pub kr: f64,
+    pub limit: f64,
+}
+
+impl Default for RawSteering {
+    fn default() -> Self {
+        let control = ControlParams::default();
+        RawSteering {
+            kp: control.kp,
+            kr: control.kr,
+            limit: control.limit,
+        }
+    }
+}
+
+/// `[realtime]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawRealtime {
+    pub priority: u8,
+}
+
+impl Default for RawRealtime {
+    fn default() -> Self {
+        RawRealtime { priority: 50 }
+    }
+}

@@ -1,0 +1,234 @@
+//! The paths a vehicle keeps, by name, in one directory (the config's `paths.dir`): each
+//! teaching writes a new file `NAME.gtpath` there and never overwrites one; PLAY repeats
+//! the one selected, else the newest. `groundtrack path list` shows them.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+use anyhow::{Context, Result, bail};
+use groundtrack_registry::{PathParams, PathWriter, TaughtPath, path_file};
+
+/// The extension of a path file.
+pub const EXTENSION: &str = "gtpath";
+
+/// A directory of at most this many paths is listed (and searched for the newest).
+const MAX_PATHS: usize = 10_000;
+
+/// Whether `name` can name a path: 1 to 64 letters, digits, `-`, `_` or `.`, not starting
+/// with a dot (so it stays a file in the directory).
+pub fn valid_name(name: &str) -> bool {
+    (1..=64).contains(&name.len())
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+/// One path kept.
+#[derive(Clone, Debug)]
+pub struct Entry {
+    /// Its name.
+    pub name: String,
+    /// Its file.
+    pub file: PathBuf,
+    /// When it was last written.
+    pub modified: SystemTime,
+}
+
+/// The directory of paths.
+#[derive(Clone, Debug)]
+pub struct PathStore {
+    dir: PathBuf,
+}
+
+impl PathStore {
+    /// The store in `dir`, made if it is not there.
+    pub fn open(dir: &Path) -> Result<PathStore> {
+        fs::create_dir_all(dir).with_context(|| format!("paths directory {}", dir.display()))?;
+        if !dir.is_dir() {
+            bail!("paths directory {}: not a directory", dir.display());
+        }
+        Ok(PathStore {
+            dir: dir.to_owned(),
+        })
+    }
+
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The file of the path `name`.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.dir.join(format!("{name}.{EXTENSION}"))
+    }
+
+    /// The paths kept, oldest first (by the time written, then by name).
+    pub fn list(&self) -> Result<Vec<Entry>> {
+        let what = || format!("paths directory {}", self.dir.display());
+        let mut entries = Vec::new();
+        for item in fs::read_dir(&self.dir).with_context(what)? {
+            let item = item.with_context(what)?;
+            let file = item.path();
+            let Some(name) = file
+                .file_name()
+                .and_then(|n| n.to_str())
+                .and_then(|n| n.strip_suffix(&format!(".{EXTENSION}")))
+            else {
+                continue;
+            };
+            let meta = item
+                .metadata()
+                .with_context(|| file.display().to_string())?;
+            if !meta.is_file() || !valid_name(name) {
+                continue;
+            }
+            if entries.len() == MAX_PATHS {
+                bail!("{}: more than {MAX_PATHS} paths", what());
+            }
+            entries.push(Entry {
+                name: name.to_owned(),
+                modified: meta.modified().unwrap_or(SystemTime::UNIX_EPOCH),
+                file,
+            });
+        }
+        entries.sort_by(|a, b| (a.modified, &a.name).cmp(&(b.modified, &b.name)));
+        Ok(entries)
+    }
+
+    /// The path PLAY repeats: `select` if given (it must be there), else the newest;
+    /// `None` when there is none yet.
+    pub fn selected(&self, select: Option<&str>) -> Result<Option<Entry>> {
+        let entries = self.list()?;
+        match select {
+            Some(name) => match entries.into_iter().find(|e| e.name == name) {
+                Some(entry) => Ok(Some(entry)),
+                None => bail!("paths.select: no path {name} in {}", self.dir.display()),
+            },
+            None => Ok(entries.into_iter().last()),
+        }
+    }
+
+    /// A new path file for a path taught with `params`, named `path-NNN` after the highest
+    /// number taken; it never replaces a file.
+    pub fn create(&self, params: &PathParams) -> Result<(String, PathWriter)> {
+        let highest = self
+            .list()?
+            .iter()
+            .filter_map(|e| e.name.strip_prefix("path-")?.parse::<u32>().ok())
+            .max()
+            .unwrap_or(0);
+        let name = format!("path-{:03}", highest + 1);
+        let writer = PathWriter::create_new(&self.file(&name), params)?;
+        Ok((name, writer))
+    }
+}
+
+/// The path in `file`, refused when damaged, too short to repeat, or taught with another
+/// camera than `params` says.
+pub fn load_for(file: &Path, params: &PathParams) -> Result<TaughtPath> {
+    let loaded = path_file::load(file)?;
+    if let Some(message) = loaded.damage_message(file) {
+        bail!("{message} (not repeating a damaged path)");
+    }
+    let p = loaded.path.params();
+    if (p.width, p.height) != (params.width, params.height)
+        || (p.mm_per_px - params.mm_per_px).abs() > 1e-9
+    {
+        bail!(
+            "{}: taught with {}x{} frames at {} mm/px; this camera is {}x{} at {} mm/px",
+            file.display(),
+            p.width,
+            p.height,
+            p.mm_per_px,
+            params.width,
+            params.height,
+            params.mm_per_px
+        );
+    }
+    if loaded.path.len() < 2 {
+        bail!(
+            "{}: a path of {} images cannot be repeated",
+            file.display(),
+            loaded.path.len()
+        );
+    }
+    Ok(loaded.path)
+}
+
+/// `time` as `YYYY-MM-DD HH:MM` UTC.
+pub fn utc_minute(time: SystemTime) -> String {
+    let secs = time
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rest) = (secs / 86_400, secs % 86_400);
+    // Days since 1970-01-01 to a civil date (the proleptic Gregorian calendar).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02} {:02}:{:02}",
+        rest / 3600,
+        rest % 3600 / 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use std::time::Duration;
+
+    use super::*;
+
+    #[test]
+    fn names_stay_files_in_the_directory() {
+        for good in ["path-001", "kitchen_loop", "a.b"] {
+            assert!(valid_name(good), "{good}");
+        }
+        for bad in ["", ".hidden", "../x", "a/b", "a b", &"x".repeat(65)] {
+            assert!(!valid_name(bad), "{bad}");
+        }
+    }
+
+    #[test]
+    fn dates_are_utc() {
+        let at = |s: u64| utc_minute(SystemTime::UNIX_EPOCH + Duration::from_secs(s));
+        assert_eq!(at(0), "1970-01-01 00:00");
+        assert_eq!(at(951_782_400), "2000-02-29 00:00");
+        assert_eq!(at(1_797_338_700), "2026-12-15 12:45");
+    }
+
+    #[test]
+    fn teaching_never_overwrites_and_the_newest_is_selected() {
+        let dir = std::env::temp_dir().join(format!("groundtrack-store-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        let store = PathStore::open(&dir).unwrap();
+        assert!(store.selected(None).unwrap().is_none());
+        let params = PathParams::new(512, 480, 0.390625);
+        let (first, w1) = store.create(&params).unwrap();
+        let (second, w2) = store.create(&params).unwrap();
+        drop((w1, w2));
+        assert_eq!((first.as_str(), second.as_str()), ("path-001", "path-002"));
+        // The same name again is refused, not truncated.
+        assert!(PathWriter::create_new(&store.file(&first), &params).is_err());
+        fs::write(dir.join("notes.txt"), "not a path").unwrap();
+        let names: Vec<_> = store.list().unwrap().into_iter().map(|e| e.name).collect();
+        assert_eq!(names.len(), 2);
+        assert_eq!(store.selected(None).unwrap().unwrap().name, "path-002");
+        assert_eq!(
+            store.selected(Some("path-001")).unwrap().unwrap().name,
+            "path-001"
+        );
+        let e = store.selected(Some("path-009")).unwrap_err().to_string();
+        assert!(e.contains("no path path-009"), "{e}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}
