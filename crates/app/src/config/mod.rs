@@ -156,8 +156,7 @@ fn key_at(text: &str, offset: usize) -> (usize, String) {
     let table = before
         .lines()
         .map(str::trim)
-        .filter(|l| l.starts_with('[') && !l.starts_with("[["))
-        .last()
+        .rfind(|l| l.starts_with('[') && !l.starts_with("[["))
         .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
     if line.starts_with('[') {
         return (
