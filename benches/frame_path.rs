@@ -63,6 +63,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         frame_limit: u64::MAX,
         log: None,
         control: Default::default(),
+        priority: Default::default(),
     }
 }
 

@@ -39,10 +39,7 @@ fn help_lists_every_subcommand() {
 
 #[test]
 fn commands_still_to_come_exit_2_with_one_line() {
-    for args in [
-        &["run", "--config", "vehicle.toml"][..],
-        &["eval", "--out", "d"],
-    ] {
+    for args in [&["eval", "--out", "d"][..]] {
         let o = groundtrack(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         let e = stderr(&o);
@@ -158,4 +155,43 @@ fn drive_only_dumps_frames_and_truth() {
         .unwrap()
         .into_luma8();
     assert_eq!(img.dimensions(), (512, 480));
+}
+
+#[test]
+fn run_prints_its_config_and_refuses_a_bad_one_in_one_line() {
+    let o = groundtrack(&["run", "--print-config"]);
+    assert!(o.status.success());
+    let template = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        template,
+        std::fs::read_to_string("assets/vehicle.toml").unwrap()
+    );
+    let dir = std::env::temp_dir().join(format!("groundtrack-cli-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("vehicle.toml");
+    for (text, expected) in [
+        (
+            "[serial]\nport = \"/dev/no-such-port\"\n[realtime]\npriority = 0\n",
+            "serial port /dev/no-such-port: No such file or directory",
+        ),
+        (
+            "[camera]\nwidht = 3\n",
+            "vehicle.toml:2: camera.widht: unknown field `widht`",
+        ),
+        (
+            "[steering]\nkp = -1.0\n",
+            "vehicle.toml: steering.kp: expected 0 to 100",
+        ),
+    ] {
+        std::fs::write(&file, text).unwrap();
+        let o = groundtrack(&["run", "--config", file.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{text}");
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains(expected), "{e}");
+    }
+    let o = groundtrack(&["run"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--config"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -142,6 +142,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
             frame_limit: u64::MAX,
             log: None,
             control: Default::default(),
+            priority: Default::default(),
         };
         let drive = SlowDrive {
             time: time.clone(),

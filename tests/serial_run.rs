@@ -61,6 +61,7 @@ fn teach_until(trouble: fn(&VirtualMcu)) -> (McuSnapshot, String, Duration) {
         frame_limit: 70 * 60,
         log: None,
         control: Default::default(),
+        priority: Default::default(),
     };
     let board = Arc::clone(&mcu);
     let troublemaker = thread::spawn(move || {

@@ -83,6 +83,10 @@ pub struct SimArgs {
     /// Write PNG frames and a CSV of the true poses into this directory.
     #[arg(long, value_name = "DIR")]
     pub dump_frames: Option<PathBuf>,
+    /// With --drive-only: write the pilot's RC and buttons as a `mcu-sim --script` that
+    /// teaches the route and then presses PLAY.
+    #[arg(long, value_name = "FILE", requires = "drive_only")]
+    pub mcu_script: Option<PathBuf>,
     /// With --dump-frames: write every Nth frame.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub every: u32,
@@ -131,9 +135,22 @@ pub struct ReplayArgs {
 /// `groundtrack run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The vehicle's configuration.
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: PathBuf,
+    /// The vehicle's configuration (`--print-config` prints one to start from).
+    #[arg(
+        long,
+        value_name = "FILE.toml",
+        required_unless_present = "print_config"
+    )]
+    pub config: Option<PathBuf>,
+    /// Print a complete, commented config of the defaults and exit.
+    #[arg(long, conflicts_with_all = ["config", "log", "ui", "jobs", "report"])]
+    pub print_config: bool,
+    /// End after this many teaching or repeating runs (default: until stopped).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub jobs: Option<u32>,
+    /// Write the report JSON of the session here when it ends.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
     /// Log the run to an MCAP file.
     #[arg(long, value_name = "FILE.mcap")]
     pub log: Option<PathBuf>,

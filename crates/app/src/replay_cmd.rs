@@ -278,6 +278,7 @@ impl ReplayConfig {
             frame_limit: u64::MAX,
             log: None,
             control: Default::default(),
+            priority: Default::default(),
         }
     }
 }

@@ -40,6 +40,11 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
             taken: 0,
         }
     }
+
+    /// The world.
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
 }
 
 impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {

@@ -16,10 +16,10 @@ use groundtrack_vehicle::sim::{
 use groundtrack_vehicle::{Camera, Frame, Truth};
 
 use crate::cli::SimArgs;
-use crate::path_store;
 use crate::report::Report;
 use crate::sim_run::{SimRun, simulate, simulate_logged};
 use crate::stats::MeanMax;
+use crate::{path_store, pilot_script};
 
 /// What a drive-only run measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -65,6 +65,15 @@ pub fn run(args: &SimArgs) -> Result<()> {
         ..SimConfig::default()
     };
     let mut world = SimWorld::new(scenario, config);
+    if let Some(file) = &args.mcu_script {
+        let seconds = pilot_script::write(&mut world, file)?;
+        println!(
+            "{}: the pilot's drive as a {seconds:.1} s script for `groundtrack mcu-sim`: {}",
+            world.scenario().name,
+            file.display()
+        );
+        return Ok(());
+    }
     let summary = match &args.dump_frames {
         Some(dir) => drive(&mut world, Some((dir, args.every)))?,
         None => drive(&mut world, None)?,

@@ -128,6 +128,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             frame_limit: frames_per_leg * legs,
             log: log.as_ref().map(|l| l.for_run(run)),
             control: Default::default(),
+            priority: Default::default(),
         }
     };
     let mut world = SimWorld::new(scenario, config);

@@ -144,7 +144,7 @@ impl Gaps {
 }
 
 /// The PNG files of a directory, in name order.
-fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
+pub(crate) fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let entries =
         fs::read_dir(dir).with_context(|| format!("frame directory {}", dir.display()))?;
     let mut files: Vec<PathBuf> = entries
@@ -158,7 +158,7 @@ fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn load_gray(path: &Path) -> Result<image::GrayImage> {
+pub(crate) fn load_gray(path: &Path) -> Result<image::GrayImage> {
     Ok(image::open(path)
         .with_context(|| format!("{}", path.display()))?
         .into_luma8())

@@ -35,7 +35,7 @@ use groundtrack_vehicle::{DriveCommand, Frame};
 
 use crate::clock::Clock;
 use crate::mcap_log::LogSink;
-use crate::priority::{BACKGROUND_NICE, lower_current_thread};
+use crate::priority::{BACKGROUND_NICE, Priority, lower_current_thread, make_current_thread_fifo};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 
@@ -112,6 +112,8 @@ pub struct Setup {
     pub log: Option<LogSink>,
     /// The speed profile and steering gains.
     pub control: ControlParams,
+    /// How the real-time thread is scheduled.
+    pub priority: Priority,
 }
 
 /// Takes every frame record of a run (the report; the MCAP logger).
@@ -294,7 +296,13 @@ fn realtime(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
 /// Frame by frame until the job ends.
 fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
     let clock = setup.clock.clone();
+    let priority = setup.priority;
     let mut work = Realtime::new(setup)?;
+    if let Priority::Fifo(p) = priority {
+        // Only now, with the search's pool and the path writer started: they must not
+        // inherit it. `run` has made sure it may (and said so when it may not).
+        make_current_thread_fifo(p).context("SCHED_FIFO for the real-time thread")?;
+    }
     let mut records_dropped = 0;
     for captured in &channels.frames {
         // Lock-step: the search asked for on the last frame is due now.

@@ -77,12 +77,14 @@ pub enum LinkLoss {
 #[derive(Debug, Error)]
 pub enum SerialError {
     /// The port could not be opened.
-    #[error("serial port {port}: {source}")]
+    // The cause is in the message, not a `source`: a chain printed in full would say it
+    // twice.
+    #[error("serial port {port}: {why}")]
     Open {
         /// The port's path.
         port: String,
         /// What failed.
-        source: serialport::Error,
+        why: serialport::Error,
     },
     /// The MCU did not answer the Hello.
     #[error(
@@ -102,12 +104,12 @@ pub enum SerialError {
         loss: LinkLoss,
     },
     /// The reader thread could not be started.
-    #[error("serial port {port}: {source}")]
+    #[error("serial port {port}: {why}")]
     Thread {
         /// The port's path.
         port: String,
         /// What failed.
-        source: std::io::Error,
+        why: std::io::Error,
     },
 }
 
@@ -209,9 +211,9 @@ impl SerialLink {
     /// Opens `port` at `baud`, says Hello and waits up to [`CONNECT_TIMEOUT`] for the
     /// answer.
     pub fn open(port: &str, baud: u32) -> Result<SerialLink, SerialError> {
-        let (reading, writer) = open_port(port, baud).map_err(|source| SerialError::Open {
+        let (reading, writer) = open_port(port, baud).map_err(|why| SerialError::Open {
             port: port.to_owned(),
-            source,
+            why,
         })?;
         let shared = Arc::new(Shared {
             port: port.to_owned(),
@@ -231,9 +233,9 @@ impl SerialLink {
         let handle = std::thread::Builder::new()
             .name("serial".into())
             .spawn(move || reader.run())
-            .map_err(|source| SerialError::Thread {
+            .map_err(|why| SerialError::Thread {
                 port: port.to_owned(),
-                source,
+                why,
             })?;
         let link = SerialLink {
             shared,

@@ -1,0 +1,636 @@
+//! `groundtrack run --config FILE.toml`: the app on the vehicle. The camera (or the
+//! simulated world, or a directory of frames) and the microcontroller (a serial port, or a
+//! `groundtrack mcu-sim` that `run` starts) from the config; then the vehicle's session:
+//! standing, the RC passed through, until a button — REC teaches a new path into the
+//! paths directory (until STOP), PLAY repeats the selected path from the end where the
+//! vehicle stands — and again, until `--jobs` are done or the link or camera fails (the
+//! vehicle is then stopped). A line a second says what it is doing.
+
+use std::fs;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use groundtrack_control::Mode;
+use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
+use groundtrack_vehicle::serial::{SerialDrive, SerialInputs, SerialLink};
+use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig, SimWorld};
+use groundtrack_vehicle::{Buttons, Frame, InputState, Inputs, Truth};
+
+use crate::cli::RunArgs;
+use crate::clock::Clock;
+use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
+use crate::path_store::{self, PathStore};
+use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Setup};
+use crate::priority::{self, Priority};
+use crate::record::FrameRecord;
+use crate::relative_search::RelativeSearch;
+use crate::report::{ReportBuilder, RunFacts};
+use crate::serial_sim::SerialSim;
+use crate::sim_run::{Beat, Totals};
+
+/// Teaching may go on this long, seconds, before it counts as stuck.
+const LONGEST_TEACH_S: f64 = 3600.0;
+
+/// The slowest a repeat may average before it counts as stuck, m/s.
+const SLOWEST_MPS: f64 = 0.026;
+
+/// How long `mcu-sim` may take to say where to connect.
+const MCU_SIM_START: Duration = Duration::from_secs(5);
+
+/// Runs `groundtrack run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    if args.print_config {
+        print!("{TEMPLATE}");
+        return Ok(());
+    }
+    let file = args
+        .config
+        .as_deref()
+        .context("run: --config FILE.toml is needed (or --print-config)")?;
+    let config = RunConfig::load(file)?;
+    if args.log.is_some() {
+        bail!("run --log: logging a live run is not built yet (sim --log logs a simulated one)");
+    }
+    let store = PathStore::open(&config.paths_dir)?;
+    let priority = realtime_priority(config.priority);
+    let mcu = Mcu::connect(&config.serial)?;
+    let source = RunSource::open(&config.camera, mcu.link.inputs())?;
+    let flat_field = flat_field(&config.camera, &source)?;
+    println!(
+        "run: camera {}, {}x{} at {} Hz; microcontroller on {}; paths in {}",
+        source.describe(),
+        config.camera.width,
+        config.camera.height,
+        config.camera.frame_rate_hz,
+        mcu.describe(),
+        store.dir().display()
+    );
+    let session = Session {
+        config: &config,
+        store: &store,
+        flat_field,
+        priority,
+    };
+    let outcome = session.run(source, mcu.link.drive(), args.jobs);
+    // Whatever happened, the vehicle stands.
+    let _ = mcu.link.drive().stop();
+    let ended = outcome?;
+    if let Some(report_file) = &args.report {
+        let (scenario, seed, gate_collisions) = match &ended.source {
+            RunSource::Sim(sim) => (
+                sim.world().scenario().name.clone(),
+                sim.world().config().seed,
+                sim.world().pole_contacts(),
+            ),
+            RunSource::Frames(_) => ("frames".into(), 0, 0),
+        };
+        let report = ended.monitor.report(RunFacts {
+            scenario,
+            texture: "procedural".into(),
+            seed,
+            legs: config.legs.get(),
+            images: if ended.taught_here { 0 } else { 1 },
+            gate_collisions,
+            ..ended.totals.facts()
+        });
+        let json = serde_json::to_string_pretty(&report)?;
+        fs::write(report_file, json + "\n")
+            .with_context(|| format!("{}", report_file.display()))?;
+    }
+    Ok(())
+}
+
+/// The real-time thread's scheduling: `SCHED_FIFO` and the memory locked where the
+/// process may, said once either way.
+fn realtime_priority(asked: Option<u8>) -> Priority {
+    let Some(p) = asked else {
+        return Priority::Normal;
+    };
+    match priority::may_use_fifo(p) {
+        Ok(()) => {
+            let locked = match priority::lock_memory() {
+                Ok(()) => "memory locked".to_owned(),
+                Err(e) => format!("memory not locked ({e})"),
+            };
+            println!("run: real-time thread at SCHED_FIFO priority {p}, {locked}");
+            Priority::Fifo(p)
+        }
+        Err(e) => {
+            println!(
+                "run: the real-time thread runs at normal priority: SCHED_FIFO was refused \
+                 ({e}); run as root, or give the binary the capability once: sudo setcap \
+                 cap_sys_nice,cap_ipc_lock=ep {}",
+                std::env::current_exe()
+                    .map_or_else(|_| "groundtrack".into(), |p| p.display().to_string())
+            );
+            Priority::Normal
+        }
+    }
+}
+
+/// The microcontroller: the link, and the `mcu-sim` process behind it if `run` started one.
+struct Mcu {
+    link: SerialLink,
+    child: Option<McuSimChild>,
+}
+
+impl Mcu {
+    fn connect(serial: &SerialSetup) -> Result<Mcu> {
+        match serial {
+            SerialSetup::Port { path, baud } => Ok(Mcu {
+                link: SerialLink::open(path, *baud)?,
+                child: None,
+            }),
+            SerialSetup::McuSim { script } => {
+                let child = McuSimChild::start(script.as_deref())?;
+                let link = SerialLink::open(&child.port, groundtrack_vehicle::serial::BAUD)?;
+                Ok(Mcu {
+                    link,
+                    child: Some(child),
+                })
+            }
+        }
+    }
+
+    fn describe(&self) -> String {
+        match &self.child {
+            Some(child) => format!("{} (mcu-sim, pid {})", self.link.port(), child.process.id()),
+            None => self.link.port().to_owned(),
+        }
+    }
+}
+
+/// A `groundtrack mcu-sim` started by `run`, ended with it.
+struct McuSimChild {
+    process: Child,
+    port: String,
+}
+
+impl McuSimChild {
+    fn start(script: Option<&Path>) -> Result<McuSimChild> {
+        let exe = std::env::current_exe().context("finding this binary to start mcu-sim")?;
+        let mut command = Command::new(exe);
+        command.arg("mcu-sim");
+        if let Some(script) = script {
+            command.arg("--script").arg(script);
+        }
+        let mut process = command
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .context("starting mcu-sim")?;
+        let stdout = process.stdout.take().context("mcu-sim's output")?;
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        thread::Builder::new()
+            .name("mcu-sim-out".into())
+            .spawn(move || {
+                let mut lines = BufReader::new(stdout).lines();
+                for line in lines.by_ref() {
+                    let Ok(line) = line else { break };
+                    if let Some(port) = line.strip_prefix("mcu-sim: connect to ") {
+                        let _ = tx.send(port.to_owned());
+                        break;
+                    }
+                }
+                // Its line a second is not ours to print; read on so it never blocks.
+                for _ in lines {}
+            })
+            .context("starting the mcu-sim reader")?;
+        let mut child = McuSimChild {
+            process,
+            port: String::new(),
+        };
+        match rx.recv_timeout(MCU_SIM_START) {
+            Ok(port) => child.port = port,
+            Err(_) => bail!("mcu-sim did not say where to connect within {MCU_SIM_START:?}"),
+        }
+        Ok(child)
+    }
+}
+
+impl Drop for McuSimChild {
+    fn drop(&mut self) {
+        let _ = self.process.kill();
+        let _ = self.process.wait();
+    }
+}
+
+/// Where `run`'s frames come from, with the microcontroller's inputs.
+enum RunSource {
+    /// The simulated world, moved by what the microcontroller applies.
+    Sim(SerialSim<fn(&InputState)>),
+    /// PNG frames from a directory.
+    Frames(FrameFiles),
+}
+
+/// Nobody stands at the simulated vehicle: the script of the microcontroller is the
+/// person.
+fn nobody(_: &InputState) {}
+
+impl RunSource {
+    fn open(camera: &CameraSetup, inputs: SerialInputs) -> Result<RunSource> {
+        match &camera.source {
+            CameraSource::V4l2 { device, .. } => bail!(
+                "camera.source = \"v4l2\" ({device}): the V4L2 camera is not built yet; \
+                 use \"sim\" or \"frames\""
+            ),
+            CameraSource::Sim { scenario, seed } => {
+                let sim = SimConfig {
+                    camera: CameraConfig {
+                        width: camera.width,
+                        height: camera.height,
+                        mm_per_px: camera.mm_per_px,
+                        frame_rate_hz: camera.frame_rate_hz,
+                        ..CameraConfig::default()
+                    },
+                    seed: *seed,
+                    ..SimConfig::default()
+                };
+                let world = SimWorld::new(Scenario::build(scenario, *seed)?, sim);
+                let period = camera.frame_period();
+                Ok(RunSource::Sim(SerialSim::new(
+                    world, inputs, nobody, period,
+                )))
+            }
+            CameraSource::Frames { dir } => {
+                Ok(RunSource::Frames(FrameFiles::open(dir, camera, inputs)?))
+            }
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            RunSource::Sim(sim) => format!("sim {}", sim.world().scenario().name),
+            RunSource::Frames(f) => format!("frames of {}", f.dir.display()),
+        }
+    }
+}
+
+impl FrameSource for RunSource {
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        match self {
+            RunSource::Sim(sim) => sim.next(frame),
+            RunSource::Frames(files) => files.next(frame),
+        }
+    }
+
+    fn size(&self) -> (u32, u32) {
+        match self {
+            RunSource::Sim(sim) => sim.size(),
+            RunSource::Frames(files) => (files.width, files.height),
+        }
+    }
+}
+
+/// The flat field of the config, or the simulated camera's own, or none (even).
+fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
+    if let Some(file) = &camera.flat_field {
+        let image = crate::track_cmd::load_gray(file)?;
+        if image.dimensions() != (camera.width, camera.height) {
+            bail!(
+                "camera.flat_field {}: {}x{}, the camera's frames are {}x{}",
+                file.display(),
+                image.width(),
+                image.height(),
+                camera.width,
+                camera.height
+            );
+        }
+        let mut frame = Frame::new(camera.width, camera.height);
+        frame.data.copy_from_slice(image.as_raw());
+        return Ok(frame);
+    }
+    Ok(match source {
+        RunSource::Sim(sim) => sim.world().config().camera.flat_field(200.0),
+        RunSource::Frames(_) => {
+            let mut even = Frame::new(camera.width, camera.height);
+            even.data.fill(200);
+            even
+        }
+    })
+}
+
+/// PNG frames of a directory at the frame rate, the inputs from the microcontroller.
+struct FrameFiles {
+    dir: PathBuf,
+    files: Vec<PathBuf>,
+    taken: usize,
+    width: u32,
+    height: u32,
+    inputs: SerialInputs,
+    beat: Beat,
+    started: Instant,
+}
+
+impl FrameFiles {
+    fn open(dir: &Path, camera: &CameraSetup, inputs: SerialInputs) -> Result<FrameFiles> {
+        Ok(FrameFiles {
+            dir: dir.to_owned(),
+            files: crate::track_cmd::frame_files(dir)?,
+            taken: 0,
+            width: camera.width,
+            height: camera.height,
+            inputs,
+            beat: Beat::new(camera.frame_period()),
+            started: Instant::now(),
+        })
+    }
+
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        let Some(file) = self.files.get(self.taken) else {
+            return Ok(None);
+        };
+        self.beat.wait();
+        let image = crate::track_cmd::load_gray(file)?;
+        if image.dimensions() != (self.width, self.height) {
+            bail!(
+                "{}: {}x{}, camera.width and height say {}x{}",
+                file.display(),
+                image.width(),
+                image.height(),
+                self.width,
+                self.height
+            );
+        }
+        frame.width = self.width;
+        frame.height = self.height;
+        frame.stride = self.width;
+        frame.data.clear();
+        frame.data.extend_from_slice(image.as_raw());
+        frame.seq = self.taken as u64;
+        frame.timestamp_ns = self.started.elapsed().as_nanos() as u64;
+        self.taken += 1;
+        Ok(Some((self.inputs.poll()?, None)))
+    }
+}
+
+/// The button that starts a job.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Press {
+    Rec,
+    Play,
+}
+
+/// What the session keeps between jobs.
+struct Session<'a> {
+    config: &'a RunConfig,
+    store: &'a PathStore,
+    flat_field: Frame,
+    priority: Priority,
+}
+
+/// The report and the status line, fed every frame of every job.
+type RunMonitor = (ReportBuilder, StatusLine);
+
+/// What a session hands back.
+struct Ended {
+    source: RunSource,
+    monitor: ReportBuilder,
+    totals: Totals,
+    taught_here: bool,
+}
+
+impl Session<'_> {
+    /// Jobs until `jobs` are done (`None`: until the source ends or fails).
+    fn run(
+        &self,
+        mut source: RunSource,
+        mut drive: SerialDrive,
+        jobs: Option<u32>,
+    ) -> Result<Ended> {
+        let cam = &self.config.camera;
+        let params = PathParams::new(cam.width, cam.height, cam.mm_per_px);
+        let mut selected = self.store.selected(self.config.select.as_deref())?;
+        let mut at = End::Start;
+        match &selected {
+            Some(entry) => println!(
+                "run: PLAY repeats {} ({} round trips); REC teaches a new path",
+                entry.name,
+                f64::from(self.config.legs.get()) / 2.0
+            ),
+            None => println!("run: no path kept yet; REC teaches one"),
+        }
+        let mut monitor: RunMonitor = (ReportBuilder::new(cam.mm_per_px), StatusLine::new());
+        let mut totals = Totals::default();
+        let mut taught_here = false;
+        let mut done = 0;
+        let mut frame = Frame::new(cam.width, cam.height);
+        while jobs.is_none_or(|n| done < n) {
+            let Some(press) = wait_for_press(&mut source, &mut drive, &mut frame)? else {
+                println!("run: the camera has no more frames");
+                break;
+            };
+            let (job, name) = match press {
+                Press::Rec => {
+                    let (name, writer) = self.store.create(&params)?;
+                    println!("run: REC: teaching {name}");
+                    let job = Job::Teach {
+                        params: params.clone(),
+                        save: Some(writer),
+                    };
+                    (job, name)
+                }
+                Press::Play => {
+                    let Some(entry) = &selected else {
+                        println!("run: PLAY: no path to repeat yet; REC teaches one");
+                        continue;
+                    };
+                    let path = path_store::load_for(&entry.file, &params)?;
+                    println!(
+                        "run: PLAY: repeating {} from its {}",
+                        entry.name,
+                        match at {
+                            End::Start => "start",
+                            End::Goal => "goal",
+                        }
+                    );
+                    let job = Job::Repeat {
+                        path,
+                        legs: self.config.legs,
+                        from: at,
+                    };
+                    (job, entry.name.clone())
+                }
+            };
+            let setup = self.setup(job);
+            let pressed = Pressed {
+                source,
+                press,
+                left: 1,
+            };
+            let finished =
+                pipeline::run(setup, pressed, drive, monitor).with_context(|| format!("{name}"))?;
+            totals.add(&finished);
+            (source, drive, monitor) = (finished.source.source, finished.drive, finished.monitor);
+            done += 1;
+            match press {
+                Press::Rec => {
+                    taught_here = true;
+                    say_taught(&name, &finished.path);
+                    selected = self.store.selected(Some(&name))?;
+                    at = End::Goal;
+                }
+                Press::Play => {
+                    if let Some(reason) = finished.stopped {
+                        println!("run: {name}: stopped: {reason}; put the vehicle at the start");
+                        at = End::Start;
+                    } else {
+                        println!("run: {name}: {} legs driven", self.config.legs);
+                        if self.config.legs.get() % 2 == 1 {
+                            at = match at {
+                                End::Start => End::Goal,
+                                End::Goal => End::Start,
+                            };
+                        }
+                    }
+                }
+            }
+        }
+        Ok(Ended {
+            source,
+            monitor: monitor.0,
+            totals,
+            taught_here,
+        })
+    }
+
+    fn setup(&self, job: Job) -> Setup {
+        let cam = &self.config.camera;
+        let frames_per_s = cam.frame_rate_hz;
+        let frame_limit = match &job {
+            Job::Teach { .. } => LONGEST_TEACH_S * frames_per_s,
+            Job::Repeat { path, legs, .. } => {
+                let m = path.length_px() * cam.mm_per_px / 1000.0;
+                f64::from(legs.get()) * (m / SLOWEST_MPS * frames_per_s + 1000.0)
+            }
+        } as u64;
+        Setup {
+            job,
+            clock: Clock::live(),
+            flat_field: self.flat_field.clone(),
+            relative: RelativeSearch::Ours,
+            search: SearchConfig::default(),
+            search_threads: 2,
+            frame_period: cam.frame_period(),
+            frame_limit,
+            log: None,
+            control: self.config.control.clone(),
+            priority: self.priority,
+        }
+    }
+}
+
+fn say_taught(name: &str, path: &TaughtPath) {
+    let m = path.length_px() * path.params().mm_per_px / 1000.0;
+    println!("run: STOP: {name} taught: {} images, {m:.2} m", path.len());
+}
+
+/// Frames, the RC passed through, until REC or PLAY is pressed (`None`: no more frames).
+fn wait_for_press(
+    source: &mut RunSource,
+    drive: &mut SerialDrive,
+    frame: &mut Frame,
+) -> Result<Option<Press>> {
+    let mut before = Buttons::default();
+    loop {
+        let Some((inputs, _)) = source.next(frame)? else {
+            return Ok(None);
+        };
+        drive.deliver(frame.seq, None)?;
+        let now = inputs.buttons;
+        let pressed = |now: bool, before: bool| now && !before;
+        if pressed(now.rec, before.rec) {
+            return Ok(Some(Press::Rec));
+        }
+        if pressed(now.play, before.play) {
+            return Ok(Some(Press::Play));
+        }
+        before = now;
+    }
+}
+
+/// The source of a job that a button started: the button shows pressed on its first
+/// frame, so the job's mode machine takes it.
+struct Pressed {
+    source: RunSource,
+    press: Press,
+    left: u32,
+}
+
+impl FrameSource for Pressed {
+    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        let mut next = self.source.next(frame)?;
+        if let Some((inputs, _)) = next.as_mut()
+            && self.left > 0
+        {
+            self.left -= 1;
+            match self.press {
+                Press::Rec => inputs.buttons.rec = true,
+                Press::Play => inputs.buttons.play = true,
+            }
+        }
+        Ok(next)
+    }
+
+    fn size(&self) -> (u32, u32) {
+        self.source.size()
+    }
+}
+
+/// A line a second on standard output: mode, leg, tracking quality, absolute searches
+/// accepted of those answered, frames on which the floor was lost.
+struct StatusLine {
+    next: Instant,
+    frames: u64,
+    quality: f64,
+    accepted: u64,
+    answered: u64,
+    lost: u64,
+}
+
+impl StatusLine {
+    fn new() -> StatusLine {
+        StatusLine {
+            next: Instant::now() + Duration::from_secs(1),
+            frames: 0,
+            quality: 0.0,
+            accepted: 0,
+            answered: 0,
+            lost: 0,
+        }
+    }
+}
+
+impl Monitor for StatusLine {
+    fn record(&mut self, record: &FrameRecord) {
+        self.frames += 1;
+        self.quality += f64::from(record.quality);
+        self.lost += u64::from(record.lost);
+        if let Some(search) = &record.search {
+            self.answered += 1;
+            self.accepted += u64::from(search.applied);
+        }
+        if Instant::now() < self.next {
+            return;
+        }
+        let mode = match record.mode {
+            Mode::Idle => "idle".to_owned(),
+            Mode::Recording => "recording".to_owned(),
+            Mode::Repeating { leg, direction } => format!("leg {} {direction:?}", leg + 1),
+            Mode::Stopped(reason) => format!("stopped: {reason}"),
+        };
+        println!(
+            "run: {mode:<16} frame {:7}  quality {:.2}  searches accepted {}/{}  lost {}",
+            record.seq,
+            self.quality / self.frames.max(1) as f64,
+            self.accepted,
+            self.answered,
+            self.lost
+        );
+        *self = StatusLine::new();
+    }
+}
