@@ -39,13 +39,11 @@ fn help_lists_every_subcommand() {
 
 #[test]
 fn commands_still_to_come_exit_2_with_one_line() {
-    for args in [&["eval", "--out", "d"][..]] {
-        let o = groundtrack(args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        let e = stderr(&o);
-        assert_eq!(e.lines().count(), 1, "{e}");
-        assert!(e.contains("not implemented yet"), "{e}");
-    }
+    let o = groundtrack(&["eval", "--out", "d"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("not implemented yet"), "{e}");
 }
 
 #[test]

@@ -136,7 +136,7 @@ mod tests {
             )
         })
         .join()
-        .unwrap_or_else(|_| (Err(std::io::ErrorKind::Other), false));
+        .unwrap_or((Err(std::io::ErrorKind::Other), false));
         match outcome {
             (Ok(()), fifo) => assert!(fifo, "set but not in effect"),
             (Err(kind), fifo) => {

@@ -18,7 +18,9 @@ use groundtrack_control::Mode;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_vehicle::serial::{SerialDrive, SerialInputs, SerialLink};
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig, SimWorld};
-use groundtrack_vehicle::{Buttons, Frame, InputState, Inputs, Truth};
+#[cfg(target_os = "linux")]
+use groundtrack_vehicle::v4l2::{V4l2Camera, V4l2Settings};
+use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
 
 use crate::cli::RunArgs;
 use crate::clock::Clock;
@@ -86,7 +88,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 sim.world().config().seed,
                 sim.world().pole_contacts(),
             ),
-            RunSource::Frames(_) => ("frames".into(), 0, 0),
+            _ => ("vehicle".into(), 0, 0),
         };
         let report = ended.monitor.report(RunFacts {
             scenario,
@@ -221,8 +223,11 @@ impl Drop for McuSimChild {
 
 /// Where `run`'s frames come from, with the microcontroller's inputs.
 enum RunSource {
+    /// The vehicle's camera.
+    #[cfg(target_os = "linux")]
+    V4l2(V4l2Camera, SerialInputs),
     /// The simulated world, moved by what the microcontroller applies.
-    Sim(SerialSim<fn(&InputState)>),
+    Sim(Box<SerialSim<fn(&InputState)>>),
     /// PNG frames from a directory.
     Frames(FrameFiles),
 }
@@ -234,10 +239,28 @@ fn nobody(_: &InputState) {}
 impl RunSource {
     fn open(camera: &CameraSetup, inputs: SerialInputs) -> Result<RunSource> {
         match &camera.source {
-            CameraSource::V4l2 { device, .. } => bail!(
-                "camera.source = \"v4l2\" ({device}): the V4L2 camera is not built yet; \
-                 use \"sim\" or \"frames\""
-            ),
+            #[cfg(target_os = "linux")]
+            CameraSource::V4l2 {
+                device,
+                exposure_us,
+                gain,
+            } => {
+                let settings = V4l2Settings {
+                    width: camera.width,
+                    height: camera.height,
+                    frame_rate_hz: camera.frame_rate_hz,
+                    exposure_us: *exposure_us,
+                    gain: *gain,
+                };
+                Ok(RunSource::V4l2(
+                    V4l2Camera::open(device, &settings)?,
+                    inputs,
+                ))
+            }
+            #[cfg(not(target_os = "linux"))]
+            CameraSource::V4l2 { device, .. } => {
+                bail!("camera {device}: V4L2 cameras are on Linux only")
+            }
             CameraSource::Sim { scenario, seed } => {
                 let sim = SimConfig {
                     camera: CameraConfig {
@@ -252,9 +275,9 @@ impl RunSource {
                 };
                 let world = SimWorld::new(Scenario::build(scenario, *seed)?, sim);
                 let period = camera.frame_period();
-                Ok(RunSource::Sim(SerialSim::new(
-                    world, inputs, nobody, period,
-                )))
+                let nobody: fn(&InputState) = nobody;
+                let sim = SerialSim::new(world, inputs, nobody, period);
+                Ok(RunSource::Sim(Box::new(sim)))
             }
             CameraSource::Frames { dir } => {
                 Ok(RunSource::Frames(FrameFiles::open(dir, camera, inputs)?))
@@ -264,6 +287,8 @@ impl RunSource {
 
     fn describe(&self) -> String {
         match self {
+            #[cfg(target_os = "linux")]
+            RunSource::V4l2(camera, _) => format!("V4L2 {}", camera.name()),
             RunSource::Sim(sim) => format!("sim {}", sim.world().scenario().name),
             RunSource::Frames(f) => format!("frames of {}", f.dir.display()),
         }
@@ -273,6 +298,11 @@ impl RunSource {
 impl FrameSource for RunSource {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
         match self {
+            #[cfg(target_os = "linux")]
+            RunSource::V4l2(camera, inputs) => {
+                camera.capture(frame)?;
+                Ok(Some((inputs.poll()?, None)))
+            }
             RunSource::Sim(sim) => sim.next(frame),
             RunSource::Frames(files) => files.next(frame),
         }
@@ -280,6 +310,8 @@ impl FrameSource for RunSource {
 
     fn size(&self) -> (u32, u32) {
         match self {
+            #[cfg(target_os = "linux")]
+            RunSource::V4l2(camera, _) => (camera.width(), camera.height()),
             RunSource::Sim(sim) => sim.size(),
             RunSource::Frames(files) => (files.width, files.height),
         }
@@ -306,7 +338,7 @@ fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
     }
     Ok(match source {
         RunSource::Sim(sim) => sim.world().config().camera.flat_field(200.0),
-        RunSource::Frames(_) => {
+        _ => {
             let mut even = Frame::new(camera.width, camera.height);
             even.data.fill(200);
             even
@@ -463,7 +495,7 @@ impl Session<'_> {
                 left: 1,
             };
             let finished =
-                pipeline::run(setup, pressed, drive, monitor).with_context(|| format!("{name}"))?;
+                pipeline::run(setup, pressed, drive, monitor).with_context(|| name.clone())?;
             totals.add(&finished);
             (source, drive, monitor) = (finished.source.source, finished.drive, finished.monitor);
             done += 1;

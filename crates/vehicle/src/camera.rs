@@ -76,13 +76,14 @@ pub enum CameraError {
         /// Height delivered.
         got_height: u32,
     },
-    /// Any other I/O failure.
-    #[error("camera {device}: {source}")]
+    /// Any other I/O failure. (Its cause is in the message, not a `source`: a chain
+    /// printed in full would say it twice.)
+    #[error("camera {device}: {why}")]
     Io {
         /// The device's name or path.
         device: String,
         /// What failed.
-        source: std::io::Error,
+        why: std::io::Error,
     },
 }
 

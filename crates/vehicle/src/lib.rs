@@ -3,7 +3,7 @@
 //!
 //! The algorithm crates (tracker, registry, control) never depend on this crate; the app
 //! wires a [`Camera`], a [`Drive`] and an [`Inputs`] to them. On the robot these are a V4L2
-//! camera (a later issue) and [`serial`], the link to the microcontroller; in simulation they are
+//! camera ([`v4l2`]) and [`serial`], the link to the microcontroller; in simulation they are
 //! [`sim::SimWorld`], which renders the floor under a simulated camera, moves a
 //! four-wheel-steering vehicle and plays the person holding the RC transmitter.
 
@@ -14,6 +14,7 @@ pub mod pose;
 pub mod serial;
 pub mod sim;
 pub mod truth;
+pub mod v4l2;
 
 pub use camera::{Camera, CameraError, Frame};
 pub use drive::{Drive, DriveCommand, DriveError, SERVO_MAX};
