@@ -31,7 +31,7 @@ pub enum Command {
     /// from a script.
     McuSim(McuSimArgs),
     /// Calibrate the camera: `flat-field` or `scale`.
-    Calibrate(PassArgs),
+    Calibrate(CalibrateArgs),
     /// Inspect a recorded path.
     Path(PathArgs),
     /// Run the paper's experiments and write a report with figures.
@@ -159,6 +159,41 @@ pub struct RunArgs {
     pub ui: bool,
 }
 
+/// `groundtrack calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// What to measure.
+    #[command(subcommand)]
+    pub command: CalibrateCommand,
+}
+
+/// `groundtrack calibrate` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum CalibrateCommand {
+    /// Average frames of a plain, evenly lit surface into the flat-field image.
+    FlatField {
+        /// The vehicle's `run` config (its camera).
+        #[arg(long, value_name = "FILE.toml")]
+        config: PathBuf,
+        /// Frames to average.
+        #[arg(long, default_value_t = crate::calibrate::FLAT_FIELD_FRAMES)]
+        frames: u32,
+        /// Where to write it (default: the config's camera.flat_field, else
+        /// flat-field.png beside the config).
+        #[arg(long, value_name = "FILE.png")]
+        out: Option<PathBuf>,
+    },
+    /// Mm per pixel from a straight drive of a measured length, REC to STOP.
+    Scale {
+        /// The vehicle's `run` config (its camera).
+        #[arg(long, value_name = "FILE.toml")]
+        config: PathBuf,
+        /// The length driven from REC to STOP, measured, m.
+        #[arg(long, value_name = "M")]
+        length_m: f64,
+    },
+}
+
 /// `groundtrack eval`.
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -224,12 +259,4 @@ pub struct McuSimArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long = "for", value_name = "SECONDS")]
     pub for_s: Option<f64>,
-}
-
-/// Arguments of a subcommand still to come, taken as they are.
-#[derive(Debug, Args)]
-pub struct PassArgs {
-    /// Its arguments.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub args: Vec<String>,
 }

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use groundtrack::cli::{Cli, Command, SimArgs};
 use groundtrack::replay_cmd::{self, CheckFailed};
-use groundtrack::{mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd};
+use groundtrack::{calibrate, mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -19,6 +19,7 @@ fn main() -> ExitCode {
         Some(Command::Replay(args)) => replay_cmd::run(&args),
         Some(Command::McuSim(args)) => mcu_sim_cmd::run(&args),
         Some(Command::Run(args)) => run_cmd::run(&args),
+        Some(Command::Calibrate(args)) => calibrate::run(&args),
         Some(other) => Err(not_yet(&other)),
     };
     match result {

@@ -321,20 +321,7 @@ impl FrameSource for RunSource {
 /// The flat field of the config, or the simulated camera's own, or none (even).
 fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
     if let Some(file) = &camera.flat_field {
-        let image = crate::track_cmd::load_gray(file)?;
-        if image.dimensions() != (camera.width, camera.height) {
-            bail!(
-                "camera.flat_field {}: {}x{}, the camera's frames are {}x{}",
-                file.display(),
-                image.width(),
-                image.height(),
-                camera.width,
-                camera.height
-            );
-        }
-        let mut frame = Frame::new(camera.width, camera.height);
-        frame.data.copy_from_slice(image.as_raw());
-        return Ok(frame);
+        return load_flat_field(file, camera);
     }
     Ok(match source {
         RunSource::Sim(sim) => sim.world().config().camera.flat_field(200.0),
@@ -344,6 +331,25 @@ fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
             even
         }
     })
+}
+
+/// The flat-field image `file` (`calibrate flat-field` writes it), checked against the
+/// camera's frame size.
+pub(crate) fn load_flat_field(file: &Path, camera: &CameraSetup) -> Result<Frame> {
+    let image = crate::track_cmd::load_gray(file)?;
+    if image.dimensions() != (camera.width, camera.height) {
+        bail!(
+            "camera.flat_field {}: {}x{}, the camera's frames are {}x{}",
+            file.display(),
+            image.width(),
+            image.height(),
+            camera.width,
+            camera.height
+        );
+    }
+    let mut frame = Frame::new(camera.width, camera.height);
+    frame.data.copy_from_slice(image.as_raw());
+    Ok(frame)
 }
 
 /// PNG frames of a directory at the frame rate, the inputs from the microcontroller.
