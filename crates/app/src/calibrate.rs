@@ -6,9 +6,11 @@
 //! - `scale`: mm per pixel from a straight drive of a measured length: the tracker follows
 //!   the floor from REC to STOP, and the length over the pixels travelled is the scale.
 //!
-//! Both take the camera from the `run` config. With `camera.source = "sim"` the simulated
-//! camera stands over a plain gray sheet (flat field) or the scenario's pilot drives its
-//! route from REC to STOP (scale), in lock-step, and the figures are set beside the truth.
+//! Both take the camera from the `run` config (and `scale` the microcontroller, whose
+//! buttons mark the drive and which passes the RC through). With `camera.source = "sim"`
+//! the simulated camera stands over a plain gray sheet (flat field) or the scenario's pilot
+//! drives its route from REC to STOP (scale), in lock-step, and the figures are set beside
+//! the truth.
 
 use std::path::{Path, PathBuf};
 
@@ -19,7 +21,9 @@ use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
 
 use crate::cli::{CalibrateArgs, CalibrateCommand};
 use crate::config::{CameraSetup, CameraSource, RunConfig};
+use crate::pipeline::{DriveLink, FrameSource};
 use crate::relative_search::RelativeSearch;
+use crate::run_cmd::{Mcu, RunSource, load_flat_field};
 
 /// Frames averaged for a flat field unless told otherwise (a second at 70 Hz).
 pub const FLAT_FIELD_FRAMES: u32 = 70;
@@ -278,25 +282,78 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
     let cam = &config.camera;
     // An hour of frames is more than any drive takes.
     let limit = (3600.0 * cam.frame_rate_hz) as u64;
-    let CameraSource::Sim { scenario, seed } = &cam.source else {
-        bail!(
-            "calibrate scale: measures the simulated camera only so far (camera.source = \"sim\"); \
-             on the vehicle, teach a straight path with `run` and compare `path list`'s length"
-        );
+    let size = (cam.width, cam.height);
+    let scale = match &cam.source {
+        CameraSource::Sim { scenario, seed } => {
+            let world = SimWorld::new(Scenario::build(scenario, *seed)?, sim_config(cam, *seed));
+            let ff = match &cam.flat_field {
+                Some(file) => load_flat_field(file, cam)?,
+                None => world.config().camera.flat_field(200.0),
+            };
+            scale_in_simulation(world, &mut tracker_with(cam, &ff)?, length_m, limit)?
+        }
+        _ => {
+            // On the vehicle: the person drives by RC (passed through) from REC to STOP.
+            let mcu = Mcu::connect(&config.serial)?;
+            let mut source = RunSource::open(cam, mcu.link.inputs())?;
+            let ff = match &cam.flat_field {
+                Some(file) => load_flat_field(file, cam)?,
+                None => even_frame(cam),
+            };
+            let mut drive = mcu.link.drive();
+            println!("calibrate scale: REC at the first mark, drive straight, STOP at the second");
+            let found = scale_drive(&mut tracker_with(cam, &ff)?, size, limit, |frame| {
+                let Some((inputs, _)) = source.next(frame)? else {
+                    bail!("the camera has no more frames");
+                };
+                drive.deliver(frame.seq, None)?;
+                Ok(inputs.buttons)
+            });
+            let _ = drive.stop();
+            say_scale(length_m, &found?)
+        }
     };
-    let mut world = SimWorld::new(Scenario::build(scenario, *seed)?, sim_config(cam, *seed));
-    let ff = match &cam.flat_field {
-        Some(file) => crate::run_cmd::load_flat_field(file, cam)?,
-        None => world.config().camera.flat_field(200.0),
-    };
-    let mut tracker = tracker_with(cam, &ff)?;
-    // The pilot drives the route from REC to STOP; where the camera truly was, each frame.
+    println!(
+        "set camera.mm_per_px = {scale:.6} in {}",
+        config.file.display()
+    );
+    Ok(())
+}
+
+/// The scale from the world's pilot driving its route from REC to STOP, set beside the
+/// truth.
+fn scale_in_simulation(
+    mut world: SimWorld,
+    tracker: &mut Tracker,
+    length_m: f64,
+    limit: u64,
+) -> Result<f64> {
+    let size = (world.width(), world.height());
+    // Where the camera truly was, each frame.
     let mut truth = Vec::new();
-    let drive = scale_drive(&mut tracker, (cam.width, cam.height), limit, |frame| {
+    let drive = scale_drive(tracker, size, limit, |frame| {
         world.capture(frame)?;
         truth.push(world.truth().camera);
         Ok(world.poll()?.buttons)
     })?;
+    let scale = say_scale(length_m, &drive);
+    let (a, b) = (
+        truth[drive.rec_frame as usize],
+        truth[drive.stop_frame as usize],
+    );
+    let true_m = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
+    let found = true_m * 1000.0 / drive.pixels;
+    let camera = world.config().camera.mm_per_px;
+    println!(
+        "simulation: REC to STOP was truly {true_m:.4} m, which gives {found:.6} mm/px: \
+         {:+.3} % from the camera's {camera} mm/px",
+        (found - camera) / camera * 100.0,
+    );
+    Ok(scale)
+}
+
+/// The scale `drive` gives for `length_m`, printed.
+fn say_scale(length_m: f64, drive: &ScaleDrive) -> f64 {
     let scale = length_m * 1000.0 / drive.pixels;
     println!(
         "scale: {scale:.6} mm/px: {length_m} m over {:.1} px ({} frames, {} lost)",
@@ -304,21 +361,12 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
         drive.stop_frame - drive.rec_frame,
         drive.lost
     );
-    let (a, b) = (
-        truth[drive.rec_frame as usize],
-        truth[drive.stop_frame as usize],
-    );
-    let true_m = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
-    let found = true_m * 1000.0 / drive.pixels;
-    println!(
-        "simulation: REC to STOP was truly {true_m:.4} m, which gives {found:.6} mm/px: \
-         {:+.3} % from the camera's {} mm/px",
-        (found - cam.mm_per_px) / cam.mm_per_px * 100.0,
-        cam.mm_per_px
-    );
-    println!(
-        "set camera.mm_per_px = {scale:.6} in {}",
-        config.file.display()
-    );
-    Ok(())
+    scale
+}
+
+/// A flat field that changes nothing.
+pub(crate) fn even_frame(camera: &CameraSetup) -> Frame {
+    let mut even = Frame::new(camera.width, camera.height);
+    even.data.fill(200);
+    even
 }

@@ -135,13 +135,13 @@ fn realtime_priority(asked: Option<u8>) -> Priority {
 }
 
 /// The microcontroller: the link, and the `mcu-sim` process behind it if `run` started one.
-struct Mcu {
-    link: SerialLink,
+pub(crate) struct Mcu {
+    pub(crate) link: SerialLink,
     child: Option<McuSimChild>,
 }
 
 impl Mcu {
-    fn connect(serial: &SerialSetup) -> Result<Mcu> {
+    pub(crate) fn connect(serial: &SerialSetup) -> Result<Mcu> {
         match serial {
             SerialSetup::Port { path, baud } => Ok(Mcu {
                 link: SerialLink::open(path, *baud)?,
@@ -222,7 +222,7 @@ impl Drop for McuSimChild {
 }
 
 /// Where `run`'s frames come from, with the microcontroller's inputs.
-enum RunSource {
+pub(crate) enum RunSource {
     /// The vehicle's camera.
     #[cfg(target_os = "linux")]
     V4l2(V4l2Camera, SerialInputs),
@@ -237,7 +237,7 @@ enum RunSource {
 fn nobody(_: &InputState) {}
 
 impl RunSource {
-    fn open(camera: &CameraSetup, inputs: SerialInputs) -> Result<RunSource> {
+    pub(crate) fn open(camera: &CameraSetup, inputs: SerialInputs) -> Result<RunSource> {
         match &camera.source {
             #[cfg(target_os = "linux")]
             CameraSource::V4l2 {
@@ -325,11 +325,7 @@ fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
     }
     Ok(match source {
         RunSource::Sim(sim) => sim.world().config().camera.flat_field(200.0),
-        _ => {
-            let mut even = Frame::new(camera.width, camera.height);
-            even.data.fill(200);
-            even
-        }
+        _ => crate::calibrate::even_frame(camera),
     })
 }
 
@@ -353,7 +349,7 @@ pub(crate) fn load_flat_field(file: &Path, camera: &CameraSetup) -> Result<Frame
 }
 
 /// PNG frames of a directory at the frame rate, the inputs from the microcontroller.
-struct FrameFiles {
+pub(crate) struct FrameFiles {
     dir: PathBuf,
     files: Vec<PathBuf>,
     taken: usize,
