@@ -153,6 +153,23 @@ fn ten_minutes_without_images_stay_under_20_mb() {
     assert_eq!(logged.frames.len() as u64, frames);
     let err = stream_frames(&bytes, |_| true).unwrap_err().to_string();
     assert!(err.contains("--log-images 1"), "{err}");
+    // The run's messages are on /log: the jobs as they begin.
+    let lines: Vec<String> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/log")
+        .map(|m| String::from_utf8_lossy(&m.data).into_owned())
+        .collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("teaching: waiting for REC")),
+        "{lines:?}"
+    );
+    assert!(
+        lines.iter().any(|l| l.contains("repeating 1 legs")),
+        "{lines:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -11,6 +11,10 @@ use crate::relative_search::RelativeSearch;
 #[derive(Debug, Parser)]
 #[command(name = "groundtrack", version, about)]
 pub struct Cli {
+    /// More messages on standard error: -v info, -vv debug, -vvv trace (default: warnings;
+    /// RUST_LOG is read when no -v is given).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
     /// What to do (default: `sim`, the simulated demo).
     #[command(subcommand)]
     pub command: Option<Command>,

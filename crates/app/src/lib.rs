@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod clock;
 pub mod config;
+pub mod diagnostics;
 pub mod mcap_log;
 pub mod mcu_script;
 pub mod mcu_sim_cmd;

@@ -11,6 +11,7 @@ use groundtrack::{calibrate, mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    groundtrack::diagnostics::init(cli.verbose);
     let result = match cli.command {
         None => sim_cmd::run_default(),
         Some(Command::Sim(args)) => sim_cmd::run(&args),

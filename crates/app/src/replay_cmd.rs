@@ -59,8 +59,8 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let bytes = Arc::new(bytes);
     let replayed = replay(bytes.clone(), file)?;
     if let Some(why) = &replayed.truncated {
-        eprintln!(
-            "groundtrack: warning: {} is cut short ({why}); replayed the {} frames before",
+        tracing::warn!(
+            "{} is cut short ({why}); replayed the {} frames before",
             file.display(),
             replayed.outputs.len()
         );

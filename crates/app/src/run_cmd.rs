@@ -34,6 +34,16 @@ use crate::report::{ReportBuilder, RunFacts};
 use crate::serial_sim::SerialSim;
 use crate::sim_run::{Beat, Totals};
 
+/// Says what the session does: on standard output for the person at the terminal, and
+/// as an info event (on `/log` when logging; on standard error with `-v`).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let line = format!($($arg)*);
+        println!("run: {line}");
+        tracing::info!("{line}");
+    }};
+}
+
 /// Teaching may go on this long, seconds, before it counts as stuck.
 const LONGEST_TEACH_S: f64 = 3600.0;
 
@@ -62,8 +72,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mcu = Mcu::connect(&config.serial)?;
     let source = RunSource::open(&config.camera, mcu.link.inputs())?;
     let flat_field = flat_field(&config.camera, &source)?;
-    println!(
-        "run: camera {}, {}x{} at {} Hz; microcontroller on {}; paths in {}",
+    say!(
+        "camera {}, {}x{} at {} Hz; microcontroller on {}; paths in {}",
         source.describe(),
         config.camera.width,
         config.camera.height,
@@ -114,16 +124,18 @@ fn realtime_priority(asked: Option<u8>) -> Priority {
     };
     match priority::may_use_fifo(p) {
         Ok(()) => {
-            let locked = match priority::lock_memory() {
-                Ok(()) => "memory locked".to_owned(),
-                Err(e) => format!("memory not locked ({e})"),
-            };
-            println!("run: real-time thread at SCHED_FIFO priority {p}, {locked}");
+            match priority::lock_memory() {
+                Ok(()) => say!("real-time thread at SCHED_FIFO priority {p}, memory locked"),
+                Err(e) => tracing::warn!(
+                    "real-time thread at SCHED_FIFO priority {p}, but the memory is not \
+                     locked: {e}"
+                ),
+            }
             Priority::Fifo(p)
         }
         Err(e) => {
-            println!(
-                "run: the real-time thread runs at normal priority: SCHED_FIFO was refused \
+            tracing::warn!(
+                "the real-time thread runs at normal priority: SCHED_FIFO was refused \
                  ({e}); run as root, or give the binary the capability once: sudo setcap \
                  cap_sys_nice,cap_ipc_lock=ep {}",
                 std::env::current_exe()
@@ -441,12 +453,12 @@ impl Session<'_> {
         let mut selected = self.store.selected(self.config.select.as_deref())?;
         let mut at = End::Start;
         match &selected {
-            Some(entry) => println!(
-                "run: PLAY repeats {} ({} round trips); REC teaches a new path",
+            Some(entry) => say!(
+                "PLAY repeats {} ({} round trips); REC teaches a new path",
                 entry.name,
                 f64::from(self.config.legs.get()) / 2.0
             ),
-            None => println!("run: no path kept yet; REC teaches one"),
+            None => say!("no path kept yet; REC teaches one"),
         }
         let mut monitor: RunMonitor = (ReportBuilder::new(cam.mm_per_px), StatusLine::new());
         let mut totals = Totals::default();
@@ -455,13 +467,13 @@ impl Session<'_> {
         let mut frame = Frame::new(cam.width, cam.height);
         while jobs.is_none_or(|n| done < n) {
             let Some(press) = wait_for_press(&mut source, &mut drive, &mut frame)? else {
-                println!("run: the camera has no more frames");
+                say!("the camera has no more frames");
                 break;
             };
             let (job, name) = match press {
                 Press::Rec => {
                     let (name, writer) = self.store.create(&params)?;
-                    println!("run: REC: teaching {name}");
+                    say!("REC: teaching {name}");
                     let job = Job::Teach {
                         params: params.clone(),
                         save: Some(writer),
@@ -470,12 +482,12 @@ impl Session<'_> {
                 }
                 Press::Play => {
                     let Some(entry) = &selected else {
-                        println!("run: PLAY: no path to repeat yet; REC teaches one");
+                        say!("PLAY: no path to repeat yet; REC teaches one");
                         continue;
                     };
                     let path = path_store::load_for(&entry.file, &params)?;
-                    println!(
-                        "run: PLAY: repeating {} from its {}",
+                    say!(
+                        "PLAY: repeating {} from its {}",
                         entry.name,
                         match at {
                             End::Start => "start",
@@ -510,10 +522,10 @@ impl Session<'_> {
                 }
                 Press::Play => {
                     if let Some(reason) = finished.stopped {
-                        println!("run: {name}: stopped: {reason}; put the vehicle at the start");
+                        say!("{name}: stopped: {reason}; put the vehicle at the start");
                         at = End::Start;
                     } else {
-                        println!("run: {name}: {} legs driven", self.config.legs);
+                        say!("{name}: {} legs driven", self.config.legs);
                         if self.config.legs.get() % 2 == 1 {
                             at = match at {
                                 End::Start => End::Goal,
@@ -560,7 +572,7 @@ impl Session<'_> {
 
 fn say_taught(name: &str, path: &TaughtPath) {
     let m = path.length_px() * path.params().mm_per_px / 1000.0;
-    println!("run: STOP: {name} taught: {} images, {m:.2} m", path.len());
+    say!("STOP: {name} taught: {} images, {m:.2} m", path.len());
 }
 
 /// Frames, the RC passed through, until REC or PLAY is pressed (`None`: no more frames).

@@ -126,19 +126,19 @@ impl Gaps {
                 n => format!("the pose carried on at the last motion for {n}, then held"),
             };
             let why: Vec<String> = gap.reasons.iter().map(|r| format!("{r:?}")).collect();
-            eprintln!(
-                "groundtrack: frames {}-{} lost ({}): {pose}",
+            tracing::warn!(
+                "frames {}-{} lost ({}): {pose}",
                 gap.first,
                 gap.last,
                 why.join(", ")
             );
         }
         if self.runs.len() > GAPS_TOLD {
-            eprintln!("groundtrack: and {} gaps more", self.runs.len() - GAPS_TOLD);
+            tracing::warn!("and {} gaps more", self.runs.len() - GAPS_TOLD);
         }
         let lost: usize = self.runs.iter().map(|g| g.last - g.first + 1).sum();
         if lost > 0 {
-            eprintln!("groundtrack: tracking was lost on {lost} of {frames} frames");
+            tracing::warn!("tracking was lost on {lost} of {frames} frames");
         }
     }
 }

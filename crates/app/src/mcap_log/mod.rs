@@ -59,6 +59,14 @@ pub enum LogItem {
     },
     /// The taught path's poses, once known (teaching ended, or a path loaded).
     Path(Vec<ImagePose>),
+    /// A diagnostic message for `/log` (Foxglove's level: 1 debug … 4 error), stamped
+    /// with the time of the last frame logged.
+    Line {
+        /// Its level.
+        level: i32,
+        /// Its text.
+        message: String,
+    },
 }
 
 /// The real-time thread's end of the logger.
@@ -142,6 +150,8 @@ pub struct Logger {
     handle: thread::JoinHandle<Result<u64>>,
     images_dropped: Arc<AtomicU64>,
     file: PathBuf,
+    /// Its place as the log diagnostics go to.
+    ticket: u64,
 }
 
 /// Starts a log in `file` (created anew): writes the run's description and the
@@ -177,12 +187,14 @@ pub fn start(
                         }
                     }
                     LogItem::Path(poses) => out.path(&poses)?,
+                    LogItem::Line { level, message } => out.message(level, &message)?,
                 }
             }
             out.finish()
         })
         .with_context(|| format!("starting the logger for {name}"))?;
     let images_dropped = Arc::new(AtomicU64::new(0));
+    let ticket = crate::diagnostics::attach(items_tx.clone());
     let sink = LogSink {
         items: items_tx,
         buffers: free_rx,
@@ -197,6 +209,7 @@ pub fn start(
             handle,
             images_dropped,
             file: file.to_path_buf(),
+            ticket,
         },
     ))
 }
@@ -205,6 +218,8 @@ impl Logger {
     /// Waits for the logger to write everything it was given (every sink dropped) and
     /// finish the file; its error names the file.
     pub fn finish(self) -> Result<LogStats> {
+        // Diagnostics hold a sender too: let go of it, or the logger would never end.
+        crate::diagnostics::detach(self.ticket);
         let messages = self
             .handle
             .join()

@@ -254,6 +254,11 @@ impl LogWriter {
         Ok(u64::from(self.sequence))
     }
 
+    /// A diagnostic message on `/log`, at the time of the last frame logged.
+    pub fn message(&mut self, level: i32, message: &str) -> Result<()> {
+        self.line(self.last_time_ns, level, message)
+    }
+
     fn line(&mut self, t: u64, level: i32, message: &str) -> Result<()> {
         let msg = Log {
             timestamp: Some(timestamp(t)),

@@ -297,7 +297,20 @@ fn realtime(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
 fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
     let clock = setup.clock.clone();
     let priority = setup.priority;
+    let job = match &setup.job {
+        Job::Teach { .. } => "teaching: waiting for REC".to_owned(),
+        Job::Repeat { path, legs, from } => format!(
+            "repeating {legs} legs of a path of {} images, from its {}: waiting for PLAY",
+            path.len(),
+            match from {
+                End::Start => "start",
+                End::Goal => "goal",
+            }
+        ),
+    };
     let mut work = Realtime::new(setup)?;
+    // On this thread, so that it takes its place among the frames in a log.
+    tracing::info!("{job}");
     if let Priority::Fifo(p) = priority {
         // Only now, with the search's pool and the path writer started: they must not
         // inherit it. `run` has made sure it may (and said so when it may not).

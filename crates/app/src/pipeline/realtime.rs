@@ -175,7 +175,8 @@ impl Realtime {
             // (they cost nothing standing; decision 0007).
             localizer.restart(localizer.pose());
         }
-        if decision.stopped.is_some() {
+        if let Some(reason) = decision.stopped {
+            tracing::warn!("frame {}: the vehicle stopped: {reason}", frame.seq);
             self.stopped = decision.stopped;
         }
         command(decision.drive)?;

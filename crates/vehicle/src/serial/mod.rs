@@ -163,9 +163,17 @@ impl Shared {
         if inner.state == state {
             return;
         }
+        let port = &self.port;
         match (&inner.state, &state) {
-            (LinkState::Lost(_), LinkState::Holds) => inner.counters.reconnects += 1,
-            (_, LinkState::Lost(_)) => {
+            (LinkState::Lost(_), LinkState::Holds) => {
+                inner.counters.reconnects += 1;
+                tracing::warn!("serial port {port}: back; holding the vehicle until PLAY");
+            }
+            (LinkState::Holds, LinkState::Connected) => {
+                tracing::info!("serial port {port}: PLAY pressed, driving again");
+            }
+            (_, LinkState::Lost(why)) => {
+                tracing::warn!("serial port {port}: lost: {why}");
                 inner.counters.losses += 1;
                 // What comes after the loss may be a board that started again.
                 inner.mcu_seq = None;
