@@ -16,17 +16,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker};
-use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig, SimWorld, Texture};
+use groundtrack_vehicle::sim::{Scenario, SimWorld, Texture};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
 
 use crate::cli::{CalibrateArgs, CalibrateCommand};
 use crate::config::{CameraSetup, CameraSource, RunConfig};
 use crate::pipeline::{DriveLink, FrameSource};
 use crate::relative_search::RelativeSearch;
-use crate::run_cmd::{Mcu, RunSource, load_flat_field};
-
-/// Frames averaged for a flat field unless told otherwise (a second at 70 Hz).
-pub const FLAT_FIELD_FRAMES: u32 = 70;
+use crate::run_cmd::{Mcu, RunSource, even_frame, load_flat_field};
 
 /// The plain sheet the simulated camera is calibrated over: its texel level (DN at the
 /// centre with the default gain).
@@ -130,25 +127,10 @@ pub fn sim_over_a_sheet(camera: &CameraSetup, seed: u64) -> Result<SimWorld> {
     let mut scenario = Scenario::build("straight", seed)?;
     let sheet = Texture::from_texels("sheet", 2, 2, 100.0, &[SHEET_LEVEL; 4])?;
     scenario.replace_textures(vec![sheet]);
-    let mut world = SimWorld::new(scenario, sim_config(camera, seed));
+    let mut world = SimWorld::new(scenario, camera.simulated(seed));
     // Nobody drives: the vehicle stands on the sheet.
     world.send(&DriveCommand::STOP)?;
     Ok(world)
-}
-
-/// The simulated camera of the config's geometry.
-fn sim_config(camera: &CameraSetup, seed: u64) -> SimConfig {
-    SimConfig {
-        camera: CameraConfig {
-            width: camera.width,
-            height: camera.height,
-            mm_per_px: camera.mm_per_px,
-            frame_rate_hz: camera.frame_rate_hz,
-            ..CameraConfig::default()
-        },
-        seed,
-        ..SimConfig::default()
-    }
 }
 
 fn flat_field_cmd(config: &RunConfig, frames: u32, out: Option<&Path>) -> Result<()> {
@@ -285,7 +267,7 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
     let size = (cam.width, cam.height);
     let scale = match &cam.source {
         CameraSource::Sim { scenario, seed } => {
-            let world = SimWorld::new(Scenario::build(scenario, *seed)?, sim_config(cam, *seed));
+            let world = SimWorld::new(Scenario::build(scenario, *seed)?, cam.simulated(*seed));
             let ff = match &cam.flat_field {
                 Some(file) => load_flat_field(file, cam)?,
                 None => world.config().camera.flat_field(200.0),
@@ -362,11 +344,4 @@ fn say_scale(length_m: f64, drive: &ScaleDrive) -> f64 {
         drive.lost
     );
     scale
-}
-
-/// A flat field that changes nothing.
-pub(crate) fn even_frame(camera: &CameraSetup) -> Frame {
-    let mut even = Frame::new(camera.width, camera.height);
-    even.data.fill(200);
-    even
 }

@@ -179,8 +179,8 @@ pub enum CalibrateCommand {
         /// The vehicle's `run` config (its camera).
         #[arg(long, value_name = "FILE.toml")]
         config: PathBuf,
-        /// Frames to average.
-        #[arg(long, default_value_t = crate::calibrate::FLAT_FIELD_FRAMES)]
+        /// Frames to average (70: a second at 70 Hz).
+        #[arg(long, default_value_t = 70)]
         frames: u32,
         /// Where to write it (default: the config's camera.flat_field, else
         /// flat-field.png beside the config).

@@ -6,23 +6,14 @@
 //! (tests, benches) writes no messages anywhere.
 
 use std::fmt::Write as _;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
 
-use crossbeam_channel::Sender;
 use tracing::field::{Field, Visit};
 use tracing::{Event, Level, Subscriber};
 use tracing_subscriber::filter::{LevelFilter, Targets};
 use tracing_subscriber::layer::{Context, Layer, SubscriberExt};
 use tracing_subscriber::util::SubscriberInitExt;
 
-use crate::mcap_log::LogItem;
-
-/// The log being written, if any, and which start of a log it was.
-static CURRENT_LOG: Mutex<Option<(u64, Sender<LogItem>)>> = Mutex::new(None);
-
-/// Counts the logs started, to tell them apart.
-static LOGS: AtomicU64 = AtomicU64::new(0);
+use crate::mcap_log;
 
 /// Installs the subscriber: `verbose` counts `-v`; `RUST_LOG`, when set and readable, wins.
 pub fn init(verbose: u8) {
@@ -61,18 +52,12 @@ struct ToLog;
 
 impl<S: Subscriber> Layer<S> for ToLog {
     fn on_event(&self, event: &Event<'_>, _: Context<'_, S>) {
-        let Ok(current) = CURRENT_LOG.lock() else {
+        if !mcap_log::logging() {
             return;
-        };
-        let Some((_, log)) = current.as_ref() else {
-            return;
-        };
+        }
         let mut line = Line(String::new());
         event.record(&mut line);
-        let _ = log.try_send(LogItem::Line {
-            level: foxglove_level(*event.metadata().level()),
-            message: line.0,
-        });
+        mcap_log::message(foxglove_level(*event.metadata().level()), line.0);
     }
 }
 
@@ -104,42 +89,5 @@ impl Visit for Line {
             "message" => write!(self.0, "{sep}{value}"),
             name => write!(self.0, "{sep}{name}={value}"),
         };
-    }
-}
-
-/// Makes `log` the log that events go to until [`detach`] with the returned ticket.
-pub(crate) fn attach(log: Sender<LogItem>) -> u64 {
-    let ticket = LOGS.fetch_add(1, Ordering::Relaxed);
-    if let Ok(mut current) = CURRENT_LOG.lock() {
-        *current = Some((ticket, log));
-    }
-    ticket
-}
-
-/// Stops sending events to the log of `ticket`, if it is still the current one (so that
-/// its logger can end).
-pub(crate) fn detach(ticket: u64) {
-    if let Ok(mut current) = CURRENT_LOG.lock()
-        && current.as_ref().is_some_and(|(t, _)| *t == ticket)
-    {
-        *current = None;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_log_detached_by_another_ticket_stays() {
-        let (tx, rx) = crossbeam_channel::bounded(4);
-        let first = attach(tx.clone());
-        let second = attach(tx);
-        detach(first);
-        assert!(CURRENT_LOG.lock().is_ok_and(|c| c.is_some()));
-        detach(second);
-        assert!(CURRENT_LOG.lock().is_ok_and(|c| c.is_none()));
-        // Nothing was sent: no subscriber is installed in the library's tests.
-        assert!(rx.try_recv().is_err());
     }
 }

@@ -17,7 +17,7 @@ use anyhow::{Context, Result, bail};
 use groundtrack_control::Mode;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_vehicle::serial::{SerialDrive, SerialInputs, SerialLink};
-use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig, SimWorld};
+use groundtrack_vehicle::sim::{Scenario, SimWorld};
 #[cfg(target_os = "linux")]
 use groundtrack_vehicle::v4l2::{V4l2Camera, V4l2Settings};
 use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
@@ -105,7 +105,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
             texture: "procedural".into(),
             seed,
             legs: config.legs.get(),
-            images: if ended.taught_here { 0 } else { 1 },
+            // Taught here, the report counts the images itself.
+            images: if ended.taught_here {
+                0
+            } else {
+                ended.repeated_images
+            },
             gate_collisions,
             ..ended.totals.facts()
         });
@@ -274,18 +279,8 @@ impl RunSource {
                 bail!("camera {device}: V4L2 cameras are on Linux only")
             }
             CameraSource::Sim { scenario, seed } => {
-                let sim = SimConfig {
-                    camera: CameraConfig {
-                        width: camera.width,
-                        height: camera.height,
-                        mm_per_px: camera.mm_per_px,
-                        frame_rate_hz: camera.frame_rate_hz,
-                        ..CameraConfig::default()
-                    },
-                    seed: *seed,
-                    ..SimConfig::default()
-                };
-                let world = SimWorld::new(Scenario::build(scenario, *seed)?, sim);
+                let world =
+                    SimWorld::new(Scenario::build(scenario, *seed)?, camera.simulated(*seed));
                 let period = camera.frame_period();
                 let nobody: fn(&InputState) = nobody;
                 let sim = SerialSim::new(world, inputs, nobody, period);
@@ -337,8 +332,15 @@ fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
     }
     Ok(match source {
         RunSource::Sim(sim) => sim.world().config().camera.flat_field(200.0),
-        _ => crate::calibrate::even_frame(camera),
+        _ => even_frame(camera),
     })
+}
+
+/// A flat field that changes nothing.
+pub(crate) fn even_frame(camera: &CameraSetup) -> Frame {
+    let mut even = Frame::new(camera.width, camera.height);
+    even.data.fill(200);
+    even
 }
 
 /// The flat-field image `file` (`calibrate flat-field` writes it), checked against the
@@ -438,6 +440,8 @@ struct Ended {
     monitor: ReportBuilder,
     totals: Totals,
     taught_here: bool,
+    /// Images of the path last repeated.
+    repeated_images: usize,
 }
 
 impl Session<'_> {
@@ -463,6 +467,7 @@ impl Session<'_> {
         let mut monitor: RunMonitor = (ReportBuilder::new(cam.mm_per_px), StatusLine::new());
         let mut totals = Totals::default();
         let mut taught_here = false;
+        let mut repeated_images = 0;
         let mut done = 0;
         let mut frame = Frame::new(cam.width, cam.height);
         while jobs.is_none_or(|n| done < n) {
@@ -486,14 +491,8 @@ impl Session<'_> {
                         continue;
                     };
                     let path = path_store::load_for(&entry.file, &params)?;
-                    say!(
-                        "PLAY: repeating {} from its {}",
-                        entry.name,
-                        match at {
-                            End::Start => "start",
-                            End::Goal => "goal",
-                        }
-                    );
+                    repeated_images = path.len();
+                    say!("PLAY: repeating {} from its {}", entry.name, at.name());
                     let job = Job::Repeat {
                         path,
                         legs: self.config.legs,
@@ -527,10 +526,7 @@ impl Session<'_> {
                     } else {
                         say!("{name}: {} legs driven", self.config.legs);
                         if self.config.legs.get() % 2 == 1 {
-                            at = match at {
-                                End::Start => End::Goal,
-                                End::Goal => End::Start,
-                            };
+                            at = at.other();
                         }
                     }
                 }
@@ -541,6 +537,7 @@ impl Session<'_> {
             monitor: monitor.0,
             totals,
             taught_here,
+            repeated_images,
         })
     }
 

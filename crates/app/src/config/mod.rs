@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use groundtrack_control::SpeedProfile;
-use groundtrack_vehicle::sim::Scenario;
+use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
 
 use crate::pipeline::ControlParams;
 use crate::sim_cmd::legs_of;
@@ -72,6 +72,22 @@ impl CameraSetup {
     /// The time between frames.
     pub fn frame_period(&self) -> Duration {
         Duration::from_secs_f64(1.0 / self.frame_rate_hz)
+    }
+
+    /// The simulated world of this camera's geometry and `seed` (the rest the
+    /// simulator's realistic defaults).
+    pub fn simulated(&self, seed: u64) -> SimConfig {
+        SimConfig {
+            camera: CameraConfig {
+                width: self.width,
+                height: self.height,
+                mm_per_px: self.mm_per_px,
+                frame_rate_hz: self.frame_rate_hz,
+                ..CameraConfig::default()
+            },
+            seed,
+            ..SimConfig::default()
+        }
     }
 }
 
@@ -436,6 +452,20 @@ mod tests {
             assert!(e.starts_with("dir/vehicle.toml: "), "{e}");
             assert!(e.contains(expected), "{text}: {e}");
         }
+    }
+
+    #[test]
+    fn every_example_config_in_assets_reads() {
+        let mut read = 0;
+        for entry in fs::read_dir("assets").unwrap() {
+            let file = entry.unwrap().path();
+            if file.extension().is_some_and(|e| e == "toml") {
+                RunConfig::load(&file).unwrap_or_else(|e| panic!("{e:#}"));
+                read += 1;
+            }
+        }
+        // vehicle, sim-serial, bench-board, bench-camera.
+        assert_eq!(read, 4);
     }
 
     #[test]

@@ -10,14 +10,17 @@
 //! buffer is logged without it (counted); records are never dropped (their queue holds
 //! two minutes). In lock-step the real-time thread waits for a buffer instead (the
 //! clock's `take_buffer`), so a simulator log has every image and replays exactly.
+//!
+//! The log being written is also where diagnostic messages go (`message`, from the
+//! `diagnostics` subscriber), onto `/log` among the frames.
 
 mod messages;
 mod reader;
 mod writer;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread;
 
 use anyhow::{Context, Result, anyhow};
@@ -194,7 +197,7 @@ pub fn start(
         })
         .with_context(|| format!("starting the logger for {name}"))?;
     let images_dropped = Arc::new(AtomicU64::new(0));
-    let ticket = crate::diagnostics::attach(items_tx.clone());
+    let ticket = attach(items_tx.clone());
     let sink = LogSink {
         items: items_tx,
         buffers: free_rx,
@@ -219,7 +222,7 @@ impl Logger {
     /// finish the file; its error names the file.
     pub fn finish(self) -> Result<LogStats> {
         // Diagnostics hold a sender too: let go of it, or the logger would never end.
-        crate::diagnostics::detach(self.ticket);
+        detach(self.ticket);
         let messages = self
             .handle
             .join()
@@ -229,5 +232,46 @@ impl Logger {
             messages,
             images_dropped: self.images_dropped.load(Ordering::Relaxed),
         })
+    }
+}
+
+/// The log being written, if any, and which start of a log it was: where diagnostic
+/// messages go (`diagnostics`).
+static CURRENT_LOG: Mutex<Option<(u64, Sender<LogItem>)>> = Mutex::new(None);
+
+/// Counts the logs started, to tell them apart.
+static LOGS: AtomicU64 = AtomicU64::new(0);
+
+/// Whether a log is being written.
+pub fn logging() -> bool {
+    CURRENT_LOG.lock().is_ok_and(|c| c.is_some())
+}
+
+/// Puts a diagnostic message (Foxglove's level) on the current log's `/log`, if a log is
+/// being written; if its logger is behind, the message is left out rather than wait.
+pub fn message(level: i32, message: String) {
+    if let Ok(current) = CURRENT_LOG.lock()
+        && let Some((_, log)) = current.as_ref()
+    {
+        let _ = log.try_send(LogItem::Line { level, message });
+    }
+}
+
+/// Makes `log` the log that messages go to until [`detach`] with the returned ticket.
+fn attach(log: Sender<LogItem>) -> u64 {
+    let ticket = LOGS.fetch_add(1, Ordering::Relaxed);
+    if let Ok(mut current) = CURRENT_LOG.lock() {
+        *current = Some((ticket, log));
+    }
+    ticket
+}
+
+/// Stops sending messages to the log of `ticket`, if it is still the current one (so that
+/// its logger can end).
+fn detach(ticket: u64) {
+    if let Ok(mut current) = CURRENT_LOG.lock()
+        && current.as_ref().is_some_and(|(t, _)| *t == ticket)
+    {
+        *current = None;
     }
 }

@@ -80,6 +80,24 @@ pub enum End {
     Goal,
 }
 
+impl End {
+    /// The other end.
+    pub fn other(self) -> End {
+        match self {
+            End::Start => End::Goal,
+            End::Goal => End::Start,
+        }
+    }
+
+    /// `start` or `goal`.
+    pub fn name(self) -> &'static str {
+        match self {
+            End::Start => "start",
+            End::Goal => "goal",
+        }
+    }
+}
+
 impl Job {
     /// The path's frame size and scale.
     pub fn params(&self) -> &PathParams {
@@ -302,10 +320,7 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         Job::Repeat { path, legs, from } => format!(
             "repeating {legs} legs of a path of {} images, from its {}: waiting for PLAY",
             path.len(),
-            match from {
-                End::Start => "start",
-                End::Goal => "goal",
-            }
+            from.name()
         ),
     };
     let mut work = Realtime::new(setup)?;
