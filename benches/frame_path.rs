@@ -64,6 +64,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         log: None,
         control: Default::default(),
         priority: Default::default(),
+        live: Default::default(),
     }
 }
 

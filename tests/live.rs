@@ -143,6 +143,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
             log: None,
             control: Default::default(),
             priority: Default::default(),
+            live: Default::default(),
         };
         let drive = SlowDrive {
             time: time.clone(),

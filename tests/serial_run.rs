@@ -62,6 +62,7 @@ fn teach_until(trouble: fn(&VirtualMcu)) -> (McuSnapshot, String, Duration) {
         log: None,
         control: Default::default(),
         priority: Default::default(),
+        live: Default::default(),
     };
     let board = Arc::clone(&mcu);
     let troublemaker = thread::spawn(move || {

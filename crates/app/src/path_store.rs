@@ -15,6 +15,15 @@ pub const EXTENSION: &str = "gtpath";
 /// A directory of at most this many paths is listed (and searched for the newest).
 const MAX_PATHS: usize = 10_000;
 
+/// Whether teaching may replace a path kept under the same name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Overwrite {
+    /// Never: REC is refused while the name is taken.
+    Never,
+    /// Yes, the old file kept as `NAME.gtpath.old`.
+    KeepingTheOld,
+}
+
 /// Whether `name` can name a path: 1 to 64 letters, digits, `-`, `_` or `.`, not starting
 /// with a dot (so it stays a file in the directory).
 pub fn valid_name(name: &str) -> bool {
@@ -110,17 +119,43 @@ impl PathStore {
         }
     }
 
-    /// A new path file for a path taught with `params`, named `path-NNN` after the highest
-    /// number taken; it never replaces a file.
-    pub fn create(&self, params: &PathParams) -> Result<(String, PathWriter)> {
-        let highest = self
-            .list()?
-            .iter()
-            .filter_map(|e| e.name.strip_prefix("path-")?.parse::<u32>().ok())
-            .max()
-            .unwrap_or(0);
-        let name = format!("path-{:03}", highest + 1);
-        let writer = PathWriter::create_new(&self.file(&name), params)?;
+    /// A new path file for a path taught with `params`: named `name`, or `path-NNN` after
+    /// the highest number taken. A path of that name is replaced only with
+    /// [`Overwrite::KeepingTheOld`], and then kept as `NAME.gtpath.old`.
+    pub fn create(
+        &self,
+        params: &PathParams,
+        name: Option<&str>,
+        overwrite: Overwrite,
+    ) -> Result<(String, PathWriter)> {
+        let name = match name {
+            Some(name) => name.to_owned(),
+            None => {
+                let highest = self
+                    .list()?
+                    .iter()
+                    .filter_map(|e| e.name.strip_prefix("path-")?.parse::<u32>().ok())
+                    .max()
+                    .unwrap_or(0);
+                format!("path-{:03}", highest + 1)
+            }
+        };
+        let file = self.file(&name);
+        if file.exists() {
+            match overwrite {
+                Overwrite::Never => bail!(
+                    "path {name} exists in {}; paths.overwrite = true replaces it",
+                    self.dir.display()
+                ),
+                Overwrite::KeepingTheOld => {
+                    let old = file.with_extension(format!("{EXTENSION}.old"));
+                    fs::rename(&file, &old).with_context(|| {
+                        format!("keeping {} as {}", file.display(), old.display())
+                    })?;
+                }
+            }
+        }
+        let writer = PathWriter::create_new(&file, params)?;
         Ok((name, writer))
     }
 }
@@ -213,10 +248,20 @@ mod tests {
         let store = PathStore::open(&dir).unwrap();
         assert!(store.selected(None).unwrap().is_none());
         let params = PathParams::new(512, 480, 0.390625);
-        let (first, w1) = store.create(&params).unwrap();
-        let (second, w2) = store.create(&params).unwrap();
+        let (first, w1) = store.create(&params, None, Overwrite::Never).unwrap();
+        let (second, w2) = store.create(&params, None, Overwrite::Never).unwrap();
         drop((w1, w2));
         assert_eq!((first.as_str(), second.as_str()), ("path-001", "path-002"));
+        // A name given is refused while it is taken, unless it may be replaced; the old
+        // file is then kept.
+        let e = store.create(&params, Some("path-001"), Overwrite::Never);
+        assert!(format!("{:#}", e.unwrap_err()).contains("path path-001 exists"));
+        let (again, w3) = store
+            .create(&params, Some("path-001"), Overwrite::KeepingTheOld)
+            .unwrap();
+        drop(w3);
+        assert_eq!(again, "path-001");
+        assert!(dir.join("path-001.gtpath.old").is_file());
         // The same name again is refused, not truncated.
         assert!(PathWriter::create_new(&store.file(&first), &params).is_err());
         fs::write(dir.join("notes.txt"), "not a path").unwrap();

@@ -279,6 +279,7 @@ impl ReplayConfig {
             log: None,
             control: Default::default(),
             priority: Default::default(),
+            live: Default::default(),
         }
     }
 }

@@ -10,6 +10,7 @@ use std::fs;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -26,7 +27,7 @@ use crate::cli::RunArgs;
 use crate::clock::Clock;
 use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
 use crate::path_store::{self, PathStore};
-use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Setup};
+use crate::pipeline::{self, DriveLink, End, FrameSource, Job, LiveCounts, Monitor, Setup};
 use crate::priority::{self, Priority};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
@@ -86,6 +87,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         store: &store,
         flat_field,
         priority,
+        live: Arc::default(),
     };
     let outcome = session.run(source, mcu.link.drive(), args.jobs);
     // Whatever happened, the vehicle stands.
@@ -429,6 +431,8 @@ struct Session<'a> {
     store: &'a PathStore,
     flat_field: Frame,
     priority: Priority,
+    /// The drive thread's counts, for the status line.
+    live: Arc<LiveCounts>,
 }
 
 /// The report and the status line, fed every frame of every job.
@@ -464,7 +468,8 @@ impl Session<'_> {
             ),
             None => say!("no path kept yet; REC teaches one"),
         }
-        let mut monitor: RunMonitor = (ReportBuilder::new(cam.mm_per_px), StatusLine::new());
+        let status = StatusLine::new(self.live.clone());
+        let mut monitor: RunMonitor = (ReportBuilder::new(cam.mm_per_px), status);
         let mut totals = Totals::default();
         let mut taught_here = false;
         let mut repeated_images = 0;
@@ -477,7 +482,15 @@ impl Session<'_> {
             };
             let (job, name) = match press {
                 Press::Rec => {
-                    let (name, writer) = self.store.create(&params)?;
+                    let teach_as = self.config.teach_as.as_deref();
+                    let (name, writer) =
+                        match self.store.create(&params, teach_as, self.config.overwrite) {
+                            Ok(created) => created,
+                            Err(why) => {
+                                say!("REC refused: {why:#}");
+                                continue;
+                            }
+                        };
                     say!("REC: teaching {name}");
                     let job = Job::Teach {
                         params: params.clone(),
@@ -512,6 +525,13 @@ impl Session<'_> {
             totals.add(&finished);
             (source, drive, monitor) = (finished.source.source, finished.drive, finished.monitor);
             done += 1;
+            #[cfg(target_os = "linux")]
+            if let RunSource::V4l2(camera, _) = &source {
+                say!(
+                    "camera: {} frames dropped by the driver so far",
+                    camera.dropped()
+                );
+            }
             match press {
                 Press::Rec => {
                     taught_here = true;
@@ -563,6 +583,7 @@ impl Session<'_> {
             log: None,
             control: self.config.control.clone(),
             priority: self.priority,
+            live: self.live.clone(),
         }
     }
 }
@@ -625,8 +646,10 @@ impl FrameSource for Pressed {
 }
 
 /// A line a second on standard output: mode, leg, tracking quality, absolute searches
-/// accepted of those answered, frames on which the floor was lost.
+/// accepted of those answered, frames on which the floor was lost in that second; and the
+/// frames whose command was late, since the start.
 struct StatusLine {
+    live: Arc<LiveCounts>,
     next: Instant,
     frames: u64,
     quality: f64,
@@ -636,8 +659,9 @@ struct StatusLine {
 }
 
 impl StatusLine {
-    fn new() -> StatusLine {
+    fn new(live: Arc<LiveCounts>) -> StatusLine {
         StatusLine {
+            live,
             next: Instant::now() + Duration::from_secs(1),
             frames: 0,
             quality: 0.0,
@@ -667,13 +691,14 @@ impl Monitor for StatusLine {
             Mode::Stopped(reason) => format!("stopped: {reason}"),
         };
         println!(
-            "run: {mode:<16} frame {:7}  quality {:.2}  searches accepted {}/{}  lost {}",
+            "run: {mode:<16} frame {:7}  quality {:.2}  searches accepted {}/{}  lost {}  late {}",
             record.seq,
             self.quality / self.frames.max(1) as f64,
             self.accepted,
             self.answered,
-            self.lost
+            self.lost,
+            self.live.late()
         );
-        *self = StatusLine::new();
+        *self = StatusLine::new(self.live.clone());
     }
 }

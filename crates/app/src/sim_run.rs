@@ -129,6 +129,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             log: log.as_ref().map(|l| l.for_run(run)),
             control: Default::default(),
             priority: Default::default(),
+            live: Default::default(),
         }
     };
     let mut world = SimWorld::new(scenario, config);

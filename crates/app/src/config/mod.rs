@@ -15,6 +15,7 @@ use anyhow::{Context, Result, bail};
 use groundtrack_control::SpeedProfile;
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
 
+use crate::path_store::Overwrite;
 use crate::pipeline::ControlParams;
 use crate::sim_cmd::legs_of;
 use raw::{RawConfig, SourceKind};
@@ -121,6 +122,10 @@ pub struct RunConfig {
     pub paths_dir: PathBuf,
     /// The path PLAY repeats (`None`: the newest).
     pub select: Option<String>,
+    /// The name a taught path gets (`None`: `path-NNN`).
+    pub teach_as: Option<String>,
+    /// Whether teaching may replace a path of that name.
+    pub overwrite: Overwrite,
     /// Legs PLAY drives.
     pub legs: NonZeroU32,
     /// Speeds and steering gains.
@@ -277,14 +282,19 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
             baud: s.baud,
         }
     };
-    if let Some(select) = &raw.paths.select
-        && !crate::path_store::valid_name(select)
-    {
-        return Err(bad(
-            "paths.select",
-            "a path's name (letters, digits, '-', '_', '.')",
-            select,
-        ));
+    for (key, name) in [
+        ("paths.select", &raw.paths.select),
+        ("paths.name", &raw.paths.name),
+    ] {
+        if let Some(name) = name
+            && !crate::path_store::valid_name(name)
+        {
+            return Err(bad(
+                key,
+                "a path's name (letters, digits, '-', '_', '.')",
+                name,
+            ));
+        }
     }
     let legs = legs_of(raw.repeat.trips).map_err(|_| {
         bad(
@@ -319,6 +329,11 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         serial,
         paths_dir: from_base(&raw.paths.dir),
         select: raw.paths.select,
+        teach_as: raw.paths.name,
+        overwrite: match raw.paths.overwrite {
+            false => Overwrite::Never,
+            true => Overwrite::KeepingTheOld,
+        },
         legs,
         control,
         priority,
@@ -352,7 +367,7 @@ mod tests {
                 assert!(TEMPLATE.contains(&format!("\n{key} = ")), "{table}.{key}");
             }
         }
-        for optional in ["frames", "gain", "flat_field", "script", "select"] {
+        for optional in ["frames", "gain", "flat_field", "script", "select", "name"] {
             assert!(
                 TEMPLATE.contains(&format!("\n# {optional} = ")),
                 "{optional}"

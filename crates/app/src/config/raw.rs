@@ -121,6 +121,8 @@ impl Default for RawSerial {
 pub struct RawPaths {
     pub dir: PathBuf,
     pub select: Option<String>,
+    pub name: Option<String>,
+    pub overwrite: bool,
 }
 
 impl Default for RawPaths {
@@ -128,6 +130,8 @@ impl Default for RawPaths {
         RawPaths {
             dir: "paths".into(),
             select: None,
+            name: None,
+            overwrite: false,
         }
     }
 }

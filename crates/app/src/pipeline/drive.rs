@@ -2,6 +2,7 @@
 //! vehicle) and measures frame-in → command-out, counting frames whose command went out
 //! after the frame period.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use anyhow::Result;
@@ -39,6 +40,20 @@ pub struct DriveStats {
     pub late: Vec<(Duration, Duration)>,
 }
 
+/// What the drive thread counts as it goes, for whoever watches a run live (`run`'s
+/// status line): shared, never waited on.
+#[derive(Debug, Default)]
+pub struct LiveCounts {
+    late: AtomicU64,
+}
+
+impl LiveCounts {
+    /// Commands later than their frame's deadline so far.
+    pub fn late(&self) -> u64 {
+        self.late.load(Ordering::Relaxed)
+    }
+}
+
 /// Late frames whose times are kept (for telling the machine's stalls from ours).
 const LATE_KEPT: usize = 4096;
 
@@ -48,6 +63,7 @@ pub fn run<D: DriveLink>(
     commands: &Receiver<Command>,
     deadline: Duration,
     clock: &Clock,
+    live: &LiveCounts,
 ) -> Result<DriveStats> {
     let mut stats = DriveStats {
         late: Vec::with_capacity(LATE_KEPT),
@@ -60,6 +76,7 @@ pub fn run<D: DriveLink>(
         stats.latency.add(latency.as_secs_f64() * 1000.0);
         if latency > deadline {
             stats.deadline_misses += 1;
+            live.late.fetch_add(1, Ordering::Relaxed);
             if stats.late.len() < LATE_KEPT {
                 stats.late.push((command.frame_in, out));
             }

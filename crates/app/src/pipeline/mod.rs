@@ -24,6 +24,7 @@ mod realtime;
 mod stall_watch;
 
 use std::num::NonZeroU32;
+use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -41,7 +42,7 @@ use crate::relative_search::RelativeSearch;
 
 pub use camera::{CameraStats, Captured, FrameSource};
 pub use controller::{ControlParams, Controller};
-pub use drive::{Command, DriveLink, DriveStats};
+pub use drive::{Command, DriveLink, DriveStats, LiveCounts};
 pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
 pub use realtime::{Answer, Realtime};
 pub use stall_watch::{StallWatch, Stalls};
@@ -132,6 +133,8 @@ pub struct Setup {
     pub control: ControlParams,
     /// How the real-time thread is scheduled.
     pub priority: Priority,
+    /// Counted as the run goes, for a live display.
+    pub live: Arc<LiveCounts>,
 }
 
 /// Takes every frame record of a run (the report; the MCAP logger).
@@ -210,8 +213,9 @@ where
         (source, stats)
     })?;
     let drive_clock = clock.clone();
+    let live = setup.live.clone();
     let driver = spawn("drive", move || {
-        let stats = drive::run(&mut drive, &commands_rx, deadline, &drive_clock);
+        let stats = drive::run(&mut drive, &commands_rx, deadline, &drive_clock, &live);
         (drive, stats)
     })?;
     let monitor_thread = spawn("monitor", move || {
