@@ -147,18 +147,8 @@ fn flat_field_cmd(config: &RunConfig, frames: u32, out: Option<&Path>) -> Result
     let ff = match &cam.source {
         CameraSource::Sim { seed, .. } => average(&mut sim_over_a_sheet(cam, *seed)?, frames)?,
         #[cfg(target_os = "linux")]
-        CameraSource::V4l2 {
-            device,
-            exposure_us,
-            gain,
-        } => {
-            let settings = groundtrack_vehicle::v4l2::V4l2Settings {
-                width: cam.width,
-                height: cam.height,
-                frame_rate_hz: cam.frame_rate_hz,
-                exposure_us: *exposure_us,
-                gain: *gain,
-            };
+        CameraSource::V4l2 { .. } => {
+            let (device, settings) = cam.v4l2().context("a V4L2 camera")?;
             let mut camera = groundtrack_vehicle::v4l2::V4l2Camera::open(device, &settings)?;
             average(&mut camera, frames)?
         }

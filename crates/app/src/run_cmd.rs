@@ -20,7 +20,7 @@ use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_vehicle::serial::{SerialDrive, SerialInputs, SerialLink};
 use groundtrack_vehicle::sim::{Scenario, SimWorld};
 #[cfg(target_os = "linux")]
-use groundtrack_vehicle::v4l2::{V4l2Camera, V4l2Settings};
+use groundtrack_vehicle::v4l2::V4l2Camera;
 use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
 
 use crate::cli::RunArgs;
@@ -259,18 +259,8 @@ impl RunSource {
     pub(crate) fn open(camera: &CameraSetup, inputs: SerialInputs) -> Result<RunSource> {
         match &camera.source {
             #[cfg(target_os = "linux")]
-            CameraSource::V4l2 {
-                device,
-                exposure_us,
-                gain,
-            } => {
-                let settings = V4l2Settings {
-                    width: camera.width,
-                    height: camera.height,
-                    frame_rate_hz: camera.frame_rate_hz,
-                    exposure_us: *exposure_us,
-                    gain: *gain,
-                };
+            CameraSource::V4l2 { .. } => {
+                let (device, settings) = camera.v4l2().context("a V4L2 camera")?;
                 Ok(RunSource::V4l2(
                     V4l2Camera::open(device, &settings)?,
                     inputs,

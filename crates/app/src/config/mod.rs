@@ -14,6 +14,7 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use groundtrack_control::SpeedProfile;
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
+use groundtrack_vehicle::v4l2::V4l2Settings;
 
 use crate::path_store::Overwrite;
 use crate::pipeline::ControlParams;
@@ -73,6 +74,26 @@ impl CameraSetup {
     /// The time between frames.
     pub fn frame_period(&self) -> Duration {
         Duration::from_secs_f64(1.0 / self.frame_rate_hz)
+    }
+
+    /// The V4L2 device and what to ask of it, when the camera is one.
+    pub fn v4l2(&self) -> Option<(&str, V4l2Settings)> {
+        let CameraSource::V4l2 {
+            device,
+            exposure_us,
+            gain,
+        } = &self.source
+        else {
+            return None;
+        };
+        let settings = V4l2Settings {
+            width: self.width,
+            height: self.height,
+            frame_rate_hz: self.frame_rate_hz,
+            exposure_us: *exposure_us,
+            gain: *gain,
+        };
+        Some((device, settings))
     }
 
     /// The simulated world of this camera's geometry and `seed` (the rest the
