@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack::clock::Clock;
 use groundtrack::mcap_log::stream_frames;
-use groundtrack::pipeline::{Captured, End, Job, Realtime, Setup};
+use groundtrack::pipeline::{Captured, Collection, End, Job, Realtime, Setup};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{SearchConfig, TaughtPath};
@@ -65,6 +65,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         control: Default::default(),
         priority: Default::default(),
         live: Default::default(),
+        results: Default::default(),
     }
 }
 
@@ -90,7 +91,7 @@ fn frame_path(c: &mut Criterion) {
                 let started = Instant::now();
                 let mut out = Duration::ZERO;
                 let answer = work
-                    .frame(&frames[at], None, |drive| {
+                    .frame(&frames[at], Collection::Ready, |drive| {
                         std::hint::black_box(drive);
                         out = started.elapsed();
                         Ok(())

@@ -144,6 +144,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
             control: Default::default(),
             priority: Default::default(),
             live: Default::default(),
+            results: Default::default(),
         };
         let drive = SlowDrive {
             time: time.clone(),

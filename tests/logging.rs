@@ -12,7 +12,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use groundtrack::clock::Clock;
+use groundtrack::clock::{Clock, Pace};
 use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
 use groundtrack::record::{Decision, FrameRecord};
 use groundtrack::relative_search::RelativeSearch;
@@ -34,6 +34,8 @@ fn info() -> RunInfo {
         quadrant_rule: true,
         taught_here: true,
         source: "test".into(),
+        pace: Pace::LockStep,
+        control: Default::default(),
     }
 }
 

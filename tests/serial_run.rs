@@ -63,6 +63,7 @@ fn teach_until(trouble: fn(&VirtualMcu)) -> (McuSnapshot, String, Duration) {
         control: Default::default(),
         priority: Default::default(),
         live: Default::default(),
+        results: Default::default(),
     };
     let board = Arc::clone(&mcu);
     let troublemaker = thread::spawn(move || {

@@ -1,10 +1,13 @@
 //! `groundtrack replay FILE.mcap [--check] [--report FILE.json]`: runs the pipeline on a
-//! log's frames and inputs — no simulator, no hardware — in lock-step, as the simulator
-//! ran it: teaching (run 0) if the log taught its path, then the repeat (run 1). With
+//! log's frames and inputs — no simulator, no hardware — in lock-step: a simulator's log
+//! as it ran, teaching (run 0) if the log taught its path, then the repeat (run 1); a
+//! `run` session's log job by job as its `/run/job` messages say, each absolute search's
+//! result taken on the frame the log took it on live (decision 0022). With
 //! `--check` every frame's pose, correction and command is compared with the logged ones,
 //! and the first difference fails the check (exit 1), naming the frame and the topic.
 //! A log cut short by a crash replays up to its last complete chunk, with a warning.
 
+use std::collections::HashMap;
 use std::fs;
 use std::num::NonZeroU32;
 use std::path::Path;
@@ -14,6 +17,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow, bail};
 use crossbeam_channel::{Receiver, bounded};
+use groundtrack_control::ControlParams;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{DriveCommand, Frame, InputState};
@@ -21,10 +25,10 @@ use groundtrack_vehicle::{DriveCommand, Frame, InputState};
 use crate::cli::ReplayArgs;
 use crate::clock::Clock;
 use crate::mcap_log::{
-    AbsoluteMsg, CommandMsg, FLAT_FIELD, LogHead, LoggedFrame, Outputs, RelativeMsg, TAUGHT_PATH,
-    read_head, read_outputs, stream_frames,
+    AbsoluteMsg, CommandMsg, FLAT_FIELD, JobMsg, LogHead, LoggedFrame, Outputs, RelativeMsg,
+    TAUGHT_PATH, read_head, read_jobs, read_outputs, stream_frames,
 };
-use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Setup};
+use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Results, Setup};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
@@ -136,7 +140,7 @@ fn describe(o: &Outputs, topic: &str) -> String {
 pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
     let name = file.display().to_string();
     let head = read_head(&bytes).with_context(|| name.clone())?;
-    let config = ReplayConfig::of(&head).with_context(|| name.clone())?;
+    let config = ReplayConfig::of(&head, &bytes).with_context(|| name.clone())?;
 
     // The log-reader thread: the log's frames, in order, to the pipeline's camera.
     let (tx, rx) = bounded::<LoggedFrame>(4);
@@ -158,42 +162,70 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
         Collector::default(),
     );
     let mut totals = Totals::default();
-    let path = match config.path.clone() {
-        Some(path) => path,
-        None => {
-            let teach = Job::Teach {
+    // A simulated run's log: teaching (unless a saved path was repeated), then the
+    // repeat. A `run` session's log: its jobs as it logged them.
+    let logged_jobs = read_jobs(&bytes).with_context(|| name.clone())?;
+    let jobs = match logged_jobs.is_empty() {
+        true => config.teach_and_repeat(),
+        false => logged_jobs
+            .iter()
+            .map(ReplayJob::of)
+            .collect::<Result<Vec<_>>>()
+            .with_context(|| name.clone())?,
+    };
+    let mut taught: HashMap<u32, TaughtPath> = HashMap::new();
+    let mut stopped = None;
+    let mut images = 0;
+    for job in jobs {
+        source.run = job.run;
+        let pipeline_job = match job.kind {
+            JobKind::Teach => Job::Teach {
                 params: config.params.clone(),
                 save: None,
-            };
-            let done = pipeline::run(config.setup(teach), source, NoDrive, monitor)
-                .with_context(|| format!("{name}: replaying the teaching"))?;
-            totals.add(&done);
-            (source, monitor) = (done.source, done.monitor);
-            done.path
+            },
+            JobKind::Repeat {
+                legs,
+                from,
+                taught_in_run,
+            } => {
+                let path = match taught_in_run {
+                    Some(run) => taught.get(&run).cloned().with_context(|| {
+                        format!("{name}: run {}: no teaching in run {run}", job.run)
+                    })?,
+                    None => config
+                        .path
+                        .clone()
+                        .with_context(|| format!("{name}: no {TAUGHT_PATH} attachment"))?,
+                };
+                images = path.len();
+                Job::Repeat { path, legs, from }
+            }
+        };
+        let what = match job.kind {
+            JobKind::Teach => "teaching",
+            JobKind::Repeat { .. } => "repeat",
+        };
+        let done = pipeline::run(config.setup(pipeline_job), source, NoDrive, monitor)
+            .with_context(|| format!("{name}: replaying the {what} (run {})", job.run))?;
+        totals.add(&done);
+        if job.kind == JobKind::Teach {
+            taught.insert(job.run, done.path);
         }
-    };
-    let images = path.len();
-    source.run = 1;
-    let repeat = Job::Repeat {
-        path,
-        legs: config.legs,
-        from: End::Start,
-    };
-    let done = pipeline::run(config.setup(repeat), source, NoDrive, monitor)
-        .with_context(|| format!("{name}: replaying the repeat"))?;
-    totals.add(&done);
+        stopped = done.stopped;
+        (source, monitor) = (done.source, done.monitor);
+    }
     // The reader ends once the source is dropped.
-    drop(done.source);
+    drop(source);
     let truncated = reader
         .join()
         .map_err(|_| anyhow!("the log reader panicked"))?
         .with_context(|| name.clone())?;
-    let (builder, collector) = done.monitor;
+    let (builder, collector) = monitor;
     let report = builder.report(RunFacts {
         scenario: config.source.clone(),
         legs: config.legs.get(),
-        images: if config.path.is_some() { images } else { 0 },
-        stopped: done.stopped.map(|r| r.to_string()),
+        images: if taught.is_empty() { images } else { 0 },
+        stopped: stopped.map(|r| r.to_string()),
         ..totals.facts()
     });
     Ok(Replayed {
@@ -215,10 +247,52 @@ struct ReplayConfig {
     /// The path repeated, when it was not taught in the run.
     path: Option<TaughtPath>,
     source: String,
+    control: ControlParams,
+    /// Live logs: which frame took which search's result.
+    results: Results,
+}
+
+/// A job to replay.
+struct ReplayJob {
+    /// Its frames' run number.
+    run: u32,
+    kind: JobKind,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum JobKind {
+    Teach,
+    Repeat {
+        legs: NonZeroU32,
+        from: End,
+        /// The teaching's run, when the path was taught in the log.
+        taught_in_run: Option<u32>,
+    },
+}
+
+impl ReplayJob {
+    /// A `/run/job` message, checked.
+    fn of(job: &JobMsg) -> Result<ReplayJob> {
+        let kind = match job.kind.as_str() {
+            "teach" => JobKind::Teach,
+            "repeat" => JobKind::Repeat {
+                legs: NonZeroU32::new(job.legs)
+                    .with_context(|| format!("/run/job of run {}: legs 0", job.run))?,
+                from: match job.from.as_str() {
+                    "start" => End::Start,
+                    "goal" => End::Goal,
+                    other => bail!("/run/job of run {}: from '{other}'", job.run),
+                },
+                taught_in_run: job.taught_in_run,
+            },
+            other => bail!("/run/job of run {}: kind '{other}'", job.run),
+        };
+        Ok(ReplayJob { run: job.run, kind })
+    }
 }
 
 impl ReplayConfig {
-    fn of(head: &LogHead) -> Result<ReplayConfig> {
+    fn of(head: &LogHead, bytes: &[u8]) -> Result<ReplayConfig> {
         let (width, height): (u32, u32) = (head.get("width")?, head.get("height")?);
         let params = PathParams::new(width, height, head.get("mm_per_px")?);
         let mut flat_field = Frame::new(width, height);
@@ -253,7 +327,37 @@ impl ReplayConfig {
             true => head.get("relative_search")?,
             false => RelativeSearch::Ours,
         };
+        // Logs written before these keys existed ran the defaults in lock-step.
+        let mut control = ControlParams::default();
+        for (key, value) in [
+            ("kp", &mut control.kp),
+            ("kr", &mut control.kr),
+            ("steer_limit", &mut control.limit),
+            ("cruise_mps", &mut control.speed.cruise_mps),
+            ("accel_mps2", &mut control.speed.accel_mps2),
+            ("creep_mps", &mut control.speed.creep_mps),
+        ] {
+            if head.info.contains_key(key) {
+                *value = head.get(key)?;
+            }
+        }
+        let results = match head.info.get("pace").map(String::as_str) {
+            None | Some("lock-step") => Results::AsTheClockSays,
+            Some("live") => {
+                let logged = read_outputs(bytes)?;
+                let taken = logged
+                    .frames
+                    .iter()
+                    .filter_map(|o| o.absolute.as_ref())
+                    .map(|a| (a.seq, a.searched_seq))
+                    .collect();
+                Results::AsLogged(Arc::new(taken))
+            }
+            Some(other) => bail!("'pace' = '{other}' in its groundtrack metadata"),
+        };
         Ok(ReplayConfig {
+            control,
+            results,
             params,
             frame_period_s: head.get("frame_period_s")?,
             legs: head.get("legs")?,
@@ -264,6 +368,29 @@ impl ReplayConfig {
             path,
             source: head.info.get("source").cloned().unwrap_or_default(),
         })
+    }
+
+    /// A simulated run's jobs: teaching as run 0 unless a saved path was repeated, then
+    /// the repeat as run 1.
+    fn teach_and_repeat(&self) -> Vec<ReplayJob> {
+        let repeat = ReplayJob {
+            run: 1,
+            kind: JobKind::Repeat {
+                legs: self.legs,
+                from: End::Start,
+                taught_in_run: self.path.is_none().then_some(0),
+            },
+        };
+        match self.path {
+            Some(_) => vec![repeat],
+            None => vec![
+                ReplayJob {
+                    run: 0,
+                    kind: JobKind::Teach,
+                },
+                repeat,
+            ],
+        }
     }
 
     fn setup(&self, job: Job) -> Setup {
@@ -277,9 +404,10 @@ impl ReplayConfig {
             frame_period: Duration::from_secs_f64(self.frame_period_s),
             frame_limit: u64::MAX,
             log: None,
-            control: Default::default(),
+            control: self.control.clone(),
             priority: Default::default(),
             live: Default::default(),
+            results: self.results.clone(),
         }
     }
 }

@@ -6,6 +6,7 @@
 //! vehicle stands — and again, until `--jobs` are done or the link or camera fails (the
 //! vehicle is then stopped). A line a second says what it is doing.
 
+use std::collections::HashMap;
 use std::fs;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -24,8 +25,9 @@ use groundtrack_vehicle::v4l2::V4l2Camera;
 use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
 
 use crate::cli::RunArgs;
-use crate::clock::Clock;
+use crate::clock::{Clock, Pace};
 use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
+use crate::mcap_log::{self, FLAT_FIELD, JobMsg, LogSink, Logger, RunInfo, TAUGHT_PATH};
 use crate::path_store::{self, PathStore};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, LiveCounts, Monitor, Setup};
 use crate::priority::{self, Priority};
@@ -51,6 +53,9 @@ const LONGEST_TEACH_S: f64 = 3600.0;
 /// The slowest a repeat may average before it counts as stuck, m/s.
 const SLOWEST_MPS: f64 = 0.026;
 
+/// Threads of the absolute search's pool.
+const SEARCH_THREADS: usize = 2;
+
 /// How long `mcu-sim` may take to say where to connect.
 const MCU_SIM_START: Duration = Duration::from_secs(5);
 
@@ -65,9 +70,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .as_deref()
         .context("run: --config FILE.toml is needed (or --print-config)")?;
     let config = RunConfig::load(file)?;
-    if args.log.is_some() {
-        bail!("run --log: logging a live run is not built yet (sim --log logs a simulated one)");
-    }
     let store = PathStore::open(&config.paths_dir)?;
     let priority = realtime_priority(config.priority);
     let mcu = Mcu::connect(&config.serial)?;
@@ -82,16 +84,37 @@ pub fn run(args: &RunArgs) -> Result<()> {
         mcu.describe(),
         store.dir().display()
     );
+    let selected = store.selected(config.select.as_deref())?;
+    let logger = match &args.log {
+        Some(log) => Some(start_log(log, &config, &flat_field, selected.as_ref())?),
+        None => None,
+    };
     let session = Session {
         config: &config,
         store: &store,
         flat_field,
         priority,
         live: Arc::default(),
+        log: logger.as_ref().map(|(sink, _)| sink.clone()),
     };
-    let outcome = session.run(source, mcu.link.drive(), args.jobs);
+    let outcome = session.run(source, mcu.link.drive(), selected, args.jobs);
     // Whatever happened, the vehicle stands.
     let _ = mcu.link.drive().stop();
+    drop(session);
+    if let (Some((sink, logger)), Some(file)) = (logger, &args.log) {
+        // The log is finished whatever became of the session; the session's error first.
+        drop(sink);
+        let stats = logger.finish();
+        if outcome.is_ok() {
+            let stats = stats?;
+            say!(
+                "log: {} ({} messages, {} images dropped)",
+                file.display(),
+                stats.messages,
+                stats.images_dropped
+            );
+        }
+    }
     let ended = outcome?;
     if let Some(report_file) = &args.report {
         let (scenario, seed, gate_collisions) = match &ended.source {
@@ -121,6 +144,38 @@ pub fn run(args: &RunArgs) -> Result<()> {
             .with_context(|| format!("{}", report_file.display()))?;
     }
     Ok(())
+}
+
+/// Starts the session's log in `file`: the run's description, the flat field and the path
+/// PLAY repeats at the start (`selected`, if there is one), every frame's image.
+fn start_log(
+    file: &Path,
+    config: &RunConfig,
+    flat_field: &Frame,
+    selected: Option<&path_store::Entry>,
+) -> Result<(LogSink, Logger)> {
+    let cam = &config.camera;
+    let search = SearchConfig::default();
+    let info = RunInfo {
+        width: cam.width,
+        height: cam.height,
+        mm_per_px: cam.mm_per_px,
+        frame_period_s: 1.0 / cam.frame_rate_hz,
+        legs: config.legs.get(),
+        search_threads: SEARCH_THREADS,
+        relative: RelativeSearch::Ours,
+        quadrant_rule: search.quadrant_rule,
+        taught_here: selected.is_none(),
+        source: format!("run {}", config.file.display()),
+        pace: Pace::Live,
+        control: config.control.clone(),
+    };
+    let mut attachments = vec![(FLAT_FIELD.to_string(), flat_field.data.clone())];
+    if let Some(entry) = selected {
+        let bytes = fs::read(&entry.file).with_context(|| entry.file.display().to_string())?;
+        attachments.push((TAUGHT_PATH.to_string(), bytes));
+    }
+    mcap_log::start(file, &info, attachments, 1, &Clock::live())
 }
 
 /// The real-time thread's scheduling: `SCHED_FIFO` and the memory locked where the
@@ -307,6 +362,10 @@ impl FrameSource for RunSource {
         }
     }
 
+    fn simulated(&self) -> bool {
+        matches!(self, RunSource::Sim(_))
+    }
+
     fn size(&self) -> (u32, u32) {
         match self {
             #[cfg(target_os = "linux")]
@@ -423,6 +482,8 @@ struct Session<'a> {
     priority: Priority,
     /// The drive thread's counts, for the status line.
     live: Arc<LiveCounts>,
+    /// The session's log, if it is logged.
+    log: Option<LogSink>,
 }
 
 /// The report and the status line, fed every frame of every job.
@@ -444,11 +505,13 @@ impl Session<'_> {
         &self,
         mut source: RunSource,
         mut drive: SerialDrive,
+        mut selected: Option<path_store::Entry>,
         jobs: Option<u32>,
     ) -> Result<Ended> {
         let cam = &self.config.camera;
         let params = PathParams::new(cam.width, cam.height, cam.mm_per_px);
-        let mut selected = self.store.selected(self.config.select.as_deref())?;
+        // Paths taught in this session, by name: the run that taught them.
+        let mut taught_runs: HashMap<String, u32> = HashMap::new();
         let mut at = End::Start;
         match &selected {
             Some(entry) => say!(
@@ -470,6 +533,7 @@ impl Session<'_> {
                 say!("the camera has no more frames");
                 break;
             };
+            let run = done;
             let (job, name) = match press {
                 Press::Rec => {
                     let teach_as = self.config.teach_as.as_deref();
@@ -504,7 +568,10 @@ impl Session<'_> {
                     (job, entry.name.clone())
                 }
             };
-            let setup = self.setup(job);
+            if let Some(log) = &self.log {
+                log.job(job_msg(run, &job, &name, taught_runs.get(&name).copied()))?;
+            }
+            let setup = self.setup(job, run);
             let pressed = Pressed {
                 source,
                 press,
@@ -525,6 +592,7 @@ impl Session<'_> {
             match press {
                 Press::Rec => {
                     taught_here = true;
+                    taught_runs.insert(name.clone(), run);
                     say_taught(&name, &finished.path);
                     selected = self.store.selected(Some(&name))?;
                     at = End::Goal;
@@ -551,7 +619,7 @@ impl Session<'_> {
         })
     }
 
-    fn setup(&self, job: Job) -> Setup {
+    fn setup(&self, job: Job, run: u32) -> Setup {
         let cam = &self.config.camera;
         let frames_per_s = cam.frame_rate_hz;
         let frame_limit = match &job {
@@ -567,14 +635,31 @@ impl Session<'_> {
             flat_field: self.flat_field.clone(),
             relative: RelativeSearch::Ours,
             search: SearchConfig::default(),
-            search_threads: 2,
+            search_threads: SEARCH_THREADS,
             frame_period: cam.frame_period(),
             frame_limit,
-            log: None,
+            log: self.log.as_ref().map(|l| l.for_run(run)),
             control: self.config.control.clone(),
             priority: self.priority,
             live: self.live.clone(),
+            results: Default::default(),
         }
+    }
+}
+
+/// How a job of the session is logged, for replay.
+fn job_msg(run: u32, job: &Job, name: &str, taught_in_run: Option<u32>) -> JobMsg {
+    let (kind, legs, from) = match job {
+        Job::Teach { .. } => ("teach", 0, End::Start),
+        Job::Repeat { legs, from, .. } => ("repeat", legs.get(), *from),
+    };
+    JobMsg {
+        run,
+        kind: kind.into(),
+        legs,
+        from: from.name().into(),
+        path: name.into(),
+        taught_in_run,
     }
 }
 
@@ -632,6 +717,10 @@ impl FrameSource for Pressed {
 
     fn size(&self) -> (u32, u32) {
         self.source.size()
+    }
+
+    fn simulated(&self) -> bool {
+        self.source.simulated()
     }
 }
 

@@ -16,7 +16,6 @@ use groundtrack_vehicle::{
 };
 
 use crate::pipeline::{DriveLink, FrameSource};
-use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::sim_run::Beat;
 
 /// The world as the camera, moved by what the microcontroller applies.
@@ -25,7 +24,6 @@ pub struct SerialSim<F> {
     inputs: SerialInputs,
     operator: F,
     beat: Beat,
-    taken: u64,
 }
 
 impl<F: FnMut(&InputState) + Send> SerialSim<F> {
@@ -37,7 +35,6 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
             inputs,
             operator,
             beat: Beat::new(period),
-            taken: 0,
         }
     }
 
@@ -49,15 +46,10 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
 
 impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
-        if self.taken == 0 {
-            // The world is not the pipeline: it must not take the real-time thread's core.
-            lower_current_thread(BACKGROUND_NICE);
-        }
         self.beat.wait();
         let applied = self.inputs.status().map(|s| s.applied).unwrap_or_default();
         self.world.send(&applied.into())?;
         self.world.capture(frame)?;
-        self.taken += 1;
         (self.operator)(&self.world.poll()?);
         let inputs = self.inputs.poll()?;
         Ok(Some((inputs, Some(self.world.truth()))))
@@ -65,6 +57,10 @@ impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
 
     fn size(&self) -> (u32, u32) {
         (self.world.width(), self.world.height())
+    }
+
+    fn simulated(&self) -> bool {
+        true
     }
 }
 

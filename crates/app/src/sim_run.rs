@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
+use groundtrack_control::ControlParams;
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, Truth};
@@ -24,7 +25,6 @@ use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputStat
 use crate::clock::{Clock, Pace};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Setup};
-use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::stats::Histogram;
@@ -130,6 +130,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             control: Default::default(),
             priority: Default::default(),
             live: Default::default(),
+            results: Default::default(),
         }
     };
     let mut world = SimWorld::new(scenario, config);
@@ -218,6 +219,8 @@ pub fn simulate_logged(
             "sim {} seed {} texture {}",
             run.scenario.name, run.config.seed, run.texture
         ),
+        pace: run.clock.pace(),
+        control: ControlParams::default(),
     };
     let mut attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
     if let (Some(saved), false) = (path_file, info.taught_here) {
@@ -339,10 +342,6 @@ pub struct SimSource {
 
 impl FrameSource for SimSource {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
-        if self.taken == 0 {
-            // The world is not the pipeline: it must not take the real-time thread's core.
-            lower_current_thread(BACKGROUND_NICE);
-        }
         match &mut self.pacing {
             Pacing::LockStep if self.taken >= COMMAND_LAG => {
                 // The world waits for the pipeline's answer to an earlier frame.
@@ -377,6 +376,10 @@ impl FrameSource for SimSource {
 
     fn size(&self) -> (u32, u32) {
         (self.world.width(), self.world.height())
+    }
+
+    fn simulated(&self) -> bool {
+        true
     }
 }
 

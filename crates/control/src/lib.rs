@@ -17,4 +17,4 @@ pub use failsafe::{Failsafe, StopReason};
 pub use leg::{Direction, Leg, Pose};
 pub use mode::{Event, Mode, Modes, Refusal};
 pub use speed::SpeedProfile;
-pub use steering::{Deviation, SteeringConfig, deviation, steer};
+pub use steering::{ControlParams, Deviation, SteeringConfig, deviation, steer};

@@ -6,6 +6,7 @@
 //! L is taken relative to the direction of travel.
 
 use crate::leg::{Direction, Pose};
+use crate::speed::SpeedProfile;
 
 /// Gains and limits of the steering law. The defaults are the paper's.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,6 +28,32 @@ impl Default for SteeringConfig {
             kr: 16.0,
             mm_per_px: 0.390625,
             limit: 100.0,
+        }
+    }
+}
+
+/// What a person may tune of the control law: the speed profile and the steering gains
+/// (SPEC §5's K_p and K_r, and the servo limit). The path gives the scale.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlParams {
+    /// Speeds and ramps.
+    pub speed: SpeedProfile,
+    /// Servo units per pixel of lateral deviation.
+    pub kp: f64,
+    /// Servo units per degree of heading deviation.
+    pub kr: f64,
+    /// Largest steering command either way, servo units.
+    pub limit: f64,
+}
+
+impl Default for ControlParams {
+    fn default() -> Self {
+        let steering = SteeringConfig::default();
+        ControlParams {
+            speed: SpeedProfile::default(),
+            kp: steering.kp,
+            kr: steering.kr,
+            limit: steering.limit,
         }
     }
 }

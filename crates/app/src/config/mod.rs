@@ -12,12 +12,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_control::SpeedProfile;
+use groundtrack_control::{ControlParams, SpeedProfile};
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
 use crate::path_store::Overwrite;
-use crate::pipeline::ControlParams;
 use crate::sim_cmd::legs_of;
 use raw::{RawConfig, SourceKind};
 

@@ -4,10 +4,8 @@
 
 use std::path::PathBuf;
 
-use groundtrack_control::SpeedProfile;
+use groundtrack_control::{ControlParams, SpeedProfile};
 use serde::{Deserialize, Serialize};
-
-use crate::pipeline::ControlParams;
 
 /// The whole file.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]

@@ -1,5 +1,6 @@
 //! Our own messages in the log (JSON, each with its JSON Schema in the file): the relative
-//! search's estimate, the absolute search's results, the commands and the inputs. Every
+//! search's estimate, the absolute search's results, the commands and the inputs; in a
+//! `run` session's log, each job as it begins. Every
 //! pose is kept in image pixels and radians exactly as the pipeline holds it, so that a
 //! replay can be compared with the log bit for bit; the times (`ms`) are wall-clock and
 //! left out of that comparison.
@@ -189,13 +190,46 @@ impl InputMsg {
     }
 }
 
+/// `/run/job` (a `run` session's log only): a job of the session as it begins, for replay.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JobMsg {
+    /// Its run number: the `run` of its frames' `/vehicle/input`.
+    pub run: u32,
+    /// `teach` or `repeat`.
+    pub kind: String,
+    /// Legs to repeat (0 when teaching).
+    pub legs: u32,
+    /// `start` or `goal`: where the vehicle stood when a repeat began.
+    pub from: String,
+    /// The path taught or repeated, by name.
+    pub path: String,
+    /// A repeat of a path taught in this log: that teaching's run; `null` when the path
+    /// was kept before (it is then the `path.gtpath` attachment).
+    pub taught_in_run: Option<u32>,
+}
+
 /// The JSON Schemas of our own messages, by schema name.
-pub const SCHEMAS: [(&str, &str); 4] = [
+pub const SCHEMAS: [(&str, &str); 5] = [
     ("groundtrack.RelativeSearch", RELATIVE_SCHEMA),
     ("groundtrack.AbsoluteSearch", ABSOLUTE_SCHEMA),
     ("groundtrack.Command", COMMAND_SCHEMA),
     ("groundtrack.Input", INPUT_SCHEMA),
+    ("groundtrack.Job", JOB_SCHEMA),
 ];
+
+const JOB_SCHEMA: &str = r#"{
+  "title": "groundtrack.Job",
+  "description": "A job of a run session (teach or repeat) as it begins",
+  "type": "object",
+  "properties": {
+    "run": {"type": "integer"},
+    "kind": {"type": "string", "enum": ["teach", "repeat"]},
+    "legs": {"type": "integer"},
+    "from": {"type": "string", "enum": ["start", "goal"]},
+    "path": {"type": "string"},
+    "taught_in_run": {"type": ["integer", "null"]}
+  }
+}"#;
 
 const RELATIVE_SCHEMA: &str = r#"{
   "title": "groundtrack.RelativeSearch",

@@ -28,9 +28,9 @@ use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Frame;
 
-pub use messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg};
+pub use messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
 pub use reader::{
-    LogHead, LoggedFrame, LoggedOutputs, Outputs, read_head, read_outputs, stream_frames,
+    LogHead, LoggedFrame, LoggedOutputs, Outputs, read_head, read_jobs, read_outputs, stream_frames,
 };
 pub use writer::RunInfo;
 
@@ -62,6 +62,8 @@ pub enum LogItem {
     },
     /// The taught path's poses, once known (teaching ended, or a path loaded).
     Path(Vec<ImagePose>),
+    /// A job of a `run` session, as it begins (`/run/job`).
+    Job(JobMsg),
     /// A diagnostic message for `/log` (Foxglove's level: 1 debug … 4 error), stamped
     /// with the time of the last frame logged.
     Line {
@@ -131,6 +133,13 @@ impl LogSink {
         self.images_dropped.load(Ordering::Relaxed)
     }
 
+    /// Logs a job of a session as it begins.
+    pub fn job(&self, job: JobMsg) -> Result<()> {
+        self.items
+            .send(LogItem::Job(job))
+            .map_err(|_| anyhow!("the logger stopped"))
+    }
+
     /// Logs the taught path.
     pub fn path(&self, poses: &[ImagePose]) -> Result<()> {
         self.items
@@ -190,6 +199,7 @@ pub fn start(
                         }
                     }
                     LogItem::Path(poses) => out.path(&poses)?,
+                    LogItem::Job(job) => out.job(&job)?,
                     LogItem::Line { level, message } => out.message(level, &message)?,
                 }
             }

@@ -12,7 +12,7 @@ use groundtrack_vehicle::{Frame, InputState};
 use mcap::read::{LinearReader, Options};
 use mcap::records::Record;
 
-use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg};
+use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
 
 /// A log's description and attachments.
 #[derive(Clone, Debug, Default)]
@@ -171,6 +171,23 @@ pub struct LoggedOutputs {
     pub frames: Vec<Outputs>,
     /// A truncated or damaged log.
     pub stopped: Option<String>,
+}
+
+/// The jobs of a `run` session's log, in order (none in other logs); a damaged log's
+/// jobs up to the damage.
+pub fn read_jobs(bytes: &[u8]) -> Result<Vec<JobMsg>> {
+    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .context("not an MCAP file")?;
+    let mut jobs = Vec::new();
+    for message in stream {
+        let Ok(message) = message else { break };
+        if message.channel.topic == "/run/job" {
+            let job: JobMsg =
+                serde_json::from_slice(&message.data).context("a /run/job message")?;
+            jobs.push(job);
+        }
+    }
+    Ok(jobs)
 }
 
 /// Reads every frame's outputs.

@@ -15,14 +15,15 @@ use foxglove::schemas::{
     FrameTransform, FrameTransforms, Log, Pose, PoseInFrame, PosesInFrame, Quaternion, RawImage,
     Timestamp, Vector3,
 };
-use groundtrack_control::Mode;
+use groundtrack_control::{ControlParams, Mode};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
 use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 
-use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, RelativeMsg, SCHEMAS};
+use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg, SCHEMAS};
+use crate::clock::Pace;
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::world_frame::to_world;
@@ -53,6 +54,11 @@ pub struct RunInfo {
     pub taught_here: bool,
     /// Free text: scenario, seed, texture.
     pub source: String,
+    /// Live (a log of `run`: replay takes each search's result on the frame the log took
+    /// it on) or lock-step.
+    pub pace: Pace,
+    /// The speed profile and steering gains.
+    pub control: ControlParams,
 }
 
 impl RunInfo {
@@ -70,6 +76,22 @@ impl RunInfo {
         m.insert("quadrant_rule".into(), self.quadrant_rule.to_string());
         m.insert("taught_here".into(), self.taught_here.to_string());
         m.insert("source".into(), self.source.clone());
+        let pace = match self.pace {
+            Pace::Live => "live",
+            Pace::LockStep => "lock-step",
+        };
+        m.insert("pace".into(), pace.into());
+        let c = &self.control;
+        for (key, value) in [
+            ("kp", c.kp),
+            ("kr", c.kr),
+            ("steer_limit", c.limit),
+            ("cruise_mps", c.speed.cruise_mps),
+            ("accel_mps2", c.speed.accel_mps2),
+            ("creep_mps", c.speed.creep_mps),
+        ] {
+            m.insert(key.into(), value.to_string());
+        }
         m
     }
 }
@@ -99,6 +121,8 @@ pub struct LogWriter {
     last_mode: Option<Mode>,
     last_time_ns: u64,
     buffer: Vec<u8>,
+    /// `/run/job`, added with the first job (only `run` writes them).
+    job_channel: Option<u16>,
 }
 
 impl LogWriter {
@@ -146,6 +170,7 @@ impl LogWriter {
             last_mode: None,
             last_time_ns: 0,
             buffer: Vec::new(),
+            job_channel: None,
         })
     }
 
@@ -252,6 +277,24 @@ impl LogWriter {
             .finish()
             .with_context(|| format!("finishing the log {}", self.file.display()))?;
         Ok(u64::from(self.sequence))
+    }
+
+    /// A job of a session, as it begins (at the time of the last frame logged).
+    pub fn job(&mut self, job: &JobMsg) -> Result<()> {
+        let channel = match self.job_channel {
+            Some(id) => id,
+            None => {
+                let (name, text) = SCHEMAS[4];
+                let add = |mcap: &mut mcap::Writer<BufWriter<File>>| {
+                    let id = mcap.add_schema(name, "jsonschema", text.as_bytes())?;
+                    mcap.add_channel(id, "/run/job", "json", &BTreeMap::new())
+                };
+                let id = add(&mut self.mcap)
+                    .with_context(|| format!("writing the log {}", self.file.display()))?;
+                *self.job_channel.insert(id)
+            }
+        };
+        self.json(channel, self.last_time_ns, job)
     }
 
     /// A diagnostic message on `/log`, at the time of the last frame logged.

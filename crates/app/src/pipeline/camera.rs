@@ -9,6 +9,7 @@ use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{Frame, InputState};
 
 use crate::clock::{Clock, HandOver};
+use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 
 /// A frame with what was seen with it.
 #[derive(Debug)]
@@ -29,6 +30,13 @@ pub trait FrameSource: Send {
 
     /// Frame width and height.
     fn size(&self) -> (u32, u32);
+
+    /// Whether taking a frame renders a simulated world: the camera thread then runs
+    /// below the real-time thread (a nice value), so that the world does not take its
+    /// core. A real camera's thread is the start of the real-time path and stays as it is.
+    fn simulated(&self) -> bool {
+        false
+    }
 }
 
 /// Frames handed on and frames dropped because the real-time thread had not taken the
@@ -67,6 +75,9 @@ pub fn run<S: FrameSource>(
         ended,
     } = channels;
     let (width, height) = source.size();
+    if source.simulated() {
+        lower_current_thread(BACKGROUND_NICE);
+    }
     let mut stats = CameraStats::default();
     let mut spare: Option<Frame> = None;
     loop {

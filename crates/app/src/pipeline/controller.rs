@@ -3,8 +3,8 @@
 //! speed profile and the steering law — one drive command a frame.
 
 use groundtrack_control::{
-    Direction, Event, Failsafe, Leg, Mode, Modes, Pose, Refusal, SpeedProfile, SteeringConfig,
-    deviation, steer,
+    ControlParams, Direction, Event, Failsafe, Leg, Mode, Modes, Pose, Refusal, SpeedProfile,
+    SteeringConfig, deviation, steer,
 };
 use std::num::NonZeroU32;
 
@@ -30,32 +30,6 @@ const MEASURE_FROM_M: f64 = 0.5;
 /// ... to this far before its end (the paper's figures leave out the ends, where the
 /// vehicle speeds up and stops).
 const MEASURE_UNTIL_M: f64 = 0.05;
-
-/// What a person may tune of the control law: the speed profile and the steering gains
-/// (SPEC §5's K_p and K_r, and the servo limit). The path gives the scale.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ControlParams {
-    /// Speeds and ramps.
-    pub speed: SpeedProfile,
-    /// Servo units per pixel of lateral deviation.
-    pub kp: f64,
-    /// Servo units per degree of heading deviation.
-    pub kr: f64,
-    /// Largest steering command either way, servo units.
-    pub limit: f64,
-}
-
-impl Default for ControlParams {
-    fn default() -> Self {
-        let steering = SteeringConfig::default();
-        ControlParams {
-            speed: SpeedProfile::default(),
-            kp: steering.kp,
-            kr: steering.kr,
-            limit: steering.limit,
-        }
-    }
-}
 
 /// The leg being driven.
 struct LegState {

@@ -3,6 +3,7 @@
 //! registered image, on the searcher's pool, its result applied with eq. 5 on the frame
 //! where it is collected.
 
+use std::collections::VecDeque;
 use std::time::Instant;
 
 use anyhow::{Result, anyhow};
@@ -60,6 +61,9 @@ pub struct Localizer {
     reached_px: f64,
     /// The sequence number of the frame tracked last.
     last_seq: Option<u64>,
+    /// Replaying a live log: results finished and held until the frame the log collected
+    /// them on, oldest first.
+    held: VecDeque<SearchOutcome>,
 }
 
 impl Localizer {
@@ -102,6 +106,7 @@ impl Localizer {
             radius_px: SEARCH_RADIUS_MM / mm_per_px,
             reached_px: REACHED_MM / mm_per_px,
             last_seq: None,
+            held: VecDeque::new(),
         })
     }
 
@@ -217,6 +222,33 @@ impl Localizer {
     /// Collects a finished search, waiting for it when `wait` (the simulated clock says
     /// it has arrived), and applies an accepted one to the current estimate (eq. 5).
     pub fn collect(&mut self, wait: bool) -> Option<Collected> {
+        let outcome = self.finished(wait)?;
+        Some(self.apply(outcome))
+    }
+
+    /// Replaying a live log: waits for the search asked for (if one is out) and holds its
+    /// result, to be applied on the frame the log says ([`Localizer::collect_held`]).
+    pub fn hold_finished(&mut self) {
+        if let Some(outcome) = self.finished(true) {
+            self.held.push_back(outcome);
+        }
+    }
+
+    /// Replaying a live log: applies the held result of the search of frame `searched`,
+    /// as it was collected live; those held before it are dropped (live, they were
+    /// replaced by a newer request before they ran).
+    pub fn collect_held(&mut self, searched: u64) -> Option<Collected> {
+        while let Some(mut outcome) = self.held.pop_front() {
+            if outcome.frame_seq == searched {
+                return Some(self.apply(outcome));
+            }
+            self.spare.extend(outcome.frame.take());
+        }
+        None
+    }
+
+    /// The next finished search, waiting for it when `wait`; `None` when none is out.
+    fn finished(&mut self, wait: bool) -> Option<SearchOutcome> {
         self.pending?;
         let mut outcome = if wait {
             self.searcher.wait_result()
@@ -230,6 +262,11 @@ impl Localizer {
         {
             self.pending = None;
         }
+        Some(outcome)
+    }
+
+    /// Applies a finished search: an accepted one corrects the current estimate (eq. 5).
+    fn apply(&mut self, outcome: SearchOutcome) -> Collected {
         let then = outcome.estimate;
         let mut collected = Collected {
             corrected_then: then,
@@ -245,7 +282,7 @@ impl Localizer {
             collected.corrected_then = corrected(&then, &then, result.t_px, result.theta_rad);
             collected.applied = true;
         }
-        Some(collected)
+        collected
     }
 
     /// Searches asked for and replaced by a newer one before they ran.

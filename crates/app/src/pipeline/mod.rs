@@ -23,6 +23,7 @@ mod localizer;
 mod realtime;
 mod stall_watch;
 
+use std::collections::HashMap;
 use std::num::NonZeroU32;
 use std::sync::Arc;
 use std::thread;
@@ -30,7 +31,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
-use groundtrack_control::StopReason;
+use groundtrack_control::{ControlParams, StopReason};
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::{DriveCommand, Frame};
 
@@ -41,10 +42,10 @@ use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 
 pub use camera::{CameraStats, Captured, FrameSource};
-pub use controller::{ControlParams, Controller};
+pub use controller::Controller;
 pub use drive::{Command, DriveLink, DriveStats, LiveCounts};
 pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
-pub use realtime::{Answer, Realtime};
+pub use realtime::{Answer, Collection, Realtime};
 pub use stall_watch::{StallWatch, Stalls};
 
 /// Frame records the monitor may fall behind by before records are dropped (counted).
@@ -135,6 +136,20 @@ pub struct Setup {
     pub priority: Priority,
     /// Counted as the run goes, for a live display.
     pub live: Arc<LiveCounts>,
+    /// Where a search's result is taken.
+    pub results: Results,
+}
+
+/// On which frame a search's result is taken.
+#[derive(Clone, Debug, Default)]
+pub enum Results {
+    /// As the clock says: live on whatever frame it has arrived by, in lock-step on the
+    /// frame after the one searched.
+    #[default]
+    AsTheClockSays,
+    /// Replaying a live log in lock-step: on the frame the log took it on — frame seq →
+    /// the frame searched.
+    AsLogged(Arc<HashMap<u64, u64>>),
 }
 
 /// Takes every frame record of a run (the report; the MCAP logger).
@@ -319,6 +334,7 @@ fn realtime(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
 fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
     let clock = setup.clock.clone();
     let priority = setup.priority;
+    let results = setup.results.clone();
     let job = match &setup.job {
         Job::Teach { .. } => "teaching: waiting for REC".to_owned(),
         Job::Repeat { path, legs, from } => format!(
@@ -337,15 +353,18 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
     }
     let mut records_dropped = 0;
     for captured in &channels.frames {
-        // Lock-step: the search asked for on the last frame is due now.
-        let waited = if clock.waits_for_search() {
-            work.due()
-        } else {
-            None
+        let seq = captured.frame.seq;
+        let collection = match &results {
+            // Lock-step: the search asked for on the last frame is due now.
+            Results::AsTheClockSays if clock.waits_for_search() => Collection::Given(work.due()),
+            Results::AsTheClockSays => Collection::Ready,
+            Results::AsLogged(taken) => {
+                work.hold_due();
+                Collection::Given(taken.get(&seq).and_then(|&searched| work.held(searched)))
+            }
         };
         let frame_in = clock.now();
-        let seq = captured.frame.seq;
-        let answer = work.frame(&captured, waited, |drive| {
+        let answer = work.frame(&captured, collection, |drive| {
             let command = Command {
                 seq,
                 frame_in,

@@ -38,6 +38,17 @@ pub struct Realtime {
     stopped: Option<StopReason>,
 }
 
+/// How a frame takes an absolute search's result.
+#[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // by value: the real-time path must not allocate
+pub enum Collection {
+    /// Whatever has finished by now (live).
+    Ready,
+    /// This one, found before the frame came in, or none (lock-step; replaying a live
+    /// log, the one the log collected on the frame).
+    Given(Option<Collected>),
+}
+
 /// What one frame gave.
 pub struct Answer {
     /// Its record.
@@ -123,12 +134,23 @@ impl Realtime {
         self.localizer.collect(true)
     }
 
-    /// One frame: `waited` is the search [`Realtime::due`] gave, if any; `command` is
-    /// called with the drive command as soon as control has decided it.
+    /// Replaying a live log: waits for the search asked for on the last frame, and holds
+    /// its result for the frame the log collected it on.
+    pub fn hold_due(&mut self) {
+        self.localizer.hold_finished();
+    }
+
+    /// Replaying a live log: the held result of the search of frame `searched`.
+    pub fn held(&mut self, searched: u64) -> Option<Collected> {
+        self.localizer.collect_held(searched)
+    }
+
+    /// One frame, taking a search's result as `collection` says; `command` is called with
+    /// the drive command as soon as control has decided it.
     pub fn frame(
         &mut self,
         captured: &Captured,
-        waited: Option<Collected>,
+        collection: Collection,
         command: impl FnOnce(Option<DriveCommand>) -> Result<()>,
     ) -> Result<Answer> {
         self.frames += 1;
@@ -140,7 +162,10 @@ impl Realtime {
         }
         let localizer = &mut self.localizer;
         let controller = &mut self.controller;
-        let collected = waited.or_else(|| localizer.collect(false));
+        let collected = match collection {
+            Collection::Ready => localizer.collect(false),
+            Collection::Given(given) => given,
+        };
         let Captured {
             frame,
             inputs,
