@@ -43,10 +43,13 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     }
 }
 
+/// At most this many frames are averaged (their sums stay far inside `u32`).
+const MOST_FRAMES: u32 = 10_000;
+
 /// The mean of `frames` frames of `camera`, rounded.
 pub fn average(camera: &mut impl Camera, frames: u32) -> Result<Frame> {
-    if frames == 0 {
-        bail!("--frames: at least 1");
+    if !(1..=MOST_FRAMES).contains(&frames) {
+        bail!("--frames: expected 1 to {MOST_FRAMES}, found {frames}");
     }
     let (w, h) = (camera.width(), camera.height());
     let mut sum = vec![0u32; w as usize * h as usize];

@@ -117,17 +117,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let ended = outcome?;
     if let Some(report_file) = &args.report {
-        let (scenario, seed, gate_collisions) = match &ended.source {
+        let (scenario, texture, seed, gate_collisions) = match &ended.source {
             RunSource::Sim(sim) => (
                 sim.world().scenario().name.clone(),
+                "procedural",
                 sim.world().config().seed,
                 sim.world().pole_contacts(),
             ),
-            _ => ("vehicle".into(), 0, 0),
+            _ => ("vehicle".into(), "the floor under the camera", 0, 0),
         };
         let report = ended.monitor.report(RunFacts {
             scenario,
-            texture: "procedural".into(),
+            texture: texture.into(),
             seed,
             legs: config.legs.get(),
             // Taught here, the report counts the images itself.
