@@ -23,7 +23,7 @@ use crate::cli::{CalibrateArgs, CalibrateCommand};
 use crate::config::{CameraSetup, CameraSource, RunConfig};
 use crate::pipeline::{DriveLink, FrameSource};
 use crate::relative_search::RelativeSearch;
-use crate::run_cmd::{Mcu, RunSource, even_frame, load_flat_field};
+use crate::run_cmd::{Mcu, RunSource, flat_field, load_flat_field};
 
 /// The plain sheet the simulated camera is calibrated over: its texel level (DN at the
 /// centre with the default gain).
@@ -271,10 +271,7 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
             // On the vehicle: the person drives by RC (passed through) from REC to STOP.
             let mcu = Mcu::connect(&config.serial)?;
             let mut source = RunSource::open(cam, mcu.link.inputs())?;
-            let ff = match &cam.flat_field {
-                Some(file) => load_flat_field(file, cam)?,
-                None => even_frame(cam),
-            };
+            let ff = flat_field(cam, &source)?;
             let mut drive = mcu.link.drive();
             println!("calibrate scale: REC at the first mark, drive straight, STOP at the second");
             let found = scale_drive(&mut tracker_with(cam, &ff)?, size, limit, |frame| {

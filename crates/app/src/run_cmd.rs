@@ -378,7 +378,7 @@ impl FrameSource for RunSource {
 }
 
 /// The flat field of the config, or the simulated camera's own, or none (even).
-fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
+pub(crate) fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
     if let Some(file) = &camera.flat_field {
         return load_flat_field(file, camera);
     }
@@ -389,7 +389,7 @@ fn flat_field(camera: &CameraSetup, source: &RunSource) -> Result<Frame> {
 }
 
 /// A flat field that changes nothing.
-pub(crate) fn even_frame(camera: &CameraSetup) -> Frame {
+fn even_frame(camera: &CameraSetup) -> Frame {
     let mut even = Frame::new(camera.width, camera.height);
     even.data.fill(200);
     even
@@ -575,8 +575,7 @@ impl Session<'_> {
             let setup = self.setup(job, run);
             let pressed = Pressed {
                 source,
-                press,
-                left: 1,
+                press: Some(press),
             };
             let finished =
                 pipeline::run(setup, pressed, drive, monitor).with_context(|| name.clone())?;
@@ -697,18 +696,17 @@ fn wait_for_press(
 /// frame, so the job's mode machine takes it.
 struct Pressed {
     source: RunSource,
-    press: Press,
-    left: u32,
+    /// The button, until its first frame has shown it.
+    press: Option<Press>,
 }
 
 impl FrameSource for Pressed {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
         let mut next = self.source.next(frame)?;
         if let Some((inputs, _)) = next.as_mut()
-            && self.left > 0
+            && let Some(press) = self.press.take()
         {
-            self.left -= 1;
-            match self.press {
+            match press {
                 Press::Rec => inputs.buttons.rec = true,
                 Press::Play => inputs.buttons.play = true,
             }
