@@ -66,6 +66,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration) -> Setup {
         priority: Default::default(),
         live: Default::default(),
         results: Default::default(),
+        watch: None,
     }
 }
 

@@ -145,6 +145,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
             priority: Default::default(),
             live: Default::default(),
             results: Default::default(),
+            watch: None,
         };
         let drive = SlowDrive {
             time: time.clone(),

@@ -64,6 +64,7 @@ fn teach_until(trouble: fn(&VirtualMcu)) -> (McuSnapshot, String, Duration) {
         priority: Default::default(),
         live: Default::default(),
         results: Default::default(),
+        watch: None,
     };
     let board = Arc::clone(&mcu);
     let troublemaker = thread::spawn(move || {

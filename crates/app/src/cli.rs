@@ -78,9 +78,13 @@ pub struct SimArgs {
     /// Log every Nth frame's image (0: none).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub log_images: u32,
-    /// Show the live UI.
-    #[arg(long)]
-    pub ui: bool,
+    /// The debug window.
+    #[command(flatten)]
+    pub window: WindowArgs,
+    /// With --ui: no virtual pilot; teach by driving with the keyboard (REC … STOP in the
+    /// window), then PLAY where the vehicle stands.
+    #[arg(long, requires = "ui", conflicts_with = "path")]
+    pub by_hand: bool,
     /// Only drive the route with the virtual pilot (no localization, no repeat).
     #[arg(long)]
     pub drive_only: bool,
@@ -131,13 +135,13 @@ pub struct ReplayArgs {
     /// Write the report JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
-    /// Show the UI.
-    #[arg(long)]
-    pub ui: bool,
+    /// The debug window.
+    #[command(flatten)]
+    pub window: WindowArgs,
 }
 
 /// `groundtrack run`.
-#[derive(Debug, Args)]
+#[derive(Debug, Args, Clone)]
 pub struct RunArgs {
     /// The vehicle's configuration (`--print-config` prints one to start from).
     #[arg(
@@ -158,9 +162,23 @@ pub struct RunArgs {
     /// Log the run to an MCAP file.
     #[arg(long, value_name = "FILE.mcap")]
     pub log: Option<PathBuf>,
-    /// Show the UI.
+    /// The debug window.
+    #[command(flatten)]
+    pub window: WindowArgs,
+}
+
+/// The debug window's options (`sim`, `replay`, `run`).
+#[derive(Debug, Args, Default, Clone)]
+pub struct WindowArgs {
+    /// Show the debug window (a build with `--features ui`).
     #[arg(long)]
     pub ui: bool,
+    /// Close the window by itself after this many seconds (it ends a simulation or replay).
+    #[arg(long, value_name = "S", requires = "ui")]
+    pub ui_seconds: Option<f64>,
+    /// Save a PNG of the window just before it closes by itself.
+    #[arg(long, value_name = "FILE.png", requires = "ui_seconds")]
+    pub ui_screenshot: Option<PathBuf>,
 }
 
 /// `groundtrack calibrate`.

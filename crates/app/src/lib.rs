@@ -26,4 +26,9 @@ pub mod sim_cmd;
 pub mod sim_run;
 pub mod stats;
 pub mod track_cmd;
+#[cfg(feature = "ui")]
+pub mod ui;
+pub mod watch;
+pub mod watched_source;
+pub mod window;
 pub mod world_frame;

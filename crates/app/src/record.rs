@@ -81,3 +81,26 @@ pub struct Decision {
     /// The vehicle stopped on its own on this frame, and why.
     pub stopped: Option<StopReason>,
 }
+
+impl FrameRecord {
+    /// A record of nothing: frame 0, idle, at the origin (a buffer not yet filled).
+    pub fn blank() -> FrameRecord {
+        FrameRecord {
+            seq: 0,
+            timestamp_ns: 0,
+            inputs: InputState::default(),
+            mode: Mode::Idle,
+            estimate: ImagePose::default(),
+            truth: None,
+            relative_ms: 0.0,
+            lost: false,
+            quality: 0.0,
+            sad_per_px: 0.0,
+            unrefined: false,
+            registered: None,
+            requested: None,
+            search: None,
+            decision: Decision::default(),
+        }
+    }
+}

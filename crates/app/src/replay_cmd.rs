@@ -33,6 +33,9 @@ use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::sim_run::Totals;
+use crate::watch::Watch;
+use crate::watched_source::{Pacing, Watched};
+use crate::window::{self, Scene};
 
 /// The replay differed from the log (exit 1).
 #[derive(Debug)]
@@ -61,7 +64,10 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let file = &args.file;
     let bytes = fs::read(file).with_context(|| format!("reading {}", file.display()))?;
     let bytes = Arc::new(bytes);
-    let replayed = replay(bytes.clone(), file)?;
+    let (shared, name) = (bytes.clone(), file.clone());
+    let replayed = window::with_window(&args.window, Scene::Replay, move |watch| {
+        replay_watched(shared, &name, watch)
+    })?;
     if let Some(why) = &replayed.truncated {
         tracing::warn!(
             "{} is cut short ({why}); replayed the {} frames before",
@@ -138,6 +144,11 @@ fn describe(o: &Outputs, topic: &str) -> String {
 
 /// Replays a log (its bytes; `file` names it in errors).
 pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
+    replay_watched(bytes, file, None)
+}
+
+/// [`replay`] with a watcher, who may hold, step and pace it.
+pub fn replay_watched(bytes: Arc<Vec<u8>>, file: &Path, watch: Option<Watch>) -> Result<Replayed> {
     let name = file.display().to_string();
     let head = read_head(&bytes).with_context(|| name.clone())?;
     let config = ReplayConfig::of(&head, &bytes).with_context(|| name.clone())?;
@@ -205,14 +216,19 @@ pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
             JobKind::Teach => "teaching",
             JobKind::Repeat { .. } => "repeat",
         };
-        let done = pipeline::run(config.setup(pipeline_job), source, NoDrive, monitor)
+        let mut setup = config.setup(pipeline_job);
+        setup.watch = watch.clone();
+        let period = setup.frame_period;
+        let controls = watch.as_ref().map(|w| w.controls.clone());
+        let watched = Watched::new(source, controls, Pacing::Replay { period });
+        let done = pipeline::run(setup, watched, NoDrive, monitor)
             .with_context(|| format!("{name}: replaying the {what} (run {})", job.run))?;
         totals.add(&done);
         if job.kind == JobKind::Teach {
             taught.insert(job.run, done.path);
         }
         stopped = done.stopped;
-        (source, monitor) = (done.source, done.monitor);
+        (source, monitor) = (done.source.into_inner(), done.monitor);
     }
     // The reader ends once the source is dropped.
     drop(source);
@@ -408,6 +424,7 @@ impl ReplayConfig {
             priority: Default::default(),
             live: Default::default(),
             results: self.results.clone(),
+            watch: None,
         }
     }
 }

@@ -36,6 +36,8 @@ use crate::relative_search::RelativeSearch;
 use crate::report::{ReportBuilder, RunFacts};
 use crate::serial_sim::SerialSim;
 use crate::sim_run::{Beat, Totals};
+use crate::watch::{Controls, Watch};
+use crate::window::{self, Scene};
 
 /// Says what the session does: on standard output for the person at the terminal, and
 /// as an info event (on `/log` when logging; on standard error with `-v`).
@@ -70,6 +72,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .as_deref()
         .context("run: --config FILE.toml is needed (or --print-config)")?;
     let config = RunConfig::load(file)?;
+    let owned = args.clone();
+    window::with_window(&args.window, Scene::Vehicle, move |watch| {
+        serve(&owned, config, watch)
+    })
+}
+
+/// The session of `run` with its config loaded, watched by a window if `watch` is given.
+fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> {
     let store = PathStore::open(&config.paths_dir)?;
     let priority = realtime_priority(config.priority);
     let mcu = Mcu::connect(&config.serial)?;
@@ -96,6 +106,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         priority,
         live: Arc::default(),
         log: logger.as_ref().map(|(sink, _)| sink.clone()),
+        watch,
     };
     let outcome = session.run(source, mcu.link.drive(), selected, args.jobs);
     // Whatever happened, the vehicle stands.
@@ -485,6 +496,8 @@ struct Session<'a> {
     live: Arc<LiveCounts>,
     /// The session's log, if it is logged.
     log: Option<LogSink>,
+    /// The debug window's watch, if there is a window.
+    watch: Option<Watch>,
 }
 
 /// The report and the status line, fed every frame of every job.
@@ -530,8 +543,9 @@ impl Session<'_> {
         let mut done = 0;
         let mut frame = Frame::new(cam.width, cam.height);
         while jobs.is_none_or(|n| done < n) {
-            let Some(press) = wait_for_press(&mut source, &mut drive, &mut frame)? else {
-                say!("the camera has no more frames");
+            let controls = self.watch.as_ref().map(|w| &*w.controls);
+            let Some(press) = wait_for_press(&mut source, &mut drive, &mut frame, controls)? else {
+                say!("the camera has no more frames, or the window closed");
                 break;
             };
             let run = done;
@@ -561,9 +575,13 @@ impl Session<'_> {
                     let path = path_store::load_for(&entry.file, &params)?;
                     repeated_images = path.len();
                     say!("PLAY: repeating {} from its {}", entry.name, at.name());
+                    // The window's repeat count, if it has chosen one.
+                    let legs = controls
+                        .and_then(Controls::legs)
+                        .unwrap_or(self.config.legs);
                     let job = Job::Repeat {
                         path,
-                        legs: self.config.legs,
+                        legs,
                         from: at,
                     };
                     (job, entry.name.clone())
@@ -572,10 +590,15 @@ impl Session<'_> {
             if let Some(log) = &self.log {
                 log.job(job_msg(run, &job, &name, taught_runs.get(&name).copied()))?;
             }
+            let repeated_legs = match &job {
+                Job::Repeat { legs, .. } => legs.get(),
+                Job::Teach { .. } => 0,
+            };
             let setup = self.setup(job, run);
             let pressed = Pressed {
                 source,
                 press: Some(press),
+                controls: self.watch.as_ref().map(|w| w.controls.clone()),
             };
             let finished =
                 pipeline::run(setup, pressed, drive, monitor).with_context(|| name.clone())?;
@@ -602,8 +625,8 @@ impl Session<'_> {
                         say!("{name}: stopped: {reason}; put the vehicle at the start");
                         at = End::Start;
                     } else {
-                        say!("{name}: {} legs driven", self.config.legs);
-                        if self.config.legs.get() % 2 == 1 {
+                        say!("{name}: {} legs driven", repeated_legs);
+                        if repeated_legs % 2 == 1 {
                             at = at.other();
                         }
                     }
@@ -643,6 +666,7 @@ impl Session<'_> {
             priority: self.priority,
             live: self.live.clone(),
             results: Default::default(),
+            watch: self.watch.clone(),
         }
     }
 }
@@ -668,19 +692,34 @@ fn say_taught(name: &str, path: &TaughtPath) {
     say!("STOP: {name} taught: {} images, {m:.2} m", path.len());
 }
 
-/// Frames, the RC passed through, until REC or PLAY is pressed (`None`: no more frames).
+/// Frames, the RC passed through, until REC or PLAY is pressed on the vehicle or in the
+/// window (`None`: no more frames, or the window closed). The window's emergency stop
+/// holds the vehicle stopped.
 fn wait_for_press(
     source: &mut RunSource,
     drive: &mut SerialDrive,
     frame: &mut Frame,
+    controls: Option<&Controls>,
 ) -> Result<Option<Press>> {
     let mut before = Buttons::default();
     loop {
+        if controls.is_some_and(Controls::closed) {
+            return Ok(None);
+        }
         let Some((inputs, _)) = source.next(frame)? else {
             return Ok(None);
         };
-        drive.deliver(frame.seq, None)?;
-        let now = inputs.buttons;
+        let mut now = inputs.buttons;
+        let command = match controls {
+            Some(c) => {
+                let held = c.buttons();
+                now.rec |= held.rec;
+                now.play |= held.play;
+                c.guard(None)
+            }
+            None => None,
+        };
+        drive.deliver(frame.seq, command)?;
         let pressed = |now: bool, before: bool| now && !before;
         if pressed(now.rec, before.rec) {
             return Ok(Some(Press::Rec));
@@ -698,10 +737,15 @@ struct Pressed {
     source: RunSource,
     /// The button, until its first frame has shown it.
     press: Option<Press>,
+    /// The window's, if there is one: its closing ends the job.
+    controls: Option<Arc<Controls>>,
 }
 
 impl FrameSource for Pressed {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        if self.controls.as_ref().is_some_and(|c| c.closed()) {
+            return Ok(None);
+        }
         let mut next = self.source.next(frame)?;
         if let Some((inputs, _)) = next.as_mut()
             && let Some(press) = self.press.take()

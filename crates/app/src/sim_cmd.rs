@@ -11,14 +11,16 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use groundtrack_registry::PathParams;
 use groundtrack_vehicle::sim::{
-    PilotStage, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
+    POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame, Truth};
 
 use crate::cli::SimArgs;
+use crate::clock::Clock;
 use crate::report::Report;
-use crate::sim_run::{SimRun, simulate, simulate_logged};
+use crate::sim_run::{SimRun, Teacher, simulate, simulate_logged};
 use crate::stats::MeanMax;
+use crate::window::{self, Scene, WorldView};
 use crate::{path_store, pilot_script};
 
 /// What a drive-only run measured.
@@ -135,22 +137,37 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         save_path: args.save_path.clone(),
         texture,
         relative: args.search,
+        teacher: if args.by_hand {
+            Teacher::ByHand
+        } else {
+            Teacher::Pilot
+        },
         ..SimRun::new(scenario, config)
     };
-    let outcome = match &args.log {
-        Some(file) => {
-            let logged = simulate_logged(run, file, args.log_images, args.path.as_deref());
-            let (outcome, stats) = logged?;
-            println!(
-                "log: {} ({} messages, {} images dropped)",
-                file.display(),
-                stats.messages,
-                stats.images_dropped
-            );
-            outcome
-        }
-        None => simulate(run)?,
+    let scene = Scene::Sim {
+        world: world_view(&run),
+        by_hand: args.by_hand,
     };
+    let (log, log_images, path_file) = (args.log.clone(), args.log_images, args.path.clone());
+    let outcome = window::with_window(&args.window, scene, move |watch| {
+        let mut run = run;
+        if watch.is_some() {
+            // Watched, the world goes at the pace of the world.
+            run.clock = Clock::live();
+        }
+        run.watch = watch;
+        let Some(file) = &log else {
+            return simulate(run);
+        };
+        let (outcome, stats) = simulate_logged(run, file, log_images, path_file.as_deref())?;
+        println!(
+            "log: {} ({} messages, {} images dropped)",
+            file.display(),
+            stats.messages,
+            stats.images_dropped
+        );
+        Ok(outcome)
+    })?;
     let r = &outcome.report;
     print_table(r);
     if let Some(file) = &args.report {
@@ -160,6 +177,16 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
     match &r.stopped {
         Some(reason) => bail!("{name}: the vehicle stopped: {reason}"),
         None => Ok(()),
+    }
+}
+
+/// The poles and the vehicle's size, for the window's map.
+fn world_view(run: &SimRun) -> WorldView {
+    let body = &run.config.vehicle;
+    WorldView {
+        poles: run.scenario.poles.iter().map(|p| [p.x, p.y]).collect(),
+        pole_radius_m: POLE_RADIUS_M,
+        body_m: [body.length_m, body.width_m],
     }
 }
 

@@ -12,6 +12,7 @@
 use std::fs;
 use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -20,7 +21,9 @@ use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_control::ControlParams;
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld};
-use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, Truth};
+use groundtrack_vehicle::{
+    Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, RcChannels, Truth,
+};
 
 use crate::clock::{Clock, Pace};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
@@ -28,6 +31,7 @@ use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Setup};
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::stats::Histogram;
+use crate::watch::{Controls, Watch};
 
 /// Frames between a frame and the first frame its command moves the vehicle for.
 const COMMAND_LAG: u64 = 2;
@@ -62,6 +66,21 @@ pub struct SimRun {
     pub log: Option<LogSink>,
     /// Lock-step (as fast as it goes, reproducible) or live (paced in real time).
     pub clock: Clock,
+    /// Who watches (the debug window), if anyone.
+    pub watch: Option<Watch>,
+    /// Who teaches: the virtual pilot, or a person at the window's keyboard.
+    pub teacher: Teacher,
+}
+
+/// Who drives the route to teach it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Teacher {
+    /// The virtual pilot, REC … STOP; the next day the operator presses PLAY at the start.
+    #[default]
+    Pilot,
+    /// A person at the window (REC, STOP and the keyboard's driving); the repeat then
+    /// waits for PLAY where the vehicle stands, at the goal.
+    ByHand,
 }
 
 impl SimRun {
@@ -80,6 +99,8 @@ impl SimRun {
             texture: "procedural".into(),
             log: None,
             clock: Clock::lock_step(),
+            watch: None,
+            teacher: Teacher::Pilot,
         }
     }
 }
@@ -106,7 +127,10 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         texture,
         log,
         clock,
+        watch,
+        teacher,
     } = run;
+    let controls = watch.as_ref().map(|w| w.controls.clone());
     let camera = config.camera.clone();
     let (name, seed) = (scenario.name.clone(), config.seed);
     let frames_per_leg =
@@ -131,6 +155,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             priority: Default::default(),
             live: Default::default(),
             results: Default::default(),
+            watch: watch.clone(),
         }
     };
     let mut world = SimWorld::new(scenario, config);
@@ -145,7 +170,9 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
                 Some(file) => Some(PathWriter::create(file, &params)?),
                 None => None,
             };
-            let (source, drive) = link(world, clock.pace(), period);
+            let (mut source, drive) = link(world, clock.pace(), period);
+            source.controls = controls.clone();
+            source.pilot_buttons = teacher == Teacher::Pilot;
             let done = pipeline::run(
                 setup(Job::Teach { params, save }, 0),
                 source,
@@ -160,19 +187,24 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     };
     let images = path.len();
 
-    // The next day: the floor as found now, the vehicle back at the start.
-    world.set_phase(Phase::Repeat);
-    world.place_vehicle(world.scenario().route.start());
-    let (source, drive) = link(world, clock.pace(), period);
-    let mut source = source;
+    let from = match teacher {
+        Teacher::Pilot => {
+            // The next day: the floor as found now, the vehicle back at the start.
+            world.set_phase(Phase::Repeat);
+            world.place_vehicle(world.scenario().route.start());
+            End::Start
+        }
+        // Where the person stopped teaching, PLAY when they press it.
+        Teacher::ByHand => End::Goal,
+    };
+    let (mut source, drive) = link(world, clock.pace(), period);
+    source.controls = controls;
     // The pilot has gone home; the operator presses PLAY.
     source.pilot_buttons = false;
-    source.press_play = PLAY_HOLD_FRAMES;
-    let repeat = Job::Repeat {
-        path,
-        legs,
-        from: End::Start,
-    };
+    if teacher == Teacher::Pilot {
+        source.press_play = PLAY_HOLD_FRAMES;
+    }
+    let repeat = Job::Repeat { path, legs, from };
     let done = pipeline::run(setup(repeat, 1), source, drive, monitor).context("repeating")?;
     totals.add(&done);
     let stopped = done.stopped.map(|r| r.to_string());
@@ -291,6 +323,8 @@ fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) 
         taken: 0,
         pilot_buttons: true,
         press_play: 0,
+        controls: None,
+        person_drives: true,
     };
     (source, SimDrive { commands: tx })
 }
@@ -338,16 +372,43 @@ pub struct SimSource {
     pilot_buttons: bool,
     /// PLAY is held for this many first frames.
     press_play: u64,
+    /// A window's controls: its closing ends the run; with the pilot's buttons off its
+    /// keyboard drives while the pipeline leaves the wheels to the person.
+    controls: Option<Arc<Controls>>,
+    /// The pipeline's last command was `None`: the RC (here, the keyboard) drives.
+    person_drives: bool,
+}
+
+impl SimSource {
+    /// A command from the pipeline (`None`: the person drives).
+    fn apply(&mut self, command: Option<DriveCommand>) -> Result<()> {
+        self.person_drives = command.is_none();
+        if let Some(command) = command {
+            self.world.send(&command)?;
+        }
+        Ok(())
+    }
+
+    /// The keyboard's driving, while the person drives and the window has a hand on it.
+    fn hand(&self) -> Option<RcChannels> {
+        let controls = self.controls.as_ref()?;
+        if self.pilot_buttons || !self.person_drives {
+            return None;
+        }
+        controls.hand()
+    }
 }
 
 impl FrameSource for SimSource {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+        if self.controls.as_ref().is_some_and(|c| c.closed()) {
+            return Ok(None);
+        }
         match &mut self.pacing {
             Pacing::LockStep if self.taken >= COMMAND_LAG => {
                 // The world waits for the pipeline's answer to an earlier frame.
                 match self.commands.recv() {
-                    Ok(Some(command)) => self.world.send(&command)?,
-                    Ok(None) => {}
+                    Ok(command) => self.apply(command)?,
                     Err(_) => return Ok(None),
                 }
             }
@@ -356,19 +417,30 @@ impl FrameSource for SimSource {
                 beat.wait();
                 loop {
                     match self.commands.try_recv() {
-                        Ok(Some(command)) => self.world.send(&command)?,
-                        Ok(None) => {}
+                        Ok(command) => self.apply(command)?,
                         Err(TryRecvError::Empty) => break,
                         Err(TryRecvError::Disconnected) => return Ok(None),
                     }
                 }
             }
         }
+        let hand = self.hand();
+        if let Some(rc) = hand {
+            // The microcontroller passes the RC through to the servos.
+            self.world.send(&DriveCommand {
+                steer_front: rc.steer_front,
+                steer_rear: rc.steer_rear,
+                throttle: rc.throttle,
+            })?;
+        }
         self.world.capture(frame)?;
         self.taken += 1;
         let mut inputs = self.world.poll()?;
         if !self.pilot_buttons {
             inputs.buttons = Buttons::default();
+        }
+        if hand.is_some() {
+            inputs.rc = hand;
         }
         inputs.buttons.play |= self.taken <= self.press_play;
         Ok(Some((inputs, Some(self.world.truth()))))

@@ -80,6 +80,18 @@ impl Modes {
         self.mode
     }
 
+    /// Legs a repeat drives.
+    pub fn legs(&self) -> NonZeroU32 {
+        self.legs
+    }
+
+    /// Legs to repeat from the next PLAY (a repeat under way keeps its count).
+    pub fn set_legs(&mut self, legs: NonZeroU32) {
+        if !matches!(self.mode, Mode::Repeating { .. }) {
+            self.legs = legs;
+        }
+    }
+
     /// Takes an event; returns why it was refused, if it was.
     pub fn handle(&mut self, event: Event) -> Result<(), Refusal> {
         use Mode::*;

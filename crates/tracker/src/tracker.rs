@@ -280,6 +280,17 @@ impl Tracker {
             .collect()
     }
 
+    /// Each group's reference pixels' positions into `out` (cleared first), for a live
+    /// display: allocates only if `out` has too little room.
+    pub fn reference_positions_into(&self, group: usize, out: &mut Vec<(f32, f32)>) {
+        let g = &self.groups[group.min(1)];
+        out.clear();
+        out.extend((0..g.len()).map(|n| {
+            let (x, y) = g.position(n);
+            (x as f32, y as f32)
+        }));
+    }
+
     /// Takes the next frame: measures its motion, or says why it could not.
     pub fn process(&mut self, frame: &GrayImage) -> Result<Step, TrackError> {
         self.process_after(frame, 1)

@@ -8,6 +8,7 @@ use crossbeam_channel::{Receiver, Sender};
 use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{Frame, InputState};
 
+use super::LiveCounts;
 use crate::clock::{Clock, HandOver};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 
@@ -67,6 +68,7 @@ pub fn run<S: FrameSource>(
     source: &mut S,
     channels: &CameraChannels,
     clock: &Clock,
+    live: &LiveCounts,
 ) -> Result<CameraStats> {
     let CameraChannels {
         out,
@@ -100,6 +102,7 @@ pub fn run<S: FrameSource>(
             HandOver::Sent => {}
             HandOver::Replaced(stale) => {
                 stats.dropped += 1;
+                live.drop_one();
                 spare = Some(stale.frame);
             }
             HandOver::Ended => return Ok(stats),

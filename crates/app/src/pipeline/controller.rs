@@ -100,6 +100,16 @@ impl Controller {
         self.modes.mode()
     }
 
+    /// Legs a repeat drives.
+    pub fn legs(&self) -> NonZeroU32 {
+        self.modes.legs()
+    }
+
+    /// Legs to repeat from the next PLAY.
+    pub fn set_legs(&mut self, legs: NonZeroU32) {
+        self.modes.set_legs(legs);
+    }
+
     /// Takes the buttons as they are on this frame: a button counts when pressed, not
     /// while held; buttons pressed together count in the order STOP, REC, PLAY. Returns
     /// the last event taken, else why a press was refused.

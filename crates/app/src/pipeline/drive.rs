@@ -11,6 +11,7 @@ use groundtrack_vehicle::DriveCommand;
 
 use crate::clock::Clock;
 use crate::stats::Histogram;
+use crate::watch::Controls;
 
 /// One frame's command.
 #[derive(Clone, Copy, Debug)]
@@ -45,6 +46,9 @@ pub struct DriveStats {
 #[derive(Debug, Default)]
 pub struct LiveCounts {
     late: AtomicU64,
+    /// The last command's frame-in → command-out, ms, as f64 bits.
+    last_latency: AtomicU64,
+    dropped: AtomicU64,
 }
 
 impl LiveCounts {
@@ -52,28 +56,52 @@ impl LiveCounts {
     pub fn late(&self) -> u64 {
         self.late.load(Ordering::Relaxed)
     }
+
+    /// The last command's frame-in → command-out, ms.
+    pub fn last_latency_ms(&self) -> f64 {
+        f64::from_bits(self.last_latency.load(Ordering::Relaxed))
+    }
+
+    /// Frames the camera thread dropped so far (the real-time thread had not taken the
+    /// one before).
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// One more frame dropped.
+    pub(super) fn drop_one(&self) {
+        self.dropped.fetch_add(1, Ordering::Relaxed);
+    }
 }
 
 /// Late frames whose times are kept (for telling the machine's stalls from ours).
 const LATE_KEPT: usize = 4096;
 
-/// Runs the drive until the real-time thread ends; command-out is read from `clock`.
+/// Runs the drive until the real-time thread ends; command-out is read from `clock`. A
+/// watcher's emergency stop (`controls`) turns every command into STOP while engaged.
 pub fn run<D: DriveLink>(
     drive: &mut D,
     commands: &Receiver<Command>,
     deadline: Duration,
     clock: &Clock,
     live: &LiveCounts,
+    controls: Option<&Controls>,
 ) -> Result<DriveStats> {
     let mut stats = DriveStats {
         late: Vec::with_capacity(LATE_KEPT),
         ..DriveStats::default()
     };
     for command in commands {
-        drive.deliver(command.seq, command.drive)?;
+        let given = match controls {
+            Some(c) => c.guard(command.drive),
+            None => command.drive,
+        };
+        drive.deliver(command.seq, given)?;
         let out = clock.now();
         let latency = out.saturating_sub(command.frame_in);
-        stats.latency.add(latency.as_secs_f64() * 1000.0);
+        let ms = latency.as_secs_f64() * 1000.0;
+        stats.latency.add(ms);
+        live.last_latency.store(ms.to_bits(), Ordering::Relaxed);
         if latency > deadline {
             stats.deadline_misses += 1;
             live.late.fetch_add(1, Ordering::Relaxed);

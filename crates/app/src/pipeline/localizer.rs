@@ -123,6 +123,11 @@ impl Localizer {
         Ok((step, started.elapsed().as_secs_f64() * 1000.0))
     }
 
+    /// The relative search's state, for a live display.
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
     /// The current estimate.
     pub fn pose(&self) -> ImagePose {
         self.tracker.pose()

@@ -22,6 +22,7 @@ mod drive;
 mod localizer;
 mod realtime;
 mod stall_watch;
+mod watching;
 
 use std::collections::HashMap;
 use std::num::NonZeroU32;
@@ -33,13 +34,14 @@ use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_control::{ControlParams, StopReason};
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
-use groundtrack_vehicle::{DriveCommand, Frame};
+use groundtrack_vehicle::{Buttons, DriveCommand, Frame};
 
 use crate::clock::Clock;
 use crate::mcap_log::LogSink;
 use crate::priority::{BACKGROUND_NICE, Priority, lower_current_thread, make_current_thread_fifo};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
+use crate::watch::{Controls, Watch};
 
 pub use camera::{CameraStats, Captured, FrameSource};
 pub use controller::Controller;
@@ -138,6 +140,8 @@ pub struct Setup {
     pub live: Arc<LiveCounts>,
     /// Where a search's result is taken.
     pub results: Results,
+    /// Who watches the run live (the debug UI), if anyone.
+    pub watch: Option<Watch>,
 }
 
 /// On which frame a search's result is taken.
@@ -223,14 +227,23 @@ where
         ended: ended_rx,
     };
     let camera_clock = clock.clone();
+    let camera_live = setup.live.clone();
     let camera = spawn("camera", move || {
-        let stats = camera::run(&mut source, &camera_channels, &camera_clock);
+        let stats = camera::run(&mut source, &camera_channels, &camera_clock, &camera_live);
         (source, stats)
     })?;
     let drive_clock = clock.clone();
     let live = setup.live.clone();
+    let controls = setup.watch.as_ref().map(|w| w.controls.clone());
     let driver = spawn("drive", move || {
-        let stats = drive::run(&mut drive, &commands_rx, deadline, &drive_clock, &live);
+        let stats = drive::run(
+            &mut drive,
+            &commands_rx,
+            deadline,
+            &drive_clock,
+            &live,
+            controls.as_deref(),
+        );
         (drive, stats)
     })?;
     let monitor_thread = spawn("monitor", move || {
@@ -335,6 +348,7 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
     let clock = setup.clock.clone();
     let priority = setup.priority;
     let results = setup.results.clone();
+    let watch = setup.watch.clone();
     let job = match &setup.job {
         Job::Teach { .. } => "teaching: waiting for REC".to_owned(),
         Job::Repeat { path, legs, from } => format!(
@@ -351,8 +365,12 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         // inherit it. `run` has made sure it may (and said so when it may not).
         make_current_thread_fifo(p).context("SCHED_FIFO for the real-time thread")?;
     }
+    let controls = watch.map(|w| w.controls);
     let mut records_dropped = 0;
-    for captured in &channels.frames {
+    for mut captured in &channels.frames {
+        if let Some(c) = &controls {
+            press(c, &mut captured.inputs.buttons, &mut work);
+        }
         let seq = captured.frame.seq;
         let collection = match &results {
             // Lock-step: the search asked for on the last frame is due now.
@@ -391,4 +409,18 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
         stopped,
         path,
     })
+}
+
+/// A watcher's buttons held with the vehicle's; the emergency stop holds STOP; PLAY takes
+/// the watcher's repeat count.
+fn press(controls: &Controls, buttons: &mut Buttons, work: &mut Realtime) {
+    let held = controls.buttons();
+    buttons.rec |= held.rec;
+    buttons.stop |= held.stop || controls.emergency();
+    buttons.play |= held.play;
+    if buttons.play
+        && let Some(legs) = controls.legs()
+    {
+        work.set_legs(legs);
+    }
 }

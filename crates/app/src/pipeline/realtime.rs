@@ -4,6 +4,8 @@
 //! pipeline's `realtime` thread calls it frame by frame; `benches/frame_path.rs` calls it
 //! directly, to measure frame-in → command-out.
 
+use std::num::NonZeroU32;
+use std::sync::Arc;
 use std::thread;
 
 use anyhow::{Result, anyhow, bail};
@@ -14,9 +16,11 @@ use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::DriveCommand;
 use groundtrack_vehicle::Truth;
 
-use super::{Captured, Collected, Controller, End, Job, Localizer, Setup, join, spawn};
+use super::watching::Watching;
+use super::{Captured, Collected, Controller, End, Job, LiveCounts, Localizer, Setup, join, spawn};
 use crate::mcap_log::LogSink;
 use crate::record::{FrameRecord, SearchRecord};
+use crate::watch::JobKind;
 use crate::world_frame::to_world;
 
 /// Registered images the path writer may fall behind by (51 m of path) before the
@@ -36,6 +40,9 @@ pub struct Realtime {
     /// Whether the job (recording or repeating) has begun.
     began: bool,
     stopped: Option<StopReason>,
+    /// Who watches, if anyone.
+    watching: Option<Watching>,
+    live: Arc<LiveCounts>,
 }
 
 /// How a frame takes an absolute search's result.
@@ -69,9 +76,19 @@ impl Realtime {
             frame_limit,
             log,
             control,
+            watch,
+            live,
             ..
         } = setup;
         let mm_per_px = job.params().mm_per_px;
+        let watching = watch.map(|w| {
+            let kind = match &job {
+                Job::Teach { .. } => JobKind::Teach,
+                Job::Repeat { .. } => JobKind::Repeat,
+            };
+            let p = job.params();
+            Watching::new(w, kind, p.width, p.height, p.mm_per_px)
+        });
         let (localizer, controller, writer) = match job {
             Job::Teach { params, save } => {
                 let localizer = Localizer::new(
@@ -126,7 +143,14 @@ impl Realtime {
             searched_truth: None,
             began: false,
             stopped: None,
+            watching,
+            live,
         })
+    }
+
+    /// Legs to repeat from the next PLAY.
+    pub fn set_legs(&mut self, legs: NonZeroU32) {
+        self.controller.set_legs(legs);
     }
 
     /// Lock-step: waits for the search asked for on the last frame (due now).
@@ -193,7 +217,13 @@ impl Realtime {
             Mode::Repeating { .. } => localizer.request_search(frame.seq, frame)?,
             _ => None,
         };
+        if let (Some(_), Some(w)) = (requested, &mut self.watching) {
+            w.searching(frame);
+        }
         let corrected = collected.as_ref().is_some_and(|c| c.applied);
+        let result = collected
+            .as_ref()
+            .and_then(|c| c.outcome.result.as_ref().ok().copied());
         let decision = controller.step(&localizer.pose(), step.lost.is_some(), corrected);
         if decision.leg_done {
             // Standing at the end: the next leg starts from fresh reference pixels
@@ -228,6 +258,10 @@ impl Realtime {
         };
         if let Some(log) = &self.log {
             log.frame(&record, frame)?;
+        }
+        if let Some(w) = &mut self.watching {
+            w.searched(&record, result, localizer);
+            w.offer(&record, frame, localizer, controller.legs(), &self.live);
         }
         let busy = |m: Mode| matches!(m, Mode::Recording | Mode::Repeating { .. });
         self.began |= busy(mode);
