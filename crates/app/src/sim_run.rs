@@ -206,6 +206,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     }
     let repeat = Job::Repeat { path, legs, from };
     let done = pipeline::run(setup(repeat, 1), source, drive, monitor).context("repeating")?;
+    // As driven: a window may have chosen the count at PLAY.
+    let legs = done.legs;
     totals.add(&done);
     let stopped = done.stopped.map(|r| r.to_string());
     let world = done.source.world;

@@ -32,7 +32,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
-use groundtrack_control::{ControlParams, StopReason};
+use groundtrack_control::{ControlParams, Mode, StopReason};
 use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
 use groundtrack_vehicle::{Buttons, DriveCommand, Frame};
 
@@ -194,6 +194,8 @@ pub struct Finished<S, D, M> {
     pub searches_superseded: u64,
     /// Why the vehicle stopped on its own, if it did.
     pub stopped: Option<StopReason>,
+    /// Legs the repeat was to drive (a watcher may have changed them at PLAY).
+    pub legs: NonZeroU32,
     /// Wall-clock time of the run.
     pub wall: Duration,
 }
@@ -289,6 +291,7 @@ where
         records_dropped: run.records_dropped,
         searches_superseded: run.superseded,
         stopped: run.stopped,
+        legs: run.legs,
         wall: started.elapsed(),
     })
 }
@@ -325,6 +328,7 @@ struct RealtimeRun {
     records_dropped: u64,
     superseded: u64,
     stopped: Option<StopReason>,
+    legs: NonZeroU32,
 }
 
 /// The real-time thread: on an error it stops the vehicle before it reports it.
@@ -402,21 +406,25 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
             break;
         }
     }
+    let legs = work.legs();
     let (path, superseded, stopped) = work.finish()?;
     Ok(RealtimeRun {
         records_dropped,
         superseded,
         stopped,
+        legs,
         path,
     })
 }
 
-/// A watcher's buttons held with the vehicle's; the emergency stop holds STOP; PLAY takes
-/// the watcher's repeat count.
+/// A watcher's buttons held with the vehicle's; the emergency stop holds STOP while
+/// repeating (while teaching it only holds the wheels, so the goal is not put where it
+/// was pressed); PLAY takes the watcher's repeat count.
 fn press(controls: &Controls, buttons: &mut Buttons, work: &mut Realtime) {
     let held = controls.buttons();
+    let repeating = matches!(work.mode(), Mode::Repeating { .. });
     buttons.rec |= held.rec;
-    buttons.stop |= held.stop || controls.emergency();
+    buttons.stop |= held.stop || (controls.emergency() && repeating);
     buttons.play |= held.play;
     if buttons.play
         && let Some(legs) = controls.legs()

@@ -148,6 +148,16 @@ impl Realtime {
         })
     }
 
+    /// The mode after the last frame.
+    pub fn mode(&self) -> Mode {
+        self.controller.mode()
+    }
+
+    /// Legs a repeat drives.
+    pub fn legs(&self) -> NonZeroU32 {
+        self.controller.legs()
+    }
+
     /// Legs to repeat from the next PLAY.
     pub fn set_legs(&mut self, legs: NonZeroU32) {
         self.controller.set_legs(legs);

@@ -6,6 +6,7 @@
 
 use std::num::NonZeroU32;
 
+use groundtrack_control::Mode;
 use groundtrack_registry::SearchResult;
 use groundtrack_vehicle::Frame;
 
@@ -30,6 +31,8 @@ pub struct Watching {
     next: usize,
     /// The latest search, when there has been one.
     search: Option<SearchView>,
+    /// The mode of the frame before: a frame that changes it is always offered.
+    mode: Option<Mode>,
 }
 
 impl Watching {
@@ -45,6 +48,7 @@ impl Watching {
             searched: std::array::from_fn(|_| Frame::new(width, height)),
             next: 0,
             search: None,
+            mode: None,
         }
     }
 
@@ -81,7 +85,8 @@ impl Watching {
         copy_frame(&mut view.searched, frame);
     }
 
-    /// Every `every`th frame: a snapshot for the watcher, if it has a buffer free.
+    /// Every `every`th frame and each frame that changes the mode (the last of a job
+    /// among them): a snapshot for the watcher, if it has a buffer free.
     pub fn offer(
         &mut self,
         record: &FrameRecord,
@@ -90,7 +95,8 @@ impl Watching {
         legs: NonZeroU32,
         live: &LiveCounts,
     ) {
-        if !frame.seq.is_multiple_of(self.watch.every) {
+        let changed = self.mode.replace(record.mode) != Some(record.mode);
+        if !changed && !frame.seq.is_multiple_of(self.watch.every) {
             return;
         }
         let Some(mut s) = self.watch.buffer() else {
