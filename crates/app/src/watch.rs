@@ -305,6 +305,11 @@ impl Watch {
         self.jobs.fetch_add(1, Ordering::Relaxed) + 1
     }
 
+    /// Snapshots the watcher was too slow for, so far.
+    pub fn skipped(&self) -> u64 {
+        self.skipped.load(Ordering::Relaxed)
+    }
+
     /// A buffer to fill, if the watcher has handed one back; counts a skip if not.
     pub fn buffer(&self) -> Option<Box<Snapshot>> {
         match self.free.try_recv() {
@@ -374,4 +379,66 @@ pub(crate) fn copy_frame(dst: &mut Frame, src: &Frame) {
 pub(crate) fn copy_patch(dst: &mut Vec<u8>, src: &[u8; PATCH_PIXELS]) {
     dst.clear();
     dst.extend_from_slice(src);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn offer(watch: &Watch) -> bool {
+        match watch.buffer() {
+            Some(s) => watch.publish(s),
+            None => false,
+        }
+    }
+
+    #[test]
+    fn a_watcher_that_takes_nothing_is_skipped_never_waited_for() {
+        let (watch, watcher) = pair(1);
+        assert!(offer(&watch), "the first goes through");
+        for _ in 0..10_000 {
+            assert!(!offer(&watch));
+        }
+        assert_eq!(watch.skipped(), 10_000);
+        // Taken and handed back: the next goes through, and no buffer was lost.
+        let Latest::New(s) = watcher.latest() else {
+            panic!("the first snapshot")
+        };
+        watcher.recycle(s);
+        assert!(offer(&watch));
+        let mut held = Vec::new();
+        while let Latest::New(s) = watcher.latest() {
+            held.push(s);
+            offer(&watch);
+        }
+        // Held by a watcher that never hands them back: all of them, none made anew.
+        assert_eq!(held.len(), BUFFERS);
+        assert!(!offer(&watch));
+    }
+
+    #[test]
+    fn the_controls_read_back_what_was_set() {
+        let c = Controls::default();
+        let rc = RcChannels {
+            steer_front: -60,
+            steer_rear: 60,
+            throttle: -45,
+        };
+        c.set_hand(Some(rc));
+        assert_eq!(c.hand(), Some(rc));
+        c.set_hand(None);
+        assert_eq!(c.hand(), None);
+        let b = Buttons {
+            rec: false,
+            stop: true,
+            play: true,
+        };
+        c.hold(b);
+        assert_eq!(c.buttons(), b);
+        assert_eq!(c.guard(None), None);
+        c.set_emergency(true);
+        assert_eq!(c.guard(None), Some(DriveCommand::STOP));
+        c.step();
+        assert!(c.take_step() && !c.take_step());
+    }
 }

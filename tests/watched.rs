@@ -1,0 +1,64 @@
+//! A window that stalls never delays a command: the simulated world in real time, taught
+//! and repeated with a watch attached whose watcher took one snapshot and then hung (as a
+//! window does while the desktop drags it, or a debugger holds it). Every snapshot after
+//! it is skipped, not waited for; the frames' deadlines are kept as without a window.
+//! Alone in its binary (its threads keep real time); run in release.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+use std::thread;
+use std::time::Duration;
+
+use groundtrack::clock::Clock;
+use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::watch::{self, Latest};
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+
+#[test]
+fn a_stalled_window_never_delays_a_command() {
+    let mut scenario = Scenario::build("straight", 1).unwrap();
+    scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
+    let (watch, watcher) = watch::pair(3);
+    let counts = watch.clone();
+    // The window: one snapshot taken, then hung with it for the rest of the run.
+    let window = thread::spawn(move || {
+        loop {
+            match watcher.latest() {
+                Latest::New(held) => return (watcher, held),
+                _ => thread::sleep(Duration::from_millis(5)),
+            }
+        }
+    });
+    let outcome = simulate(SimRun {
+        clock: Clock::live(),
+        watch: Some(watch),
+        ..SimRun::new(scenario, SimConfig::default())
+    })
+    .unwrap();
+    let (_hung, held) = window.join().unwrap();
+    let r = outcome.report;
+    let frames = r.frames;
+    let skipped = counts.skipped();
+    println!(
+        "{frames} frames, {skipped} snapshots skipped (the first held since frame {}), latency {:?}",
+        held.record.seq, r.latency_ms
+    );
+    assert_eq!(r.stopped, None);
+    assert_eq!(r.repeat.completed_legs, 1);
+    // Nothing waited for the window: every snapshot after the held one was skipped ...
+    assert!(
+        skipped + 4 >= frames / 3,
+        "{skipped} of {frames} frames' snapshots skipped"
+    );
+    // ... and the frames went as they go without one (tests/live.rs: the same bounds).
+    assert_eq!(r.frames_dropped, 0);
+    assert_eq!(r.records_dropped, 0);
+    assert_eq!(
+        r.frame_deadline_misses - r.frame_deadline_misses_in_machine_stalls,
+        0,
+        "late with the machine running: {:?}",
+        r.latency_ms
+    );
+    assert!(r.latency_ms.p99 <= 2.6, "{:?}", r.latency_ms);
+}
