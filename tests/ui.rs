@@ -6,6 +6,8 @@
 #![cfg(feature = "ui")]
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+use std::path::Path;
+use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -13,11 +15,13 @@ use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use groundtrack::clock::Clock;
+use groundtrack::mcap_log::read_outputs;
+use groundtrack::replay_cmd::{compare, replay_watched};
 use groundtrack::report::Report;
+use groundtrack::scene::{Scene, WindowOptions, WorldView};
 use groundtrack::sim_run::{SimOutcome, SimRun, Teacher, simulate};
 use groundtrack::ui::App;
 use groundtrack::watch::{self, JobKind};
-use groundtrack::window::{Scene, WindowOptions, WorldView};
 use groundtrack_control::{Mode, StopReason};
 use groundtrack_vehicle::sim::{Scenario, SimConfig};
 
@@ -168,7 +172,7 @@ fn taught_by_hand_and_repeated_for_the_legs_chosen_in_the_window_with_every_view
     assert_eq!(r.stopped, None);
     assert_eq!((r.repeat.legs, r.repeat.completed_legs), (1, 1));
     let dev = r.repeat.deviation_mm.unwrap();
-    assert!(dev.max < 3.0, "deviation max {:.2} mm", dev.max);
+    assert!(dev.max < 0.5, "deviation max {:.2} mm", dev.max);
 }
 
 #[test]
@@ -240,4 +244,63 @@ fn the_emergency_stop_holds_the_vehicle_while_a_person_drives_it() {
         a.ended
     });
     session.join().unwrap().unwrap();
+}
+
+fn seq(h: &Harness<'static, App>) -> u64 {
+    h.state().seen.latest.as_ref().map_or(0, |s| s.record.seq)
+}
+
+/// Frames a second the replay goes at, over `over`.
+fn rate(h: &mut Harness<'static, App>, over: Duration) -> f64 {
+    let from = seq(h);
+    for_a_while(h, over);
+    (seq(h) - from) as f64 / over.as_secs_f64()
+}
+
+#[test]
+fn a_replay_is_paused_stepped_and_sped_up_from_the_window() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/golden/straight-and-arc.mcap");
+    let bytes = Arc::new(std::fs::read(&file).unwrap());
+    let logged = read_outputs(&bytes).unwrap();
+    let (watch, watcher) = watch::pair(3);
+    let session = thread::spawn(move || replay_watched(bytes, &file, Some(watch)));
+    let app = App::new(watcher, Scene::Replay, WindowOptions::default());
+    let mut h = Harness::builder()
+        .with_size([1400.0, 860.0])
+        .build_state(|ctx, app: &mut App| app.show(ctx), app);
+    until(&mut h, Duration::from_secs(10), "the first frame", |a| {
+        a.seen.latest.is_some()
+    });
+    // Real time by default: the log's 70 frames a second.
+    let real = rate(&mut h, Duration::from_secs(1));
+    assert!((55.0..=80.0).contains(&real), "{real:.0} frames/s at 1x");
+    click(&mut h, "pause");
+    for_a_while(&mut h, Duration::from_millis(300));
+    let held = seq(&h);
+    for_a_while(&mut h, Duration::from_millis(600));
+    assert_eq!(seq(&h), held, "frames went on while paused");
+    for _ in 0..6 {
+        click(&mut h, "step");
+    }
+    for_a_while(&mut h, Duration::from_millis(300));
+    let stepped = seq(&h);
+    // Snapshots show every third frame: six steps show as three to six frames on.
+    assert!(
+        (held + 3..=held + 6).contains(&stepped),
+        "{held} → {stepped} in six steps"
+    );
+    click(&mut h, "resume");
+    click(&mut h, "max");
+    let fastest = rate(&mut h, Duration::from_millis(500));
+    println!("replay: {real:.0} frames/s at 1x, {fastest:.0} at max");
+    assert!(fastest > 2.0 * real, "{fastest:.0} frames/s at max");
+    until(
+        &mut h,
+        Duration::from_secs(60),
+        "the end of the replay",
+        |a| a.ended,
+    );
+    let replayed = session.join().unwrap().unwrap();
+    // Held, stepped and sped up, the replay is the log's, frame for frame.
+    compare(&logged.frames, &replayed.outputs, false).unwrap();
 }

@@ -21,6 +21,7 @@ pub mod relative_search;
 pub mod replay_cmd;
 pub mod report;
 pub mod run_cmd;
+pub mod scene;
 pub mod serial_sim;
 pub mod sim_cmd;
 pub mod sim_run;

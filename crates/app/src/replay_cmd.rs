@@ -32,10 +32,11 @@ use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Results, 
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
+use crate::scene::Scene;
 use crate::sim_run::Totals;
 use crate::watch::Watch;
 use crate::watched_source::{Pacing, Watched};
-use crate::window::{self, Scene};
+use crate::window;
 
 /// The replay differed from the log (exit 1).
 #[derive(Debug)]

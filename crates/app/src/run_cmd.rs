@@ -34,10 +34,11 @@ use crate::priority::{self, Priority};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{ReportBuilder, RunFacts};
+use crate::scene::Scene;
 use crate::serial_sim::SerialSim;
 use crate::sim_run::{Beat, Totals};
 use crate::watch::{Controls, Watch};
-use crate::window::{self, Scene};
+use crate::window;
 
 /// Says what the session does: on standard output for the person at the terminal, and
 /// as an info event (on `/log` when logging; on standard error with `-v`).
@@ -689,7 +690,13 @@ fn job_msg(run: u32, job: &Job, name: &str, taught_in_run: Option<u32>) -> JobMs
 
 fn say_taught(name: &str, path: &TaughtPath) {
     let m = path.length_px() * path.params().mm_per_px / 1000.0;
-    say!("STOP: {name} taught: {} images, {m:.2} m", path.len());
+    match path.goal() {
+        Some(_) => say!("STOP: {name} taught: {} images, {m:.2} m", path.len()),
+        None => say!(
+            "{name}: teaching ended before STOP: {} images, {m:.2} m kept, no goal",
+            path.len()
+        ),
+    }
 }
 
 /// Frames, the RC passed through, until REC or PLAY is pressed on the vehicle or in the

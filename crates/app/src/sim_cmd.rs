@@ -18,9 +18,10 @@ use groundtrack_vehicle::{Camera, Frame, Truth};
 use crate::cli::SimArgs;
 use crate::clock::Clock;
 use crate::report::Report;
+use crate::scene::{Scene, WorldView};
 use crate::sim_run::{SimRun, Teacher, simulate, simulate_logged};
 use crate::stats::MeanMax;
-use crate::window::{self, Scene, WorldView};
+use crate::window;
 use crate::{path_store, pilot_script};
 
 /// What a drive-only run measured.
@@ -52,6 +53,7 @@ pub fn run_default() -> Result<()> {
 
 /// `groundtrack sim`.
 pub fn run(args: &SimArgs) -> Result<()> {
+    window::check(&args.window)?;
     let scenario = build_scenario(args)?;
     if !args.drive_only {
         return repeat(scenario, args);

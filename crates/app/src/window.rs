@@ -2,65 +2,25 @@
 //! the debug window on the main thread (feature `ui`), or without the feature a one-line
 //! error saying how to build it. What is watched ([`Scene`]) decides the window's controls.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Result;
 
 use crate::cli::WindowArgs;
+use crate::scene::{Scene, WindowOptions};
 use crate::watch::Watch;
 
-/// The simulated world, when there is one: drawn on the map in its own frame.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct WorldView {
-    /// Centres of the gate poles, metres.
-    pub poles: Vec<[f64; 2]>,
-    /// The poles' radius.
-    pub pole_radius_m: f64,
-    /// The body's length and width.
-    pub body_m: [f64; 2],
-}
+/// What a build without the feature `ui` says to `--ui`.
+const NO_WINDOW: &str = "--ui: this groundtrack was built without the debug window; build it \
+    with `cargo build --release --features ui` (or `cargo run --release --features ui -- …`)";
 
-/// What is being watched: it decides which controls the window offers.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Scene {
-    /// The simulator, with its world to draw.
-    Sim {
-        /// Poles and the vehicle's size.
-        world: WorldView,
-        /// A person drives with the keyboard (no virtual pilot).
-        by_hand: bool,
-    },
-    /// A log replayed.
-    Replay,
-    /// The vehicle.
-    Vehicle,
-}
-
-/// How the window behaves besides what it shows.
-#[derive(Clone, Debug, Default)]
-pub struct WindowOptions {
-    /// Close by itself after this long.
-    pub close_after: Option<Duration>,
-    /// Save a PNG of the window here just before closing by itself.
-    pub screenshot: Option<PathBuf>,
-}
-
-impl WindowOptions {
-    /// From the command line; a duration that is no number of seconds is refused.
-    pub fn of(args: &WindowArgs) -> Result<WindowOptions> {
-        let close_after = match args.ui_seconds {
-            Some(s) if s.is_finite() && (0.0..=86_400.0).contains(&s) => {
-                Some(Duration::from_secs_f64(s))
-            }
-            Some(s) => anyhow::bail!("--ui-seconds: expected 0 to 86400 seconds, found {s}"),
-            None => None,
-        };
-        Ok(WindowOptions {
-            close_after,
-            screenshot: args.ui_screenshot.clone(),
-        })
+/// Refuses `--ui` at once in a build without the window (before the command says
+/// anything of what it would do).
+pub fn check(args: &WindowArgs) -> Result<()> {
+    if args.ui && !cfg!(feature = "ui") {
+        anyhow::bail!(NO_WINDOW);
     }
+    options_of(args).map(|_| ())
 }
 
 /// Runs `work` — with a watch and the window when `args.ui`, else as it is.
@@ -72,8 +32,24 @@ pub fn with_window<T: Send + 'static>(
     if !args.ui {
         return work(None);
     }
-    let options = WindowOptions::of(args)?;
+    let options = options_of(args)?;
     open(scene, options, work)
+}
+
+/// The window's options from the command line; a duration that is no number of seconds is
+/// refused.
+fn options_of(args: &WindowArgs) -> Result<WindowOptions> {
+    let close_after = match args.ui_seconds {
+        Some(s) if s.is_finite() && (0.0..=86_400.0).contains(&s) => {
+            Some(Duration::from_secs_f64(s))
+        }
+        Some(s) => anyhow::bail!("--ui-seconds: expected 0 to 86400 seconds, found {s}"),
+        None => None,
+    };
+    Ok(WindowOptions {
+        close_after,
+        screenshot: args.ui_screenshot.clone(),
+    })
 }
 
 #[cfg(feature = "ui")]
@@ -91,8 +67,23 @@ fn open<T: Send + 'static>(
     _options: WindowOptions,
     _work: impl FnOnce(Option<Watch>) -> Result<T> + Send + 'static,
 ) -> Result<T> {
-    anyhow::bail!(
-        "--ui: this groundtrack was built without the debug window; build it with \
-         `cargo build --release --features ui` (or `cargo run --release --features ui -- …`)"
-    )
+    anyhow::bail!(NO_WINDOW)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_window_that_would_close_at_no_time_is_refused() {
+        for bad in [f64::NAN, -1.0, f64::INFINITY, 1e9] {
+            let args = WindowArgs {
+                ui: true,
+                ui_seconds: Some(bad),
+                ui_screenshot: None,
+            };
+            let e = check(&args).unwrap_err().to_string();
+            assert!(e.starts_with("--ui"), "{e}");
+        }
+    }
 }

@@ -23,7 +23,7 @@ use eframe::egui;
 pub use panel::{Keys, ReplaySpeed};
 pub use seen::{Seen, Series};
 
-pub use crate::window::{Scene, WindowOptions, WorldView};
+pub use crate::scene::{Scene, WindowOptions, WorldView};
 
 use crate::watch::{self, Controls, Latest, Watch, Watcher};
 
