@@ -16,6 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread;
 
 use groundtrack::mcap_log::read_outputs;
+use groundtrack::priority::SEARCH_NICE;
 
 /// A metre ahead by RC between REC and STOP, then PLAY.
 const SCRIPT: &str = "\
@@ -50,9 +51,10 @@ dir = \"paths\"
 trips = 0.5
 ";
 
-/// Keeps both cores busy at normal priority until dropped: the absolute search (nice 10)
-/// falls behind, so that its results land frames after the frame searched, as on a
-/// loaded vehicle.
+/// Keeps both cores busy until dropped, as the absolute search's equal (nice 10): the
+/// search falls behind, so that its results land frames after the frame searched, as on
+/// a loaded vehicle; the logger (nice 5) keeps up, so that the log keeps every image. (At
+/// normal priority the load starved the logger too on a slow day: 25–42 images dropped.)
 struct Load {
     stop: Arc<AtomicBool>,
     threads: Vec<thread::JoinHandle<()>>,
@@ -65,6 +67,7 @@ impl Load {
             .map(|_| {
                 let stop = stop.clone();
                 thread::spawn(move || {
+                    groundtrack::priority::lower_current_thread(SEARCH_NICE);
                     let mut x = 0u64;
                     while !stop.load(Ordering::Relaxed) {
                         x = std::hint::black_box(x.wrapping_mul(6364136223846793005) | 1);

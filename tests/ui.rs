@@ -47,7 +47,7 @@ fn window(
     let session = thread::spawn(move || simulate(run));
     let scene = Scene::Sim {
         world: WorldView::default(),
-        by_hand: true,
+        teacher: Teacher::ByHand,
     };
     let app = App::new(watcher, scene, WindowOptions::default());
     let harness = Harness::builder()
@@ -290,10 +290,13 @@ fn a_replay_is_paused_stepped_and_sped_up_from_the_window() {
         "{held} → {stepped} in six steps"
     );
     click(&mut h, "resume");
+    click(&mut h, "0.25x");
+    // Paced by sleeping, not by the machine: a quarter of real time whatever else runs.
+    let quarter = rate(&mut h, Duration::from_millis(1500));
+    println!("replay: {real:.0} frames/s at 1x, {quarter:.1} at 0.25x");
+    assert!((12.0..=22.0).contains(&quarter), "{quarter:.1} frames/s at 0.25x");
+    // The rest as fast as it goes.
     click(&mut h, "max");
-    let fastest = rate(&mut h, Duration::from_millis(500));
-    println!("replay: {real:.0} frames/s at 1x, {fastest:.0} at max");
-    assert!(fastest > 2.0 * real, "{fastest:.0} frames/s at max");
     until(
         &mut h,
         Duration::from_secs(60),

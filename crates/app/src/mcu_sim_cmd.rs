@@ -39,6 +39,10 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         println!("mcu-sim: no script: buttons up, transmitter off");
     }
     let start = Instant::now();
+    // The script's time counts from the PC's first command (`run` sends one a frame):
+    // however long the PC takes to start (a camera opening, a simulated floor being
+    // drawn), the script's first press finds it taking frames.
+    let mut connected: Option<Instant> = None;
     let mut next_line = 1.0;
     let mut commands_before = 0;
     loop {
@@ -46,11 +50,15 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         if args.for_s.is_some_and(|end| t >= end) {
             return Ok(());
         }
-        mcu.set_inputs(script.inputs_at(t));
+        let script_t = connected.map_or(0.0, |c| c.elapsed().as_secs_f64());
+        mcu.set_inputs(script.inputs_at(script_t));
         for event in log_rx.try_iter() {
             println!("{}", event_line(&event));
         }
         let board = mcu.snapshot();
+        if connected.is_none() && board.commands > 0 {
+            connected = Some(Instant::now());
+        }
         if let Some(why) = board.port_error {
             bail!("serial port {}: {why}", mcu.path());
         }

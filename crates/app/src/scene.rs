@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+pub use crate::sim_run::Teacher;
+
 /// The simulated world, when there is one: drawn on the map in its own frame.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WorldView {
@@ -22,8 +24,8 @@ pub enum Scene {
     Sim {
         /// Poles and the vehicle's size.
         world: WorldView,
-        /// A person drives with the keyboard (no virtual pilot).
-        by_hand: bool,
+        /// The virtual pilot teaches, or a person at the keyboard.
+        teacher: Teacher,
     },
     /// A log replayed.
     Replay,

@@ -118,6 +118,11 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
             args.path.as_deref().unwrap_or(Path::new("")).display(),
             args.trips
         ),
+        None if args.by_hand => println!(
+            "{name}: REC, drive with the arrow keys, STOP in the window; then PLAY for {} \
+             round trips",
+            args.trips
+        ),
         None => println!(
             "{name}: teaching with the pilot, then {} round trips",
             args.trips
@@ -133,22 +138,23 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
             .collect();
         names.join(",")
     };
+    let teacher = if args.by_hand {
+        Teacher::ByHand
+    } else {
+        Teacher::Pilot
+    };
     let run = SimRun {
         legs,
         path,
         save_path: args.save_path.clone(),
         texture,
         relative: args.search,
-        teacher: if args.by_hand {
-            Teacher::ByHand
-        } else {
-            Teacher::Pilot
-        },
+        teacher,
         ..SimRun::new(scenario, config)
     };
     let scene = Scene::Sim {
         world: world_view(&run),
-        by_hand: args.by_hand,
+        teacher,
     };
     let (log, log_images, path_file) = (args.log.clone(), args.log_images, args.path.clone());
     let outcome = window::with_window(&args.window, scene, move |watch| {

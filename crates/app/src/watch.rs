@@ -8,8 +8,8 @@
 //! This module is built without the `ui` feature too: it is plain channels and atomics,
 //! and the benches and tests attach a watcher of their own.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU32, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_registry::{PATCH_PIXELS, SearchResult};
@@ -121,6 +121,8 @@ pub struct Controls {
     steps: AtomicU32,
     /// Replay: hundredths of real time (0: as fast as it goes).
     speed_percent: AtomicU32,
+    /// Why the run ended, when it failed (for the window to say; never on the frame path).
+    failed: Mutex<Option<String>>,
 }
 
 impl Default for Controls {
@@ -134,6 +136,7 @@ impl Default for Controls {
             paused: AtomicBool::new(false),
             steps: AtomicU32::new(0),
             speed_percent: AtomicU32::new(100),
+            failed: Mutex::new(None),
         }
     }
 }
@@ -239,6 +242,18 @@ impl Controls {
         self.speed_percent.load(Ordering::Relaxed)
     }
 
+    /// The run failed, and why (said in the window).
+    pub fn set_failed(&self, why: String) {
+        if let Ok(mut failed) = self.failed.lock() {
+            *failed = Some(why);
+        }
+    }
+
+    /// Why the run failed, if it did.
+    pub fn failed(&self) -> Option<String> {
+        self.failed.lock().ok().and_then(|f| f.clone())
+    }
+
     /// What the drive is given: the pipeline's command, or STOP while the emergency stop
     /// is engaged (also while a person drives).
     pub fn guard(&self, command: Option<DriveCommand>) -> Option<DriveCommand> {
@@ -321,8 +336,8 @@ impl Watch {
         }
     }
 
-    /// Hands a filled buffer on: true when the watcher will get it (false: it still holds
-    /// the one before, and this one is dropped, counted).
+    /// Hands a filled buffer on: true when the watcher will get it (false: it has not taken
+    /// the one before; this one goes back among the free, counted as skipped).
     pub fn publish(&self, mut snapshot: Box<Snapshot>) -> bool {
         snapshot.skipped = self.skipped.load(Ordering::Relaxed);
         match self.out.try_send(snapshot) {

@@ -227,9 +227,6 @@ impl Realtime {
             Mode::Repeating { .. } => localizer.request_search(frame.seq, frame)?,
             _ => None,
         };
-        if let (Some(_), Some(w)) = (requested, &mut self.watching) {
-            w.searching(frame);
-        }
         let corrected = collected.as_ref().is_some_and(|c| c.applied);
         let result = collected
             .as_ref()
@@ -245,6 +242,10 @@ impl Realtime {
             self.stopped = decision.stopped;
         }
         command(decision.drive)?;
+        if let (Some(_), Some(w)) = (requested, &mut self.watching) {
+            // After the command: the copy is not on the way to it.
+            w.searching(frame);
+        }
         let search = collected.map(|c| search_record(c, self.searched_truth));
         if requested.is_some() {
             self.searched_truth = *truth;

@@ -118,6 +118,8 @@ impl Watching {
         s.path_poses.extend_from_slice(&poses[from..]);
         match (&self.search, &mut s.search) {
             (None, slot) => *slot = None,
+            // This buffer shows this search already (the buffers go round): nothing to copy.
+            (Some(view), Some(slot)) if slot.record == view.record => {}
             (Some(view), Some(slot)) => {
                 slot.record = view.record;
                 slot.result = view.result;

@@ -80,7 +80,8 @@ impl App {
         }
         panel::keyboard(ctx, &self.scene, &mut self.keys, &self.watcher.controls);
         egui::TopBottomPanel::top("status").show(ctx, |ui| {
-            panel::status(ui, &self.seen, self.ended);
+            let failed = self.watcher.controls.failed();
+            panel::status(ui, &self.seen, self.ended, failed.as_deref());
         });
         egui::SidePanel::left("controls")
             .resizable(false)
@@ -176,7 +177,14 @@ pub fn with_window<T: Send + 'static>(
     let controls = watcher.controls.clone();
     let worker = thread::Builder::new()
         .name("session".into())
-        .spawn(move || work(watch))
+        .spawn(move || {
+            let controls = watch.controls.clone();
+            let result = work(watch);
+            if let Err(e) = &result {
+                controls.set_failed(format!("{e:#}"));
+            }
+            result
+        })
         .context("starting the session thread")?;
     let app = App::new(watcher, scene, options);
     let native = eframe::NativeOptions {

@@ -10,6 +10,7 @@ use groundtrack_control::Mode;
 use groundtrack_vehicle::{Buttons, RcChannels};
 
 use super::{Scene, Seen};
+use crate::scene::Teacher;
 use crate::watch::{Controls, JobKind};
 
 /// How long a click holds a button: many frames at 70 Hz, as a finger would.
@@ -124,7 +125,11 @@ pub fn keyboard(ctx: &egui::Context, scene: &Scene, keys: &mut Keys, controls: &
     if space {
         keys.emergency = true;
     }
-    if let Scene::Sim { by_hand: true, .. } = scene {
+    if let Scene::Sim {
+        teacher: Teacher::ByHand,
+        ..
+    } = scene
+    {
         controls.set_hand(Some(hand));
     }
     controls.hold(keys.held());
@@ -189,7 +194,10 @@ pub fn controls(
         ui.label("(space bar)");
     }
     match scene {
-        Scene::Sim { by_hand: true, .. } => {
+        Scene::Sim {
+            teacher: Teacher::ByHand,
+            ..
+        } => {
             ui.separator();
             ui.heading("Driving");
             ui.label("Up / Down: throttle\nLeft / Right: turn (opposite phase)\nQ / E: sideways (same phase)");
@@ -225,8 +233,12 @@ pub fn controls(
     }
 }
 
-/// The status line: mode, leg, trips left, why the vehicle stopped, frames dropped.
-pub fn status(ui: &mut egui::Ui, seen: &Seen, ended: bool) {
+/// The status line: mode, leg, trips left, why the vehicle stopped, frames dropped; why
+/// the run failed, if it did.
+pub fn status(ui: &mut egui::Ui, seen: &Seen, ended: bool, failed: Option<&str>) {
+    if let Some(why) = failed {
+        ui.colored_label(egui::Color32::RED, format!("the run failed: {why}"));
+    }
     let Some(s) = &seen.latest else {
         ui.label(if ended {
             "the run has ended"

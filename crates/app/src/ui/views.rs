@@ -157,28 +157,35 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             ui.label(format!("found in frame {}", rec.searched_seq));
             let (painter, rect) = image_area(ui, f.width, f.height, 300.0);
             painter.image(searched.id(), rect, uv, Color32::WHITE);
-            if let Some(result) = &view.result {
-                // Where the registered image lies in the frame: the expected place (the
-                // centre) moved by the minimum, at its rotation (half-resolution units).
+            let registered = seen.path.get(rec.image_index);
+            if let (Some(result), Some(registered)) = (&view.result, registered) {
+                // Where the search found the registered image: its pixel o (from the
+                // centre) at c + R(θr − θ')·o + R(−θ')·(tr − test − T), θ' = θest + Δθ
+                // (the search's model, registry::search).
                 let scale = rect.width() / f.width.max(1) as f32;
-                let w = &result.whole;
-                let centre = rect.center() + Vec2::new(w.i as f32, w.j as f32) * 2.0 * scale;
-                let half = PATCH_SIDE as f32 * scale;
-                let turn = result.theta_rad as f32;
-                let (sin, cos) = turn.sin_cos();
-                let corner =
-                    |x: f32, y: f32| centre + Vec2::new(cos * x - sin * y, sin * x + cos * y);
-                let corners = [
+                let heading = rec.before.theta_rad + result.theta_rad;
+                let (ts, tc) = (registered.theta_rad - heading).sin_cos();
+                let (hs, hc) = (-heading).sin_cos();
+                let dx = registered.x_px - rec.before.x_px - result.t_px.0;
+                let dy = registered.y_px - rec.before.y_px - result.t_px.1;
+                let centre = (
+                    f64::from(f.width) / 2.0 + hc * dx - hs * dy,
+                    f64::from(f.height) / 2.0 + hs * dx + hc * dy,
+                );
+                let half = PATCH_SIDE as f64; // 44 half-resolution pixels a side
+                let corner = |ox: f64, oy: f64| {
+                    let x = centre.0 + tc * ox - ts * oy;
+                    let y = centre.1 + ts * ox + tc * oy;
+                    rect.min + Vec2::new(x as f32, y as f32) * scale
+                };
+                let corners = vec![
                     corner(-half, -half),
                     corner(half, -half),
                     corner(half, half),
                     corner(-half, half),
                 ];
                 let colour = verdict_colour(Some(result.verdict));
-                painter.add(egui::Shape::closed_line(
-                    corners.to_vec(),
-                    Stroke::new(2.0, colour),
-                ));
+                painter.add(egui::Shape::closed_line(corners, Stroke::new(2.0, colour)));
             }
         });
     });
