@@ -294,7 +294,10 @@ fn a_replay_is_paused_stepped_and_sped_up_from_the_window() {
     // Paced by sleeping, not by the machine: a quarter of real time whatever else runs.
     let quarter = rate(&mut h, Duration::from_millis(1500));
     println!("replay: {real:.0} frames/s at 1x, {quarter:.1} at 0.25x");
-    assert!((12.0..=22.0).contains(&quarter), "{quarter:.1} frames/s at 0.25x");
+    assert!(
+        (12.0..=22.0).contains(&quarter),
+        "{quarter:.1} frames/s at 0.25x"
+    );
     // The rest as fast as it goes.
     click(&mut h, "max");
     until(
