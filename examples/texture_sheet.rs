@@ -26,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let path = Path::new("assets/textures").join(format!("{name}.png"));
         floors.push((
             name.into(),
-            Floor::uniform(Texture::load_png(&path, 0.390625)?),
+            Floor::uniform(Texture::from_png(name, &std::fs::read(&path)?, 0.390625)?),
         ));
     }
     let config = CameraConfig::default();

@@ -97,7 +97,9 @@ fn floors() -> Vec<(String, Scenario)> {
             .join(format!("{name}.png"));
         floors.push((
             name.into(),
-            Floor::uniform(Texture::load_png(&path, 0.390625).unwrap()),
+            Floor::uniform(
+                Texture::from_png(name, &std::fs::read(&path).unwrap(), 0.390625).unwrap(),
+            ),
         ));
     }
     let base = floor_scenario(floors[0].1.clone());

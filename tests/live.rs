@@ -14,6 +14,7 @@ use anyhow::Result;
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
 use groundtrack::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
+use groundtrack::priority::{self, Priority};
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate};
@@ -37,13 +38,15 @@ fn teach_and_repeat_paced_in_real_time() {
             Segment::Straight(0.5),
         ],
     );
+    let priority = as_on_the_vehicle();
     let outcome = simulate(SimRun {
         clock: Clock::live(),
+        priority,
         ..SimRun::new(scenario, SimConfig::default())
     })
     .unwrap();
     let r = outcome.report;
-    println!("{}", serde_json::to_string(&r).unwrap());
+    println!("{priority:?}: {}", serde_json::to_string(&r).unwrap());
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 1);
     // Paced by the world, not by the machine.
@@ -68,8 +71,21 @@ fn teach_and_repeat_paced_in_real_time() {
         "late with the machine running: {:?}",
         r.latency_ms
     );
-    // 1.16–1.71 ms measured alone (2.5–2.7 before decision 0017 made a frame 0.22 ms).
+    // 1.48 ms measured under SCHED_FIFO on a day this VM ran at half its speed (relative
+    // search 0.50 ms a frame in its bench against 0.23); 1.16–1.71 at normal priority on a
+    // normal day, 3.1–3.7 on that slow one.
     assert!(r.latency_ms.p99 <= 2.6, "{:?}", r.latency_ms);
+}
+
+/// The real-time thread's scheduling as `run` gives it on the vehicle: `SCHED_FIFO` where
+/// this process may (root, or the capability; `.ci/run` runs as root), so that the world's
+/// renderer and the search do not take its core. At normal priority on a slow machine the
+/// relative search's p99 triples (2.86 ms against 1.03 under `SCHED_FIFO`, same run).
+pub fn as_on_the_vehicle() -> Priority {
+    match priority::may_use_fifo(50) {
+        Ok(()) => Priority::Fifo(50),
+        Err(_) => Priority::Normal,
+    }
 }
 
 /// Frames that come only once the command for the one before has gone out, so that every

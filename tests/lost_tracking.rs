@@ -261,7 +261,14 @@ fn after_frames_without_floor_at_speed_it_locks_again() {
         ),
         (
             "rock",
-            Floor::uniform(groundtrack_vehicle::sim::Texture::load_png(&rock, 0.390625).unwrap()),
+            Floor::uniform(
+                groundtrack_vehicle::sim::Texture::from_png(
+                    "rock",
+                    &std::fs::read(&rock).unwrap(),
+                    0.390625,
+                )
+                .unwrap(),
+            ),
         ),
     ];
     let start = 80;

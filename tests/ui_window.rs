@@ -72,7 +72,9 @@ fn replay_and_run_open_the_same_window() {
         return;
     };
     assert!(stdout.contains("replayed"), "{stdout}");
-    let Some(stdout) = in_a_window(&["run", "--config", "assets/sim-serial.toml"], "6") else {
+    // REC comes 3 s after the camera, which takes `run` 2–3 s to start (5.3 s in all on a
+    // slow day): the window stays 9 s.
+    let Some(stdout) = in_a_window(&["run", "--config", "assets/sim-serial.toml"], "9") else {
         return;
     };
     // The window closed while teaching: what was taught is kept, and said to have no goal.

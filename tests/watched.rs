@@ -10,6 +10,7 @@ use std::thread;
 use std::time::Duration;
 
 use groundtrack::clock::Clock;
+use groundtrack::priority::{self, Priority};
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack::watch::{self, Latest};
 use groundtrack_vehicle::Pose2;
@@ -30,8 +31,14 @@ fn a_stalled_window_never_delays_a_command() {
             }
         }
     });
+    // As on the vehicle (and in tests/live.rs): SCHED_FIFO where this process may.
+    let priority = match priority::may_use_fifo(50) {
+        Ok(()) => Priority::Fifo(50),
+        Err(_) => Priority::Normal,
+    };
     let outcome = simulate(SimRun {
         clock: Clock::live(),
+        priority,
         watch: Some(watch),
         ..SimRun::new(scenario, SimConfig::default())
     })
@@ -41,7 +48,8 @@ fn a_stalled_window_never_delays_a_command() {
     let frames = r.frames;
     let skipped = counts.skipped();
     println!(
-        "{frames} frames, {skipped} snapshots skipped (the first held since frame {}), latency {:?}",
+        "{priority:?}: {frames} frames, {skipped} snapshots skipped (the first held since frame \
+         {}), latency {:?}",
         held.record.seq, r.latency_ms
     );
     assert_eq!(r.stopped, None);

@@ -8,6 +8,8 @@ pub mod cli;
 pub mod clock;
 pub mod config;
 pub mod diagnostics;
+pub mod fuzzing;
+pub mod input_file;
 pub mod mcap_log;
 pub mod mcu_script;
 pub mod mcu_sim_cmd;

@@ -58,20 +58,8 @@ pub struct Script {
 impl Script {
     /// Reads and checks `path`: a regular file of at most [`MAX_BYTES`].
     pub fn load(path: &Path) -> Result<Script> {
-        let name = || format!("script {}", path.display());
-        let meta = std::fs::metadata(path).with_context(name)?;
-        if !meta.is_file() {
-            bail!("{}: not a regular file", name());
-        }
-        if meta.len() > MAX_BYTES {
-            bail!(
-                "{}: {} bytes, more than a script's {MAX_BYTES}",
-                name(),
-                meta.len()
-            );
-        }
-        let text = std::fs::read_to_string(path).with_context(name)?;
-        Script::parse(&text).with_context(name)
+        let text = crate::input_file::read_text(path, MAX_BYTES, "script")?;
+        Script::parse(&text).with_context(|| format!("script {}", path.display()))
     }
 
     /// Parses a script's text; the error names the line.

@@ -267,6 +267,13 @@ mod tests {
         fs::write(dir.join("notes.txt"), "not a path").unwrap();
         let names: Vec<_> = store.list().unwrap().into_iter().map(|e| e.name).collect();
         assert_eq!(names.len(), 2);
+        // The newest by the time the file was written (set here: written within one tick
+        // of the clock, their order would be the names').
+        for (name, age_s) in [("path-001", 60), ("path-002", 30)] {
+            let written = SystemTime::now() - std::time::Duration::from_secs(age_s);
+            let file = fs::File::options().append(true).open(store.file(name));
+            file.and_then(|f| f.set_modified(written)).unwrap();
+        }
         assert_eq!(store.selected(None).unwrap().unwrap().name, "path-002");
         assert_eq!(
             store.selected(Some("path-001")).unwrap().unwrap().name,

@@ -24,6 +24,8 @@ use groundtrack_vehicle::{DriveCommand, Frame, InputState};
 
 use crate::cli::ReplayArgs;
 use crate::clock::Clock;
+use crate::config::bounds::{self, MM_PER_PX};
+use crate::input_file;
 use crate::mcap_log::{
     AbsoluteMsg, CommandMsg, FLAT_FIELD, JobMsg, LogHead, LoggedFrame, Outputs, RelativeMsg,
     TAUGHT_PATH, read_head, read_jobs, read_outputs, stream_frames,
@@ -60,10 +62,13 @@ pub struct Replayed {
     pub truncated: Option<String>,
 }
 
+/// A log can be at most this big (an hour of every image is ≈ 60 GB).
+const MAX_LOG_BYTES: u64 = 1 << 37;
+
 /// `groundtrack replay`.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     let file = &args.file;
-    let bytes = fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+    let bytes = input_file::read(file, MAX_LOG_BYTES, "log")?;
     let bytes = Arc::new(bytes);
     let (shared, name) = (bytes.clone(), file.clone());
     let replayed = window::with_window(&args.window, Scene::Replay, move |watch| {
@@ -252,6 +257,33 @@ pub fn replay_watched(bytes: Arc<Vec<u8>>, file: &Path, watch: Option<Watch>) ->
     })
 }
 
+/// Reads and checks all that [`replay`] reads of a log — its metadata, attachments, jobs,
+/// every frame and every output — without replaying it; the frames it holds. The fuzz
+/// target of logs (`fuzz/`) runs this.
+pub fn check_log(bytes: &[u8]) -> Result<u64> {
+    let head = read_head(bytes)?;
+    let config = ReplayConfig::of(&head, bytes)?;
+    for job in read_jobs(bytes)? {
+        ReplayJob::of(&job)?;
+    }
+    let mut frames = 0;
+    let mut wrong = None;
+    let size = (config.params.width, config.params.height);
+    stream_frames(bytes, |logged| {
+        frames += 1;
+        let f = &logged.frame;
+        if (f.width, f.height) != size {
+            wrong = Some(f.seq);
+        }
+        wrong.is_none()
+    })?;
+    if let Some(seq) = wrong {
+        bail!("frame {seq}: not {}x{}", size.0, size.1);
+    }
+    read_outputs(bytes)?;
+    Ok(frames)
+}
+
 /// What the log says of its run.
 struct ReplayConfig {
     params: PathParams,
@@ -294,7 +326,9 @@ impl ReplayJob {
             "teach" => JobKind::Teach,
             "repeat" => JobKind::Repeat {
                 legs: NonZeroU32::new(job.legs)
-                    .with_context(|| format!("/run/job of run {}: legs 0", job.run))?,
+                    .ok_or_else(|| "legs 0".to_string())
+                    .and_then(|legs| bounds::LEGS.check(legs))
+                    .map_err(|e| anyhow!("/run/job of run {}: {e}", job.run))?,
                 from: match job.from.as_str() {
                     "start" => End::Start,
                     "goal" => End::Goal,
@@ -310,8 +344,9 @@ impl ReplayJob {
 
 impl ReplayConfig {
     fn of(head: &LogHead, bytes: &[u8]) -> Result<ReplayConfig> {
-        let (width, height): (u32, u32) = (head.get("width")?, head.get("height")?);
-        let params = PathParams::new(width, height, head.get("mm_per_px")?);
+        let width = head.get_within("width", bounds::FRAME_SIDE)?;
+        let height = head.get_within("height", bounds::FRAME_SIDE)?;
+        let params = PathParams::new(width, height, head.get_within("mm_per_px", MM_PER_PX)?);
         let mut flat_field = Frame::new(width, height);
         let data = head
             .attachments
@@ -346,17 +381,28 @@ impl ReplayConfig {
         };
         // Logs written before these keys existed ran the defaults in lock-step.
         let mut control = ControlParams::default();
-        for (key, value) in [
-            ("kp", &mut control.kp),
-            ("kr", &mut control.kr),
-            ("steer_limit", &mut control.limit),
-            ("cruise_mps", &mut control.speed.cruise_mps),
-            ("accel_mps2", &mut control.speed.accel_mps2),
-            ("creep_mps", &mut control.speed.creep_mps),
+        for (key, value, bound) in [
+            ("kp", &mut control.kp, bounds::KP),
+            ("kr", &mut control.kr, bounds::KR),
+            ("steer_limit", &mut control.limit, bounds::STEER_LIMIT),
+            (
+                "cruise_mps",
+                &mut control.speed.cruise_mps,
+                bounds::CRUISE_MPS,
+            ),
+            (
+                "accel_mps2",
+                &mut control.speed.accel_mps2,
+                bounds::ACCEL_MPS2,
+            ),
         ] {
             if head.info.contains_key(key) {
-                *value = head.get(key)?;
+                *value = head.get_within(key, bound)?;
             }
+        }
+        if head.info.contains_key("creep_mps") {
+            let creep = bounds::creep(control.speed.cruise_mps);
+            control.speed.creep_mps = head.get_within("creep_mps", creep)?;
         }
         let results = match head.info.get("pace").map(String::as_str) {
             None | Some("lock-step") => Results::AsTheClockSays,
@@ -376,11 +422,11 @@ impl ReplayConfig {
             control,
             results,
             params,
-            frame_period_s: head.get("frame_period_s")?,
-            legs: head.get("legs")?,
+            frame_period_s: head.get_within("frame_period_s", bounds::FRAME_PERIOD_S)?,
+            legs: head.get_within("legs", bounds::LEGS)?,
             relative,
             search,
-            search_threads: head.get("search_threads")?,
+            search_threads: head.get_within("search_threads", bounds::SEARCH_THREADS)?,
             flat_field,
             path,
             source: head.info.get("source").cloned().unwrap_or_default(),

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use groundtrack_control::Mode;
-use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
+use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::serial::{SerialDrive, SerialInputs, SerialLink};
 use groundtrack_vehicle::sim::{Scenario, SimWorld};
 #[cfg(target_os = "linux")]
@@ -27,6 +27,7 @@ use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
 use crate::cli::RunArgs;
 use crate::clock::{Clock, Pace};
 use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
+use crate::input_file;
 use crate::mcap_log::{self, FLAT_FIELD, JobMsg, LogSink, Logger, RunInfo, TAUGHT_PATH};
 use crate::path_store::{self, PathStore};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, LiveCounts, Monitor, Setup};
@@ -185,7 +186,7 @@ fn start_log(
     };
     let mut attachments = vec![(FLAT_FIELD.to_string(), flat_field.data.clone())];
     if let Some(entry) = selected {
-        let bytes = fs::read(&entry.file).with_context(|| entry.file.display().to_string())?;
+        let bytes = input_file::read(&entry.file, path_file::MAX_BYTES, "path")?;
         attachments.push((TAUGHT_PATH.to_string(), bytes));
     }
     mcap_log::start(file, &info, attachments, 1, &Clock::live())

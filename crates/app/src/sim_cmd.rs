@@ -22,7 +22,7 @@ use crate::scene::{Scene, WorldView};
 use crate::sim_run::{SimRun, Teacher, simulate, simulate_logged};
 use crate::stats::MeanMax;
 use crate::window;
-use crate::{path_store, pilot_script};
+use crate::{input_file, path_store, pilot_script};
 
 /// What a drive-only run measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -276,8 +276,15 @@ pub fn build_scenario(args: &SimArgs) -> Result<Scenario> {
     let textures = args
         .textures
         .iter()
-        .map(|p| Texture::load_png(p, args.texture_mm_per_px))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|p| {
+            let bytes = input_file::read(p, input_file::PNG_LIMIT, "texture")?;
+            Ok(Texture::from_png(
+                p.display().to_string(),
+                &bytes,
+                args.texture_mm_per_px,
+            )?)
+        })
+        .collect::<Result<Vec<_>>>()?;
     let mut scenario = Scenario::build(&args.scenario, args.seed)?;
     if !textures.is_empty() {
         scenario.replace_textures(textures);

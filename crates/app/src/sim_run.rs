@@ -9,7 +9,6 @@
 //! period, and moved by whatever commands have arrived when it renders the next: the
 //! pipeline then runs as it will on the vehicle.
 
-use std::fs;
 use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -19,7 +18,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_control::ControlParams;
-use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
+use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{
     Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, RcChannels, Truth,
@@ -28,6 +27,7 @@ use groundtrack_vehicle::{
 use crate::clock::{Clock, Pace};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Setup};
+use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::stats::Histogram;
@@ -70,6 +70,8 @@ pub struct SimRun {
     pub watch: Option<Watch>,
     /// Who teaches: the virtual pilot, or a person at the window's keyboard.
     pub teacher: Teacher,
+    /// How the real-time thread is scheduled (live, `SCHED_FIFO` as on the vehicle).
+    pub priority: Priority,
 }
 
 /// Who drives the route to teach it.
@@ -101,6 +103,7 @@ impl SimRun {
             clock: Clock::lock_step(),
             watch: None,
             teacher: Teacher::Pilot,
+            priority: Priority::Normal,
         }
     }
 }
@@ -129,6 +132,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         clock,
         watch,
         teacher,
+        priority,
     } = run;
     let controls = watch.as_ref().map(|w| w.controls.clone());
     let camera = config.camera.clone();
@@ -152,7 +156,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             frame_limit: frames_per_leg * legs,
             log: log.as_ref().map(|l| l.for_run(run)),
             control: Default::default(),
-            priority: Default::default(),
+            priority,
             live: Default::default(),
             results: Default::default(),
             watch: watch.clone(),
@@ -258,7 +262,7 @@ pub fn simulate_logged(
     };
     let mut attachments = vec![(FLAT_FIELD.to_string(), cam.flat_field(200.0).data)];
     if let (Some(saved), false) = (path_file, info.taught_here) {
-        let bytes = fs::read(saved).with_context(|| saved.display().to_string())?;
+        let bytes = crate::input_file::read(saved, path_file::MAX_BYTES, "path")?;
         attachments.push((TAUGHT_PATH.to_string(), bytes));
     }
     let (sink, logger) = mcap_log::start(file, &info, attachments, every, &run.clock)?;

@@ -7,10 +7,11 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use groundtrack_tracker::{GrayImage, Lost, Tracker};
 
 use crate::cli::TrackArgs;
+use crate::input_file;
 
 /// The CSV header.
 pub const HEADER: &str = "frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros";
@@ -159,7 +160,6 @@ pub(crate) fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 pub(crate) fn load_gray(path: &Path) -> Result<image::GrayImage> {
-    Ok(image::open(path)
-        .with_context(|| format!("{}", path.display()))?
-        .into_luma8())
+    let bytes = input_file::read(path, input_file::PNG_LIMIT, "PNG")?;
+    groundtrack_vehicle::png::decode_gray(&bytes).map_err(|e| anyhow!("{}: {e}", path.display()))
 }

@@ -39,12 +39,23 @@ impl SpatialIndex {
     }
 
     /// The points within `radius` of `(x, y)`: their ids and distances, in no order.
+    /// A disc wider than the cells there are (a radius far above the cell's size, or a
+    /// position far off) reads every cell instead, so no query costs more than a scan.
     pub fn within(&self, x: f64, y: f64, radius: f64) -> impl Iterator<Item = (u32, f64)> + '_ {
         let (x0, y0) = self.key(x - radius, y - radius);
         let (x1, y1) = self.key(x + radius, y + radius);
-        (y0..=y1)
-            .flat_map(move |cy| (x0..=x1).map(move |cx| (cx, cy)))
-            .filter_map(|key| self.cells.get(&key))
+        let span = |a: i64, b: i64| b.saturating_sub(a).saturating_add(1).max(0) as u64;
+        let visited = span(x0, x1).saturating_mul(span(y0, y1));
+        let by_cell = (visited <= self.cells.len() as u64).then(|| {
+            (y0..=y1)
+                .flat_map(move |cy| (x0..=x1).map(move |cx| (cx, cy)))
+                .filter_map(|key| self.cells.get(&key))
+        });
+        let every = by_cell.is_none().then(|| self.cells.values());
+        by_cell
+            .into_iter()
+            .flatten()
+            .chain(every.into_iter().flatten())
             .flatten()
             .map(move |&(id, px, py)| (id, (px - x).hypot(py - y)))
             .filter(move |&(_, d)| d <= radius)
@@ -76,5 +87,18 @@ mod tests {
                 .collect();
             assert_eq!(found, scan);
         }
+    }
+
+    #[test]
+    fn a_query_wider_than_the_grid_reads_no_more_than_every_cell() {
+        let mut index = SpatialIndex::new(1e-9);
+        index.insert(0, 0.0, 0.0);
+        index.insert(1, 5.0, 0.0);
+        // 1e19 cells a side: visited one by one this would never end.
+        let mut found: Vec<u32> = index.within(0.0, 0.0, 1e10).map(|(i, _)| i).collect();
+        found.sort_unstable();
+        assert_eq!(found, [0, 1]);
+        assert_eq!(index.within(f64::NAN, 0.0, 1.0).count(), 0);
+        assert_eq!(index.within(0.0, 0.0, f64::INFINITY).count(), 2);
     }
 }

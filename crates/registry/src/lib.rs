@@ -27,7 +27,10 @@ pub use correction::corrected;
 pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 pub use half::{HALF_PAD, HalfImage};
 pub use index::SpatialIndex;
-pub use path::{GroundImage, PathParams, Registrar, TaughtPath};
+pub use path::{
+    FRAME_SIDE_PX, GroundImage, MM_PER_PX, POSE_LIMIT_PX, PathParams, Registrar, TaughtPath,
+    check_pose,
+};
 pub use path_file::{Damage, Loaded, PathFileError, PathFileErrorKind, PathWriter};
 pub use search::{Minimum, Query, SearchConfig, SearchResult, Verdict, search, search_with};
 pub use searcher::{SearchOutcome, SearchRequest, Searcher};

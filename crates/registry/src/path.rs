@@ -48,6 +48,64 @@ impl PathParams {
     pub fn interval_px(&self) -> f64 {
         self.interval_m * 1000.0 / self.mm_per_px
     }
+
+    /// Each parameter within the range this build works in (a file may hold anything);
+    /// the error names the parameter and the range.
+    pub fn check(&self) -> Result<(), String> {
+        for (key, side) in [("width", self.width), ("height", self.height)] {
+            if !FRAME_SIDE_PX.contains(&side) {
+                return Err(format!(
+                    "{key} {side}: expected {} to {} pixels",
+                    FRAME_SIDE_PX.start(),
+                    FRAME_SIDE_PX.end()
+                ));
+            }
+        }
+        for (key, value, range, unit) in [
+            ("mm_per_px", self.mm_per_px, MM_PER_PX, "mm"),
+            ("interval_m", self.interval_m, INTERVAL_M, "m"),
+            ("step_rad", self.step_rad, STEP_RAD, "rad"),
+        ] {
+            if !range.contains(&value) {
+                return Err(format!(
+                    "{key} {value:?}: expected {} to {} {unit}",
+                    range.start(),
+                    range.end()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The frame sides this build takes, pixels (a camera's, a log's, a path's).
+pub const FRAME_SIDE_PX: std::ops::RangeInclusive<u32> = 64..=4096;
+/// The ground sizes of a pixel this build takes, mm.
+pub const MM_PER_PX: std::ops::RangeInclusive<f64> = 0.01..=10.0;
+/// Registration intervals, m.
+const INTERVAL_M: std::ops::RangeInclusive<f64> = 0.001..=1.0;
+/// The searches' rotation steps, rad.
+const STEP_RAD: std::ops::RangeInclusive<f64> = 1e-4..=0.1;
+/// How far from the path's start a registered pose may be, pixels: 400 km at 0.4 mm a
+/// pixel. Farther is not a path but damage (and would defeat the spatial index).
+pub const POSE_LIMIT_PX: f64 = 1e9;
+
+/// A pose read from outside, checked: finite, within [`POSE_LIMIT_PX`] of the start and
+/// a million radians of heading; the error says the pose and the limits.
+pub fn check_pose(pose: &ImagePose) -> Result<(), String> {
+    let ImagePose {
+        x_px,
+        y_px,
+        theta_rad,
+    } = *pose;
+    if x_px.abs() <= POSE_LIMIT_PX && y_px.abs() <= POSE_LIMIT_PX && theta_rad.abs() <= 1e6 {
+        Ok(())
+    } else {
+        Err(format!(
+            "pose ({x_px}, {y_px}) px, {theta_rad} rad: expected within {POSE_LIMIT_PX} px \
+             and 1e6 rad"
+        ))
+    }
 }
 
 /// A taught path in memory: every image's pose and pixels (in one block), the goal, and

@@ -16,14 +16,14 @@
 
 use std::fmt::Write as _;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use groundtrack_tracker::ImagePose;
 use thiserror::Error;
 
 use crate::geometry::{IMAGE_BYTES, PATCH_PIXELS};
-use crate::path::{GroundImage, PathParams, TaughtPath};
+use crate::path::{GroundImage, PathParams, TaughtPath, check_pose};
 
 const MAGIC: &[u8; 8] = b"GTPATH\r\n";
 /// The format version this build writes and reads.
@@ -49,6 +49,12 @@ pub enum PathFileErrorKind {
     /// Reading or writing failed.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// A device, a directory or a FIFO where a path file belongs.
+    #[error("not a regular file")]
+    NotAFile,
+    /// More than any path file holds.
+    #[error("{0} bytes, more than a path file's {MAX_BYTES}")]
+    TooBig(u64),
     /// The file does not start as a path file does.
     #[error("not a groundtrack path file")]
     NotAPath,
@@ -181,10 +187,29 @@ impl PathWriter {
     }
 }
 
-/// Loads `file`: the header must be sound; records are read up to the first bad one.
+/// A path file can be at most this big: a million images, 50 km.
+pub const MAX_BYTES: u64 = 1 << 31;
+
+/// Loads `file`, a regular file of at most [`MAX_BYTES`]: the header must be sound;
+/// records are read up to the first bad one.
 pub fn load(file: &Path) -> Result<Loaded, PathFileError> {
-    let bytes = std::fs::read(file).map_err(|e| error(file, PathFileErrorKind::Io(e)))?;
-    parse(&bytes).map_err(|kind| error(file, kind))
+    let fail = |kind| error(file, kind);
+    let mut opened = File::open(file).map_err(|e| fail(PathFileErrorKind::Io(e)))?;
+    let meta = opened
+        .metadata()
+        .map_err(|e| fail(PathFileErrorKind::Io(e)))?;
+    if !meta.is_file() {
+        return Err(fail(PathFileErrorKind::NotAFile));
+    }
+    if meta.len() > MAX_BYTES {
+        return Err(fail(PathFileErrorKind::TooBig(meta.len())));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    (&mut opened)
+        .take(MAX_BYTES)
+        .read_to_end(&mut bytes)
+        .map_err(|e| fail(PathFileErrorKind::Io(e)))?;
+    parse(&bytes).map_err(fail)
 }
 
 /// [`load`] on bytes in memory.
@@ -197,6 +222,13 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
     while at < bytes.len() {
         match parse_record(&bytes[at..]) {
             Ok((kind, payload)) => {
+                if let Err(what) = check_record_pose(kind, payload) {
+                    damage = Some(Damage {
+                        offset: at as u64,
+                        what,
+                    });
+                    break;
+                }
                 match (kind, payload.len()) {
                     (KIND_IMAGE, IMAGE_BYTES) => {
                         let mut pixels = [0u8; PATCH_PIXELS];
@@ -277,23 +309,30 @@ fn parse_header(bytes: &[u8]) -> Result<(PathParams, usize), PathFileErrorKind> 
         return Err(bad("checksum does not match"));
     }
     let text = std::str::from_utf8(&bytes[fixed..end]).map_err(|_| bad("not text"))?;
-    let value = |key: &str| -> Result<f64, PathFileErrorKind> {
+    let value = |key: &str| -> Result<&str, PathFileErrorKind> {
         text.lines()
             .find_map(|line| line.strip_prefix(key)?.strip_prefix('='))
-            .and_then(|v| v.trim().parse::<f64>().ok())
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| PathFileErrorKind::Header(format!("no valid {key}")))
+            .map(str::trim)
+            .ok_or_else(|| PathFileErrorKind::Header(format!("no {key}")))
+    };
+    let side = |key: &str| -> Result<u32, PathFileErrorKind> {
+        let v = value(key)?;
+        v.parse()
+            .map_err(|_| PathFileErrorKind::Header(format!("{key} '{v}': expected pixels")))
+    };
+    let real = |key: &str| -> Result<f64, PathFileErrorKind> {
+        let v = value(key)?;
+        v.parse()
+            .map_err(|_| PathFileErrorKind::Header(format!("{key} '{v}': expected a number")))
     };
     let params = PathParams {
-        width: value("width")? as u32,
-        height: value("height")? as u32,
-        mm_per_px: value("mm_per_px")?,
-        interval_m: value("interval_m")?,
-        step_rad: value("step_rad")?,
+        width: side("width")?,
+        height: side("height")?,
+        mm_per_px: real("mm_per_px")?,
+        interval_m: real("interval_m")?,
+        step_rad: real("step_rad")?,
     };
-    if params.mm_per_px <= 0.0 || params.interval_m <= 0.0 {
-        return Err(bad("mm_per_px and interval_m must be positive"));
-    }
+    params.check().map_err(PathFileErrorKind::Header)?;
     Ok((params, end + 4))
 }
 
@@ -332,6 +371,14 @@ fn pose_bytes(pose: &ImagePose) -> [u8; 24] {
         chunk.copy_from_slice(&v.to_le_bytes());
     }
     out
+}
+
+/// The pose of a record that holds one, checked.
+fn check_record_pose(kind: u8, payload: &[u8]) -> Result<(), String> {
+    match kind {
+        KIND_IMAGE | KIND_GOAL if payload.len() >= 24 => check_pose(&read_pose(payload)),
+        _ => Ok(()),
+    }
 }
 
 fn read_pose(payload: &[u8]) -> ImagePose {
@@ -459,6 +506,60 @@ mod tests {
             parse(&other_version),
             Err(PathFileErrorKind::Version(9))
         ));
+        // A header sound in form but absurd in value: each named, with its range.
+        for (params, expected) in [
+            (
+                PathParams::new(1 << 20, 480, 0.390625),
+                "width 1048576: expected 64 to 4096",
+            ),
+            (
+                PathParams::new(512, 0, 0.390625),
+                "height 0: expected 64 to 4096",
+            ),
+            (
+                PathParams::new(512, 480, 1e-300),
+                "mm_per_px 1e-300: expected 0.01 to 10",
+            ),
+            (
+                PathParams {
+                    interval_m: 1e-12,
+                    ..PathParams::new(512, 480, 0.390625)
+                },
+                "interval_m 1e-12: expected 0.001 to 1 m",
+            ),
+            (
+                PathParams {
+                    step_rad: f64::NAN,
+                    ..PathParams::new(512, 480, 0.390625)
+                },
+                "step_rad NaN",
+            ),
+        ] {
+            let message = parse(&header_bytes(&params)).unwrap_err().to_string();
+            assert!(message.contains(expected), "{message}");
+        }
+        // A record whose checksum holds but whose pose is a billion kilometres off.
+        let (params, mut images, _) = sample_path(3);
+        images[2].pose.x_px = 1e15;
+        let far = temp("far");
+        let mut w = PathWriter::create(&far, &params).unwrap();
+        w.set_sync(false);
+        for im in &images {
+            w.append(im).unwrap();
+        }
+        drop(w);
+        let loaded = load(&far).unwrap();
+        assert_eq!(loaded.path.len(), 2);
+        assert!(
+            loaded
+                .damage
+                .unwrap()
+                .what
+                .starts_with("pose (1000000000000000, ")
+        );
+        let _ = std::fs::remove_file(&far);
+        let device = load(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert_eq!(device, "/dev/zero: not a regular file");
         let missing = load(Path::new("/nonexistent/x.path"))
             .unwrap_err()
             .to_string();

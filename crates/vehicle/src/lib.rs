@@ -10,6 +10,7 @@
 pub mod camera;
 pub mod drive;
 pub mod inputs;
+pub mod png;
 pub mod pose;
 pub mod serial;
 pub mod sim;

@@ -85,7 +85,8 @@ fn photographs_load_and_have_texture() {
         ("rock_ufoai", 1024),
         ("dirt_ufoai", 512),
     ] {
-        let t = Texture::load_png(&dir.join(format!("{name}.png")), 0.390625).unwrap();
+        let file = dir.join(format!("{name}.png"));
+        let t = Texture::from_png(name, &std::fs::read(file).unwrap(), 0.390625).unwrap();
         assert_eq!((t.width(), t.height()), (side, side), "{name}");
         let s = texture_stats(&t);
         println!(
@@ -107,13 +108,12 @@ fn a_file_that_is_not_an_image_is_named_in_the_error() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("notes.png");
     std::fs::write(&path, b"this is not a PNG").unwrap();
-    let err = Texture::load_png(&path, 0.39).unwrap_err().to_string();
-    assert!(err.contains("notes.png"), "{err}");
-    assert!(!err.contains('\n'), "one line: {err}");
-    let missing = Texture::load_png(&dir.join("missing.png"), 0.39)
+    let bytes = std::fs::read(&path).unwrap();
+    let err = Texture::from_png(path.display().to_string(), &bytes, 0.39)
         .unwrap_err()
         .to_string();
-    assert!(missing.contains("missing.png"), "{missing}");
+    assert!(err.contains("notes.png"), "{err}");
+    assert!(!err.contains('\n'), "one line: {err}");
     assert!(
         Texture::from_texels("t", 4, 4, 0.0, &[0; 16]).is_err(),
         "zero scale"

@@ -4,20 +4,25 @@
 //! the key and what was expected. `groundtrack run --print-config` prints [`TEMPLATE`], a
 //! complete, commented config of the defaults (a test keeps the two the same).
 
+pub mod bounds;
 mod raw;
 
-use std::fs;
+use std::fmt::Display;
 use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use groundtrack_control::{ControlParams, SpeedProfile};
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
+use crate::input_file;
 use crate::path_store::Overwrite;
 use crate::sim_cmd::legs_of;
+use bounds::{
+    ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT, creep,
+};
 use raw::{RawConfig, SourceKind};
 
 /// The config of the defaults, with a comment on every key.
@@ -157,18 +162,7 @@ pub struct RunConfig {
 impl RunConfig {
     /// Reads and checks `file`.
     pub fn load(file: &Path) -> Result<RunConfig> {
-        let name = file.display();
-        let meta = fs::metadata(file).with_context(|| format!("{name}"))?;
-        if !meta.is_file() {
-            bail!("{name}: not a regular file");
-        }
-        if meta.len() > MAX_BYTES {
-            bail!(
-                "{name}: {} bytes; a config is at most {MAX_BYTES}",
-                meta.len()
-            );
-        }
-        let text = fs::read_to_string(file).with_context(|| format!("{name}"))?;
+        let text = input_file::read_text(file, MAX_BYTES, "config")?;
         RunConfig::parse(&text, file)
     }
 
@@ -216,33 +210,30 @@ fn key_at(text: &str, offset: usize) -> (usize, String) {
 }
 
 /// Checks every value of `raw` (from `file`, relative paths from `base`).
+/// `value` of `key` in `file`, when it lies within `bound`.
+fn checked<T: PartialOrd + Display + Copy>(
+    file: &Path,
+    key: &str,
+    value: T,
+    bound: Bound<T>,
+) -> Result<T> {
+    bound
+        .check(value)
+        .map_err(|e| anyhow::anyhow!("{}: {key}: {e}", file.display()))
+}
+
 fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
     let name = file.display();
     let bad = |key: &str, expected: &str, found: &dyn std::fmt::Display| {
         anyhow::anyhow!("{name}: {key}: expected {expected}, found {found}")
     };
-    let within = |key: &str, value: f64, lo: f64, hi: f64, unit: &str| {
-        if value.is_finite() && (lo..=hi).contains(&value) {
-            Ok(value)
-        } else {
-            Err(bad(key, &format!("{lo} to {hi} {unit}"), &value))
-        }
-    };
+    let within = |key: &str, value, bound| checked(file, key, value, bound);
     let from_base = |p: &Path| base.join(p);
     let c = &raw.camera;
-    for (key, value) in [("camera.width", c.width), ("camera.height", c.height)] {
-        if !(64..=4096).contains(&value) {
-            return Err(bad(key, "64 to 4096 pixels", &value));
-        }
-    }
-    within(
-        "camera.frame_rate_hz",
-        c.frame_rate_hz,
-        1.0,
-        1000.0,
-        "frames/s",
-    )?;
-    within("camera.mm_per_px", c.mm_per_px, 0.01, 10.0, "mm")?;
+    checked(file, "camera.width", c.width, FRAME_SIDE)?;
+    checked(file, "camera.height", c.height, FRAME_SIDE)?;
+    within("camera.frame_rate_hz", c.frame_rate_hz, FRAME_RATE_HZ)?;
+    within("camera.mm_per_px", c.mm_per_px, MM_PER_PX)?;
     if !(1..=1_000_000).contains(&c.exposure_us) {
         return Err(bad("camera.exposure_us", "1 to 1000000 µs", &c.exposure_us));
     }
@@ -259,7 +250,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         }
         SourceKind::Sim => {
             let s = &raw.sim;
-            if let Err(e) = Scenario::build(&s.scenario, s.seed) {
+            if let Err(e) = Scenario::check_name(&s.scenario) {
                 bail!("{name}: sim.scenario: {e:#}");
             }
             CameraSource::Sim {
@@ -324,19 +315,19 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         )
     })?;
     let sp = &raw.speed;
-    let cruise_mps = within("speed.cruise_mps", sp.cruise_mps, 0.01, 2.0, "m/s")?;
+    let cruise_mps = within("speed.cruise_mps", sp.cruise_mps, CRUISE_MPS)?;
     let speed = SpeedProfile {
         cruise_mps,
-        accel_mps2: within("speed.accel_mps2", sp.accel_mps2, 0.01, 10.0, "m/s²")?,
-        creep_mps: within("speed.creep_mps", sp.creep_mps, 0.001, cruise_mps, "m/s")?,
+        accel_mps2: within("speed.accel_mps2", sp.accel_mps2, ACCEL_MPS2)?,
+        creep_mps: within("speed.creep_mps", sp.creep_mps, creep(cruise_mps))?,
         ..SpeedProfile::default()
     };
     let st = &raw.steering;
     let control = ControlParams {
         speed,
-        kp: within("steering.kp", st.kp, 0.0, 100.0, "servo units per pixel")?,
-        kr: within("steering.kr", st.kr, 0.0, 1000.0, "servo units per degree")?,
-        limit: within("steering.limit", st.limit, 1.0, 100.0, "servo units")?,
+        kp: within("steering.kp", st.kp, KP)?,
+        kr: within("steering.kr", st.kr, KR)?,
+        limit: within("steering.limit", st.limit, STEER_LIMIT)?,
     };
     let priority = match raw.realtime.priority {
         0 => None,
@@ -492,7 +483,7 @@ mod tests {
     #[test]
     fn every_example_config_in_assets_reads() {
         let mut read = 0;
-        for entry in fs::read_dir("assets").unwrap() {
+        for entry in std::fs::read_dir("assets").unwrap() {
             let file = entry.unwrap().path();
             if file.extension().is_some_and(|e| e == "toml") {
                 RunConfig::load(&file).unwrap_or_else(|e| panic!("{e:#}"));

@@ -5,12 +5,14 @@
 
 use std::collections::BTreeMap;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use foxglove::Decode;
 use foxglove::schemas::RawImage;
 use groundtrack_vehicle::{Frame, InputState};
 use mcap::read::{LinearReader, Options};
 use mcap::records::Record;
+
+use crate::config::bounds::Bound;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
 
@@ -33,6 +35,17 @@ impl LogHead {
         text.parse()
             .ok()
             .with_context(|| format!("'{key}' = '{text}' in its groundtrack metadata"))
+    }
+
+    /// A number in the metadata, parsed and within `bound`; the error names the key.
+    pub fn get_within<T>(&self, key: &str, bound: Bound<T>) -> Result<T>
+    where
+        T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy,
+    {
+        let value = self.get(key)?;
+        bound
+            .check(value)
+            .map_err(|e| anyhow!("'{key}' in its groundtrack metadata: {e}"))
     }
 }
 

@@ -36,6 +36,14 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Whether `name` is a scenario's, without building its floor (which takes a while).
+    pub fn check_name(name: &str) -> Result<(), SimError> {
+        match SCENARIOS.contains(&name) {
+            true => Ok(()),
+            false => Err(SimError::UnknownScenario(name.into())),
+        }
+    }
+
     /// Builds scenario `name` with procedural textures from `seed`.
     pub fn build(name: &str, seed: u64) -> Result<Scenario, SimError> {
         let tex = |m: Material, k: u64| m.generate(seed.wrapping_add(k), TILE_TEXELS);

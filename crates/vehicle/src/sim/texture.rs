@@ -1,8 +1,6 @@
 //! Floor textures: a periodic tile of 8-bit texels with a physical scale, sampled
 //! bilinearly, loaded from PNG files or made by [`super::procedural`].
 
-use std::path::Path;
-
 use super::SimError;
 
 /// A periodic grayscale tile covering the floor: texel `(i, j)` spans
@@ -58,15 +56,18 @@ impl Texture {
         })
     }
 
-    /// Loads an image file (any bit depth or colour; converted to 8-bit luma).
-    pub fn load_png(path: &Path, mm_per_texel: f64) -> Result<Self, SimError> {
-        let name = path.display().to_string();
-        let img = image::open(path)
-            .map_err(|e| SimError::Texture {
-                name: name.clone(),
-                reason: e.to_string(),
-            })?
-            .into_luma8();
+    /// A PNG file's bytes (any bit depth or colour; converted to 8-bit luma, at most
+    /// [`crate::png::MAX_SIDE`] a side); `name` names it in errors.
+    pub fn from_png(
+        name: impl Into<String>,
+        bytes: &[u8],
+        mm_per_texel: f64,
+    ) -> Result<Self, SimError> {
+        let name = name.into();
+        let img = crate::png::decode_gray(bytes).map_err(|reason| SimError::Texture {
+            name: name.clone(),
+            reason,
+        })?;
         let (w, h) = img.dimensions();
         Texture::from_texels(name, w as usize, h as usize, mm_per_texel, img.as_raw())
     }

@@ -1,0 +1,76 @@
+//! Reading a file named on the command line or in a config: it must be a regular file
+//! (a device, a FIFO or a directory given where a file belongs is refused before a byte is
+//! read: `/dev/zero` would be read for ever, a FIFO waited on) and no bigger than what
+//! its kind can be, so that nothing is read or allocated beyond what such a file holds.
+
+use std::fs::File;
+use std::io::Read;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+
+/// A PNG file (a frame, a texture, a flat field) can be at most this big.
+pub const PNG_LIMIT: u64 = 256 << 20;
+
+/// The bytes of `path`, a regular file of at most `limit` bytes; errors name `what` and
+/// the file (`what` is e.g. "config", "log").
+pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    let name = || format!("{what} {}", path.display());
+    let file = File::open(path).with_context(name)?;
+    let meta = file.metadata().with_context(name)?;
+    if !meta.is_file() {
+        bail!("{}: not a regular file", name());
+    }
+    if meta.len() > limit {
+        bail!(
+            "{}: {} bytes, more than a {what}'s {limit}",
+            name(),
+            meta.len()
+        );
+    }
+    // The size said may be less than what is read if the file grows meanwhile.
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .with_context(name)?;
+    if bytes.len() as u64 > limit {
+        bail!(
+            "{}: grew past a {what}'s {limit} bytes as it was read",
+            name()
+        );
+    }
+    Ok(bytes)
+}
+
+/// [`read`], as UTF-8 text.
+pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
+    String::from_utf8(read(path, limit, what)?)
+        .map_err(|e| anyhow::anyhow!("{what} {}: not UTF-8 text: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn devices_directories_and_big_files_are_refused_by_name() {
+        let err = |p: &str, limit| format!("{:#}", read(Path::new(p), limit, "log").unwrap_err());
+        assert_eq!(
+            err("/dev/zero", 1 << 20),
+            "log /dev/zero: not a regular file"
+        );
+        assert_eq!(err("/tmp", 1 << 20), "log /tmp: not a regular file");
+        assert!(err("/nonexistent/x", 10).starts_with("log /nonexistent/x: "));
+        let file = std::env::temp_dir().join(format!("groundtrack-input-{}", std::process::id()));
+        std::fs::write(&file, [7u8; 100]).unwrap_or_default();
+        let message = read(&file, 99, "path").unwrap_err().to_string();
+        assert!(
+            message.ends_with(": 100 bytes, more than a path's 99"),
+            "{message}"
+        );
+        assert_eq!(read(&file, 100, "path").unwrap_or_default(), [7u8; 100]);
+        std::fs::write(&file, [0xff, 0xfe]).unwrap_or_default();
+        assert!(read_text(&file, 100, "script").is_err());
+        let _ = std::fs::remove_file(&file);
+    }
+}

@@ -1,0 +1,4 @@
+//! Fuzzes `groundtrack::fuzzing::log`: see its documentation.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| groundtrack::fuzzing::log(data));
