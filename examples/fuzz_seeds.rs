@@ -1,5 +1,6 @@
-//! Writes the fuzz corpora's seeds (`fuzz/corpus/<target>/seed-*`): small, real inputs of
-//! each kind, made by our own writers, for the fuzzer to start from. Run once from the
+//! Writes the fuzz targets' seeds (`fuzz/seeds/<target>/`): small, real inputs of each
+//! kind, made by our own writers, for the fuzzer to start from (what it finds goes to
+//! `fuzz/corpus/<target>/`). Run once from the
 //! repository's root: `cargo run --release --example fuzz_seeds`.
 
 use std::path::Path;
@@ -18,7 +19,7 @@ use groundtrack_vehicle::{Frame, InputState};
 const SIDE: u32 = 64;
 
 fn main() -> Result<()> {
-    let corpus = Path::new("fuzz/corpus");
+    let corpus = Path::new("fuzz/seeds");
     let dir = |t: &str| -> Result<std::path::PathBuf> {
         let d = corpus.join(t);
         std::fs::create_dir_all(&d)?;

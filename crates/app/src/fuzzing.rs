@@ -20,7 +20,7 @@ use crate::replay_cmd::check_log;
 /// A target's body: takes any bytes.
 pub type Body = fn(&[u8]);
 
-/// The targets, by the names of their corpus directories under `fuzz/corpus/`.
+/// The targets, by the names of their directories under `fuzz/seeds/` and `fuzz/corpus/`.
 pub const TARGETS: [(&str, Body); 6] = [
     ("path_file", path_file),
     ("log", log),

@@ -16,6 +16,7 @@
 
 mod messages;
 mod reader;
+mod records;
 mod writer;
 
 use std::path::{Path, PathBuf};

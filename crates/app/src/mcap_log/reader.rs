@@ -9,12 +9,12 @@ use anyhow::{Context, Result, anyhow, bail};
 use foxglove::Decode;
 use foxglove::schemas::RawImage;
 use groundtrack_vehicle::{Frame, InputState};
-use mcap::read::{LinearReader, Options};
 use mcap::records::Record;
 
 use crate::config::bounds::Bound;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
+use super::records::{Records, messages};
 
 /// A log's description and attachments.
 #[derive(Clone, Debug, Default)]
@@ -54,10 +54,8 @@ pub fn read_head(bytes: &[u8]) -> Result<LogHead> {
     if !bytes.starts_with(mcap::MAGIC) {
         bail!("not an MCAP file (it does not begin with the MCAP magic)");
     }
-    let reader = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .context("not an MCAP file")?;
     let mut head = LogHead::default();
-    for record in reader {
+    for record in Records::new(bytes) {
         // A damaged record ends the head: the frames' reading reports it.
         let Ok(record) = record else { break };
         match record {
@@ -93,15 +91,13 @@ pub fn stream_frames(
     bytes: &[u8],
     mut each: impl FnMut(LoggedFrame) -> bool,
 ) -> Result<Option<String>> {
-    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .context("not an MCAP file")?;
     let mut image: Option<Frame> = None;
-    for message in stream {
+    for message in messages(bytes) {
         let message = match message {
             Ok(m) => m,
-            Err(e) => return Ok(Some(e.to_string())),
+            Err(e) => return Ok(Some(e)),
         };
-        match message.channel.topic.as_str() {
+        match message.topic.as_str() {
             "/camera/image" => {
                 let raw = RawImage::decode(&message.data[..]).context("a /camera/image message")?;
                 let bytes = u64::from(raw.step) * u64::from(raw.height);
@@ -189,12 +185,10 @@ pub struct LoggedOutputs {
 /// The jobs of a `run` session's log, in order (none in other logs); a damaged log's
 /// jobs up to the damage.
 pub fn read_jobs(bytes: &[u8]) -> Result<Vec<JobMsg>> {
-    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .context("not an MCAP file")?;
     let mut jobs = Vec::new();
-    for message in stream {
+    for message in messages(bytes) {
         let Ok(message) = message else { break };
-        if message.channel.topic == "/run/job" {
+        if message.topic == "/run/job" {
             let job: JobMsg =
                 serde_json::from_slice(&message.data).context("a /run/job message")?;
             jobs.push(job);
@@ -205,23 +199,21 @@ pub fn read_jobs(bytes: &[u8]) -> Result<Vec<JobMsg>> {
 
 /// Reads every frame's outputs.
 pub fn read_outputs(bytes: &[u8]) -> Result<LoggedOutputs> {
-    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .context("not an MCAP file")?;
     let mut frames = Vec::new();
     let mut absolute: Option<AbsoluteMsg> = None;
     let mut relative: Option<RelativeMsg> = None;
-    for message in stream {
+    for message in messages(bytes) {
         let message = match message {
             Ok(m) => m,
             Err(e) => {
                 return Ok(LoggedOutputs {
                     frames,
-                    stopped: Some(e.to_string()),
+                    stopped: Some(e),
                 });
             }
         };
         let data = &message.data[..];
-        match message.channel.topic.as_str() {
+        match message.topic.as_str() {
             "/search/relative" => relative = Some(serde_json::from_slice(data)?),
             "/search/absolute" => absolute = Some(serde_json::from_slice(data)?),
             "/control/command" => {
