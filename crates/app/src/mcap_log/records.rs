@@ -1,14 +1,21 @@
-//! A log's records, chunks opened, each checked before the `mcap` crate parses it: the
-//! crate reserves memory for a string as long as the string's length field says (a 60-byte
-//! file claiming a 2 GB attachment name aborts the process) and slices an attachment's
-//! CRC without checking it is there (a panic). Here every length field of a record is
-//! checked against the bytes the record really holds first; a record that fails is the
-//! end of the reading, with the reason, as a damaged chunk is.
+//! A log's records, chunks opened, each checked before the `mcap` crate parses it. The
+//! file's framing and its chunks are read here, not by the crate, because fuzzing found
+//! two ways the crate's reader fails on damaged logs: it reserves memory for a string as
+//! long as the string's length field says (a 60-byte file claiming a 2 GB attachment name
+//! ran out of memory), and it loops for ever on a chunk whose compressed data ends before
+//! the size it claims. Here every length field is checked against the bytes really there,
+//! a chunk is decompressed only as far as its data goes (growing with what comes out, at
+//! most [`MAX_CHUNK`]) and must come to the size it claims with its CRC; the first record
+//! that fails ends the reading, with the reason, as a log cut short by a crash does.
 
 use std::collections::HashMap;
+use std::io::Read;
 
 use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+
+/// The most a chunk may hold once decompressed: our logs' chunks hold about a second
+/// (≈ 17 MB of 512 × 480 images at 70 Hz).
+pub const MAX_CHUNK: u64 = 256 << 20;
 
 /// Opcodes (MCAP's specification).
 mod op {
@@ -26,22 +33,61 @@ mod op {
 /// Every record of `bytes` in order, those inside chunks in place of their chunk; the
 /// magic at the end is not required (a log cut short by a crash has none).
 pub struct Records<'a> {
+    /// The file's records not yet read.
     rest: &'a [u8],
-    reader: LinearReader,
-    failed: bool,
+    /// The chunk being read: its records and how far they have been read.
+    chunk: Option<(Vec<u8>, usize)>,
+    /// Why the reading ended, once it has.
+    ended: Option<End>,
+}
+
+/// How a reading ends early.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum End {
+    /// The file does not begin with MCAP's magic: not said yet.
+    NotMcap,
+    /// A bad record was read: nothing after it is.
+    Failed,
 }
 
 impl<'a> Records<'a> {
-    /// Reads `bytes`, an MCAP file (its magic is checked by the first record's read).
+    /// Reads `bytes`, an MCAP file.
     pub fn new(bytes: &'a [u8]) -> Records<'a> {
-        let options = LinearReaderOptions::default()
-            .with_skip_end_magic(true)
-            .with_validate_chunk_crcs(true)
-            .with_record_length_limit(bytes.len());
+        let body = bytes.strip_prefix(mcap::MAGIC);
         Records {
-            rest: bytes,
-            reader: LinearReader::new_with_options(options),
-            failed: false,
+            rest: body.unwrap_or_default(),
+            chunk: None,
+            ended: body.is_none().then_some(End::NotMcap),
+        }
+    }
+
+    fn next_record(&mut self) -> Option<Result<Record<'static>, String>> {
+        loop {
+            if let Some((records, at)) = &mut self.chunk {
+                if *at < records.len() {
+                    let framed = frame(&records[*at..]);
+                    return Some(framed.and_then(|(opcode, body, len)| {
+                        *at += len;
+                        parse(opcode, body)
+                    }));
+                }
+                self.chunk = None;
+            }
+            if self.rest.is_empty() || self.rest == mcap::MAGIC {
+                return None;
+            }
+            let (opcode, body, len) = match frame(self.rest) {
+                Ok(framed) => framed,
+                Err(e) => return Some(Err(e)),
+            };
+            self.rest = &self.rest[len..];
+            if opcode != op::CHUNK {
+                return Some(parse(opcode, body));
+            }
+            match open_chunk(body) {
+                Ok(records) => self.chunk = Some((records, 0)),
+                Err(e) => return Some(Err(e)),
+            }
         }
     }
 }
@@ -50,28 +96,84 @@ impl Iterator for Records<'_> {
     type Item = Result<Record<'static>, String>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if self.failed {
-            return None;
-        }
-        while let Some(event) = self.reader.next_event() {
-            let record = match event {
-                Ok(LinearReadEvent::ReadRequest(need)) => {
-                    let n = need.min(self.rest.len());
-                    self.reader.insert(n).copy_from_slice(&self.rest[..n]);
-                    self.reader.notify_read(n);
-                    self.rest = &self.rest[n..];
-                    continue;
+        match self.ended {
+            Some(End::Failed) => None,
+            Some(End::NotMcap) => {
+                self.ended = Some(End::Failed);
+                Some(Err(
+                    "not an MCAP file (it does not begin with MCAP's magic)".into(),
+                ))
+            }
+            None => {
+                let record = self.next_record();
+                if matches!(record, Some(Err(_))) {
+                    self.ended = Some(End::Failed);
                 }
-                Ok(LinearReadEvent::Record { data, opcode }) => check(opcode, data)
-                    .and_then(|()| mcap::parse_record(opcode, data).map_err(|e| e.to_string()))
-                    .map(Record::into_owned),
-                Err(e) => Err(e.to_string()),
-            };
-            self.failed = record.is_err();
-            return Some(record);
+                record
+            }
         }
-        None
     }
+}
+
+/// The opcode, body and framed length of the record `bytes` begins with.
+fn frame(bytes: &[u8]) -> Result<(u8, &[u8], usize), String> {
+    let mut at = Fields { body: bytes, at: 0 };
+    let framed = at.take(1).zip(at.u64()).and_then(|(opcode, len)| {
+        let body = at.take(usize::try_from(len).ok()?)?;
+        Some((opcode[0], body, at.at))
+    });
+    framed.ok_or_else(|| format!("a record cut short ({} bytes left)", bytes.len()))
+}
+
+/// A record, its length fields checked first.
+fn parse(opcode: u8, body: &[u8]) -> Result<Record<'static>, String> {
+    check(opcode, body)?;
+    mcap::parse_record(opcode, body)
+        .map(Record::into_owned)
+        .map_err(|e| e.to_string())
+}
+
+/// A chunk's records, decompressed and checked against its size and CRC.
+fn open_chunk(body: &[u8]) -> Result<Vec<u8>, String> {
+    let mut at = Fields { body, at: 0 };
+    let header = at.skip(16).and_then(|()| {
+        let size = at.u64()?;
+        let crc = at.u32()?;
+        let compression = at.string()?;
+        let len = at.u64()?;
+        let data = at.take(usize::try_from(len).ok()?)?;
+        Some((size, crc, compression, data))
+    });
+    let (size, crc, compression, data) =
+        header.ok_or_else(|| format!("a chunk ({} bytes) cut short", body.len()))?;
+    if size > MAX_CHUNK {
+        return Err(format!(
+            "a chunk claiming {size} bytes, more than {MAX_CHUNK}"
+        ));
+    }
+    let mut records = Vec::new();
+    let read = match compression {
+        b"zstd" => zstd::stream::read::Decoder::with_buffer(data)
+            .and_then(|d| d.take(size + 1).read_to_end(&mut records)),
+        b"" => data.take(size + 1).read_to_end(&mut records),
+        other => {
+            return Err(format!(
+                "a chunk compressed with '{}', which this build does not read",
+                String::from_utf8_lossy(other)
+            ));
+        }
+    };
+    read.map_err(|e| format!("a chunk's data: {e}"))?;
+    if records.len() as u64 != size {
+        return Err(format!(
+            "a chunk claiming {size} bytes whose data comes to {}",
+            records.len()
+        ));
+    }
+    if crc != 0 && crc32fast::hash(&records) != crc {
+        return Err("a chunk whose CRC does not match".into());
+    }
+    Ok(records)
 }
 
 /// One message: its channel's topic and its data.
@@ -110,35 +212,34 @@ pub fn messages(bytes: &[u8]) -> impl Iterator<Item = Result<Message, String>> +
 fn check(opcode: u8, body: &[u8]) -> Result<(), String> {
     let mut at = Fields { body, at: 0 };
     let fits = match opcode {
-        op::HEADER => at.string().and_then(|()| at.string()),
+        op::HEADER => at.string().and(at.string()).map(drop),
         op::SCHEMA => at
             .skip(2)
-            .and_then(|()| at.string())
-            .and_then(|()| at.string())
-            .and_then(|()| at.bytes32()),
+            .and(at.string())
+            .and(at.string())
+            .and(at.bytes32())
+            .map(drop),
         op::CHANNEL => at
             .skip(4)
-            .and_then(|()| at.string())
-            .and_then(|()| at.string())
-            .and_then(|()| at.string_map()),
-        op::CHUNK => at.skip(28).and_then(|()| at.string()),
+            .and(at.string())
+            .and(at.string())
+            .and(at.string_map()),
+        op::CHUNK => at.skip(28).and(at.string()).map(drop),
         op::CHUNK_INDEX => at
             .skip(32)
-            .and_then(|()| at.bytes32())
-            .and_then(|()| at.skip(8))
-            .and_then(|()| at.string()),
+            .and(at.bytes32())
+            .and(at.skip(8))
+            .and(at.string())
+            .map(drop),
         op::ATTACHMENT => at
             .skip(16)
-            .and_then(|()| at.string())
-            .and_then(|()| at.string())
-            .and_then(|()| at.bytes64())
-            .and_then(|()| at.skip(4)),
-        op::ATTACHMENT_INDEX => at
-            .skip(40)
-            .and_then(|()| at.string())
-            .and_then(|()| at.string()),
-        op::METADATA => at.string().and_then(|()| at.string_map()),
-        op::METADATA_INDEX => at.skip(16).and_then(|()| at.string()),
+            .and(at.string())
+            .and(at.string())
+            .and(at.bytes64())
+            .and(at.skip(4)),
+        op::ATTACHMENT_INDEX => at.skip(40).and(at.string()).and(at.string()).map(drop),
+        op::METADATA => at.string().and(at.string_map()),
+        op::METADATA_INDEX => at.skip(16).and(at.string()).map(drop),
         _ => Some(()),
     };
     fits.ok_or_else(|| {
@@ -155,52 +256,52 @@ struct Fields<'a> {
     at: usize,
 }
 
-impl Fields<'_> {
-    fn skip(&mut self, n: usize) -> Option<()> {
+impl<'a> Fields<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
         let end = self.at.checked_add(n)?;
-        (end <= self.body.len()).then(|| self.at = end)
+        let taken = self.body.get(self.at..end)?;
+        self.at = end;
+        Some(taken)
     }
 
-    fn length(&mut self, width: usize) -> Option<usize> {
-        let bytes = self.body.get(self.at..self.at.checked_add(width)?)?;
-        self.at += width;
-        let mut le = [0u8; 8];
-        le[..width].copy_from_slice(bytes);
-        usize::try_from(u64::from_le_bytes(le)).ok()
+    fn skip(&mut self, n: usize) -> Option<()> {
+        self.take(n).map(|_| ())
+    }
+
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
     }
 
     /// A `u32` length and as many bytes (a string, a schema's data, a map).
-    fn bytes32(&mut self) -> Option<()> {
-        let n = self.length(4)?;
-        self.skip(n)
+    fn bytes32(&mut self) -> Option<&'a [u8]> {
+        let n = self.u32()?;
+        self.take(usize::try_from(n).ok()?)
     }
 
     /// A `u64` length and as many bytes (an attachment's data).
-    fn bytes64(&mut self) -> Option<()> {
-        let n = self.length(8)?;
-        self.skip(n)
+    fn bytes64(&mut self) -> Option<&'a [u8]> {
+        let n = self.u64()?;
+        self.take(usize::try_from(n).ok()?)
     }
 
-    fn string(&mut self) -> Option<()> {
+    fn string(&mut self) -> Option<&'a [u8]> {
         self.bytes32()
     }
 
     /// A map of strings to strings: its length in bytes, then pairs that fill it exactly.
     fn string_map(&mut self) -> Option<()> {
-        let n = self.length(4)?;
-        let end = self.at.checked_add(n)?;
-        if end > self.body.len() {
-            return None;
-        }
-        let mut inner = Fields {
-            body: &self.body[..end],
-            at: self.at,
+        let mut map = Fields {
+            body: self.bytes32()?,
+            at: 0,
         };
-        while inner.at < end {
-            inner.string()?;
-            inner.string()?;
+        while map.at < map.body.len() {
+            map.string()?;
+            map.string()?;
         }
-        self.at = end;
         Some(())
     }
 }
@@ -241,6 +342,31 @@ mod tests {
         metadata.extend_from_slice(&100u32.to_le_bytes());
         assert!(check(op::METADATA, &metadata).is_err());
         assert!(check(op::HEADER, &[]).is_err());
+        // A chunk whose zstd data ends before the size it claims (the crate's reader
+        // looped for ever on it), one claiming too much, one of another compression.
+        let chunk = |size: u64, compression: &[u8], data: &[u8]| {
+            let mut body = vec![0u8; 16];
+            body.extend_from_slice(&size.to_le_bytes());
+            body.extend_from_slice(&0u32.to_le_bytes());
+            body.extend_from_slice(&(compression.len() as u32).to_le_bytes());
+            body.extend_from_slice(compression);
+            body.extend_from_slice(&(data.len() as u64).to_le_bytes());
+            body.extend_from_slice(data);
+            open_chunk(&body)
+        };
+        let records = b"\x05\x02\0\0\0\0\0\0\0ab";
+        let zstd = zstd::bulk::compress(records, 3).unwrap_or_default();
+        assert_eq!(chunk(11, b"zstd", &zstd).as_deref(), Ok(&records[..]));
+        let short = chunk(500, b"zstd", &zstd).unwrap_err();
+        assert_eq!(short, "a chunk claiming 500 bytes whose data comes to 11");
+        assert!(chunk(11, b"zstd", &zstd[..zstd.len() - 3]).is_err());
+        assert!(
+            chunk(MAX_CHUNK + 1, b"zstd", &zstd)
+                .unwrap_err()
+                .contains("more than")
+        );
+        assert!(chunk(11, b"lz4", &zstd).unwrap_err().contains("'lz4'"));
+        assert_eq!(chunk(11, b"", records).as_deref(), Ok(&records[..]));
         assert_eq!(
             check(0x05, &[]),
             Ok(()),
