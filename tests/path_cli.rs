@@ -5,16 +5,13 @@
 
 mod common;
 
-use std::process::{Command, Output};
+use std::process::Output;
 
 use groundtrack_registry::{GroundImage, IMAGE_BYTES, PATCH_PIXELS, PathParams, PathWriter};
 use groundtrack_tracker::ImagePose;
 
 fn path_info(file: &std::path::Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["path", "info", file.to_str().unwrap()])
-        .output()
-        .unwrap()
+    common::groundtrack(&["path", "info", file.to_str().unwrap()])
 }
 
 /// 268 images 5 cm apart along x (13.35 m), and the goal 2 cm further.

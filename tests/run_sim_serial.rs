@@ -7,8 +7,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+mod common;
+
 use std::fs;
-use std::process::Command;
 
 #[test]
 fn run_teaches_indoor_over_the_serial_link_and_repeats_a_round_trip() {
@@ -22,13 +23,18 @@ fn run_teaches_indoor_over_the_serial_link_and_repeats_a_round_trip() {
     fs::write(dir.join("sim-serial.toml"), config).unwrap();
     fs::copy("assets/mcu-sim-indoor.txt", dir.join("mcu-sim-indoor.txt")).unwrap();
     let report_file = dir.join("report.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["run", "--jobs", "2", "--config"])
-        .arg(dir.join("sim-serial.toml"))
-        .arg("--report")
-        .arg(&report_file)
-        .output()
-        .unwrap();
+    let (config, report) = (dir.join("sim-serial.toml"), report_file.to_str().unwrap());
+    let args = [
+        "run",
+        "--jobs",
+        "2",
+        "--config",
+        config.to_str().unwrap(),
+        "--report",
+        report,
+    ];
+    // The script lasts 166 s: killed if it runs twice that.
+    let out = common::groundtrack_within(&args, std::time::Duration::from_secs(330));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let said: Vec<&str> = stdout
         .lines()

@@ -6,12 +6,44 @@
 
 pub mod closed_loop;
 
-/// Runs the `groundtrack` binary with `args`.
+/// Runs the `groundtrack` binary with `args`, killed (and the test failed) if it is still
+/// running after ten minutes: a command that hangs fails its test instead of holding CI.
 pub fn groundtrack(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_groundtrack"))
+    groundtrack_within(args, std::time::Duration::from_secs(600))
+}
+
+/// [`groundtrack`], killed after `limit`.
+pub fn groundtrack_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    use wait_timeout::ChildExt;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
         .args(args)
-        .output()
-        .expect("run groundtrack")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run groundtrack");
+    // Read on threads: a child whose output fills a pipe would wait on it for ever.
+    let drain = |mut from: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = from.read_to_end(&mut bytes);
+            bytes
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let Some(status) = child.wait_timeout(limit).unwrap() else {
+        let _ = child.kill();
+        let _ = child.wait();
+        panic!("groundtrack {args:?}: still running after {limit:?}, killed");
+    };
+    std::process::Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+    }
 }
 
 use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
