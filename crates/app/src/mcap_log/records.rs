@@ -225,9 +225,12 @@ fn check(opcode: u8, body: &[u8]) -> Result<(), String> {
             .and(at.string())
             .and(at.string_map()),
         op::CHUNK => at.skip(28).and(at.string()).map(drop),
+        // The crate reads the map's entries (u16 → u64) until it has read at least the
+        // map's length: a length that is not a whole number of them would shift the
+        // string after it.
         op::CHUNK_INDEX => at
             .skip(32)
-            .and(at.bytes32())
+            .and(at.bytes32().filter(|map| map.len() % 10 == 0))
             .and(at.skip(8))
             .and(at.string())
             .map(drop),
@@ -342,6 +345,20 @@ mod tests {
         metadata.extend_from_slice(&100u32.to_le_bytes());
         assert!(check(op::METADATA, &metadata).is_err());
         assert!(check(op::HEADER, &[]).is_err());
+        // A chunk index whose map of 9 bytes the crate would read as 10, taking the
+        // compression string's length from the wrong place (out of memory, by fuzzing).
+        let index = |map_len: u32| {
+            let mut body = vec![0u8; 32];
+            body.extend_from_slice(&map_len.to_le_bytes());
+            body.extend_from_slice(&vec![0u8; map_len as usize]);
+            body.extend_from_slice(&[0u8; 8]);
+            body.extend_from_slice(&4u32.to_le_bytes());
+            body.extend_from_slice(b"zstd");
+            body.extend_from_slice(&[0u8; 16]);
+            check(op::CHUNK_INDEX, &body)
+        };
+        assert_eq!(index(20), Ok(()));
+        assert!(index(9).is_err());
         // A chunk whose zstd data ends before the size it claims (the crate's reader
         // looped for ever on it), one claiming too much, one of another compression.
         let chunk = |size: u64, compression: &[u8], data: &[u8]| {
