@@ -35,6 +35,7 @@ fn logged_run_with(file: &Path, relative: RelativeSearch) {
         ..SimRun::new(scenario, config)
     };
     let (outcome, stats) = simulate_logged(run, file, 1, None).unwrap();
+    let stats = stats.unwrap();
     assert_eq!(stats.images_dropped, 0);
     assert_eq!(outcome.report.repeat.completed_legs, 1);
     assert!(outcome.report.absolute_search.accepted >= 15);

@@ -165,22 +165,31 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         }
         run.watch = watch;
         let Some(file) = &log else {
-            return simulate(run);
+            return Ok((simulate(run)?, None));
         };
         let (outcome, stats) = simulate_logged(run, file, log_images, path_file.as_deref())?;
+        let stats = match stats {
+            Ok(stats) => stats,
+            Err(failed) => return Ok((outcome, Some(failed))),
+        };
         println!(
             "log: {} ({} messages, {} images dropped)",
             file.display(),
             stats.messages,
             stats.images_dropped
         );
-        Ok(outcome)
+        Ok((outcome, None))
     })?;
+    let (outcome, log_failed) = outcome;
     let r = &outcome.report;
     print_table(r);
     if let Some(file) = &args.report {
         let json = serde_json::to_string_pretty(r)?;
         fs::write(file, json + "\n").with_context(|| format!("{}", file.display()))?;
+    }
+    // The run went on to its end without its log; the log's failure is still one.
+    if let Some(failed) = log_failed {
+        return Err(failed);
     }
     match &r.stopped {
         Some(reason) => bail!("{name}: the vehicle stopped: {reason}"),

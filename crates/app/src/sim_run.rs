@@ -235,13 +235,14 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
 /// [`simulate`] with its log in `file` (every `every`th image; 0: none), with the run's
 /// description and the attachments a replay needs: the flat field and, when a saved path
 /// is repeated, its file `path_file`. The log is finished whatever became of the run, so
-/// what it holds is kept; the run's error comes first.
+/// what it holds is kept; the run's error comes first. A log that could not be written to
+/// the end (the disk full) does not end the run: its error is returned beside the outcome.
 pub fn simulate_logged(
     mut run: SimRun,
     file: &Path,
     every: u32,
     path_file: Option<&Path>,
-) -> Result<(SimOutcome, LogStats)> {
+) -> Result<(SimOutcome, Result<LogStats>)> {
     let cam = &run.config.camera;
     let info = RunInfo {
         width: cam.width,
@@ -269,7 +270,7 @@ pub fn simulate_logged(
     run.log = Some(sink);
     let outcome = simulate(run);
     let stats = logger.finish();
-    Ok((outcome?, stats?))
+    Ok((outcome?, stats))
 }
 
 /// What the teach and repeat runs add up to.

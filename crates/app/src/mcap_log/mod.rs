@@ -187,24 +187,49 @@ pub fn start(
         }
     }
     let name = file.display().to_string();
+    let logged = name.clone();
     let handle = thread::Builder::new()
         .name("logger".into())
         .spawn(move || {
             lower_current_thread(BACKGROUND_NICE);
+            // A write that fails (the disk full) ends the writing, not the run: the items
+            // are taken still, and the buffers given back, so the pipeline never waits on a
+            // dead log; the file keeps every chunk written before.
+            let mut failed: Option<anyhow::Error> = None;
+            let mut frames = 0u64;
             for item in items_rx {
-                match item {
+                let writing = failed.is_none();
+                let (written, buffer) = match item {
                     LogItem::Frame { run, record, image } => {
-                        out.frame(run, &record, image.as_ref())?;
-                        if let Some(buffer) = image {
-                            let _ = free_tx.try_send(buffer);
-                        }
+                        frames += 1;
+                        let written = match writing {
+                            true => out.frame(run, &record, image.as_ref()),
+                            false => Ok(()),
+                        };
+                        (written, image)
                     }
-                    LogItem::Path(poses) => out.path(&poses)?,
-                    LogItem::Job(job) => out.job(&job)?,
-                    LogItem::Line { level, message } => out.message(level, &message)?,
+                    _ if !writing => (Ok(()), None),
+                    LogItem::Path(poses) => (out.path(&poses), None),
+                    LogItem::Job(job) => (out.job(&job), None),
+                    LogItem::Line { level, message } => (out.message(level, &message), None),
+                };
+                if let Err(e) = written {
+                    let e = anyhow!(
+                        "the log {logged} stopped at frame {frames}, keeping the frames up to \
+                         its last whole chunk: {}",
+                        e.root_cause()
+                    );
+                    tracing::error!("{e}; the run goes on without it");
+                    failed = Some(e);
+                }
+                if let Some(buffer) = buffer {
+                    let _ = free_tx.try_send(buffer);
                 }
             }
-            out.finish()
+            match failed {
+                Some(e) => Err(e),
+                None => out.finish(),
+            }
         })
         .with_context(|| format!("starting the logger for {name}"))?;
     let images_dropped = Arc::new(AtomicU64::new(0));
@@ -237,8 +262,7 @@ impl Logger {
         let messages = self
             .handle
             .join()
-            .map_err(|_| anyhow!("{}: the logger thread panicked", self.file.display()))?
-            .with_context(|| format!("writing the log {}", self.file.display()))?;
+            .map_err(|_| anyhow!("{}: the logger thread panicked", self.file.display()))??;
         Ok(LogStats {
             messages,
             images_dropped: self.images_dropped.load(Ordering::Relaxed),
