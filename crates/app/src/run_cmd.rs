@@ -114,18 +114,20 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
     // Whatever happened, the vehicle stands.
     let _ = mcu.link.drive().stop();
     drop(session);
+    // The log is finished whatever became of the session; the session's error first, and a
+    // log that could not be written to its end (the disk full) after the report.
+    let mut log_failed = None;
     if let (Some((sink, logger)), Some(file)) = (logger, &args.log) {
-        // The log is finished whatever became of the session; the session's error first.
         drop(sink);
-        let stats = logger.finish();
-        if outcome.is_ok() {
-            let stats = stats?;
-            say!(
+        match logger.finish() {
+            Ok(stats) if outcome.is_ok() => say!(
                 "log: {} ({} messages, {} images dropped)",
                 file.display(),
                 stats.messages,
                 stats.images_dropped
-            );
+            ),
+            Ok(_) => {}
+            Err(e) => log_failed = Some(e),
         }
     }
     let ended = outcome?;
@@ -157,7 +159,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
         fs::write(report_file, json + "\n")
             .with_context(|| format!("{}", report_file.display()))?;
     }
-    Ok(())
+    log_failed.map_or(Ok(()), Err)
 }
 
 /// Starts the session's log in `file`: the run's description, the flat field and the path
