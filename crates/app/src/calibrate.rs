@@ -22,6 +22,7 @@ use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
 use crate::cli::{CalibrateArgs, CalibrateCommand};
 use crate::config::{CameraSetup, CameraSource, RunConfig};
 use crate::pipeline::{DriveLink, FrameSource};
+use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::run_cmd::{Mcu, RunSource, flat_field, load_flat_field};
 
@@ -269,7 +270,7 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
         }
         _ => {
             // On the vehicle: the person drives by RC (passed through) from REC to STOP.
-            let mcu = Mcu::connect(&config.serial)?;
+            let mcu = Mcu::connect(&config.serial, Priority::Normal)?;
             let mut source = RunSource::open(cam, mcu.link.inputs())?;
             let ff = flat_field(cam, &source)?;
             let mut drive = mcu.link.drive();

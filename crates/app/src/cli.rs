@@ -281,4 +281,8 @@ pub struct McuSimArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long = "for", value_name = "SECONDS")]
     pub for_s: Option<f64>,
+    /// Run the board's loop under SCHED_FIFO at this priority, as a board with a processor
+    /// of its own is not slowed by the PC's load (`run` passes its real-time priority)
+    #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub fifo: Option<u8>,
 }

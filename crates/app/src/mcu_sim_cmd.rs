@@ -13,6 +13,7 @@ use groundtrack_vehicle::serial::virtual_mcu::{McuEvent, McuSnapshot, VirtualMcu
 
 use crate::cli::McuSimArgs;
 use crate::mcu_script::{MAX_TIME_S, Script};
+use crate::priority::make_current_thread_fifo;
 
 /// The script is read this often.
 const STEP: Duration = Duration::from_millis(5);
@@ -27,6 +28,10 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         && !(s > 0.0 && s <= MAX_TIME_S)
     {
         bail!("--for: expected seconds from 0 to {MAX_TIME_S}, found {s}");
+    }
+    if let Some(p) = args.fifo {
+        // Before the board's thread starts: it inherits it.
+        make_current_thread_fifo(p).with_context(|| format!("--fifo {p}"))?;
     }
     let (log_tx, log_rx) = mpsc::channel();
     let log = args.log.then_some(log_tx);

@@ -84,7 +84,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
 fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> {
     let store = PathStore::open(&config.paths_dir)?;
     let priority = realtime_priority(config.priority);
-    let mcu = Mcu::connect(&config.serial)?;
+    let mcu = Mcu::connect(&config.serial, priority)?;
     let source = RunSource::open(&config.camera, mcu.link.inputs())?;
     let flat_field = flat_field(&config.camera, &source)?;
     say!(
@@ -231,14 +231,18 @@ pub(crate) struct Mcu {
 }
 
 impl Mcu {
-    pub(crate) fn connect(serial: &SerialSetup) -> Result<Mcu> {
+    /// A `mcu-sim` started here runs at `board`'s priority: it stands in for a board with
+    /// a processor of its own, which the PC's load does not slow (under a load of both
+    /// cores, 2 of 6 `tests/run_log.rs` runs lost the link for 200 ms with it at normal
+    /// priority, while a SCHED_FIFO process never slept more than 26 ms late).
+    pub(crate) fn connect(serial: &SerialSetup, board: Priority) -> Result<Mcu> {
         match serial {
             SerialSetup::Port { path, baud } => Ok(Mcu {
                 link: SerialLink::open(path, *baud)?,
                 child: None,
             }),
             SerialSetup::McuSim { script } => {
-                let child = McuSimChild::start(script.as_deref())?;
+                let child = McuSimChild::start(script.as_deref(), board)?;
                 let link = SerialLink::open(&child.port, groundtrack_vehicle::serial::BAUD)?;
                 Ok(Mcu {
                     link,
@@ -263,10 +267,13 @@ struct McuSimChild {
 }
 
 impl McuSimChild {
-    fn start(script: Option<&Path>) -> Result<McuSimChild> {
+    fn start(script: Option<&Path>, board: Priority) -> Result<McuSimChild> {
         let exe = std::env::current_exe().context("finding this binary to start mcu-sim")?;
         let mut command = Command::new(exe);
         command.arg("mcu-sim");
+        if let Priority::Fifo(p) = board {
+            command.arg("--fifo").arg(p.to_string());
+        }
         if let Some(script) = script {
             command.arg("--script").arg(script);
         }
