@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use groundtrack::clock::{Clock, Pace};
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo};
+use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack_registry::{PathParams, PathWriter};
 
@@ -84,14 +84,20 @@ fn a_path_file_sound_in_form_but_absurd_in_value_is_refused() {
     refused(&["sim", "--path", name], &[name, "width 100000"]);
 }
 
-/// A log whose metadata says `info`, with a flat field of `flat` bytes and no frames.
-fn log_of(name: &str, info: &RunInfo, flat: usize) -> String {
+/// A log whose metadata says `info`, with a flat field of `flat` bytes, the path `path`
+/// attached if given, and no frames.
+fn log_with(name: &str, info: &RunInfo, flat: usize, path: Option<Vec<u8>>) -> String {
     let file = temp(name);
-    let attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; flat])];
+    let mut attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; flat])];
+    attachments.extend(path.map(|bytes| (TAUGHT_PATH.to_string(), bytes)));
     let (sink, logger) = mcap_log::start(&file, info, attachments, 1, &Clock::lock_step()).unwrap();
     drop(sink);
     logger.finish().unwrap();
     file.display().to_string()
+}
+
+fn log_of(name: &str, info: &RunInfo, flat: usize) -> String {
+    log_with(name, info, flat, None)
 }
 
 #[test]
@@ -155,6 +161,19 @@ fn a_log_whose_metadata_is_out_of_range_is_refused_naming_the_key() {
         4096,
     );
     refused(&["replay", &legs], &["'legs'", "expected 1 to 10000 legs"]);
+    // A path taught with another camera than the log's frames.
+    let other = temp("other.gtpath");
+    PathWriter::create(&other, &PathParams::new(512, 480, 0.390625)).unwrap();
+    let repeated = RunInfo {
+        taught_here: false,
+        ..info.clone()
+    };
+    let path = Some(std::fs::read(&other).unwrap());
+    let log = log_with("other.mcap", &repeated, 4096, path);
+    refused(
+        &["replay", &log],
+        &["taught with 512x480 frames, its frames are 64x64"],
+    );
     let flat = log_of("flat.mcap", &info, 17);
     refused(
         &["replay", &flat],

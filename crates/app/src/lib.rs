@@ -3,6 +3,7 @@
 //! simulated teach-and-repeat run (also through the serial link), the MCAP logs and their
 //! replay.
 
+pub mod bounds;
 pub mod calibrate;
 pub mod cli;
 pub mod clock;

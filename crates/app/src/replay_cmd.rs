@@ -22,9 +22,9 @@ use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{DriveCommand, Frame, InputState};
 
+use crate::bounds;
 use crate::cli::ReplayArgs;
 use crate::clock::Clock;
-use crate::config::bounds::{self, MM_PER_PX};
 use crate::input_file;
 use crate::mcap_log::{
     AbsoluteMsg, CommandMsg, FLAT_FIELD, JobMsg, LogHead, LoggedFrame, Outputs, RelativeMsg,
@@ -346,7 +346,8 @@ impl ReplayConfig {
     fn of(head: &LogHead, bytes: &[u8]) -> Result<ReplayConfig> {
         let width = head.get_within("width", bounds::FRAME_SIDE)?;
         let height = head.get_within("height", bounds::FRAME_SIDE)?;
-        let params = PathParams::new(width, height, head.get_within("mm_per_px", MM_PER_PX)?);
+        let mm_per_px = head.get_within("mm_per_px", bounds::MM_PER_PX)?;
+        let params = PathParams::new(width, height, mm_per_px);
         let mut flat_field = Frame::new(width, height);
         let data = head
             .attachments
@@ -368,6 +369,15 @@ impl ReplayConfig {
                 .with_context(|| format!("no {TAUGHT_PATH} attachment"))?;
             let loaded =
                 path_file::parse(data).map_err(|e| anyhow!("its {TAUGHT_PATH} attachment: {e}"))?;
+            let taught = loaded.path.params();
+            if (taught.width, taught.height) != (width, height) {
+                bail!(
+                    "its {TAUGHT_PATH} attachment was taught with {}x{} frames, its frames are \
+                     {width}x{height}",
+                    taught.width,
+                    taught.height
+                );
+            }
             Some(loaded.path)
         };
         let search = SearchConfig {

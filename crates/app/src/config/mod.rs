@@ -4,7 +4,6 @@
 //! the key and what was expected. `groundtrack run --print-config` prints [`TEMPLATE`], a
 //! complete, commented config of the defaults (a test keeps the two the same).
 
-pub mod bounds;
 mod raw;
 
 use std::fmt::Display;
@@ -17,12 +16,12 @@ use groundtrack_control::{ControlParams, SpeedProfile};
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
+use crate::bounds::{
+    ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT, creep,
+};
 use crate::input_file;
 use crate::path_store::Overwrite;
 use crate::sim_cmd::legs_of;
-use bounds::{
-    ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT, creep,
-};
 use raw::{RawConfig, SourceKind};
 
 /// The config of the defaults, with a comment on every key.

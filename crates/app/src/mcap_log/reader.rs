@@ -11,7 +11,7 @@ use foxglove::schemas::RawImage;
 use groundtrack_vehicle::{Frame, InputState};
 use mcap::records::Record;
 
-use crate::config::bounds::Bound;
+use crate::bounds::Bound;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
 use super::records::{Records, messages};

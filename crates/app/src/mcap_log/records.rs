@@ -1,9 +1,10 @@
 //! A log's records, chunks opened, each checked before the `mcap` crate parses it. The
 //! file's framing and its chunks are read here, not by the crate, because fuzzing found
-//! two ways the crate's reader fails on damaged logs: it reserves memory for a string as
-//! long as the string's length field says (a 60-byte file claiming a 2 GB attachment name
-//! ran out of memory), and it loops for ever on a chunk whose compressed data ends before
-//! the size it claims. Here every length field is checked against the bytes really there,
+//! its reader fail on damaged logs: it reserves memory for a string as long as the
+//! string's length field says (a 60-byte file claiming a 2 GB attachment name ran out of
+//! memory; so did a chunk index whose map it read past its end), and it loops for ever on
+//! a chunk whose compressed data ends before the size it claims. Here every length field
+//! is checked against the bytes really there,
 //! a chunk is decompressed only as far as its data goes (growing with what comes out, at
 //! most [`MAX_CHUNK`]) and must come to the size it claims with its CRC; the first record
 //! that fails ends the reading, with the reason, as a log cut short by a crash does.
@@ -13,8 +14,8 @@ use std::io::Read;
 
 use mcap::records::Record;
 
-/// The most a chunk may hold once decompressed: our logs' chunks hold about a second
-/// (≈ 17 MB of 512 × 480 images at 70 Hz).
+/// The most a chunk may hold once decompressed: our writer ends a chunk each second or at
+/// 8 MB.
 pub const MAX_CHUNK: u64 = 256 << 20;
 
 /// Opcodes (MCAP's specification).
