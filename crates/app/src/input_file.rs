@@ -16,6 +16,10 @@ pub const PNG_LIMIT: u64 = 256 << 20;
 /// the file (`what` is e.g. "config", "log").
 pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
     let name = || format!("{what} {}", path.display());
+    // Looked at before it is opened: opening a FIFO waits for a writer.
+    if !std::fs::metadata(path).with_context(name)?.is_file() {
+        bail!("{}: not a regular file", name());
+    }
     let file = File::open(path).with_context(name)?;
     let meta = file.metadata().with_context(name)?;
     if !meta.is_file() {
@@ -60,6 +64,14 @@ mod tests {
             "log /dev/zero: not a regular file"
         );
         assert_eq!(err("/tmp", 1 << 20), "log /tmp: not a regular file");
+        let fifo = std::env::temp_dir().join(format!("groundtrack-fifo-{}", std::process::id()));
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            // Opened, it would wait for a writer for ever.
+            let message = err(fifo.to_str().unwrap_or_default(), 1 << 20);
+            assert!(message.ends_with(": not a regular file"), "{message}");
+            let _ = std::fs::remove_file(&fifo);
+        }
         assert!(err("/nonexistent/x", 10).starts_with("log /nonexistent/x: "));
         let file = std::env::temp_dir().join(format!("groundtrack-input-{}", std::process::id()));
         std::fs::write(&file, [7u8; 100]).unwrap_or_default();

@@ -194,6 +194,11 @@ pub const MAX_BYTES: u64 = 1 << 31;
 /// records are read up to the first bad one.
 pub fn load(file: &Path) -> Result<Loaded, PathFileError> {
     let fail = |kind| error(file, kind);
+    // Looked at before it is opened: opening a FIFO waits for a writer.
+    let kind = std::fs::metadata(file).map_err(|e| fail(PathFileErrorKind::Io(e)))?;
+    if !kind.is_file() {
+        return Err(fail(PathFileErrorKind::NotAFile));
+    }
     let mut opened = File::open(file).map_err(|e| fail(PathFileErrorKind::Io(e)))?;
     let meta = opened
         .metadata()
