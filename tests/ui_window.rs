@@ -72,8 +72,8 @@ fn replay_and_run_open_the_same_window() {
         return;
     };
     assert!(stdout.contains("replayed"), "{stdout}");
-    // REC comes 3 s after the camera, which takes `run` 2–3 s to start (5.3 s in all on a
-    // slow day): the window stays 9 s.
+    // REC comes 3 s after the camera, which takes `run` 2–3 s to start (REC came 5.3 s in,
+    // on a slow day, while the config check still built the floor): the window stays 9 s.
     let Some(stdout) = in_a_window(&["run", "--config", "assets/sim-serial.toml"], "9") else {
         return;
     };
