@@ -9,6 +9,7 @@ pub mod cli;
 pub mod clock;
 pub mod config;
 pub mod diagnostics;
+pub mod faults;
 pub mod fuzzing;
 pub mod input_file;
 pub mod mcap_log;

@@ -54,6 +54,8 @@ pub struct Report {
     pub latency_ms: MeanP99Max,
     /// Frames the camera dropped because the real-time thread was behind.
     pub frames_dropped: u64,
+    /// Frames the camera never delivered (the gaps in its sequence numbers).
+    pub frames_missing: u64,
     /// Frame records the monitor missed.
     pub records_dropped: u64,
     /// Images the MCAP log left out because the disk was behind (`null` without a log).
@@ -271,6 +273,7 @@ impl ReportBuilder {
             machine_stalls: run.machine_stalls,
             latency_ms: run.latency_ms,
             frames_dropped: run.frames_dropped,
+            frames_missing: run.frames_missing,
             records_dropped: run.records_dropped,
             log_images_dropped: run.log_images_dropped,
             stopped: run.stopped,
@@ -352,6 +355,8 @@ pub struct RunFacts {
     pub latency_ms: MeanP99Max,
     /// Frames dropped by the camera.
     pub frames_dropped: u64,
+    /// Frames the camera never delivered.
+    pub frames_missing: u64,
     /// Records the monitor missed.
     pub records_dropped: u64,
     /// Images the log left out, when there is a log.

@@ -25,8 +25,9 @@ use groundtrack_vehicle::{
 };
 
 use crate::clock::{Clock, Pace};
+use crate::faults::{FaultState, Faults};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
-use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Setup};
+use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Results, Setup};
 use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
@@ -72,6 +73,10 @@ pub struct SimRun {
     pub teacher: Teacher,
     /// How the real-time thread is scheduled (live, `SCHED_FIFO` as on the vehicle).
     pub priority: Priority,
+    /// The camera's faults, injected (none by default).
+    pub faults: Faults,
+    /// On which frame a search's result is taken (late, to inject that fault).
+    pub results: Results,
 }
 
 /// Who drives the route to teach it.
@@ -104,6 +109,8 @@ impl SimRun {
             watch: None,
             teacher: Teacher::Pilot,
             priority: Priority::Normal,
+            faults: Faults::default(),
+            results: Results::default(),
         }
     }
 }
@@ -133,6 +140,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         watch,
         teacher,
         priority,
+        faults,
+        results,
     } = run;
     let controls = watch.as_ref().map(|w| w.controls.clone());
     let camera = config.camera.clone();
@@ -158,7 +167,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
             control: Default::default(),
             priority,
             live: Default::default(),
-            results: Default::default(),
+            results: results.clone(),
             watch: watch.clone(),
         }
     };
@@ -174,7 +183,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
                 Some(file) => Some(PathWriter::create(file, &params)?),
                 None => None,
             };
-            let (mut source, drive) = link(world, clock.pace(), period);
+            let injected = FaultState::new(faults.in_teaching());
+            let (mut source, drive) = link(world, injected, clock.pace(), period);
             source.controls = controls.clone();
             source.pilot_buttons = teacher == Teacher::Pilot;
             let done = pipeline::run(
@@ -201,7 +211,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         // Where the person stopped teaching, PLAY when they press it.
         Teacher::ByHand => End::Goal,
     };
-    let (mut source, drive) = link(world, clock.pace(), period);
+    let (mut source, drive) = link(world, FaultState::new(faults), clock.pace(), period);
     source.controls = controls;
     // The pilot has gone home; the operator presses PLAY.
     source.pilot_buttons = false;
@@ -283,6 +293,7 @@ pub(crate) struct Totals {
     pub machine_stalls: u64,
     pub latency: Histogram,
     pub dropped: u64,
+    pub missing: u64,
     pub records_dropped: u64,
 }
 
@@ -295,6 +306,7 @@ impl Totals {
         self.machine_stalls += done.machine_stalls;
         self.latency.merge(&done.drive_stats.latency);
         self.dropped += done.camera.dropped;
+        self.missing += done.camera.missing;
         self.records_dropped += done.records_dropped;
     }
 
@@ -308,6 +320,7 @@ impl Totals {
             machine_stalls: self.machine_stalls,
             latency_ms: self.latency.summary(),
             frames_dropped: self.dropped,
+            frames_missing: self.missing,
             records_dropped: self.records_dropped,
             ..RunFacts::default()
         }
@@ -316,7 +329,12 @@ impl Totals {
 
 /// The simulated world as the pipeline's camera, and its drive, kept in step (lock-step)
 /// or paced a frame every `period` (live).
-fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) {
+fn link(
+    world: SimWorld,
+    faults: FaultState,
+    pace: Pace,
+    period: Duration,
+) -> (SimSource, SimDrive) {
     // Live, the drive must never wait for the world: room for two seconds of commands.
     let (queue, pacing) = match pace {
         Pace::LockStep => (COMMAND_LAG as usize + 2, Pacing::LockStep),
@@ -325,6 +343,7 @@ fn link(world: SimWorld, pace: Pace, period: Duration) -> (SimSource, SimDrive) 
     let (tx, rx) = bounded(queue);
     let source = SimSource {
         world,
+        faults,
         commands: rx,
         pacing,
         taken: 0,
@@ -372,6 +391,8 @@ impl Beat {
 /// (lock-step) or by those that have arrived (live).
 pub struct SimSource {
     world: SimWorld,
+    /// The camera's faults.
+    faults: FaultState,
     commands: Receiver<Option<DriveCommand>>,
     pacing: Pacing,
     taken: u64,
@@ -440,7 +461,12 @@ impl FrameSource for SimSource {
                 throttle: rc.throttle,
             })?;
         }
+        for _ in 0..self.faults.drop_next() {
+            // Lived through, never delivered.
+            self.world.advance_frame();
+        }
         self.world.capture(frame)?;
+        self.faults.expose(&mut frame.data);
         self.taken += 1;
         let mut inputs = self.world.poll()?;
         if !self.pilot_buttons {

@@ -23,7 +23,7 @@ pub mod path_file;
 mod search;
 mod searcher;
 
-pub use correction::corrected;
+pub use correction::{Rigid, corrected};
 pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 pub use half::{HALF_PAD, HalfImage};
 pub use index::SpatialIndex;

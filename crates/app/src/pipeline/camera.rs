@@ -1,7 +1,8 @@
 //! The camera thread: takes frames from a [`FrameSource`] into recycled buffers and hands
 //! them to the real-time thread as the clock says (`Clock::hand_over`): live, the channel
 //! keeps only the newest frame (an old one is dropped and counted); in lock-step every
-//! frame is delivered.
+//! frame is delivered. The gaps in the source's sequence numbers are counted too: frames
+//! the camera itself dropped.
 
 use anyhow::Result;
 use crossbeam_channel::{Receiver, Sender};
@@ -48,6 +49,9 @@ pub struct CameraStats {
     pub frames: u64,
     /// Frames replaced by a newer one before they were processed.
     pub dropped: u64,
+    /// Frames the source never gave: the gaps in its sequence numbers (a camera that
+    /// dropped them before they reached us).
+    pub missing: u64,
 }
 
 /// The camera thread's ends of its channels.
@@ -82,6 +86,7 @@ pub fn run<S: FrameSource>(
     }
     let mut stats = CameraStats::default();
     let mut spare: Option<Frame> = None;
+    let mut last_seq: Option<u64> = None;
     loop {
         // Buffers come back from the real-time thread (or from a dropped frame): a new
         // one is made only while the pipeline fills.
@@ -93,6 +98,10 @@ pub fn run<S: FrameSource>(
             return Ok(stats);
         };
         stats.frames += 1;
+        if let Some(last) = last_seq {
+            stats.missing += frame.seq.saturating_sub(last).saturating_sub(1);
+        }
+        last_seq = Some(frame.seq);
         let captured = Captured {
             frame,
             inputs,

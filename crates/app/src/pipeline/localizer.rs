@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Result, anyhow};
 use groundtrack_registry::{
-    Geometry, GroundImage, HalfImage, PathParams, Registrar, SearchConfig, SearchOutcome,
+    Geometry, GroundImage, HalfImage, PathParams, Registrar, Rigid, SearchConfig, SearchOutcome,
     SearchRequest, Searcher, TaughtPath, Verdict, corrected,
 };
 use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker};
@@ -61,9 +61,13 @@ pub struct Localizer {
     reached_px: f64,
     /// The sequence number of the frame tracked last.
     last_seq: Option<u64>,
-    /// Replaying a live log: results finished and held until the frame the log collected
-    /// them on, oldest first.
+    /// Replaying a live log, or results made late: results finished and held until the
+    /// frame they are taken on, oldest first.
     held: VecDeque<SearchOutcome>,
+    /// The motions corrections made of the estimate lately, each with the frame tracked
+    /// last before it: a result of an earlier frame takes them back first (eq. 5's
+    /// estimate then did not have them; see [`Rigid`]).
+    applied: VecDeque<(u64, Rigid)>,
 }
 
 impl Localizer {
@@ -107,6 +111,7 @@ impl Localizer {
             reached_px: REACHED_MM / mm_per_px,
             last_seq: None,
             held: VecDeque::new(),
+            applied: VecDeque::with_capacity(4),
         })
     }
 
@@ -137,6 +142,7 @@ impl Localizer {
     /// new first frame there.
     pub fn restart(&mut self, pose: ImagePose) {
         self.tracker.restart(pose);
+        self.applied.clear();
         self.new_leg();
     }
 
@@ -252,6 +258,15 @@ impl Localizer {
         None
     }
 
+    /// Results late by `late` frames: applies the oldest held result if frame `seq` is
+    /// `late` frames or more after the frame it searched (one a frame; searches are 5 cm
+    /// apart, many frames).
+    pub fn collect_late(&mut self, seq: u64, late: u64) -> Option<Collected> {
+        let due = self.held.front()?.frame_seq.saturating_add(late) <= seq;
+        let outcome = if due { self.held.pop_front() } else { None }?;
+        Some(self.apply(outcome))
+    }
+
     /// The next finished search, waiting for it when `wait`; `None` when none is out.
     fn finished(&mut self, wait: bool) -> Option<SearchOutcome> {
         self.pending?;
@@ -270,9 +285,12 @@ impl Localizer {
         Some(outcome)
     }
 
-    /// Applies a finished search: an accepted one corrects the current estimate (eq. 5).
+    /// Applies a finished search: an accepted one corrects the current estimate (eq. 5),
+    /// the corrections applied since the frame searched taken back first: the result
+    /// replaces them.
     fn apply(&mut self, outcome: SearchOutcome) -> Collected {
         let then = outcome.estimate;
+        let searched = outcome.frame_seq;
         let mut collected = Collected {
             corrected_then: then,
             applied: false,
@@ -281,11 +299,24 @@ impl Localizer {
         if let Ok(result) = &collected.outcome.result
             && result.verdict == Verdict::Accepted
         {
-            let now = self.tracker.pose();
-            self.tracker
-                .set_pose(corrected(&then, &now, result.t_px, result.theta_rad));
-            collected.corrected_then = corrected(&then, &then, result.t_px, result.theta_rad);
+            // Those applied before the frame searched are in its estimate already.
+            while self
+                .applied
+                .front()
+                .is_some_and(|&(after, _)| after < searched)
+            {
+                self.applied.pop_front();
+            }
+            let back = (self.applied.iter().rev()).fold(Rigid::IDENTITY, |back, (_, moved)| {
+                back.then(&moved.inverse())
+            });
+            let now = back.apply(&self.tracker.pose());
+            let (t, theta) = (result.t_px, result.theta_rad);
+            self.tracker.set_pose(corrected(&then, &now, t, theta));
+            collected.corrected_then = corrected(&then, &then, t, theta);
             collected.applied = true;
+            let moved = back.then(&Rigid::correction(&then, t, theta));
+            self.applied.push_back((self.last_seq.unwrap_or(0), moved));
         }
         collected
     }

@@ -154,6 +154,9 @@ pub enum Results {
     /// Replaying a live log in lock-step: on the frame the log took it on — frame seq →
     /// the frame searched.
     AsLogged(Arc<HashMap<u64, u64>>),
+    /// In lock-step, this many frames after the frame searched: a fault injected, a search
+    /// that takes that long (35 frames: half a second at 70 Hz).
+    Late(u64),
 }
 
 /// Takes every frame record of a run (the report; the MCAP logger).
@@ -383,6 +386,10 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
             Results::AsLogged(taken) => {
                 work.hold_due();
                 Collection::Given(taken.get(&seq).and_then(|&searched| work.held(searched)))
+            }
+            Results::Late(frames) => {
+                work.hold_due();
+                Collection::Given(work.held_since(seq, *frames))
             }
         };
         let frame_in = clock.now();

@@ -4,6 +4,7 @@
 //! pipeline's `realtime` thread calls it frame by frame; `benches/frame_path.rs` calls it
 //! directly, to measure frame-in → command-out.
 
+use std::collections::VecDeque;
 use std::num::NonZeroU32;
 use std::sync::Arc;
 use std::thread;
@@ -35,8 +36,9 @@ pub struct Realtime {
     log: Option<LogSink>,
     frame_limit: u64,
     frames: u64,
-    /// The truth at the frame last searched (simulation), for its record.
-    searched_truth: Option<Truth>,
+    /// The truth at the frames searched and not yet collected (simulation), oldest
+    /// first, for their records.
+    searched_truth: VecDeque<(u64, Truth)>,
     /// Whether the job (recording or repeating) has begun.
     began: bool,
     stopped: Option<StopReason>,
@@ -140,7 +142,7 @@ impl Realtime {
             log,
             frame_limit,
             frames: 0,
-            searched_truth: None,
+            searched_truth: VecDeque::with_capacity(4),
             began: false,
             stopped: None,
             watching,
@@ -177,6 +179,12 @@ impl Realtime {
     /// Replaying a live log: the held result of the search of frame `searched`.
     pub fn held(&mut self, searched: u64) -> Option<Collected> {
         self.localizer.collect_held(searched)
+    }
+
+    /// Results late by `late` frames: the oldest held result, if frame `seq` is that
+    /// many frames or more after the frame it searched.
+    pub fn held_since(&mut self, seq: u64, late: u64) -> Option<Collected> {
+        self.localizer.collect_late(seq, late)
     }
 
     /// One frame, taking a search's result as `collection` says; `command` is called with
@@ -246,9 +254,12 @@ impl Realtime {
             // After the command: the copy is not on the way to it.
             w.searching(frame);
         }
-        let search = collected.map(|c| search_record(c, self.searched_truth));
-        if requested.is_some() {
-            self.searched_truth = *truth;
+        let search = collected.map(|c| {
+            let truth = truth_searched(&mut self.searched_truth, c.outcome.frame_seq);
+            search_record(c, truth)
+        });
+        if let (Some(_), Some(truth)) = (requested, truth) {
+            self.searched_truth.push_back((frame.seq, *truth));
         }
         let record = FrameRecord {
             seq: frame.seq,
@@ -300,6 +311,21 @@ impl Realtime {
         let superseded = self.localizer.superseded();
         Ok((self.localizer.into_path(), superseded, self.stopped))
     }
+}
+
+/// The truth at frame `searched`, kept in `kept` since it was searched; those before it are
+/// forgotten (their searches were collected, or replaced before they ran).
+fn truth_searched(kept: &mut VecDeque<(u64, Truth)>, searched: u64) -> Option<Truth> {
+    while let Some((seq, truth)) = kept.pop_front() {
+        if seq == searched {
+            return Some(truth);
+        }
+        if seq > searched {
+            kept.push_front((seq, truth));
+            break;
+        }
+    }
+    None
 }
 
 fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
