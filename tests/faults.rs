@@ -7,38 +7,27 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+mod common;
+
 use std::num::NonZeroU32;
 
+use common::closed_loop::wood_curve;
 use groundtrack::faults::{Blind, Drops, During, Exposure, Faults, Shows};
 use groundtrack::pipeline::Results;
 use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
-use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+use groundtrack_vehicle::sim::SimConfig;
 
 /// Half a second at 70 Hz.
 const HALF_A_SECOND: u64 = 35;
 
-/// A round trip of 2.1 m of wood (a metre straight, 30° of arc to the left, half a metre
-/// straight) with `faults`, results taken as `results` says; the report, printed.
+/// A round trip of [`wood_curve`] with `faults`, results taken as `results` says; the report, printed.
 fn round_trip(what: &str, faults: Faults, results: Results) -> Report {
-    let mut scenario = Scenario::build("straight", 1).unwrap();
-    scenario.route = Route::from_segments(
-        Pose2::default(),
-        &[
-            Segment::Straight(1.0),
-            Segment::Arc {
-                radius_m: 1.2,
-                angle_deg: 30.0,
-            },
-            Segment::Straight(0.5),
-        ],
-    );
     let outcome = simulate(SimRun {
         legs: NonZeroU32::new(2).unwrap(),
         faults,
         results,
-        ..SimRun::new(scenario, SimConfig::default())
+        ..SimRun::new(wood_curve(), SimConfig::default())
     })
     .unwrap();
     let r = outcome.report;
@@ -47,7 +36,9 @@ fn round_trip(what: &str, faults: Faults, results: Results) -> Report {
 }
 
 /// The round trip done, within `max_mm` (`mean_mm` on average) of the path, the searches
-/// accepted (at least `accepted`), none wrongly.
+/// accepted (at least `accepted`), none wrongly. Without faults: 2.40 mm at most, 1.20 on
+/// average, all 86 searches accepted; with the faults that keep the lock 2.19–2.48 and
+/// 1.11–1.22, all 86.
 fn assert_on_the_path(r: &Report, max_mm: f64, mean_mm: f64, accepted: u64) {
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 2);
@@ -58,6 +49,10 @@ fn assert_on_the_path(r: &Report, max_mm: f64, mean_mm: f64, accepted: u64) {
     assert!(a.accepted >= accepted, "{a:?}");
     assert_eq!(a.false_accepted, 0, "{a:?}");
     assert_eq!(r.relative_search.lost_frames, 0);
+    // Where the corrections put the estimate: 0.027–0.034 mm from the truth on average
+    // with every fault here and without.
+    let true_error = r.repeat.true_localization_error_mm.unwrap();
+    assert!(true_error.mean <= 0.05, "{true_error:?}");
 }
 
 fn faults(drops: Drops, exposure: Exposure) -> Faults {
@@ -94,24 +89,46 @@ fn a_tenth_of_the_frames_dropped_at_random() {
     );
 }
 
+/// Bursts as long as the relative search can bridge: it predicts the motion over the
+/// periods the gap tells, up to four (38 px at cruise speed; `tests/lost_tracking.rs`),
+/// three frames dropped.
 #[test]
-fn ten_frames_dropped_in_a_row_every_two_seconds() {
+fn three_frames_dropped_in_a_row_every_two_seconds() {
     let drops = Drops::InBursts {
-        length: 10,
+        length: 3,
         every: 140,
     };
     let r = round_trip(
-        "bursts of 10",
+        "bursts of 3",
         faults(drops, Exposure::Steady),
         Results::default(),
     );
     assert_on_the_path(&r, 3.0, 1.5, 80);
-    assert!(r.frames_missing >= 100, "{} missing", r.frames_missing);
+    assert!(r.frames_missing >= 30, "{} missing", r.frames_missing);
 }
 
+/// A burst of ten is beyond that: the first frame after it is lost, and the vehicle stops
+/// there and says why.
 #[test]
-fn the_exposure_jumping_up_and_down_by_half_every_second() {
-    for gain in [1.5, 0.6] {
+fn ten_frames_dropped_in_a_row_stop_the_vehicle() {
+    let faults = Faults {
+        drops: Drops::InBursts {
+            length: 10,
+            every: 140,
+        },
+        during: During::Repeating,
+        ..Faults::default()
+    };
+    let r = round_trip("bursts of 10", faults, Results::default());
+    assert_stopped_lost(&r);
+    assert_eq!(r.frames_missing, 10);
+}
+
+/// Up by 40 % and back, down by 30 % and back: the relative search's light follows (up to
+/// ×1.5 from one frame to the next).
+#[test]
+fn the_exposure_jumping_and_back_every_second() {
+    for gain in [1.4, 0.7] {
         let exposure = Exposure::Jumps { gain, every: 70 };
         let r = round_trip(
             &format!("exposure ×{gain}"),
@@ -148,12 +165,13 @@ fn frames_without_floor_stop_the_vehicle() {
             ..Faults::default()
         };
         let r = round_trip(&format!("{shows:?} frames"), faults, Results::default());
-        assert_eq!(
-            r.stopped.as_deref(),
-            Some("the floor's texture was lost"),
-            "{shows:?}"
-        );
-        assert_eq!(r.repeat.completed_legs, 0);
-        assert!(r.relative_search.lost_frames >= 1);
+        assert_stopped_lost(&r);
     }
+}
+
+/// Stopped in the first leg, where the relative search lost the floor.
+fn assert_stopped_lost(r: &Report) {
+    assert_eq!(r.stopped.as_deref(), Some("the floor's texture was lost"));
+    assert_eq!(r.repeat.completed_legs, 0);
+    assert!(r.relative_search.lost_frames >= 1);
 }

@@ -7,37 +7,28 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+mod common;
+
 use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Result;
+use common::closed_loop::{as_on_the_vehicle, wood_curve};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
 use groundtrack::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
-use groundtrack::priority::{self, Priority};
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::{PathParams, SearchConfig};
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
-use groundtrack_vehicle::{DriveCommand, Frame, InputState, Pose2, Truth};
+use groundtrack_vehicle::sim::SimConfig;
+use groundtrack_vehicle::{DriveCommand, Frame, InputState, Truth};
 
 /// 2.1 m of wood: a metre straight, 30° of arc to the left (radius 1.2 m), half a metre
 /// straight; taught by the pilot and repeated once, all in real time (≈ 20 s).
 #[test]
 fn teach_and_repeat_paced_in_real_time() {
-    let mut scenario = Scenario::build("straight", 1).unwrap();
-    scenario.route = Route::from_segments(
-        Pose2::default(),
-        &[
-            Segment::Straight(1.0),
-            Segment::Arc {
-                radius_m: 1.2,
-                angle_deg: 30.0,
-            },
-            Segment::Straight(0.5),
-        ],
-    );
+    let scenario = wood_curve();
     let priority = as_on_the_vehicle();
     let outcome = simulate(SimRun {
         clock: Clock::live(),
@@ -75,17 +66,6 @@ fn teach_and_repeat_paced_in_real_time() {
     // search 0.50 ms a frame in its bench against 0.23); 1.16–1.71 at normal priority on a
     // normal day, 3.1–3.7 on that slow one.
     assert!(r.latency_ms.p99 <= 2.6, "{:?}", r.latency_ms);
-}
-
-/// The real-time thread's scheduling as `run` gives it on the vehicle: `SCHED_FIFO` where
-/// this process may (root, or the capability; `.ci/run` runs as root), so that the world's
-/// renderer and the search do not take its core. At normal priority on a slow machine the
-/// relative search's p99 triples (2.86 ms against 1.03 under `SCHED_FIFO`, same run).
-pub fn as_on_the_vehicle() -> Priority {
-    match priority::may_use_fifo(50) {
-        Ok(()) => Priority::Fifo(50),
-        Err(_) => Priority::Normal,
-    }
 }
 
 /// Frames that come only once the command for the one before has gone out, so that every

@@ -6,11 +6,13 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+mod common;
+
 use std::thread;
 use std::time::Duration;
 
+use common::closed_loop::as_on_the_vehicle;
 use groundtrack::clock::Clock;
-use groundtrack::priority::{self, Priority};
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack::watch::{self, Latest};
 use groundtrack_vehicle::Pose2;
@@ -31,11 +33,7 @@ fn a_stalled_window_never_delays_a_command() {
             }
         }
     });
-    // As on the vehicle (and in tests/live.rs): SCHED_FIFO where this process may.
-    let priority = match priority::may_use_fifo(50) {
-        Ok(()) => Priority::Fifo(50),
-        Err(_) => Priority::Normal,
-    };
+    let priority = as_on_the_vehicle();
     let outcome = simulate(SimRun {
         clock: Clock::live(),
         priority,

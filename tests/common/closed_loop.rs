@@ -3,10 +3,12 @@
 
 use std::num::NonZeroU32;
 
+use groundtrack::priority::{self, Priority};
 use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::SearchConfig;
-use groundtrack_vehicle::sim::{Scenario, SimConfig};
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
 /// Teaches `scenario` (seed 1) and repeats `legs` legs; prints the report.
 pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
@@ -61,4 +63,33 @@ pub fn assert_indoor(r: &Report) {
     );
     assert_eq!(r.frames_dropped, 0);
     assert_eq!(r.records_dropped, 0);
+}
+
+/// 2.1 m of wood: a metre straight, 30° of arc to the left (radius 1.2 m), half a metre
+/// straight (about 8 s a leg at cruise speed).
+pub fn wood_curve() -> Scenario {
+    let mut scenario = Scenario::build("straight", 1).unwrap();
+    scenario.route = Route::from_segments(
+        Pose2::default(),
+        &[
+            Segment::Straight(1.0),
+            Segment::Arc {
+                radius_m: 1.2,
+                angle_deg: 30.0,
+            },
+            Segment::Straight(0.5),
+        ],
+    );
+    scenario
+}
+
+/// The real-time thread's scheduling as `run` gives it on the vehicle: `SCHED_FIFO` where
+/// this process may (root, or the capability; `.ci/run` runs as root), so that the world's
+/// renderer and the search do not take its core. At normal priority on a slow machine the
+/// relative search's p99 triples (2.86 ms against 1.03 under `SCHED_FIFO`, same run).
+pub fn as_on_the_vehicle() -> Priority {
+    match priority::may_use_fifo(50) {
+        Ok(()) => Priority::Fifo(50),
+        Err(_) => Priority::Normal,
+    }
 }

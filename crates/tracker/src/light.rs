@@ -128,8 +128,10 @@ impl Levels {
         }
         let gain = after.spread / self.spread;
         let offset = after.mean - gain * self.mean;
+        // The offset, not the means' difference: an exposure step of ×1.4 moves a mean of
+        // 120 DN by 48 DN with no offset at all.
         let plausible = (1.0 / MAX_GAIN_CHANGE..=MAX_GAIN_CHANGE).contains(&gain)
-            && (after.mean - self.mean).abs() <= MAX_OFFSET_CHANGE_DN;
+            && offset.abs() <= MAX_OFFSET_CHANGE_DN;
         plausible.then_some(Light { gain, offset })
     }
 }
