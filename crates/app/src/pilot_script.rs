@@ -11,7 +11,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use groundtrack_vehicle::sim::{PilotStage, SimWorld};
-use groundtrack_vehicle::{Buttons, InputState, Inputs, RcChannels};
+use groundtrack_vehicle::{InputState, Inputs, RcChannels};
 
 use crate::mcu_script::Script;
 
@@ -43,10 +43,7 @@ fn script(world: &mut SimWorld) -> Result<String> {
         world.config().seed
     );
     let mut events: Vec<(f64, String)> = Vec::new();
-    let mut last = InputState {
-        buttons: Buttons::default(),
-        rc: None,
-    };
+    let mut last = InputState::default();
     let mut held_since = [None::<f64>; 3];
     let mut frames = 0;
     while world.pilot_stage() != PilotStage::Done {

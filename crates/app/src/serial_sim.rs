@@ -3,13 +3,15 @@
 //! `VirtualMcu` on a pseudo-terminal, or `groundtrack mcu-sim`), its buttons and RC come
 //! back through [`SerialInputs`]; and the world moves by the outputs the microcontroller
 //! reports it applied — what its servos would get. Whoever plays the person at the vehicle
-//! (the virtual pilot, in tests) sets the board's pins through `operator`. A loss of the
-//! link ends the run with the inputs' error, which names the port and says why.
+//! (the virtual pilot, in tests) sets the board's pins through `operator`. While the link
+//! is lost the board goes on without the PC, as a real one would: its watchdog stops what
+//! the PC drove, and the RC it passes through still drives.
 
 use std::time::Duration;
 
 use anyhow::Result;
-use groundtrack_vehicle::serial::{SerialDrive, SerialInputs};
+use groundtrack_link::{Mode, Outputs};
+use groundtrack_vehicle::serial::{LinkState, SerialDrive, SerialInputs};
 use groundtrack_vehicle::sim::SimWorld;
 use groundtrack_vehicle::{
     Camera, Drive, DriveCommand, DriveError, Frame, InputState, Inputs, Truth,
@@ -47,7 +49,15 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
 impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
         self.beat.wait();
-        let applied = self.inputs.status().map(|s| s.applied).unwrap_or_default();
+        let status = self.inputs.status();
+        let applied = match (self.inputs.state(), status) {
+            (LinkState::Lost(_), Some(s)) if s.mode == Mode::PassThrough => {
+                let rc = self.world.poll()?.rc.unwrap_or_default();
+                Outputs::from(rc)
+            }
+            (LinkState::Lost(_), _) => Outputs::NEUTRAL,
+            (_, status) => status.map(|s| s.applied).unwrap_or_default(),
+        };
         self.world.send(&applied.into())?;
         self.world.capture(frame)?;
         (self.operator)(&self.world.poll()?);
@@ -73,10 +83,10 @@ impl DriveLink for SerialDrive {
             Some(command) => self.send(&command),
         };
         match sent {
-            // A lost link ends the run through the inputs, which say why; the command has
-            // nowhere to go meanwhile (and the microcontroller's watchdog has stopped it).
-            Err(DriveError::Disconnected { .. }) => Ok(()),
-            other => Ok(other?),
+            // The link is lost: the inputs say so, and the vehicle is stopped (the
+            // microcontroller's watchdog has stopped it already); the command has nowhere
+            // to go meanwhile. The link says why, and keeps trying.
+            Ok(()) | Err(DriveError::Disconnected { .. } | DriveError::Io { .. }) => Ok(()),
         }
     }
 }

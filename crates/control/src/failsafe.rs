@@ -19,6 +19,9 @@ pub enum StopReason {
     },
     /// The operator pressed STOP.
     Operator,
+    /// The link to the microcontroller was lost: the commands have nowhere to go (its own
+    /// watchdog has stopped the wheels).
+    LinkLost,
 }
 
 impl std::fmt::Display for StopReason {
@@ -30,6 +33,7 @@ impl std::fmt::Display for StopReason {
             }
             StopReason::OffPath { mm } => write!(f, "{mm:.1} mm off the path"),
             StopReason::Operator => write!(f, "STOP pressed"),
+            StopReason::LinkLost => write!(f, "the link to the microcontroller was lost"),
         }
     }
 }

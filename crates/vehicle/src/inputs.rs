@@ -32,6 +32,22 @@ pub struct InputState {
     pub buttons: Buttons,
     /// RC channels, or `None` when no transmitter signal is received.
     pub rc: Option<RcChannels>,
+    /// Whether the link that carries them holds.
+    pub link: Link,
+}
+
+/// The link to the microcontroller, as the inputs see it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Link {
+    /// Statuses arrive; commands drive.
+    #[default]
+    Up,
+    /// Back after a loss: statuses arrive, but the microcontroller is held stopped until
+    /// PLAY is pressed on the vehicle.
+    Held,
+    /// No status arrives (the port closed, the board silent): the buttons read as released
+    /// and the RC as missing until it comes back; the link says why and keeps trying.
+    Lost,
 }
 
 /// Why the inputs could not be read.

@@ -19,6 +19,6 @@ pub mod v4l2;
 
 pub use camera::{Camera, CameraError, Frame};
 pub use drive::{Drive, DriveCommand, DriveError, SERVO_MAX};
-pub use inputs::{Buttons, InputError, InputState, Inputs, RcChannels};
+pub use inputs::{Buttons, InputError, InputState, Inputs, Link, RcChannels};
 pub use pose::Pose2;
 pub use truth::Truth;

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use groundtrack_link::{Buttons, Mode, Outputs, RawInputs};
 use groundtrack_vehicle::serial::virtual_mcu::VirtualMcu;
 use groundtrack_vehicle::serial::{BAUD, LinkLoss, LinkState, STATUS_TIMEOUT, SerialLink};
-use groundtrack_vehicle::{Drive, DriveCommand, Inputs};
+use groundtrack_vehicle::{Drive, DriveCommand, Inputs, Link};
 use rand::{RngCore, SeedableRng};
 
 const FRAME: Duration = Duration::from_nanos(1_000_000_000 / 70);
@@ -126,7 +126,7 @@ fn the_mcu_stops_the_vehicle_100_ms_after_the_last_command() {
 }
 
 /// The MCU hangs with the port open: 200 ms without a status and the PC's link is lost —
-/// the inputs say why (the run stops on it) and the drive refuses.
+/// the inputs say so (a repeat stops on it) and the drive refuses.
 #[test]
 fn the_pc_gives_up_200_ms_after_the_last_status() {
     let (mcu, link) = connected();
@@ -147,16 +147,18 @@ fn the_pc_gives_up_200_ms_after_the_last_status() {
         after < STATUS_TIMEOUT + Duration::from_millis(30),
         "{after:?}"
     );
-    let error = inputs.poll().unwrap_err().to_string();
-    assert!(
-        error.contains(mcu.path()) && error.contains("200 ms"),
-        "{error}"
+    let lost = inputs.poll().unwrap();
+    let released = groundtrack_vehicle::Buttons::default();
+    assert_eq!(
+        (lost.link, lost.buttons, lost.rc),
+        (Link::Lost, released, None)
     );
     assert!(link.drive().send(&forward(30)).is_err());
     // It answers the repeated hello when it wakes, and holds.
     mcu.freeze(false);
     let state = link.wait_for(Duration::from_millis(500), |s| s == &LinkState::Holds);
     assert_eq!(state, LinkState::Holds);
+    assert_eq!(inputs.poll().unwrap().link, Link::Held);
 }
 
 /// A path in a directory of its own that can be pointed at a new pseudo-terminal, as a

@@ -7,7 +7,7 @@
 
 use groundtrack_registry::Verdict;
 use groundtrack_tracker::ImagePose;
-use groundtrack_vehicle::{DriveCommand, InputState};
+use groundtrack_vehicle::{DriveCommand, InputState, Link};
 use serde::{Deserialize, Serialize};
 
 use crate::record::FrameRecord;
@@ -91,6 +91,10 @@ pub struct InputMsg {
     pub buttons: [bool; 3],
     /// RC front steering, rear steering, throttle; `null` without a transmitter.
     pub rc: Option<[i8; 3]>,
+    /// The link to the microcontroller: `"held"` back after a loss until PLAY, `"lost"`;
+    /// left out while it is up.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkMsg>,
 }
 
 fn pose(p: &ImagePose) -> [f64; 3] {
@@ -167,6 +171,11 @@ impl InputMsg {
                 .inputs
                 .rc
                 .map(|c| [c.steer_front, c.steer_rear, c.throttle]),
+            link: match r.inputs.link {
+                Link::Up => None,
+                Link::Held => Some(LinkMsg::Held),
+                Link::Lost => Some(LinkMsg::Lost),
+            },
         }
     }
 
@@ -186,8 +195,23 @@ impl InputMsg {
                     steer_rear,
                     throttle,
                 }),
+            link: match self.link {
+                None => Link::Up,
+                Some(LinkMsg::Held) => Link::Held,
+                Some(LinkMsg::Lost) => Link::Lost,
+            },
         }
     }
+}
+
+/// The link to the microcontroller when it is not up, as `/vehicle/input` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinkMsg {
+    /// Back after a loss, held stopped until PLAY.
+    Held,
+    /// No status arrives.
+    Lost,
 }
 
 /// `/run/job` (a `run` session's log only): a job of the session as it begins, for replay.
@@ -288,6 +312,7 @@ const INPUT_SCHEMA: &str = r#"{
     "run": {"type": "integer"},
     "timestamp_ns": {"type": "integer"},
     "buttons": {"type": "array", "items": {"type": "boolean"}},
-    "rc": {"type": ["array", "null"], "items": {"type": "integer"}}
+    "rc": {"type": ["array", "null"], "items": {"type": "integer"}},
+    "link": {"enum": ["held", "lost"]}
   }
 }"#;

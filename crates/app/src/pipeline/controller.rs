@@ -4,12 +4,12 @@
 
 use groundtrack_control::{
     ControlParams, Direction, Event, Failsafe, Leg, Mode, Modes, Pose, Refusal, SpeedProfile,
-    SteeringConfig, deviation, steer,
+    SteeringConfig, StopReason, deviation, steer,
 };
 use std::num::NonZeroU32;
 
 use groundtrack_tracker::ImagePose;
-use groundtrack_vehicle::{Buttons, DriveCommand};
+use groundtrack_vehicle::{Buttons, DriveCommand, Link};
 
 use crate::record::Decision;
 use crate::world_frame::to_world;
@@ -161,8 +161,15 @@ impl Controller {
     }
 
     /// One frame: the estimate after any correction (`corrected`: one was applied on
-    /// this frame) and whether the tracker lost the floor.
-    pub fn step(&mut self, estimate: &ImagePose, lost: bool, corrected: bool) -> Decision {
+    /// this frame), whether the tracker lost the floor and whether the link to the
+    /// microcontroller holds.
+    pub fn step(
+        &mut self,
+        estimate: &ImagePose,
+        lost: bool,
+        corrected: bool,
+        link: Link,
+    ) -> Decision {
         let now = to_world(estimate, self.mm_per_px);
         let Some(state) = self.leg.as_mut() else {
             return Decision {
@@ -194,7 +201,12 @@ impl Controller {
             ..Decision::default()
         };
         let lateral_mm = dev.lateral_px * self.mm_per_px;
-        if let Some(reason) = self.failsafe.check(lost, state.uncorrected_m, lateral_mm) {
+        let failsafe = match link {
+            // Held, the microcontroller turns the commands into "stopped".
+            Link::Lost | Link::Held => Some(StopReason::LinkLost),
+            Link::Up => self.failsafe.check(lost, state.uncorrected_m, lateral_mm),
+        };
+        if let Some(reason) = failsafe {
             decision.drive = Some(DriveCommand::STOP);
             decision.stopped = Some(reason);
             // A failsafe is always taken while repeating.

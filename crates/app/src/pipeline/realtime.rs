@@ -239,7 +239,8 @@ impl Realtime {
         let result = collected
             .as_ref()
             .and_then(|c| c.outcome.result.as_ref().ok().copied());
-        let decision = controller.step(&localizer.pose(), step.lost.is_some(), corrected);
+        let lost = step.lost.is_some();
+        let decision = controller.step(&localizer.pose(), lost, corrected, inputs.link);
         if decision.leg_done {
             // Standing at the end: the next leg starts from fresh reference pixels
             // (they cost nothing standing; decision 0007).

@@ -5,8 +5,8 @@
 //! [`SerialLink::open`] opens the port, says Hello and waits for the answer. A thread of its
 //! own then reads the port: it decodes every Status, counts what it cannot decode, and
 //! keeps the PC's watchdog — no valid Status for [`STATUS_TIMEOUT`] and the link is
-//! [`LinkState::Lost`], so the inputs report an error (the run stops and says why) and the
-//! drive refuses to send. It keeps trying the port; when the MCU answers again the link
+//! [`LinkState::Lost`]: the inputs say so ([`Link::Lost`]; the run stops the vehicle if it
+//! drives) and the drive refuses to send. It keeps trying the port; when the MCU answers again the link
 //! [`LinkState::Holds`] the vehicle: commands go out as "stopped" until the operator
 //! presses PLAY. Commands are written on the caller's thread (the pipeline's drive thread),
 //! so nothing queues between the controller and the wire.
@@ -25,7 +25,7 @@ use serialport::SerialPort;
 use thiserror::Error;
 
 use crate::drive::{Drive, DriveCommand, DriveError};
-use crate::inputs::{Buttons, InputError, InputState, Inputs, RcChannels};
+use crate::inputs::{Buttons, InputError, InputState, Inputs, Link, RcChannels};
 
 /// The protocol's baud rate.
 pub const BAUD: u32 = 115_200;
@@ -390,12 +390,17 @@ impl SerialDrive {
         } else {
             Outputs::NEUTRAL
         };
-        inner
-            .send(Message::Command { mode, outputs })
-            .map_err(|source| DriveError::Io {
-                port: shared.port.clone(),
-                source,
-            })
+        let sent = inner.send(Message::Command { mode, outputs });
+        if let Err(why) = &sent {
+            // Commands that cannot go out are a lost link, whatever the reader sees: the
+            // inputs say so, and the reader opens the port again.
+            let loss = LinkLoss::PortFailed(format!("writing: {why}"));
+            shared.set_state(&mut inner, LinkState::Lost(loss));
+        }
+        sent.map_err(|source| DriveError::Io {
+            port: shared.port.clone(),
+            source,
+        })
     }
 
     /// RC pass-through: the person's transmitter drives (teaching).
@@ -427,6 +432,11 @@ impl SerialInputs {
     pub fn status(&self) -> Option<Status> {
         self.shared.lock().status
     }
+
+    /// Where the link stands.
+    pub fn state(&self) -> LinkState {
+        self.shared.lock().state.clone()
+    }
 }
 
 impl Inputs for SerialInputs {
@@ -437,18 +447,27 @@ impl Inputs for SerialInputs {
             why,
         };
         match (&inner.state, inner.status) {
-            (LinkState::Lost(loss), _) => Err(lost(loss.to_string())),
+            // Another protocol does not come back by itself.
+            (LinkState::Lost(loss @ LinkLoss::Version(_)), _) => Err(lost(loss.to_string())),
+            // The port may come back (plugged in again), the board wake: the run goes on
+            // without its inputs meanwhile, and stops the vehicle if it drives.
+            (LinkState::Lost(_), _) => Ok(InputState {
+                link: Link::Lost,
+                ..InputState::default()
+            }),
             (_, None) => Err(lost("no status yet".into())),
-            (_, Some(status)) => Ok(input_state(&status)),
+            (LinkState::Holds, Some(status)) => Ok(input_state(&status, Link::Held)),
+            (_, Some(status)) => Ok(input_state(&status, Link::Up)),
         }
     }
 }
 
-/// The inputs a Status reports.
-fn input_state(status: &Status) -> InputState {
+/// The inputs a Status reports, over a link in state `link`.
+fn input_state(status: &Status, link: Link) -> InputState {
     InputState {
         buttons: status.buttons.into(),
         rc: status.rc.map(RcChannels::from),
+        link,
     }
 }
 

@@ -127,6 +127,7 @@ impl Pilot {
         self.state = InputState {
             buttons,
             rc: Some(rc),
+            ..InputState::default()
         };
     }
 
