@@ -159,7 +159,7 @@ impl FaultState {
             Drops::None => false,
             Drops::AtRandom { share, .. } => self.rng.random_bool(share.clamp(0.0, 1.0)),
             Drops::InBursts { length, every } => {
-                every > 0 && frame >= every && frame % every >= every.saturating_sub(length)
+                every > 0 && frame % every >= every.saturating_sub(length)
             }
         }
     }
