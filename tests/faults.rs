@@ -12,10 +12,15 @@ mod common;
 use std::num::NonZeroU32;
 
 use common::closed_loop::wood_curve;
+use std::thread;
+use std::time::Duration;
+
 use groundtrack::faults::{Blind, Drops, During, Exposure, Faults, Shows};
 use groundtrack::pipeline::Results;
 use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::watch::{self, Latest};
+use groundtrack_control::Mode;
 use groundtrack_vehicle::sim::SimConfig;
 
 /// Half a second at 70 Hz.
@@ -174,4 +179,64 @@ fn assert_stopped_lost(r: &Report) {
     assert_eq!(r.stopped.as_deref(), Some("the floor's texture was lost"));
     assert_eq!(r.repeat.completed_legs, 0);
     assert!(r.relative_search.lost_frames >= 1);
+}
+
+/// The window's emergency stop while the virtual pilot teaches: the wheels held for two
+/// seconds (the vehicle brakes from cruise speed in about one), then back to the pilot's
+/// RC, and the teaching goes on to the goal.
+#[test]
+fn an_emergency_stop_released_while_teaching_gives_the_wheels_back() {
+    let (watch, watcher) = watch::pair(1);
+    let controls = watch.controls.clone();
+    let window = thread::spawn(move || {
+        let (mut engaged, mut held) = (None, None);
+        loop {
+            let snapshot = match watcher.latest() {
+                Latest::New(snapshot) => snapshot,
+                Latest::Nothing => {
+                    thread::sleep(Duration::from_millis(1));
+                    continue;
+                }
+                Latest::Ended => return held,
+            };
+            let (seq, mode) = (snapshot.record.seq, snapshot.record.mode);
+            let truth = snapshot.record.truth.unwrap();
+            match engaged {
+                None if mode == Mode::Recording && truth.distance_m > 0.5 => {
+                    controls.set_emergency(true);
+                    engaged = Some(seq);
+                }
+                Some(at) if held.is_none() && seq >= at + 140 => {
+                    held = Some(truth.speed_mps.abs());
+                    controls.set_emergency(false);
+                }
+                _ => {}
+            }
+            watcher.recycle(snapshot);
+        }
+    });
+    let outcome = simulate(SimRun {
+        watch: Some(watch),
+        ..SimRun::new(wood_curve(), SimConfig::default())
+    })
+    .unwrap();
+    let held = window
+        .join()
+        .unwrap()
+        .expect("the emergency stop was never engaged");
+    let r = outcome.report;
+    println!(
+        "{held:.4} m/s two seconds into the emergency stop; taught {:.2} m",
+        r.teach.distance_m
+    );
+    assert!(
+        held < 0.002,
+        "{held:.4} m/s with the emergency stop engaged"
+    );
+    assert!(
+        r.teach.distance_m > 2.0,
+        "taught {:.2} m of 2.1",
+        r.teach.distance_m
+    );
+    assert_eq!(r.repeat.completed_legs, 1);
 }

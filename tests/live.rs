@@ -122,27 +122,7 @@ fn deadlines_are_measured_on_the_injected_clock() {
         let time = Arc::new(ManualTime::new());
         let (acks_tx, acks) = bounded(1);
         let frames = 40;
-        let mut flat_field = Frame::new(224, 216);
-        flat_field.data.fill(200);
-        let setup = Setup {
-            job: Job::Teach {
-                params: PathParams::new(224, 216, 0.78125),
-                save: None,
-            },
-            clock: Clock::new(Pace::Live, time.clone()),
-            flat_field,
-            search: SearchConfig::default(),
-            search_threads: 1,
-            relative: RelativeSearch::Ours,
-            frame_period: Duration::from_secs_f64(1.0 / 70.0),
-            frame_limit: u64::MAX,
-            log: None,
-            control: Default::default(),
-            priority: Default::default(),
-            live: Default::default(),
-            results: Default::default(),
-            watch: None,
-        };
+        let setup = teach_on(Clock::new(Pace::Live, time.clone()));
         let drive = SlowDrive {
             time: time.clone(),
             takes: Duration::from_millis(takes_ms),
@@ -172,4 +152,76 @@ fn deadlines_are_measured_on_the_injected_clock() {
         assert_eq!(stats.deadline_misses, if late { frames } else { 0 });
         assert_eq!(time.now(), Duration::from_millis(takes_ms * frames));
     }
+}
+
+/// A teaching job of 224 × 216 frames on `clock`.
+fn teach_on(clock: Clock) -> Setup {
+    let mut flat_field = Frame::new(224, 216);
+    flat_field.data.fill(200);
+    Setup {
+        job: Job::Teach {
+            params: PathParams::new(224, 216, 0.78125),
+            save: None,
+        },
+        clock,
+        flat_field,
+        search: SearchConfig::default(),
+        search_threads: 1,
+        relative: RelativeSearch::Ours,
+        frame_period: Duration::from_secs_f64(1.0 / 70.0),
+        frame_limit: u64::MAX,
+        log: None,
+        control: Default::default(),
+        priority: Default::default(),
+        live: Default::default(),
+        results: Default::default(),
+        watch: None,
+    }
+}
+
+/// A drive that fails on its tenth command (and lets the frames end: no more acks).
+struct FailingDrive {
+    delivered: u32,
+    acks: Option<Sender<()>>,
+}
+
+impl DriveLink for FailingDrive {
+    fn deliver(&mut self, _seq: u64, _command: Option<DriveCommand>) -> Result<()> {
+        self.delivered += 1;
+        if self.delivered == 10 {
+            self.acks = None;
+            anyhow::bail!("the board caught fire");
+        }
+        if let Some(acks) = &self.acks {
+            let _ = acks.send(());
+        }
+        Ok(())
+    }
+}
+
+/// The run's error is the drive's own, not the real-time thread's finding that the drive
+/// had gone.
+#[test]
+fn a_drive_that_fails_is_the_error_reported() {
+    let time = Arc::new(ManualTime::new());
+    let (acks_tx, acks) = bounded(1);
+    let frames = Paced {
+        frames: 40,
+        sent: 0,
+        acks,
+    };
+    let drive = FailingDrive {
+        delivered: 0,
+        acks: Some(acks_tx),
+    };
+    let error = pipeline::run(
+        teach_on(Clock::new(Pace::Live, time)),
+        frames,
+        drive,
+        Nothing,
+    )
+    .err()
+    .unwrap();
+    let error = format!("{error:#}");
+    assert!(error.contains("the board caught fire"), "{error}");
 }

@@ -157,7 +157,11 @@ impl FaultState {
     fn drops(&mut self, frame: u64) -> bool {
         match self.faults.drops {
             Drops::None => false,
-            Drops::AtRandom { share, .. } => self.rng.random_bool(share.clamp(0.0, 1.0)),
+            // NaN or below 0 drops none.
+            Drops::AtRandom { share, .. } => {
+                let p = if share > 0.0 { share.min(1.0) } else { 0.0 };
+                self.rng.random_bool(p)
+            }
             Drops::InBursts { length, every } => {
                 every > 0 && frame % every >= every.saturating_sub(length)
             }
@@ -249,6 +253,10 @@ mod tests {
         });
         assert_eq!(state.drop_next(), MOST_IN_A_ROW);
         assert_eq!(state.frame, u64::from(MOST_IN_A_ROW) + 1);
+        // Nonsense shares drop nothing, and never panic.
+        for share in [f64::NAN, -1.0] {
+            assert!(dropped_of(Drops::AtRandom { share, seed: 1 }, 100).is_empty());
+        }
     }
 
     #[test]

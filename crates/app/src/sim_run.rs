@@ -411,8 +411,12 @@ impl SimSource {
     /// A command from the pipeline (`None`: the person drives).
     fn apply(&mut self, command: Option<DriveCommand>) -> Result<()> {
         self.person_drives = command.is_none();
-        if let Some(command) = command {
-            self.world.send(&command)?;
+        match command {
+            Some(command) => self.world.send(&command)?,
+            // While the pilot teaches, the wheels go back to the RC (a window's emergency
+            // stop released).
+            None if self.pilot_buttons => self.world.pass_through(),
+            None => {}
         }
         Ok(())
     }

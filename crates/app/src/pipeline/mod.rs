@@ -274,9 +274,10 @@ where
     let (drive, drive_stats) = join(driver, "drive")?;
     let monitor = join(monitor_thread, "monitor")?;
     let stalls = watch.finish()?;
+    // The drive's own error first: the real-time thread's is then only that it was gone.
+    let drive_stats = drive_stats.context("drive")?;
     let run = realtime?;
     let camera = camera_stats.context("camera")?;
-    let drive_stats = drive_stats.context("drive")?;
     let in_stalls = drive_stats
         .late
         .iter()

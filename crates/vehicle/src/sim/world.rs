@@ -105,6 +105,12 @@ impl SimWorld {
         &self.vehicle
     }
 
+    /// The microcontroller passes the pilot's RC through again, after commands from the
+    /// computer (an emergency stop released while the pilot teaches).
+    pub fn pass_through(&mut self) {
+        self.pilot_drives = true;
+    }
+
     /// The pilot's stage.
     pub fn pilot_stage(&self) -> PilotStage {
         self.pilot.stage()
