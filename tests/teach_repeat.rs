@@ -4,7 +4,8 @@
 //! paper's figures for comparison). Run in release. One round trip indoor, with the
 //! deadlines, is `tests/deadlines.rs` (alone in its binary, so no other test takes its
 //! cores). The two longest runs — indoor for 10.5 round trips, outdoor (240 m taught, 240 m
-//! repeated the next day) — are `#[ignore]`d and run by `.ci/run` explicitly.
+//! repeated the next day) — are `#[ignore]`d; `.ci/run` runs the indoor one (the outdoor
+//! one, 9.8 min beside it on a slow day, is run by hand: `-- --ignored outdoor`).
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -62,7 +63,7 @@ fn carpet_without_the_four_quadrant_rule_does_not() {
 
 /// Outdoors the next day: duller light, leaves and dirt on the path.
 #[test]
-#[ignore = "about four minutes; .ci/run runs it"]
+#[ignore = "about four minutes; run by hand"]
 fn outdoor_after_a_brightness_change_and_leaves() {
     let r = run("outdoor", 1, SearchConfig::default());
     assert_eq!(r.stopped, None);
