@@ -48,7 +48,6 @@ struct Socket {
 
 impl Socket {
     fn new(dir: &Path) -> Arc<Socket> {
-        std::fs::create_dir_all(dir).unwrap();
         let name = dir.join("mcu");
         let board = Arc::new(VirtualMcu::on_pty(None).unwrap());
         std::os::unix::fs::symlink(board.path(), &name).unwrap();
@@ -137,15 +136,9 @@ fn run_over_serial(
     (done, link, at)
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = common::temp_dir(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
 /// Teaches [`scenario`] over the serial link with `trouble` 1.5 s in: the path taught.
 fn teach_through(name: &str, trouble: impl FnOnce(&Socket) + Send + 'static) -> TaughtPath {
-    let dir = temp_dir(name);
+    let dir = common::temp_dir(name);
     let socket = Socket::new(&dir);
     let world = SimWorld::new(scenario(), SimConfig::default());
     let c = &world.config().camera;
@@ -225,7 +218,7 @@ fn a_repeat_stops_when_the_port_closes_and_is_held_when_it_comes_back() {
         .path;
     let mut world = SimWorld::new(scenario(), config);
     world.set_phase(Phase::Repeat);
-    let dir = temp_dir("serial-repeat");
+    let dir = common::temp_dir("serial-repeat");
     let socket = Socket::new(&dir);
     let job = Job::Repeat {
         path: taught,
