@@ -3,7 +3,8 @@
 //! search's results arriving half a second late — and frames without floor (black,
 //! saturated, frozen) while repeating. Each run is a round trip of a 2.1 m route on wood, in
 //! lock-step (the same from its seed on any machine); with each fault the vehicle either
-//! stays within its bounds, or stops by itself and says why. Run in release.
+//! stays within its bounds, or stops by itself and says why. And the window's emergency
+//! stop pressed and released while the virtual pilot teaches. Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
