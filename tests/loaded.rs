@@ -70,8 +70,9 @@ fn teach_and_repeat_in_real_time_beside_a_process_that_takes_both_cores() {
          latency {:?}",
         r.frames, r.frame_deadline_misses_in_machine_stalls, r.frames_dropped, r.latency_ms
     );
-    // Measured under SCHED_FIFO: 0 of 1401 late, p99 3.1 ms and at most 5.8 (1.5 and 3.9
-    // without the load, tests/live.rs) against the 14.3 ms deadline.
+    // Measured under SCHED_FIFO in three runs: 0 of 1400 late, p99 2.8–3.1 ms, at most
+    // 4.4–7.6 (p99 1.16 and at most 5.3 without the load, tests/live.rs, the same day)
+    // against the 14.3 ms deadline.
     assert_eq!(late, 0, "{:?}", r.latency_ms);
     assert!(r.latency_ms.p99 <= 4.7, "{:?}", r.latency_ms);
 }

@@ -5,7 +5,8 @@
 //! reports it applied — what its servos would get. Whoever plays the person at the vehicle
 //! (the virtual pilot, in tests) sets the board's pins through `operator`. While the link
 //! is lost the board goes on without the PC, as a real one would: its watchdog stops what
-//! the PC drove, and the RC it passes through still drives.
+//! the PC drove, and the RC it passes through still drives (as its last status read it:
+//! nothing newer reaches the PC).
 
 use std::time::Duration;
 
@@ -52,8 +53,7 @@ impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
         let status = self.inputs.status();
         let applied = match (self.inputs.state(), status) {
             (LinkState::Lost(_), Some(s)) if s.mode == Mode::PassThrough => {
-                let rc = self.world.poll()?.rc.unwrap_or_default();
-                Outputs::from(rc)
+                s.rc.unwrap_or(Outputs::NEUTRAL)
             }
             (LinkState::Lost(_), _) => Outputs::NEUTRAL,
             (_, status) => status.map(|s| s.applied).unwrap_or_default(),
