@@ -1,16 +1,41 @@
-//! Rendering speed of the simulated camera: one 512×480 frame of wood grain with the
-//! realistic defaults (motion blur at cruise speed, noise, fall-off, distortion, jitter).
-//! Budget: ≥ 700 frames/s on one core, so the whole pipeline can run ≥ 10× real time.
+//! Rendering speed of the simulated camera: one 512×480 frame with the realistic defaults
+//! (motion blur at cruise speed, noise, fall-off, distortion, jitter) of wood grain, gravel
+//! and a photograph of an odd size (923 × 840, as photos of floors come: its texel indices
+//! wrap by a subtraction, not a mask). Budget: ≥ 700 frames/s on one core, so the whole
+//! pipeline can run ≥ 10× real time.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use groundtrack_vehicle::sim::{CameraConfig, CameraRenderer, Floor, Material, Phase};
+use groundtrack_vehicle::sim::{CameraConfig, CameraRenderer, Floor, Material, Phase, Texture};
 use groundtrack_vehicle::{Frame, Pose2};
+
+/// The rock photograph of `assets/textures` cropped to 923 × 840 texels of 0.39 mm.
+fn odd_sized_photo() -> Texture {
+    let png = include_bytes!("../assets/textures/rock_ufoai.png");
+    let rock = Texture::from_png("rock", png, 0.390625).expect("the rock photograph");
+    let (w, h) = (923, 840);
+    let texels = rock.texels();
+    let crop: Vec<u8> = (0..h)
+        .flat_map(|y| texels[y * rock.width()..][..w].to_vec())
+        .collect();
+    Texture::from_texels("rock_923x840", w, h, 0.390625, &crop).expect("the crop")
+}
 
 fn render(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim_render");
     group.throughput(Throughput::Elements(1));
-    for (name, material) in [("wood", Material::WoodGrain), ("gravel", Material::Gravel)] {
-        let floor = Floor::uniform(material.generate(7, 2048).expect("texture"));
+    let floors = [
+        (
+            "wood",
+            Material::WoodGrain.generate(7, 2048).expect("texture"),
+        ),
+        (
+            "gravel",
+            Material::Gravel.generate(7, 2048).expect("texture"),
+        ),
+        ("photo_923x840", odd_sized_photo()),
+    ];
+    for (name, texture) in floors {
+        let floor = Floor::uniform(texture);
         for speed_mps in [0.26, 0.9] {
             let config = CameraConfig::default();
             let mut renderer = CameraRenderer::new(config.clone(), 3);

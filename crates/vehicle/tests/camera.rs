@@ -300,23 +300,43 @@ fn barrel_distortion_is_half_a_percent_at_the_corners() {
 }
 
 /// The AVX2 kernel and the scalar reference render the same bytes (image edges and
-/// non-multiple-of-8 widths included); CI runs all tests again with the scalar path forced.
+/// non-multiple-of-8 widths included), on a power-of-two tile (masked) and odd-sized ones
+/// (folded once where the frame spans less than half the tile, else a remainder), at places
+/// where the frame crosses the tile's edges; CI runs all tests again with the scalar path
+/// forced.
 #[test]
 fn simd_and_scalar_renderers_agree_exactly() {
-    let floor = Floor::uniform(Material::Gravel.generate(9, 2048).unwrap());
-    for width in [512, 203] {
+    let tile = Material::Gravel.generate(9, 2048).unwrap();
+    let (w, h) = (923, 841);
+    let texels = tile.texels();
+    let crop: Vec<u8> = (0..h)
+        .flat_map(|y| texels[y * 2048..][..w].to_vec())
+        .collect();
+    // At 0.15 mm a texel the 512-wide frame spans more than half the tile; at 0.6 less.
+    let odd = |mm| Floor::uniform(Texture::from_texels("odd", w, h, mm, &crop).unwrap());
+    let floors = [Floor::uniform(tile.clone()), odd(0.15), odd(0.6)];
+    let places = [
+        (3.1, -2.2),
+        (0.0, 0.0),
+        (w as f64 * 0.15e-3, h as f64 * 0.6e-3),
+    ];
+    for (floor, width, (x, y)) in floors
+        .iter()
+        .flat_map(|f| [(f, 512), (f, 203)])
+        .flat_map(|(f, width)| places.map(|p| (f, width, p)))
+    {
         let config = CameraConfig {
             width,
             height: 97,
             ..CameraConfig::default()
         };
         let exposure = [
-            Pose2::new(3.1, -2.2, 0.7),
-            Pose2::new(3.1004, -2.2001, 0.7001),
+            Pose2::new(x, y, 0.7),
+            Pose2::new(x + 0.0004, y - 0.0001, 0.7001),
         ];
-        let simd = render(&floor, &config, &exposure, 4);
+        let simd = render(floor, &config, &exposure, 4);
         let scalar = groundtrack_vehicle::sim::render_simd::with_scalar_only(|| {
-            render(&floor, &config, &exposure, 4)
+            render(floor, &config, &exposure, 4)
         });
         assert_eq!(simd.data.len(), scalar.data.len());
         let differing = simd
@@ -325,6 +345,12 @@ fn simd_and_scalar_renderers_agree_exactly() {
             .zip(&scalar.data)
             .filter(|(a, b)| a != b)
             .count();
-        assert_eq!(differing, 0, "width {width}: {differing} pixels differ");
+        let tile = &floor.textures[0];
+        let (tw, th) = (tile.width(), tile.height());
+        let mm = tile.mm_per_texel();
+        assert_eq!(
+            differing, 0,
+            "{tw}x{th} at {mm} mm, width {width}, at ({x}, {y}): {differing} pixels differ"
+        );
     }
 }

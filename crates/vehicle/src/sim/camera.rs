@@ -16,7 +16,7 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
 use super::floor::{Blob, Floor, Phase, Region};
-use super::render_simd::{RowJob, accumulate_row_avx2};
+use super::render_simd::{RowJob, Wrap, accumulate_row_avx2};
 use super::texture::Texture;
 use crate::camera::Frame;
 use crate::pose::Pose2;
@@ -230,8 +230,7 @@ struct TexView<'a> {
     bx: f32,
     by: f32,
     inv_mm: f32,
-    mask_x: Option<u32>,
-    mask_y: Option<u32>,
+    wrap: (Wrap, Wrap),
 }
 
 impl<'a> TexView<'a> {
@@ -240,19 +239,30 @@ impl<'a> TexView<'a> {
     /// texel coordinate of the frame is positive (truncation is then flooring).
     fn new(texture: &'a Texture, origin_mm: DVec2, reach_mm: f64) -> Self {
         let inv = 1.0 / texture.mm_per_texel();
-        let (w, h) = (texture.width() as f64, texture.height() as f64);
         let reach = reach_mm * inv + 2.0;
-        let lift = |size: f64| size * (reach / size).ceil();
-        let bx = (origin_mm.x * inv - 0.5).rem_euclid(w) + lift(w);
-        let by = (origin_mm.y * inv - 0.5).rem_euclid(h) + lift(h);
-        let pow2 = |n: usize| n.is_power_of_two().then(|| n as u32 - 1);
+        // Per axis: the base texel coordinate and how indices wrap. A power-of-two side
+        // masks; a frame spanning less than half of another side is placed within its first
+        // two periods, where one subtraction wraps; anything else takes a remainder.
+        let axis = |origin_mm: f64, side: usize| {
+            let s = side as f64;
+            let phase = (origin_mm * inv - 0.5).rem_euclid(s);
+            if side.is_power_of_two() {
+                (phase + s * (reach / s).ceil(), Wrap::Mask(side as u32 - 1))
+            } else if 2.0 * reach < s {
+                let base = if phase >= reach { phase } else { phase + s };
+                (base, Wrap::Fold(side as u32))
+            } else {
+                (phase + s * (reach / s).ceil(), Wrap::Modulo(side as u32))
+            }
+        };
+        let (bx, wrap_x) = axis(origin_mm.x, texture.width());
+        let (by, wrap_y) = axis(origin_mm.y, texture.height());
         TexView {
             texture,
             bx: bx as f32,
             by: by as f32,
             inv_mm: inv as f32,
-            mask_x: pow2(texture.width()),
-            mask_y: pow2(texture.height()),
+            wrap: (wrap_x, wrap_y),
         }
     }
 
@@ -266,14 +276,10 @@ impl<'a> TexView<'a> {
     fn sample(&self, tx: f32, ty: f32) -> f32 {
         let (ix, iy) = (tx as u32, ty as u32);
         let (ax, ay) = (tx - ix as f32, ty - iy as f32);
-        let ix = match self.mask_x {
-            Some(m) => ix & m,
-            None => ix % self.texture.width() as u32,
-        } as usize;
-        let iy = match self.mask_y {
-            Some(m) => iy & m,
-            None => iy % self.texture.height() as u32,
-        } as usize;
+        let (ix, iy) = (
+            self.wrap.0.apply(ix) as usize,
+            self.wrap.1.apply(iy) as usize,
+        );
         let stride = self.texture.padded_stride();
         let p = self.texture.padded();
         let i = iy * stride + ix;
@@ -584,20 +590,15 @@ fn sample_floor_single(
             // World millimetres → texel coordinates, folded into one affine map.
             let (ox, oy) = (view.bx + m.ox * inv, view.by + m.oy * inv);
             let (xx, xy, yx, yy) = (m.xx * inv, m.xy * inv, m.yx * inv, m.yy * inv);
-            let done = match (view.mask_x, view.mask_y) {
-                (Some(mx), Some(my)) => {
-                    let job = RowJob {
-                        xu: &scratch.xu,
-                        yu: &scratch.yu,
-                        map: [ox, xx, xy, oy, yx, yy],
-                        mask: (mx, my),
-                        texels: view.texture.padded(),
-                        stride: view.texture.padded_stride(),
-                    };
-                    accumulate_row_avx2(&job, &mut scratch.acc)
-                }
-                _ => 0,
+            let job = RowJob {
+                xu: &scratch.xu,
+                yu: &scratch.yu,
+                map: [ox, xx, xy, oy, yx, yy],
+                wrap: view.wrap,
+                texels: view.texture.padded(),
+                stride: view.texture.padded_stride(),
             };
+            let done = accumulate_row_avx2(&job, &mut scratch.acc);
             for (((tx, ty), &xu), &yu) in scratch.tx[done..]
                 .iter_mut()
                 .zip(&mut scratch.ty[done..])
@@ -609,13 +610,7 @@ fn sample_floor_single(
             }
             let acc = &mut scratch.acc[done..];
             let (tx, ty) = (&scratch.tx[done..], &scratch.ty[done..]);
-            match (view.mask_x, view.mask_y) {
-                (Some(mx), Some(my)) => accumulate(view, tx, ty, acc, |x| x & mx, |y| y & my),
-                _ => {
-                    let (tw, th) = (view.texture.width() as u32, view.texture.height() as u32);
-                    accumulate(view, tx, ty, acc, |x| x % tw, |y| y % th)
-                }
-            }
+            accumulate(view, tx, ty, acc);
         }
         for (out, &a) in row.iter_mut().zip(&scratch.acc) {
             *out = a as f32 * norm;
@@ -627,19 +622,13 @@ fn sample_floor_single(
 /// `scratch.tx/ty` (8 fraction bits, positive by construction) into `scratch.acc` (16
 /// fraction bits).
 #[inline(always)]
-fn accumulate(
-    view: &TexView,
-    tx: &[i32],
-    ty: &[i32],
-    acc: &mut [u32],
-    wrap_x: impl Fn(u32) -> u32,
-    wrap_y: impl Fn(u32) -> u32,
-) {
+fn accumulate(view: &TexView, tx: &[i32], ty: &[i32], acc: &mut [u32]) {
+    let (wrap_x, wrap_y) = view.wrap;
     let stride = view.texture.padded_stride();
     let p = view.texture.padded();
     for ((acc, &tx), &ty) in acc.iter_mut().zip(tx).zip(ty) {
         let (tx, ty) = (tx as u32, ty as u32);
-        let i = wrap_y(ty >> 8) as usize * stride + wrap_x(tx >> 8) as usize;
+        let i = wrap_y.apply(ty >> 8) as usize * stride + wrap_x.apply(tx >> 8) as usize;
         let (ax, ay) = (tx & 0xff, ty & 0xff);
         let (Some(t), Some(b)) = (p.get(i..i + 2), p.get(i + stride..i + stride + 2)) else {
             continue;

@@ -1,6 +1,7 @@
 //! The SIMD kernel of the camera renderer's fast path: one exposure sub-step of one image
-//! row, bilinear-sampled from a power-of-two texture and added to the row's accumulator,
-//! eight pixels at a time with AVX2 gathers. It computes exactly what the scalar reference
+//! row, bilinear-sampled from a texture of any size and added to the row's accumulator,
+//! eight pixels at a time with AVX2 gathers. A power-of-two tile wraps with a mask, any
+//! other with a remainder taken through a float reciprocal and corrected by one. It computes exactly what the scalar reference
 //! in [`super::camera`] computes (same float operations in the same order, same integer
 //! weights); a test renders with both and compares every byte.
 //!
@@ -41,6 +42,40 @@ pub fn avx2_enabled() -> bool {
     })
 }
 
+/// How texel indices wrap around the tile along one axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    /// A power-of-two side: `i & mask` (the mask is side − 1).
+    Mask(u32),
+    /// Indices known to lie below twice the side (the frame spans less than half the
+    /// tile): one subtraction, `i − side` from `side` on.
+    Fold(u32),
+    /// Any side and any index: `i % side`.
+    Modulo(u32),
+}
+
+impl Wrap {
+    /// The wrapped index, as the SIMD kernel computes it (an index beyond a fold's range,
+    /// which the renderer never makes, is held at the last texel so that no read strays).
+    #[inline(always)]
+    pub fn apply(self, i: u32) -> u32 {
+        match self {
+            Wrap::Mask(mask) => i & mask,
+            Wrap::Fold(side) if i >= side => (i - side).min(side - 1),
+            Wrap::Fold(_) => i,
+            Wrap::Modulo(side) => i % side,
+        }
+    }
+
+    /// The largest index it wraps to.
+    pub fn last(self) -> u32 {
+        match self {
+            Wrap::Mask(mask) => mask,
+            Wrap::Fold(side) | Wrap::Modulo(side) => side.saturating_sub(1),
+        }
+    }
+}
+
 /// One row's inputs for [`accumulate_row_avx2`].
 pub struct RowJob<'a> {
     /// Undistorted pixel offsets of the row.
@@ -49,8 +84,8 @@ pub struct RowJob<'a> {
     pub yu: &'a [f32],
     /// Texel-coordinate map: `t = o + a·xu + b·yu` for x and y.
     pub map: [f32; 6],
-    /// Texture width − 1 and height − 1 (powers of two minus one).
-    pub mask: (u32, u32),
+    /// How column and row indices wrap around the tile.
+    pub wrap: (Wrap, Wrap),
     /// The padded texels (row stride `stride`, with at least 3 bytes after the last texel).
     pub texels: &'a [u8],
     /// Row stride of `texels`.
@@ -61,23 +96,28 @@ pub struct RowJob<'a> {
 /// pixels it did; the caller does the rest with the scalar reference.
 ///
 /// # Panics
-/// Never; if the texel buffer is too small for the mask it does nothing and returns 0.
+/// Never; if the texel buffer is too small for the tile it does nothing and returns 0.
 #[cfg(target_arch = "x86_64")]
 pub fn accumulate_row_avx2(job: &RowJob, acc: &mut [u32]) -> usize {
     let n = job.xu.len().min(job.yu.len()).min(acc.len()) / 8 * 8;
-    let (mx, my) = job.mask;
+    let (lx, ly) = (job.wrap.0.last(), job.wrap.1.last());
     // The largest index read: the last row's last texel pair of the padded tile, 4 bytes.
-    let max_index = (my as usize + 1) * job.stride + mx as usize + 4;
+    let max_index = (ly as usize + 1) * job.stride + lx as usize + 4;
+    // A side of 0 or 1 has nothing to wrap to; the remainder's estimate needs ≥ 2.
+    let side_fits = |w: Wrap| !matches!(w, Wrap::Fold(s) | Wrap::Modulo(s) if s < 2);
     if !avx2_enabled()
         || SCALAR_ONLY.with(Cell::get)
+        || !side_fits(job.wrap.0)
+        || !side_fits(job.wrap.1)
         || job.texels.len() < max_index
         || job.stride > i32::MAX as usize / 2
     {
         return 0;
     }
     // SAFETY: AVX2 is present (checked just above). Every gather reads 4 bytes at
-    // `iy·stride + ix` or one stride further, with `ix ≤ mx` and `iy ≤ my` after masking,
-    // so the largest byte read is at `(my+1)·stride + mx + 3 < max_index ≤ texels.len()`.
+    // `iy·stride + ix` or one stride further, with `ix ≤ lx` and `iy ≤ ly` after wrapping
+    // (a mask by construction, a fold or remainder held there by an unsigned minimum),
+    // so the largest byte read is at `(ly+1)·stride + lx + 3 < max_index ≤ texels.len()`.
     // Loads and stores of `xu`, `yu` and `acc` stay below `n`, which is within all three.
     unsafe { row_avx2(job, acc, n) };
     n
@@ -89,12 +129,11 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
     use std::arch::x86_64::*;
     const MAGIC: f32 = 12_582_912.0;
     let [ox, ax, bx, oy, ay, by] = job.map;
-    let (mx, my) = job.mask;
     let (vox, vax, vbx) = (_mm256_set1_ps(ox), _mm256_set1_ps(ax), _mm256_set1_ps(bx));
     let (voy, vay, vby) = (_mm256_set1_ps(oy), _mm256_set1_ps(ay), _mm256_set1_ps(by));
     let (v256f, vmagic) = (_mm256_set1_ps(256.0), _mm256_set1_ps(MAGIC));
     let vmagic_bits = _mm256_set1_epi32(MAGIC.to_bits() as i32);
-    let (vmx, vmy) = (_mm256_set1_epi32(mx as i32), _mm256_set1_epi32(my as i32));
+    let (wrap_x, wrap_y) = (Lanes::new(job.wrap.0), Lanes::new(job.wrap.1));
     let vstride = _mm256_set1_epi32(job.stride as i32);
     let (v255, v256) = (_mm256_set1_epi32(0xff), _mm256_set1_epi32(256));
     let base = job.texels.as_ptr() as *const i32;
@@ -122,8 +161,8 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
                 _mm256_castps_si256(_mm256_add_ps(_mm256_mul_ps(fy, v256f), vmagic)),
                 vmagic_bits,
             );
-            let ix = _mm256_and_si256(_mm256_srli_epi32(tx, 8), vmx);
-            let iy = _mm256_and_si256(_mm256_srli_epi32(ty, 8), vmy);
+            let ix = wrap_x.apply(_mm256_srli_epi32(tx, 8));
+            let iy = wrap_y.apply(_mm256_srli_epi32(ty, 8));
             let idx = _mm256_add_epi32(_mm256_mullo_epi32(iy, vstride), ix);
             let wx = _mm256_and_si256(tx, v255);
             let wy = _mm256_and_si256(ty, v255);
@@ -143,6 +182,62 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
             _mm256_storeu_si256(p, _mm256_add_epi32(_mm256_loadu_si256(p), v));
         }
         j += 8;
+    }
+}
+
+/// A [`Wrap`] with its constants in vector registers.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Lanes {
+    wrap: Wrap,
+    /// The mask, or the side.
+    n: std::arch::x86_64::__m256i,
+    /// The last index (side − 1).
+    last: std::arch::x86_64::__m256i,
+    /// 1 / side, for the remainder.
+    inv: std::arch::x86_64::__m256,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes {
+    #[target_feature(enable = "avx2")]
+    fn new(wrap: Wrap) -> Self {
+        use std::arch::x86_64::*;
+        let n = match wrap {
+            Wrap::Mask(n) | Wrap::Fold(n) | Wrap::Modulo(n) => n,
+        };
+        Lanes {
+            wrap,
+            n: _mm256_set1_epi32(n as i32),
+            last: _mm256_set1_epi32(wrap.last() as i32),
+            inv: _mm256_set1_ps(1.0 / n.max(1) as f32),
+        }
+    }
+
+    /// [`Wrap::apply`] on eight indices below 2²⁴.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn apply(self, i: std::arch::x86_64::__m256i) -> std::arch::x86_64::__m256i {
+        use std::arch::x86_64::*;
+        let (n, zero) = (self.n, _mm256_setzero_si256());
+        match self.wrap {
+            Wrap::Mask(_) => _mm256_and_si256(i, n),
+            Wrap::Fold(_) => {
+                // i ≥ n: take n away (the compare is signed; indices are below 2²⁴).
+                let over = _mm256_cmpgt_epi32(n, i);
+                _mm256_min_epu32(_mm256_sub_epi32(i, _mm256_andnot_si256(over, n)), self.last)
+            }
+            Wrap::Modulo(_) => {
+                // The float quotient of i < 2²⁴ by n ≥ 2 is off by at most one (its
+                // relative error is below 2⁻²³), so one correction each way makes the
+                // remainder exact: the same as the scalar `%`.
+                let q = _mm256_cvttps_epi32(_mm256_mul_ps(_mm256_cvtepi32_ps(i), self.inv));
+                let r = _mm256_sub_epi32(i, _mm256_mullo_epi32(q, n));
+                let r = _mm256_add_epi32(r, _mm256_and_si256(_mm256_cmpgt_epi32(zero, r), n));
+                let r = _mm256_sub_epi32(r, _mm256_andnot_si256(_mm256_cmpgt_epi32(n, r), n));
+                _mm256_min_epu32(r, self.last)
+            }
+        }
     }
 }
 
