@@ -38,12 +38,45 @@ fn help_lists_every_subcommand() {
 }
 
 #[test]
-fn commands_still_to_come_exit_2_with_one_line() {
-    let o = groundtrack(&["eval", "--out", "d"]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = stderr(&o);
-    assert_eq!(e.lines().count(), 1, "{e}");
-    assert!(e.contains("not implemented yet"), "{e}");
+fn eval_and_assess_refuse_bad_input_in_one_line_before_running() {
+    let dir = common::temp_dir("cli-eval");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let missing = dir.join("no-readme.md");
+    let blank = dir.join("blank.png");
+    image::save_buffer(&blank, &[128u8; 64 * 64], 64, 64, image::ColorType::L8).unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["eval", "--out", out, "--readme", missing.to_str().unwrap()],
+            "no-readme.md",
+        ),
+        (
+            &["eval", "--quick", "--out", out, "--readme", "README.md"],
+            "--readme",
+        ),
+        (
+            &["assess", "nowhere.png", "--mm-per-px", "0.4"],
+            "nowhere.png",
+        ),
+        (
+            &["assess", blank.to_str().unwrap(), "--mm-per-px", "1e9"],
+            "--mm-per-px",
+        ),
+        (
+            &["assess", blank.to_str().unwrap(), "--mm-per-px", "NaN"],
+            "--mm-per-px",
+        ),
+    ];
+    for (args, named) in cases {
+        let o = groundtrack(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        // One line (clap adds its usage to the line for a usage error).
+        let e = stderr(&o);
+        let first = e.lines().next().unwrap_or("");
+        assert!(first.contains(named), "{args:?}: {e}");
+    }
+    // Nothing was run or made.
+    assert!(!std::path::Path::new(out).exists());
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! Teach and repeat on the threaded pipeline in simulation (`groundtrack::sim_run`): the
 //! pilot teaches a route, then the vehicle repeats it by itself, localized by the tracker
 //! and the absolute search, and the report is checked against issue 5's bounds (the
-//! paper's figures for comparison). Run in release. One round trip indoor, with the
+//! paper's figures for comparison). Run in release. The carpet test (the four-quadrant
+//! rule on and off) is `tests/eval.rs`'s, through `groundtrack eval --quick`. One round
+//! trip indoor, with the
 //! deadlines, is `tests/deadlines.rs` (alone in its binary, so no other test takes its
 //! cores). The two longest runs — indoor for 10.5 round trips, outdoor (240 m taught, 240 m
 //! repeated the next day) — are `#[ignore]`d; `.ci/run` runs the indoor one (the outdoor
@@ -20,45 +22,6 @@ use groundtrack_registry::SearchConfig;
 fn indoor_ten_and_a_half_round_trips() {
     let r = run("indoor", 21, SearchConfig::default());
     assert_indoor(&r);
-}
-
-/// A carpet tile laid across the path after teaching: its quadrants disagree, so the
-/// searches over it are rejected and the vehicle drives on by odometry.
-#[test]
-fn carpet_with_the_four_quadrant_rule_stays_on_the_path() {
-    let r = run("carpet", 1, SearchConfig::default());
-    assert_eq!(r.stopped, None);
-    assert_eq!(r.repeat.completed_legs, 1);
-    // Measured: 13 of 200 rejected, 187 accepted; deviation 0.58 mm at most. The maximum
-    // is the odometry's drift across the tile, where nothing corrects it, and depends on
-    // the world's seed: 0.19–1.81 mm over seeds 1–5, with the camera's flicker or without
-    // (decision 0018).
-    assert!(r.absolute_search.rejected >= 8, "{:?}", r.absolute_search);
-    assert!(r.absolute_search.accepted >= 180, "{:?}", r.absolute_search);
-    assert_eq!(r.absolute_search.false_accepted, 0);
-    let dev = r.repeat.deviation_mm.unwrap();
-    assert!(dev.max <= 0.9, "deviation max {:.2} mm", dev.max);
-}
-
-/// Without the rule, matches on the carpet are accepted and throw the vehicle off.
-#[test]
-fn carpet_without_the_four_quadrant_rule_does_not() {
-    let search = SearchConfig {
-        quadrant_rule: false,
-        ..SearchConfig::default()
-    };
-    let r = run("carpet", 1, search);
-    assert!(
-        r.absolute_search.false_accepted >= 1,
-        "{:?}",
-        r.absolute_search
-    );
-    let off = r.repeat.deviation_mm.unwrap().max > 25.0;
-    assert!(
-        off || r.stopped.is_some(),
-        "stayed on the path: {:?}",
-        r.repeat.deviation_mm
-    );
 }
 
 /// Outdoors the next day: duller light, leaves and dirt on the path.

@@ -46,33 +46,11 @@ pub fn groundtrack_within(args: &[&str], limit: std::time::Duration) -> std::pro
     }
 }
 
-use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
+#[allow(unused_imports)] // each test binary uses some
+pub use groundtrack::open_loop::{Odometry, Script, s_curves, straight};
+use groundtrack_tracker::{GrayImage, ImagePose, Tracker, TrackerConfig};
 use groundtrack_vehicle::sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
-use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
-
-/// How the vehicle is driven: throttle and steering as functions of the distance so far.
-pub struct Script {
-    /// Throttle in servo units (1 unit = 0.01 m/s).
-    pub throttle: i8,
-    /// Opposite-phase steering in servo units at distance `s` metres.
-    pub steer: fn(f64) -> f64,
-    /// Stop after this distance.
-    pub distance_m: f64,
-}
-
-/// Figures of one run.
-#[derive(Clone, Debug, Default)]
-pub struct Odometry {
-    pub frames: usize,
-    pub distance_m: f64,
-    pub length_error_pct: f64,
-    pub end_error_pct: f64,
-    pub heading_drift_deg_per_m: f64,
-    pub lost_frames: usize,
-    pub min_quality: f32,
-    pub steps: Vec<Step>,
-    pub truth: Vec<(f64, f64, f64)>,
-}
+use groundtrack_vehicle::{Frame, Pose2};
 
 /// A floor of one texture under a straight route.
 pub fn floor_scenario(floor: Floor) -> Scenario {
@@ -123,12 +101,7 @@ pub fn run_sim(
 
 /// A tracker for the simulator's camera, flat-field corrected.
 pub fn tracker_for(world: &SimWorld) -> Tracker {
-    let camera = &world.config().camera;
-    let mut tracker = Tracker::new(TrackerConfig::for_frame(camera.width, camera.height)).unwrap();
-    let ff = camera.flat_field(200.0);
-    let view = GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data).unwrap();
-    tracker.set_flat_field(&view).unwrap();
-    tracker
+    groundtrack::open_loop::tracker_for(world).unwrap()
 }
 
 /// Like [`run`] with a given world and tracker; `tamper` may change each frame before
@@ -137,67 +110,9 @@ pub fn run_with(
     world: &mut SimWorld,
     tracker: &mut Tracker,
     script: &Script,
-    mut tamper: impl FnMut(usize, &mut Frame),
+    tamper: impl FnMut(usize, &mut Frame),
 ) -> Odometry {
-    let mm_per_px = world.config().camera.mm_per_px;
-    let mut frame = Frame::new(world.width(), world.height());
-    let mut out = Odometry {
-        min_quality: 1.0,
-        ..Odometry::default()
-    };
-    let mut first: Option<Pose2> = None;
-    loop {
-        let s = world.truth().distance_m;
-        if s >= script.distance_m {
-            break;
-        }
-        let steer = (script.steer)(s);
-        world
-            .send(&DriveCommand::from_units(
-                steer,
-                -steer,
-                f64::from(script.throttle),
-            ))
-            .unwrap();
-        world.capture(&mut frame).unwrap();
-        tamper(out.frames, &mut frame);
-        let camera = world.truth().camera;
-        let origin = *first.get_or_insert(camera);
-        out.truth
-            .push(expected_image_motion(&origin, &camera, mm_per_px));
-        let img = GrayImage::new(
-            frame.width,
-            frame.height,
-            frame.stride as usize,
-            &frame.data,
-        )
-        .unwrap();
-        let step = tracker.process(&img).unwrap();
-        if step.lost.is_some() {
-            out.lost_frames += 1;
-        } else if out.frames > 0 {
-            out.min_quality = out.min_quality.min(step.quality);
-        }
-        out.steps.push(step);
-        out.frames += 1;
-    }
-    let est: Vec<(f64, f64, f64)> = out
-        .steps
-        .iter()
-        .map(|s| (s.pose.x_px, s.pose.y_px, s.pose.theta_rad))
-        .collect();
-    let length = |t: &[(f64, f64, f64)]| {
-        t.windows(2)
-            .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
-            .sum::<f64>()
-    };
-    let (le, lt) = (length(&est), length(&out.truth));
-    let (e, t) = (est.last().unwrap(), out.truth.last().unwrap());
-    out.distance_m = lt * mm_per_px / 1000.0;
-    out.length_error_pct = (le - lt).abs() / lt * 100.0;
-    out.end_error_pct = (e.0 - t.0).hypot(e.1 - t.1) / lt * 100.0;
-    out.heading_drift_deg_per_m = (e.2 - t.2).abs().to_degrees() / out.distance_m;
-    out
+    groundtrack::open_loop::drive(world, tracker, script, tamper).unwrap()
 }
 
 /// A fresh, empty directory for one test's files.
@@ -206,16 +121,6 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-/// Straight ahead.
-pub fn straight(_: f64) -> f64 {
-    0.0
-}
-
-/// S-curves both ways: left and right turns of about 1.5 m radius, 5 m a period.
-pub fn s_curves(s: f64) -> f64 {
-    40.0 * (std::f64::consts::TAU * s / 5.0).sin()
 }
 
 /// Each tracked frame's step measured against the truth's: the camera's true image motion

@@ -222,19 +222,30 @@ pub struct EvalArgs {
     /// A shorter run of every experiment.
     #[arg(long)]
     pub quick: bool,
-    /// Directory for the report and figures.
+    /// Directory for the report (report.md) and figures (PNG).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Also rewrite the measured tables of this README (between its `<!-- eval:NAME -->`
+    /// and `<!-- /eval -->` markers) with this run's, naming the command and the date.
+    #[arg(long, value_name = "FILE", conflicts_with = "quick")]
+    pub readme: Option<PathBuf>,
 }
 
 /// `groundtrack assess`.
 #[derive(Debug, Args)]
 pub struct AssessArgs {
-    /// A photograph of the floor.
+    /// A photograph of the floor (PNG, any size; colour is taken as luma).
     pub floor: PathBuf,
-    /// Its scale.
+    /// Its scale: millimetres of floor per pixel of the photograph.
     #[arg(long, value_name = "F")]
     pub mm_per_px: f64,
+    /// Where to write the floor as the camera would see it (default: FLOOR.camera.png in
+    /// the current directory).
+    #[arg(long, value_name = "FILE.png")]
+    pub view: Option<PathBuf>,
+    /// Also write the assessment's figures as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
 }
 
 /// `groundtrack path`.

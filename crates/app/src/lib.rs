@@ -3,18 +3,21 @@
 //! simulated teach-and-repeat run (also through the serial link), the MCAP logs and their
 //! replay.
 
+pub mod assess;
 pub mod bounds;
 pub mod calibrate;
 pub mod cli;
 pub mod clock;
 pub mod config;
 pub mod diagnostics;
+pub mod eval;
 pub mod faults;
 pub mod fuzzing;
 pub mod input_file;
 pub mod mcap_log;
 pub mod mcu_script;
 pub mod mcu_sim_cmd;
+pub mod open_loop;
 pub mod path_cmd;
 pub mod path_store;
 pub mod pilot_script;
@@ -30,6 +33,7 @@ pub mod serial_sim;
 pub mod sim_cmd;
 pub mod sim_run;
 pub mod stats;
+pub mod trace;
 pub mod track_cmd;
 #[cfg(feature = "ui")]
 pub mod ui;

@@ -5,9 +5,9 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use groundtrack::cli::{Cli, Command, SimArgs};
+use groundtrack::cli::{Cli, Command};
 use groundtrack::replay_cmd::{self, CheckFailed};
-use groundtrack::{calibrate, mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd};
+use groundtrack::{assess, calibrate, eval, mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -21,7 +21,8 @@ fn main() -> ExitCode {
         Some(Command::McuSim(args)) => mcu_sim_cmd::run(&args),
         Some(Command::Run(args)) => run_cmd::run(&args),
         Some(Command::Calibrate(args)) => calibrate::run(&args),
-        Some(other) => Err(not_yet(&other)),
+        Some(Command::Eval(args)) => eval::run(&args),
+        Some(Command::Assess(args)) => assess::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -34,19 +35,4 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
-}
-
-fn not_yet(command: &Command) -> anyhow::Error {
-    let name = match command {
-        Command::Sim(SimArgs { .. }) => "sim",
-        Command::Track(_) => "track",
-        Command::Replay(_) => "replay",
-        Command::Run(_) => "run",
-        Command::McuSim(_) => "mcu-sim",
-        Command::Calibrate(_) => "calibrate",
-        Command::Path(_) => "path",
-        Command::Eval(_) => "eval",
-        Command::Assess(_) => "assess",
-    };
-    anyhow::anyhow!("`{name}` is not implemented yet")
 }

@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::pipeline::Monitor;
 use crate::record::{FrameRecord, SearchRecord};
 use crate::stats::{Histogram, MeanMax, MeanP99Max, Stats};
+use crate::trace::{SearchFacts, Stage, Trace};
 use crate::world_frame::to_world;
 
 /// An accepted correction that moves the estimate this much farther from the truth is a
@@ -158,9 +159,24 @@ pub struct ReportBuilder {
     search_ms: Histogram,
     relative_ms: Histogram,
     lost_frames: u64,
+    /// The run's course, when asked for.
+    trace: Option<Box<Trace>>,
 }
 
 impl ReportBuilder {
+    /// The builder, keeping the run's course too (for `eval`'s figures).
+    pub fn with_trace(self) -> ReportBuilder {
+        ReportBuilder {
+            trace: Some(Box::default()),
+            ..self
+        }
+    }
+
+    /// The run's course, when it was kept.
+    pub fn take_trace(&mut self) -> Option<Trace> {
+        self.trace.take().map(|t| *t)
+    }
+
     /// A builder for a camera of `mm_per_px`.
     pub fn new(mm_per_px: f64) -> ReportBuilder {
         ReportBuilder {
@@ -185,7 +201,24 @@ impl ReportBuilder {
         to_world(p, self.mm_per_px)
     }
 
-    fn search(&mut self, s: &SearchRecord) {
+    fn search(&mut self, s: &SearchRecord, mode: Mode, distance_m: Option<f64>) {
+        if let (true, Mode::Repeating { leg, direction }) = (self.trace.is_some(), mode) {
+            let truth = s.truth.map(|t| self.true_pose(&t.camera));
+            let true_mm = truth
+                .filter(|_| !self.taught_truth.is_empty())
+                .map(|t| path_offset(&self.taught_truth, &t).0 * 1000.0);
+            let facts = SearchFacts {
+                applied: s
+                    .applied
+                    .then(|| (self.world(&s.before), self.world(&s.after))),
+                found_mm: s.t_px.0.hypot(s.t_px.1) * self.mm_per_px,
+                distance_m,
+                true_mm,
+            };
+            if let Some(trace) = &mut self.trace {
+                trace.searched((leg, direction), facts);
+            }
+        }
         if !s.applied {
             self.rejected += 1;
             return;
@@ -302,6 +335,9 @@ impl Monitor for ReportBuilder {
                 if r.registered.is_some() {
                     self.taught_truth.push(truth);
                     self.taught_estimate.push(estimate);
+                    if let Some(trace) = &mut self.trace {
+                        trace.registered(estimate, Some(truth));
+                    }
                 }
             }
         }
@@ -310,10 +346,23 @@ impl Monitor for ReportBuilder {
         }
         if let Some(s) = &r.search {
             self.search_ms.add(s.ms);
-            self.search(s);
+            self.search(s, r.mode, truth.map(|t| t.0));
         }
         if r.decision.leg_done {
             self.legs_done += 1;
+        }
+        if let Some(trace) = &mut self.trace {
+            let stage = match r.mode {
+                Mode::Recording => Some(Stage::Teaching),
+                Mode::Repeating { leg, direction } => Some(Stage::Leg(leg, direction)),
+                Mode::Idle | Mode::Stopped(_) => None,
+            };
+            if let Some(stage) = stage {
+                trace.frame(stage, estimate, truth, r.decision.measured);
+            }
+            if let Some(dev) = r.decision.deviation {
+                trace.measured(dev.lateral_px * self.mm_per_px);
+            }
         }
         if let (true, Some(dev)) = (r.decision.measured, r.decision.deviation) {
             self.measured.add(dev.lateral_px.abs() * self.mm_per_px);

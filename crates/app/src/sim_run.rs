@@ -32,6 +32,7 @@ use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
 use crate::stats::Histogram;
+use crate::trace::Trace;
 use crate::watch::{Controls, Watch};
 
 /// Frames between a frame and the first frame its command moves the vehicle for.
@@ -77,6 +78,18 @@ pub struct SimRun {
     pub faults: Faults,
     /// On which frame a search's result is taken (late, to inject that fault).
     pub results: Results,
+    /// Whether the run's course is kept for figures (`eval`).
+    pub course: Course,
+}
+
+/// Whether a run keeps its course ([`Trace`]) beside the report.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Course {
+    /// The report alone.
+    #[default]
+    Forgotten,
+    /// Every frame's estimate and truth and every search, for figures.
+    Kept,
 }
 
 /// Who drives the route to teach it.
@@ -111,6 +124,7 @@ impl SimRun {
             priority: Priority::Normal,
             faults: Faults::default(),
             results: Results::default(),
+            course: Course::Forgotten,
         }
     }
 }
@@ -121,6 +135,8 @@ pub struct SimOutcome {
     pub report: Report,
     /// The path taught (or repeated).
     pub path: TaughtPath,
+    /// The run's course, when [`SimRun::course`] kept it.
+    pub trace: Option<Trace>,
 }
 
 /// Teaches (unless a path is given) and repeats.
@@ -142,6 +158,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         priority,
         faults,
         results,
+        course,
     } = run;
     let controls = watch.as_ref().map(|w| w.controls.clone());
     let camera = config.camera.clone();
@@ -172,7 +189,10 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         }
     };
     let mut world = SimWorld::new(scenario, config);
-    let mut monitor = ReportBuilder::new(camera.mm_per_px);
+    let mut monitor = match course {
+        Course::Forgotten => ReportBuilder::new(camera.mm_per_px),
+        Course::Kept => ReportBuilder::new(camera.mm_per_px).with_trace(),
+    };
     let mut totals = Totals::default();
 
     let (path, taught_here) = match path {
@@ -225,7 +245,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     totals.add(&done);
     let stopped = done.stopped.map(|r| r.to_string());
     let world = done.source.world;
-    let report = done.monitor.report(RunFacts {
+    let mut monitor = done.monitor;
+    let report = monitor.report(RunFacts {
         scenario: name,
         texture,
         seed,
@@ -239,6 +260,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     Ok(SimOutcome {
         report,
         path: done.path,
+        trace: monitor.take_trace(),
     })
 }
 

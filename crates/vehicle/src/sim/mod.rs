@@ -26,7 +26,7 @@ pub use kinematics::{Vehicle, VehicleParams};
 pub use pilot::{Pilot, PilotConfig, PilotStage};
 pub use procedural::Material;
 pub use route::{Route, Segment};
-pub use scenario::{POLE_RADIUS_M, SCENARIOS, Scenario};
+pub use scenario::{OUTDOOR_PERIODS, POLE_RADIUS_M, SCENARIOS, Scenario};
 pub use stats::{TextureStats, texture_stats};
 pub use texture::Texture;
 pub use world::{SimConfig, SimWorld};

@@ -13,6 +13,9 @@ use crate::pose::Pose2;
 /// Names accepted by [`Scenario::build`].
 pub const SCENARIOS: [&str; 4] = ["straight", "indoor", "outdoor", "carpet"];
 
+/// Periods of the outdoor route's pattern in the scenario `outdoor` (243 m).
+pub const OUTDOOR_PERIODS: usize = 8;
+
 /// Radius of a gate pole.
 pub const POLE_RADIUS_M: f64 = 0.01;
 
@@ -73,24 +76,29 @@ impl Scenario {
                 })
             }
             "indoor" => indoor(tex(Material::WoodGrain, 0)?),
-            "outdoor" => {
-                let materials = [
-                    Material::Asphalt,
-                    Material::BrickPavers,
-                    Material::Concrete,
-                    Material::Gravel,
-                    Material::GrassSoil,
-                    Material::WoodGrain,
-                ];
-                let textures = materials
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &m)| tex(m, k as u64))
-                    .collect::<Result<Vec<_>, _>>()?;
-                Ok(outdoor(textures, seed))
-            }
+            "outdoor" => Scenario::outdoor(seed, OUTDOOR_PERIODS),
             other => Err(SimError::UnknownScenario(other.into())),
         }
+    }
+
+    /// The outdoor scenario over `periods` of its 30.4 m pattern (two arcs each way between
+    /// straights), its six floors in bands along it, at most [`OUTDOOR_PERIODS`] (243 m, the
+    /// paper's campus path); fewer make a shorter run of the same kind.
+    pub fn outdoor(seed: u64, periods: usize) -> Result<Scenario, SimError> {
+        let materials = [
+            Material::Asphalt,
+            Material::BrickPavers,
+            Material::Concrete,
+            Material::Gravel,
+            Material::GrassSoil,
+            Material::WoodGrain,
+        ];
+        let textures = materials
+            .iter()
+            .enumerate()
+            .map(|(k, &m)| m.generate(seed.wrapping_add(k as u64), TILE_TEXELS))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(outdoor(textures, seed, periods.clamp(1, OUTDOOR_PERIODS)))
     }
 
     /// Replaces the textures along the route with `textures`, in order; a single texture
@@ -169,7 +177,7 @@ fn indoor(wood: Texture) -> Result<Scenario, SimError> {
     })
 }
 
-fn outdoor(textures: Vec<Texture>, seed: u64) -> Scenario {
+fn outdoor(textures: Vec<Texture>, seed: u64, periods: usize) -> Scenario {
     let arc = |radius_m, angle_deg| Segment::Arc {
         radius_m,
         angle_deg,
@@ -185,7 +193,7 @@ fn outdoor(textures: Vec<Texture>, seed: u64) -> Scenario {
     let segments: Vec<Segment> = pattern
         .iter()
         .cycle()
-        .take(pattern.len() * 8)
+        .take(pattern.len() * periods)
         .copied()
         .collect();
     let route = Route::from_segments(Pose2::default(), &segments);

@@ -1,0 +1,382 @@
+//! `groundtrack eval`: the paper's experiments (SPEC §7) run again in the simulator — the
+//! fundamental test on every floor at both speeds, the carpet test with the four-quadrant
+//! rule on and off, the indoor course for 10.5 round trips, the outdoor path repeated the
+//! next day, the searches' times on this machine and the memory — written as `report.md`
+//! with our figures beside the paper's and PNG figures in the manner of its Figs. 10–13 and
+//! 16–18. `--quick` shortens every run (CI runs it); `--readme` rewrites the README's
+//! measured tables from a full run.
+
+pub mod experiments;
+pub mod figures;
+pub mod tables;
+
+use std::path::Path;
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::{Context, Result, bail};
+use groundtrack_vehicle::sim::Material;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::cli::EvalArgs;
+use experiments::{Closed, Drive, Plan, QuadrantRule, SPEEDS_MPS, Steering};
+use figures::{BLUE, RED};
+
+/// Everything the experiments measured.
+pub struct Evaluation {
+    /// Full or quick.
+    pub plan: Plan,
+    /// The day it ran, `YYYY-MM-DD` (UTC).
+    pub date: String,
+    /// The processor and its cores.
+    pub machine: String,
+    /// The fundamental test's drives, floor by floor.
+    pub drives: Vec<Drive>,
+    /// The carpet test, rule on.
+    pub carpet_on: Closed,
+    /// The carpet test, rule off.
+    pub carpet_off: Closed,
+    /// The indoor course.
+    pub indoor: Closed,
+    /// The outdoor path, the next day.
+    pub outdoor: Closed,
+    /// The process's peak resident memory, when the system says.
+    pub peak_rss_mb: Option<f64>,
+    /// How long it all took.
+    pub wall_s: f64,
+}
+
+impl Evaluation {
+    /// "Measured by `groundtrack eval …` on DATE".
+    pub fn stamp(&self) -> String {
+        let command = match self.plan {
+            Plan::Full => "groundtrack eval --out docs/eval --readme README.md",
+            Plan::Quick => "groundtrack eval --quick --out DIR",
+        };
+        format!("Measured by `{command}` on {}", self.date)
+    }
+}
+
+/// The README's tables, by marker name.
+const README_TABLES: [&str; 3] = ["fundamental", "teach-and-repeat", "processing"];
+
+/// Runs the experiments and writes the report, its figures and (when asked) the README.
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let plan = if args.quick { Plan::Quick } else { Plan::Full };
+    // A README that cannot be rewritten is found out before the minutes of running.
+    if let Some(readme) = &args.readme {
+        let text = read_readme(readme)?;
+        replace_tables(&text, &README_TABLES.map(|n| (n, String::new())), readme)?;
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("--out {}: cannot make the directory", args.out.display()))?;
+    let e = evaluate(plan)?;
+    let figures = draw_figures(&e, &args.out)?;
+    let report = args.out.join("report.md");
+    write_atomically(&report, &tables::report(&e, &figures))?;
+    println!("{}", report.display());
+    if let Some(readme) = &args.readme {
+        let stamp = format!("{} ({}):", e.stamp(), e.machine);
+        let blocks = [
+            ("fundamental", tables::fundamental(&e)),
+            ("teach-and-repeat", tables::teach_and_repeat(&e)),
+            ("processing", tables::processing(&e)),
+        ]
+        .map(|(name, t)| (name, format!("{stamp}\n\n{}", t.markdown())));
+        let text = replace_tables(&read_readme(readme)?, &blocks, readme)?;
+        write_atomically(readme, &text)?;
+        println!("{}", readme.display());
+    }
+    Ok(())
+}
+
+/// One experiment of the plan, with its weight on the progress bar (simulated seconds).
+enum Step {
+    Drives,
+    Carpet(QuadrantRule),
+    Indoor,
+    Outdoor,
+}
+
+impl Step {
+    fn name(&self, plan: Plan) -> String {
+        match self {
+            Step::Drives => format!("the fundamental test, {} m on each floor", plan.drive_m()),
+            Step::Carpet(QuadrantRule::On) => "the carpet test, rule on".into(),
+            Step::Carpet(QuadrantRule::Off) => "the carpet test, rule off".into(),
+            Step::Indoor => format!("indoor, {} legs", plan.indoor_legs()),
+            Step::Outdoor => format!(
+                "outdoor, {:.0} m there and back",
+                plan.outdoor().0 as f64 * 30.4
+            ),
+        }
+    }
+
+    /// Simulated seconds (0.26 m/s teaching and repeating), to weigh the bar.
+    fn weight(&self, plan: Plan) -> u64 {
+        let cruise = |metres: f64| (metres / 0.26) as u64;
+        match self {
+            Step::Drives => {
+                let per_floor = cruise(plan.drive_m()) * 2 + (plan.drive_m() / 0.9) as u64 * 2;
+                // A drive renders and tracks every frame on one core: about as slow as a
+                // pipeline's simulated second.
+                per_floor * Material::ALL.len() as u64 / 2
+            }
+            Step::Carpet(_) => cruise(20.0),
+            Step::Indoor => cruise(13.4 * f64::from(1 + plan.indoor_legs())),
+            Step::Outdoor => {
+                let (periods, legs) = plan.outdoor();
+                cruise(periods as f64 * 30.4 * f64::from(1 + legs))
+            }
+        }
+    }
+}
+
+/// Runs every experiment of `plan` with a progress bar on stderr.
+pub fn evaluate(plan: Plan) -> Result<Evaluation> {
+    let started = Instant::now();
+    let steps = [
+        Step::Drives,
+        Step::Carpet(QuadrantRule::On),
+        Step::Carpet(QuadrantRule::Off),
+        Step::Indoor,
+        Step::Outdoor,
+    ];
+    let bar = ProgressBar::new(steps.iter().map(|s| s.weight(plan)).sum());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {elapsed_precise} [{bar:30}] {percent:>3}% left {eta} — {msg}",
+        )
+        .map_err(|e| anyhow::anyhow!("the progress bar's template: {e}"))?
+        .progress_chars("=> "),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let mut drives = Vec::new();
+    let mut closed = Vec::new();
+    for step in &steps {
+        bar.set_message(step.name(plan));
+        match step {
+            Step::Drives => drives = fundamental_test(plan, &bar)?,
+            Step::Carpet(rule) => closed.push(experiments::carpet(*rule)?),
+            Step::Indoor => closed.push(experiments::indoor(plan.indoor_legs())?),
+            Step::Outdoor => {
+                let (periods, legs) = plan.outdoor();
+                closed.push(experiments::outdoor(periods, legs)?);
+            }
+        }
+        if !matches!(step, Step::Drives) {
+            bar.inc(step.weight(plan));
+        }
+    }
+    bar.finish_and_clear();
+    let [carpet_on, carpet_off, indoor, outdoor]: [Closed; 4] = closed
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("an experiment went missing"))?;
+    Ok(Evaluation {
+        plan,
+        date: today(),
+        machine: machine(),
+        drives,
+        carpet_on,
+        carpet_off,
+        indoor,
+        outdoor,
+        peak_rss_mb: peak_rss_mb(),
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The fundamental test's drives, every floor, both steerings and speeds, on two threads
+/// (each drive is one thread's work: rendering and tracking every frame).
+fn fundamental_test(plan: Plan, bar: &ProgressBar) -> Result<Vec<Drive>> {
+    let mut jobs = Vec::new();
+    for material in Material::ALL {
+        for steering in Steering::BOTH {
+            for speed in SPEEDS_MPS {
+                jobs.push((material, steering, speed));
+            }
+        }
+    }
+    let weight_of = |speed: f64| (plan.drive_m() / speed) as u64 / 2;
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&(material, steering, speed)) = jobs.get(i) else {
+                            return Ok::<_, anyhow::Error>(done);
+                        };
+                        let drive =
+                            experiments::fundamental(material, steering, speed, plan.drive_m())?;
+                        bar.inc(weight_of(speed));
+                        done.push((i, drive));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .unwrap_or_else(|_| bail!("a drive's thread panicked"))
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    let mut all: Vec<(usize, Drive)> = results.into_iter().flatten().collect();
+    all.sort_by_key(|(i, _)| *i);
+    Ok(all.into_iter().map(|(_, d)| d).collect())
+}
+
+/// Draws every figure into `dir`: (file name, caption).
+fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
+    let legs = e.indoor.report.repeat.legs;
+    let indoor = &e.indoor.trace;
+    let outdoor = &e.outdoor.trace;
+    let list = [
+        (
+            "fig10_indoor_registered.png",
+            format!("Fig. 10: the {} points registered teaching the indoor course", indoor.registered.len()),
+            figures::registered(indoor, "Points registered as the recording path (indoor)"),
+        ),
+        (
+            "fig11_indoor_trajectories.png",
+            format!("Fig. 11: the estimated trajectory over {legs} legs, with and without the correction"),
+            figures::trajectories(indoor, "Estimated trajectory, with (red) and without (blue) correction"),
+        ),
+        (
+            "fig12_indoor_deviation.png",
+            "Fig. 12: the deviation from the path before each absolute search, indoor".into(),
+            figures::deviation(indoor, "Deviation in position, indoor"),
+        ),
+        (
+            "fig13_indoor_localization_error.png",
+            "Fig. 13: the localization error each absolute search found, indoor".into(),
+            figures::found(indoor, "Position error of localization found by the absolute search"),
+        ),
+        (
+            "carpet_true_deviation.png",
+            "The carpet test: the true deviation across the tile with the four-quadrant rule on and off".into(),
+            figures::true_deviation(
+                &[("rule on", RED, &e.carpet_on.trace), ("rule off", BLUE, &e.carpet_off.trace)],
+                "Carpet tile over the path (x 5.0 to 5.5 m)",
+            ),
+        ),
+        (
+            "fig16_outdoor_trajectories.png",
+            "Fig. 16: the estimated trajectories of the outdoor path, recording and repeating".into(),
+            figures::stages(outdoor, "Estimated trajectories, outdoor"),
+        ),
+        (
+            "fig17_outdoor_deviation.png",
+            "Fig. 17: the deviation before each absolute search, outdoor the next day".into(),
+            figures::deviation(outdoor, "Deviation in position, outdoor"),
+        ),
+        (
+            "fig18_outdoor_intervals.png",
+            "Fig. 18: the interval between corrections, outdoor".into(),
+            figures::intervals(outdoor, "Interval between corrections, outdoor"),
+        ),
+    ];
+    list.into_iter()
+        .map(|(file, caption, chart)| Ok((figures::save(&chart, dir, file)?, caption)))
+        .collect()
+}
+
+fn read_readme(file: &Path) -> Result<String> {
+    std::fs::read_to_string(file).with_context(|| format!("--readme {}", file.display()))
+}
+
+/// `text` with each `<!-- eval:NAME -->` … `<!-- /eval -->` block's inside replaced.
+fn replace_tables(text: &str, blocks: &[(&str, String)], file: &Path) -> Result<String> {
+    let mut out = text.to_string();
+    for (name, content) in blocks {
+        let open = format!("<!-- eval:{name} -->");
+        let Some(start) = out.find(&open).map(|i| i + open.len()) else {
+            bail!("--readme {}: no `{open}` marker", file.display());
+        };
+        let Some(len) = out[start..].find("<!-- /eval -->") else {
+            bail!(
+                "--readme {}: `{open}` is not closed by `<!-- /eval -->`",
+                file.display()
+            );
+        };
+        out.replace_range(start..start + len, &format!("\n{content}"));
+    }
+    Ok(out)
+}
+
+/// Writes `file` through a temporary file beside it, so that a failure keeps the old one.
+fn write_atomically(file: &Path, text: &str) -> Result<()> {
+    let tmp = file.with_extension("tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, file).with_context(|| format!("writing {}", file.display()))
+}
+
+/// Today's date in UTC, `YYYY-MM-DD` (days to the civil calendar, proleptic Gregorian).
+fn today() -> String {
+    let secs = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// Days since 1970-01-01 to (year, month, day).
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+/// "MODEL, N cores" from /proc/cpuinfo, or the core count alone.
+fn machine() -> String {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|s| {
+        s.lines()
+            .find(|l| l.starts_with("model name"))
+            .and_then(|l| l.split(':').nth(1))
+            .map(|m| m.trim().to_string())
+    });
+    match model {
+        Some(m) => format!("{m}, {cores} cores"),
+        None => format!("{cores} cores"),
+    }
+}
+
+/// The process's peak resident memory (VmHWM), MB.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1000.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn days_become_dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(20_439), (2025, 12, 17));
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+    }
+
+    #[test]
+    fn readme_blocks_are_replaced_and_markers_kept() {
+        let text = "a\n<!-- eval:x -->\nold\n<!-- /eval -->\nb\n";
+        let out = replace_tables(text, &[("x", "new\n".into())], Path::new("R")).unwrap();
+        assert_eq!(out, "a\n<!-- eval:x -->\nnew\n<!-- /eval -->\nb\n");
+        let missing = replace_tables(text, &[("y", String::new())], Path::new("R"));
+        assert!(missing.unwrap_err().to_string().contains("eval:y"));
+    }
+}
