@@ -7,8 +7,7 @@ use groundtrack::priority::{self, Priority};
 use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::SearchConfig;
-use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+use groundtrack_vehicle::sim::{Scenario, SimConfig};
 
 /// Teaches `scenario` (seed 1) and repeats `legs` legs; prints the report.
 pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
@@ -69,17 +68,7 @@ pub fn assert_indoor(r: &Report) {
 /// straight (about 8 s a leg at cruise speed).
 pub fn wood_curve() -> Scenario {
     let mut scenario = Scenario::build("straight", 1).unwrap();
-    scenario.route = Route::from_segments(
-        Pose2::default(),
-        &[
-            Segment::Straight(1.0),
-            Segment::Arc {
-                radius_m: 1.2,
-                angle_deg: 30.0,
-            },
-            Segment::Straight(0.5),
-        ],
-    );
+    scenario.route = groundtrack::assess::short_curve();
     scenario
 }
 

@@ -54,9 +54,7 @@ use groundtrack_vehicle::{Frame, Pose2};
 
 /// A floor of one texture under a straight route.
 pub fn floor_scenario(floor: Floor) -> Scenario {
-    let mut s = Scenario::build("straight", 1).unwrap();
-    s.floor = floor;
-    s
+    groundtrack::open_loop::straight_on(floor)
 }
 
 /// Drives `scenario`'s world by `script` and tracks every frame.

@@ -264,9 +264,7 @@ fn look_of(frame: &Frame, flat: &Frame) -> Look {
 /// The fundamental test on `floor`: [`DRIVE_M`] at `throttle` (0.01 m/s units), steered
 /// by `steer`.
 fn drive(floor: &Floor, throttle: i8, steer: fn(f64) -> f64) -> Result<Odometry> {
-    let mut scenario = Scenario::build("straight", 1)?;
-    scenario.floor = floor.clone();
-    let mut world = SimWorld::new(scenario, SimConfig::default());
+    let mut world = SimWorld::new(open_loop::straight_on(floor.clone()), SimConfig::default());
     let mut tracker = open_loop::tracker_for(&world)?;
     let script = Script {
         throttle,
@@ -279,10 +277,23 @@ fn drive(floor: &Floor, throttle: i8, steer: fn(f64) -> f64) -> Result<Odometry>
 /// A metre straight, 30° of arc (radius 1.2 m), half a metre: taught by the pilot and
 /// repeated the next day.
 fn teach_and_repeat(floor: Floor) -> Result<Report> {
-    let mut scenario = Scenario::build("straight", 1)?;
-    scenario.name = "assess".into();
-    scenario.floor = floor;
-    scenario.route = Route::from_segments(
+    let scenario = Scenario {
+        name: "assess".into(),
+        route: short_curve(),
+        ..open_loop::straight_on(floor)
+    };
+    let outcome = simulate(SimRun {
+        legs: NonZeroU32::MIN,
+        search: SearchConfig::default(),
+        ..SimRun::new(scenario, SimConfig::default())
+    })?;
+    Ok(outcome.report)
+}
+
+/// The route an assessment teaches and repeats: a metre straight, 30° of arc to the left
+/// (radius 1.2 m), half a metre straight — 2.1 m, about 8 s at cruise speed.
+pub fn short_curve() -> Route {
+    Route::from_segments(
         Pose2::default(),
         &[
             Segment::Straight(1.0),
@@ -292,13 +303,7 @@ fn teach_and_repeat(floor: Floor) -> Result<Report> {
             },
             Segment::Straight(0.5),
         ],
-    );
-    let outcome = simulate(SimRun {
-        legs: NonZeroU32::MIN,
-        search: SearchConfig::default(),
-        ..SimRun::new(scenario, SimConfig::default())
-    })?;
-    Ok(outcome.report)
+    )
 }
 
 /// The verdict and its reasons: the simulated figures decide; what the camera sees

@@ -5,7 +5,7 @@
 
 use anyhow::{Context, Result, bail};
 use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
-use groundtrack_vehicle::sim::{SimWorld, expected_image_motion};
+use groundtrack_vehicle::sim::{Floor, Route, Scenario, Segment, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 
 /// How the vehicle is driven: throttle and steering as functions of the distance so far.
@@ -39,6 +39,18 @@ pub struct Odometry {
     pub steps: Vec<Step>,
     /// The true image motion since the first frame, in the `track` convention (px, px, rad).
     pub truth: Vec<(f64, f64, f64)>,
+}
+
+/// `floor` under a straight route of 10 m (a scenario without gates; the floor is not
+/// made again, as building a named scenario would).
+pub fn straight_on(floor: Floor) -> Scenario {
+    Scenario {
+        name: "straight".into(),
+        route: Route::from_segments(Pose2::default(), &[Segment::Straight(10.0)]),
+        floor,
+        route_textures: 1,
+        poles: Vec::new(),
+    }
 }
 
 /// A tracker for the simulator's camera, flat-field corrected.

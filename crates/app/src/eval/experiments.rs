@@ -88,20 +88,24 @@ pub struct Drive {
     pub odometry: Odometry,
 }
 
-/// Drives `distance_m` on `material`'s floor (seed 1) and tracks every frame.
+/// `material`'s floor as the fundamental test lays it (seed 1, a 2048² tile).
+pub fn floor_of(material: Material) -> Result<Floor> {
+    Ok(Floor::uniform(material.generate(1, 2048)?))
+}
+
+/// Drives `distance_m` on `floor` (of `material`) and tracks every frame.
 pub fn fundamental(
     material: Material,
+    floor: &Floor,
     steering: Steering,
     speed_mps: f64,
     distance_m: f64,
 ) -> Result<Drive> {
-    let mut scenario = Scenario::build("straight", 1)?;
-    scenario.floor = Floor::uniform(material.generate(1, 2048)?);
     let config = SimConfig {
         seed: 1,
         ..SimConfig::default()
     };
-    let mut world = SimWorld::new(scenario, config);
+    let mut world = SimWorld::new(open_loop::straight_on(floor.clone()), config);
     let mut tracker = open_loop::tracker_for(&world)?;
     let script = Script {
         throttle: (speed_mps * 100.0).round() as i8,

@@ -188,6 +188,17 @@ fn series(name: &str, color: RGBColor, mark: Mark, points: Vec<(f64, f64)>) -> S
     }
 }
 
+/// A map: x and y in metres, to the same scale.
+fn map(title: &str, series: Vec<Series>) -> Chart {
+    Chart {
+        title: title.into(),
+        x_label: "x (m)".into(),
+        y_label: "y (m)".into(),
+        aspect: Aspect::Equal,
+        series,
+    }
+}
+
 /// Fig. 10: where the images were registered, as estimated (and truly).
 pub fn registered(trace: &Trace, title: &str) -> Chart {
     let estimated = trace.registered.iter().map(|r| xy(&r.0)).collect();
@@ -196,16 +207,13 @@ pub fn registered(trace: &Trace, title: &str) -> Chart {
         .iter()
         .filter_map(|r| r.1.as_ref().map(xy))
         .collect();
-    Chart {
-        title: title.into(),
-        x_label: "x (m)".into(),
-        y_label: "y (m)".into(),
-        aspect: Aspect::Equal,
-        series: vec![
+    map(
+        title,
+        vec![
             series("registered, truly", GREY, Mark::Dots, truth),
             series("registered, as estimated", RED, Mark::Dots, estimated),
         ],
-    }
+    )
 }
 
 /// Fig. 11: the repeat's estimated trajectory with the corrections and without them (the
@@ -219,12 +227,9 @@ pub fn trajectories(trace: &Trace, title: &str) -> Chart {
             .step_by(4)
     };
     let taught = trace.registered.iter().map(|r| xy(&r.0)).collect();
-    Chart {
-        title: title.into(),
-        x_label: "x (m)".into(),
-        y_label: "y (m)".into(),
-        aspect: Aspect::Equal,
-        series: vec![
+    map(
+        title,
+        vec![
             series("taught path", GREY, Mark::Line, taught),
             series(
                 "without correction",
@@ -239,7 +244,7 @@ pub fn trajectories(trace: &Trace, title: &str) -> Chart {
                 repeating().map(|f| xy(&f.estimate)).collect(),
             ),
         ],
-    }
+    )
 }
 
 /// Fig. 16: the trajectories estimated while teaching and on the forward and reverse legs.
@@ -253,12 +258,9 @@ pub fn stages(trace: &Trace, title: &str) -> Chart {
             .map(|f| xy(&f.estimate))
             .collect()
     };
-    Chart {
-        title: title.into(),
-        x_label: "x (m)".into(),
-        y_label: "y (m)".into(),
-        aspect: Aspect::Equal,
-        series: vec![
+    map(
+        title,
+        vec![
             series("recording", GREY, Mark::Line, of(|s| *s == Stage::Teaching)),
             series(
                 "forward",
@@ -273,7 +275,7 @@ pub fn stages(trace: &Trace, title: &str) -> Chart {
                 of(|s| matches!(s, Stage::Leg(_, Direction::Reverse))),
             ),
         ],
-    }
+    )
 }
 
 /// The distance along its leg of each search, metres, from the leg's first search.

@@ -11,6 +11,7 @@ pub mod figures;
 pub mod tables;
 
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::{Context, Result, bail};
@@ -188,34 +189,34 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
 /// The fundamental test's drives, every floor, both steerings and speeds, on two threads
 /// (each drive is one thread's work: rendering and tracking every frame).
 fn fundamental_test(plan: Plan, bar: &ProgressBar) -> Result<Vec<Drive>> {
-    let mut jobs = Vec::new();
-    for material in Material::ALL {
-        for steering in Steering::BOTH {
-            for speed in SPEEDS_MPS {
-                jobs.push((material, steering, speed));
+    // One thread a floor at a time: its tile made once, its four drives in turn.
+    let weight_of = |speed: f64| (plan.drive_m() / speed) as u64 / 2;
+    let next = AtomicUsize::new(0);
+    let floor_drives = || -> Result<Vec<(usize, Drive)>> {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(&material) = Material::ALL.get(i) else {
+                return Ok(done);
+            };
+            let floor = experiments::floor_of(material)?;
+            for (k, steering) in Steering::BOTH.into_iter().enumerate() {
+                for (j, speed) in SPEEDS_MPS.into_iter().enumerate() {
+                    let d = experiments::fundamental(
+                        material,
+                        &floor,
+                        steering,
+                        speed,
+                        plan.drive_m(),
+                    )?;
+                    bar.inc(weight_of(speed));
+                    done.push((i * 4 + k * 2 + j, d));
+                }
             }
         }
-    }
-    let weight_of = |speed: f64| (plan.drive_m() / speed) as u64 / 2;
-    let next = std::sync::atomic::AtomicUsize::new(0);
+    };
     let results = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..2)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(&(material, steering, speed)) = jobs.get(i) else {
-                            return Ok::<_, anyhow::Error>(done);
-                        };
-                        let drive =
-                            experiments::fundamental(material, steering, speed, plan.drive_m())?;
-                        bar.inc(weight_of(speed));
-                        done.push((i, drive));
-                    }
-                })
-            })
-            .collect();
+        let workers: Vec<_> = (0..2).map(|_| scope.spawn(floor_drives)).collect();
         workers
             .into_iter()
             .map(|w| {
