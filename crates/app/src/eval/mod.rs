@@ -105,10 +105,10 @@ impl Step {
             Step::Carpet(QuadrantRule::On) => "the carpet test, rule on".into(),
             Step::Carpet(QuadrantRule::Off) => "the carpet test, rule off".into(),
             Step::Indoor => format!("indoor, {} legs", plan.indoor_legs()),
-            Step::Outdoor => format!(
-                "outdoor, {:.0} m there and back",
-                plan.outdoor().0 as f64 * 30.4
-            ),
+            Step::Outdoor => {
+                let (periods, legs) = plan.outdoor();
+                format!("outdoor, {:.0} m, {legs} legs", periods as f64 * 30.4)
+            }
         }
     }
 
@@ -117,10 +117,8 @@ impl Step {
         let cruise = |metres: f64| (metres / 0.26) as u64;
         match self {
             Step::Drives => {
-                let per_floor = cruise(plan.drive_m()) * 2 + (plan.drive_m() / 0.9) as u64 * 2;
-                // A drive renders and tracks every frame on one core: about as slow as a
-                // pipeline's simulated second.
-                per_floor * Material::ALL.len() as u64 / 2
+                let per_steering: u64 = SPEEDS_MPS.iter().map(|&v| drive_weight(plan, v)).sum();
+                per_steering * (Material::ALL.len() * Steering::BOTH.len()) as u64
             }
             Step::Carpet(_) => cruise(20.0),
             Step::Indoor => cruise(13.4 * f64::from(1 + plan.indoor_legs())),
@@ -130,6 +128,12 @@ impl Step {
             }
         }
     }
+}
+
+/// One drive of the fundamental test on the progress bar: it renders and tracks every frame
+/// on one core, about half as fast as a pipeline's simulated second goes.
+fn drive_weight(plan: Plan, speed_mps: f64) -> u64 {
+    (plan.drive_m() / speed_mps / 2.0) as u64
 }
 
 /// Runs every experiment of `plan` with a progress bar on stderr.
@@ -190,7 +194,6 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
 /// (each drive is one thread's work: rendering and tracking every frame).
 fn fundamental_test(plan: Plan, bar: &ProgressBar) -> Result<Vec<Drive>> {
     // One thread a floor at a time: its tile made once, its four drives in turn.
-    let weight_of = |speed: f64| (plan.drive_m() / speed) as u64 / 2;
     let next = AtomicUsize::new(0);
     let floor_drives = || -> Result<Vec<(usize, Drive)>> {
         let mut done = Vec::new();
@@ -209,7 +212,7 @@ fn fundamental_test(plan: Plan, bar: &ProgressBar) -> Result<Vec<Drive>> {
                         speed,
                         plan.drive_m(),
                     )?;
-                    bar.inc(weight_of(speed));
+                    bar.inc(drive_weight(plan, speed));
                     done.push((i * 4 + k * 2 + j, d));
                 }
             }
