@@ -1,6 +1,7 @@
 //! `groundtrack assess`: the seven procedural floors and the four photographs of
 //! `assets/textures` are judged usable (good, or marginal with its reason), a blank and a
-//! striped image will not work and say why; the command itself writes the camera's view
+//! striped image will not work and say why, a photograph smaller than the absolute search's
+//! span is marked as repeating; the command itself writes the camera's view
 //! and its figures as JSON. Two floors at a time (each assessment is mostly one thread's
 //! rendering and tracking). Run in release.
 
@@ -71,6 +72,16 @@ fn real_floors_are_usable_and_blank_or_striped_ones_are_not() {
     textures.push(blank);
     textures.push(stripes("stripes", |x, _| x as f64));
     textures.push(stripes("diagonal stripes", |x, y| (x + y) as f64));
+    // 39 mm of grass, tiled: the floor repeats within the absolute search's ±25 mm.
+    let grass = photo("grass_skimage.png");
+    let side = 100;
+    let corner: Vec<u8> = grass
+        .texels()
+        .chunks_exact(grass.width())
+        .take(side)
+        .flat_map(|row| row[..side].to_vec())
+        .collect();
+    textures.push(Texture::from_texels("small grass", side, side, 0.390625, &corner).unwrap());
 
     let all = assess_all(textures);
     for a in &all[..11] {
@@ -104,7 +115,7 @@ fn real_floors_are_usable_and_blank_or_striped_ones_are_not() {
         assert!(a.deviation_max_mm.unwrap() <= 3.5, "{a:?}");
     }
     let why = |a: &Assessment, what: &str| a.reasons.iter().any(|r| r.starts_with(what));
-    let [blank, stripes, diagonal] = &all[11..] else {
+    let [blank, stripes, diagonal, small] = &all[11..] else {
         unreachable!()
     };
     assert_eq!(blank.verdict, Verdict::WillNotWork);
@@ -114,6 +125,12 @@ fn real_floors_are_usable_and_blank_or_striped_ones_are_not() {
         assert!(why(s, "texture along one direction"), "{:?}", s.reasons);
         assert!(why(s, "a repeating pattern"), "{:?}", s.reasons);
     }
+    assert_ne!(small.verdict, Verdict::Good);
+    assert!(
+        why(small, "a repeating pattern: the photograph covers 39"),
+        "{:?}",
+        small.reasons
+    );
 }
 
 #[test]

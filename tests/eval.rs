@@ -130,4 +130,10 @@ fn a_quick_evaluation_writes_a_report_with_its_figures() {
         assert_eq!(png_size(&bytes), (960, 640), "{f}");
         assert!(bytes.len() > 20_000, "{f}: {} bytes", bytes.len());
     }
+
+    // Outdoor, a correction every 0.055 m on average (measured; images registered every 0.05 m):
+    // hardly one skipped.
+    let caption = md.lines().find(|l| l.starts_with("*Fig. 18")).unwrap();
+    let interval = numbers(caption.split("mean").nth(1).unwrap());
+    assert!(interval[0] <= 0.065, "{caption}");
 }

@@ -72,6 +72,8 @@ pub struct Assessment {
     pub verdict: Verdict,
     /// Why, one line each.
     pub reasons: Vec<String>,
+    /// The photograph's size on the floor it tiles, mm (width, height).
+    pub tile_mm: [f64; 2],
     /// The camera's view.
     pub look: Look,
     /// The fundamental test straight at 0.26 m/s: distance error, %.
@@ -161,6 +163,7 @@ pub fn assess(texture: Texture, view: &Path) -> Result<Assessment> {
         mm_per_px: texture.mm_per_texel(),
         verdict: Verdict::Good,
         reasons: Vec::new(),
+        tile_mm: [texture.width(), texture.height()].map(|n| n as f64 * texture.mm_per_texel()),
         look,
         straight_error_pct: straight.length_error_pct,
         straight_drift_deg_per_m: straight.heading_drift_deg_per_m,
@@ -345,6 +348,18 @@ fn judge(a: &Assessment) -> (Verdict, Vec<String>) {
             ),
         );
     }
+    // A photograph smaller than the absolute search's span tiles a floor that repeats
+    // within it: the search may match the next copy.
+    let reach = absolute_search_reach_mm();
+    let [tw, th] = a.tile_mm;
+    if tw.min(th) < 2.0 * reach {
+        because(
+            Marginal,
+            format!(
+                "a repeating pattern: the photograph covers {tw:.0} × {th:.0} mm, and the floor it tiles repeats within the absolute search's ±{reach:.0} mm"
+            ),
+        );
+    }
     if l.mean_dn < 40.0 {
         because(
             Marginal,
@@ -415,6 +430,11 @@ fn judge(a: &Assessment) -> (Verdict, Vec<String>) {
         _ => {}
     }
     (verdict, reasons)
+}
+
+/// How far the absolute search looks each way, mm (its range is in half-resolution pixels).
+fn absolute_search_reach_mm() -> f64 {
+    f64::from(SearchConfig::default().range_px) * 2.0 * SimConfig::default().camera.mm_per_px
 }
 
 /// The verdict and the figures behind it, as printed.

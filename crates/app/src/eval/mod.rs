@@ -19,6 +19,7 @@ use groundtrack_vehicle::sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::EvalArgs;
+use crate::stats::Stats;
 use experiments::{Closed, Drive, Plan, QuadrantRule, SPEEDS_MPS, Steering};
 use figures::{BLUE, RED};
 
@@ -238,6 +239,11 @@ fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
     let legs = e.indoor.report.repeat.legs;
     let indoor = &e.indoor.trace;
     let outdoor = &e.outdoor.trace;
+    let mut gaps = Stats::default();
+    for (_, gap) in figures::correction_intervals(outdoor) {
+        gaps.add(gap);
+    }
+    let gaps = gaps.mean_max();
     let list = [
         (
             "fig10_indoor_registered.png",
@@ -279,7 +285,10 @@ fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
         ),
         (
             "fig18_outdoor_intervals.png",
-            "Fig. 18: the interval between corrections, outdoor".into(),
+            format!(
+                "Fig. 18: the interval between corrections, outdoor: mean {:.3} m, max {:.2} m (images registered every 0.05 m)",
+                gaps.mean, gaps.max
+            ),
             figures::intervals(outdoor, "Interval between corrections, outdoor"),
         ),
     ];
@@ -318,27 +327,10 @@ fn write_atomically(file: &Path, text: &str) -> Result<()> {
     std::fs::rename(&tmp, file).with_context(|| format!("writing {}", file.display()))
 }
 
-/// Today's date in UTC, `YYYY-MM-DD` (days to the civil calendar, proleptic Gregorian).
+/// Today's date in UTC, `YYYY-MM-DD`.
 fn today() -> String {
-    let secs = SystemTime::now()
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
-    format!("{y:04}-{m:02}-{d:02}")
-}
-
-/// Days since 1970-01-01 to (year, month, day).
-fn civil_from_days(days: i64) -> (i64, u32, u32) {
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    (y, m, d)
+    let stamp = humantime::format_rfc3339_seconds(SystemTime::now()).to_string();
+    stamp.split('T').next().unwrap_or_default().to_string()
 }
 
 /// "MODEL, N cores" from /proc/cpuinfo, or the core count alone.
@@ -369,10 +361,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn days_become_dates() {
-        assert_eq!(civil_from_days(0), (1970, 1, 1));
-        assert_eq!(civil_from_days(20_439), (2025, 12, 17));
-        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+    fn today_is_a_date() {
+        let d = today();
+        let parts: Vec<&str> = d.split('-').collect();
+        assert_eq!(
+            parts.iter().map(|p| p.len()).collect::<Vec<_>>(),
+            [4, 2, 2],
+            "{d}"
+        );
+        assert!(parts.iter().all(|p| p.parse::<u32>().is_ok()), "{d}");
     }
 
     #[test]
