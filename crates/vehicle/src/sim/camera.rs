@@ -16,7 +16,7 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
 use super::floor::{Blob, Floor, Phase, Region};
-use super::render_simd::{RowJob, Wrap, accumulate_row_avx2};
+use super::render_simd::{Exposure, RowJob, Wrap, accumulate_row_avx2, expose_row, to_fixed_8};
 use super::texture::Texture;
 use crate::camera::Frame;
 use crate::pose::Pose2;
@@ -189,8 +189,8 @@ pub struct CameraRenderer {
     config: CameraConfig,
     /// Gain × illumination per pixel.
     gain_map: Vec<f32>,
-    /// Standard-normal samples, drawn once.
-    normals: Vec<f32>,
+    /// Standard-normal samples, drawn once (an array: a masked index needs no bounds check).
+    normals: Box<[f32; NORMALS]>,
     /// Scene radiance of the current frame before illumination and noise.
     radiance: Vec<f32>,
     regions: Vec<Region>,
@@ -304,9 +304,9 @@ impl CameraRenderer {
             }
         }
         let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x006e_6f69_7365);
-        let normals = (0..NORMALS)
-            .map(|_| rng.sample::<f32, _>(StandardNormal))
-            .collect();
+        let normals = Box::new(std::array::from_fn(|_| {
+            rng.sample::<f32, _>(StandardNormal)
+        }));
         CameraRenderer {
             config,
             gain_map,
@@ -450,6 +450,12 @@ impl CameraRenderer {
             cfg.shot_noise_dn2_per_dn,
         );
         let (light_gain, light_offset) = cfg.brightness(seq, self.seed);
+        let exposure = Exposure {
+            light_gain,
+            light_offset,
+            read2,
+            shot,
+        };
         let w = cfg.width as usize;
         self.noise_row.resize(w, 0.0);
         if read2 == 0.0 && shot == 0.0 {
@@ -471,27 +477,9 @@ impl CameraRenderer {
                 }
             }
             let gains = &self.gain_map[row * w..][..w];
-            for (((o, &r), &g), &z) in out_row
-                .iter_mut()
-                .zip(radiance)
-                .zip(gains)
-                .zip(&self.noise_row)
-            {
-                let signal = (r * g * light_gain + light_offset).max(0.0);
-                let value = signal + z * (read2 + shot * signal).sqrt();
-                *o = to_fixed_8(value.clamp(0.0, 255.0) / 256.0) as u8;
-            }
+            expose_row(out_row, radiance, gains, &self.noise_row, exposure);
         }
     }
-}
-
-/// Rounds `x × 256` to an integer without a float-to-int conversion instruction, so that
-/// loops over it vectorize: adding 1.5·2²³ puts the rounded value in the low mantissa bits.
-/// Exact for |x × 256| < 2²².
-#[inline(always)]
-fn to_fixed_8(x: f32) -> i32 {
-    const MAGIC: f32 = 12_582_912.0;
-    ((x * 256.0 + MAGIC).to_bits() as i32) - MAGIC.to_bits() as i32
 }
 
 /// Frame size and distortion coefficient, shared by the sampling loops.

@@ -1,9 +1,11 @@
 //! The SIMD kernel of the camera renderer's fast path: one exposure sub-step of one image
 //! row, bilinear-sampled from a texture of any size and added to the row's accumulator,
 //! eight pixels at a time with AVX2 gathers. A power-of-two tile wraps with a mask, any
-//! other with a remainder taken through a float reciprocal and corrected by one. It computes exactly what the scalar reference
-//! in [`super::camera`] computes (same float operations in the same order, same integer
-//! weights); a test renders with both and compares every byte.
+//! other with a remainder taken through a float reciprocal and corrected by one. It
+//! computes exactly what the scalar reference in [`super::camera`] computes (same float
+//! operations in the same order, same integer weights); a test renders with both and
+//! compares every byte. The frame's exposure (light, noise, rounding to 8 bits) is one loop
+//! compiled twice, for AVX2 and for the baseline.
 //!
 //! The choice is made once per process: AVX2 when the CPU has it, unless the environment
 //! variable `GROUNDTRACK_FORCE_SCALAR` is set (CI runs the tests once more that way).
@@ -40,6 +42,57 @@ pub fn avx2_enabled() -> bool {
             false
         }
     })
+}
+
+/// The light and the sensor of one frame, for [`expose_row`].
+#[derive(Clone, Copy, Debug)]
+pub struct Exposure {
+    /// The light's gain this frame (flicker, drift).
+    pub light_gain: f32,
+    /// The light's offset this frame, DN.
+    pub light_offset: f32,
+    /// The read noise's variance, DN².
+    pub read2: f32,
+    /// The shot noise's variance per DN of signal.
+    pub shot: f32,
+}
+
+/// One row's illumination, noise and quantization: radiance × gain under this frame's
+/// light, plus noise scaled to the signal, rounded to 8 bits. One loop compiled twice — with
+/// AVX2 (eight lanes) when the kernel may run, else for the baseline (four) — and the same
+/// float operations in the same order either way, so both give the same bytes.
+pub fn expose_row(out: &mut [u8], radiance: &[f32], gains: &[f32], noise: &[f32], e: Exposure) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2_enabled() && !SCALAR_ONLY.with(Cell::get) {
+        // SAFETY: AVX2 is present (checked just above).
+        unsafe { expose_row_avx2(out, radiance, gains, noise, e) };
+        return;
+    }
+    expose_row_body(out, radiance, gains, noise, e);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn expose_row_avx2(out: &mut [u8], radiance: &[f32], gains: &[f32], noise: &[f32], e: Exposure) {
+    expose_row_body(out, radiance, gains, noise, e);
+}
+
+#[inline(always)]
+fn expose_row_body(out: &mut [u8], radiance: &[f32], gains: &[f32], noise: &[f32], e: Exposure) {
+    for (((o, &r), &g), &z) in out.iter_mut().zip(radiance).zip(gains).zip(noise) {
+        let signal = (r * g * e.light_gain + e.light_offset).max(0.0);
+        let value = signal + z * (e.read2 + e.shot * signal).sqrt();
+        *o = to_fixed_8(value.clamp(0.0, 255.0) / 256.0) as u8;
+    }
+}
+
+/// Rounds `x × 256` to an integer without a float-to-int conversion instruction, so that
+/// loops over it vectorize: adding 1.5·2²³ puts the rounded value in the low mantissa bits.
+/// Exact for |x × 256| < 2²².
+#[inline(always)]
+pub(super) fn to_fixed_8(x: f32) -> i32 {
+    const MAGIC: f32 = 12_582_912.0;
+    ((x * 256.0 + MAGIC).to_bits() as i32) - MAGIC.to_bits() as i32
 }
 
 /// How texel indices wrap around the tile along one axis.
