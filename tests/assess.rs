@@ -9,7 +9,7 @@
 
 mod common;
 
-use groundtrack::assess::{Assessment, Verdict, assess};
+use groundtrack::assess::{Assessment, Verdict, assess, crop};
 use groundtrack_vehicle::sim::{Material, Texture};
 
 use common::{groundtrack, temp_dir};
@@ -73,15 +73,7 @@ fn real_floors_are_usable_and_blank_or_striped_ones_are_not() {
     textures.push(stripes("stripes", |x, _| x as f64));
     textures.push(stripes("diagonal stripes", |x, y| (x + y) as f64));
     // 39 mm of grass, tiled: the floor repeats within the absolute search's ±25 mm.
-    let grass = photo("grass_skimage.png");
-    let side = 100;
-    let corner: Vec<u8> = grass
-        .texels()
-        .chunks_exact(grass.width())
-        .take(side)
-        .flat_map(|row| row[..side].to_vec())
-        .collect();
-    textures.push(Texture::from_texels("small grass", side, side, 0.390625, &corner).unwrap());
+    textures.push(crop(&photo("grass_skimage.png"), 100).unwrap());
 
     let all = assess_all(textures);
     for a in &all[..11] {

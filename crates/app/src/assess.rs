@@ -197,7 +197,7 @@ fn camera_view(floor: &Floor, config: &SimConfig) -> Frame {
 const STATS_SIDE: usize = 1024;
 
 /// The top left `side × side` of `texture` (all of it when smaller).
-fn crop(texture: &Texture, side: usize) -> Result<Texture> {
+pub fn crop(texture: &Texture, side: usize) -> Result<Texture> {
     let (w, h) = (texture.width().min(side), texture.height().min(side));
     let texels = texture.texels();
     let rows = texels.chunks_exact(texture.width()).take(h);
