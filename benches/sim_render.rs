@@ -11,13 +11,8 @@ use groundtrack_vehicle::{Frame, Pose2};
 /// The rock photograph of `assets/textures` cropped to 923 × 840 texels of 0.39 mm.
 fn odd_sized_photo() -> Texture {
     let png = include_bytes!("../assets/textures/rock_ufoai.png");
-    let rock = Texture::from_png("rock", png, 0.390625).expect("the rock photograph");
-    let (w, h) = (923, 840);
-    let texels = rock.texels();
-    let crop: Vec<u8> = (0..h)
-        .flat_map(|y| texels[y * rock.width()..][..w].to_vec())
-        .collect();
-    Texture::from_texels("rock_923x840", w, h, 0.390625, &crop).expect("the crop")
+    let rock = Texture::from_png("rock_923x840", png, 0.390625).expect("the rock photograph");
+    rock.crop(923, 840).expect("the crop")
 }
 
 fn render(c: &mut Criterion) {

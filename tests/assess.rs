@@ -9,7 +9,7 @@
 
 mod common;
 
-use groundtrack::assess::{Assessment, Verdict, assess, crop};
+use groundtrack::assess::{Assessment, Verdict, assess};
 use groundtrack_vehicle::sim::{Material, Texture};
 
 use common::{groundtrack, temp_dir};
@@ -73,7 +73,7 @@ fn real_floors_are_usable_and_blank_or_striped_ones_are_not() {
     textures.push(stripes("stripes", |x, _| x as f64));
     textures.push(stripes("diagonal stripes", |x, y| (x + y) as f64));
     // 39 mm of grass, tiled: the floor repeats within the absolute search's ±25 mm.
-    textures.push(crop(&photo("grass_skimage.png"), 100).unwrap());
+    textures.push(photo("grass_skimage.png").crop(100, 100).unwrap());
 
     let all = assess_all(textures);
     for a in &all[..11] {

@@ -144,7 +144,7 @@ pub fn assess(texture: Texture, view: &Path) -> Result<Assessment> {
         image::ColorType::L8,
     )
     .with_context(|| format!("writing {}", view.display()))?;
-    let stats = texture_stats(&crop(&texture, STATS_SIDE)?);
+    let stats = texture_stats(&texture.crop(STATS_SIDE, STATS_SIDE)?);
     let look = Look {
         repetition: stats.peak_prominence,
         ..look_of(&frame, &config.camera.flat_field(FLAT_LEVEL))
@@ -195,21 +195,6 @@ fn camera_view(floor: &Floor, config: &SimConfig) -> Frame {
 /// The largest square the spectrum is measured on, texels (the whole of a 2048² tile takes
 /// seconds and says no more).
 const STATS_SIDE: usize = 1024;
-
-/// The top left `side × side` of `texture` (all of it when smaller).
-pub fn crop(texture: &Texture, side: usize) -> Result<Texture> {
-    let (w, h) = (texture.width().min(side), texture.height().min(side));
-    let texels = texture.texels();
-    let rows = texels.chunks_exact(texture.width()).take(h);
-    let cropped: Vec<u8> = rows.flat_map(|r| r[..w].to_vec()).collect();
-    Ok(Texture::from_texels(
-        texture.name(),
-        w,
-        h,
-        texture.mm_per_texel(),
-        &cropped,
-    )?)
-}
 
 /// The level of the flat field the frame is evened out by.
 const FLAT_LEVEL: f32 = 200.0;

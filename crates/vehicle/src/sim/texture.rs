@@ -100,6 +100,16 @@ impl Texture {
             .collect()
     }
 
+    /// The top left `width × height` texels (as many as there are, when fewer), same scale.
+    pub fn crop(&self, width: usize, height: usize) -> Result<Texture, SimError> {
+        let (w, h) = (width.min(self.width), height.min(self.height));
+        let pw = self.padded_stride();
+        let texels: Vec<u8> = (0..h)
+            .flat_map(|y| self.padded[y * pw..][..w].to_vec())
+            .collect();
+        Texture::from_texels(self.name.clone(), w, h, self.mm_per_texel, &texels)
+    }
+
     /// Row stride of [`Self::padded`].
     pub(crate) fn padded_stride(&self) -> usize {
         self.width + 1
@@ -122,5 +132,20 @@ impl Texture {
         let top = f32::from(p[i]) + ax * (f32::from(p[i + 1]) - f32::from(p[i]));
         let bottom = f32::from(p[i + pw]) + ax * (f32::from(p[i + pw + 1]) - f32::from(p[i + pw]));
         top + ay * (bottom - top)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_crop_keeps_the_top_left_texels_and_the_scale() {
+        let texels: Vec<u8> = (0..12).collect();
+        let t = Texture::from_texels("t", 4, 3, 0.5, &texels).unwrap();
+        let c = t.crop(3, 2).unwrap();
+        assert_eq!((c.width(), c.height(), c.mm_per_texel()), (3, 2, 0.5));
+        assert_eq!(c.texels(), [0, 1, 2, 4, 5, 6]);
+        assert_eq!(t.crop(9, 9).unwrap().texels(), texels);
     }
 }
