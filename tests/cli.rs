@@ -70,10 +70,12 @@ fn eval_and_assess_refuse_bad_input_in_one_line_before_running() {
     for (args, named) in cases {
         let o = groundtrack(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
-        // One line (clap adds its usage to the line for a usage error).
+        // One line naming what is wrong (clap adds its usage below a usage error's).
         let e = stderr(&o);
         let first = e.lines().next().unwrap_or("");
         assert!(first.contains(named), "{args:?}: {e}");
+        let clap_usage = args.contains(&"--quick");
+        assert!(clap_usage || e.lines().count() == 1, "{args:?}: {e}");
     }
     // Nothing was run or made.
     assert!(!std::path::Path::new(out).exists());
