@@ -583,8 +583,8 @@ fn sample_floor_single(
                 yu: &scratch.yu,
                 map: [ox, xx, xy, oy, yx, yy],
                 wrap: view.wrap,
-                texels: view.texture.padded(),
-                stride: view.texture.padded_stride(),
+                quads: view.texture.quads(),
+                stride: view.texture.width(),
             };
             let done = accumulate_row_avx2(&job, &mut scratch.acc);
             for (((tx, ty), &xu), &yu) in scratch.tx[done..]

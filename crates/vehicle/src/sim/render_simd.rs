@@ -139,9 +139,9 @@ pub struct RowJob<'a> {
     pub map: [f32; 6],
     /// How column and row indices wrap around the tile.
     pub wrap: (Wrap, Wrap),
-    /// The padded texels (row stride `stride`, with at least 3 bytes after the last texel).
-    pub texels: &'a [u8],
-    /// Row stride of `texels`.
+    /// Each texel's four bilinear neighbours as one word (row stride `stride`).
+    pub quads: &'a [u32],
+    /// Row stride of `quads` (the tile's width).
     pub stride: usize,
 }
 
@@ -154,23 +154,23 @@ pub struct RowJob<'a> {
 pub fn accumulate_row_avx2(job: &RowJob, acc: &mut [u32]) -> usize {
     let n = job.xu.len().min(job.yu.len()).min(acc.len()) / 8 * 8;
     let (lx, ly) = (job.wrap.0.last(), job.wrap.1.last());
-    // The largest index read: the last row's last texel pair of the padded tile, 4 bytes.
-    let max_index = (ly as usize + 1) * job.stride + lx as usize + 4;
+    // The number of words the largest index reads into.
+    let max_index = ly as usize * job.stride + lx as usize + 1;
     // A side of 0 or 1 has nothing to wrap to; the remainder's estimate needs ≥ 2.
     let side_fits = |w: Wrap| !matches!(w, Wrap::Fold(s) | Wrap::Modulo(s) if s < 2);
     if !avx2_enabled()
         || SCALAR_ONLY.with(Cell::get)
         || !side_fits(job.wrap.0)
         || !side_fits(job.wrap.1)
-        || job.texels.len() < max_index
+        || job.quads.len() < max_index
         || job.stride > i32::MAX as usize / 2
     {
         return 0;
     }
-    // SAFETY: AVX2 is present (checked just above). Every gather reads 4 bytes at
-    // `iy·stride + ix` or one stride further, with `ix ≤ lx` and `iy ≤ ly` after wrapping
-    // (a mask by construction, a fold or remainder held there by an unsigned minimum),
-    // so the largest byte read is at `(ly+1)·stride + lx + 3 < max_index ≤ texels.len()`.
+    // SAFETY: AVX2 is present (checked just above). Every gather reads the word at
+    // `iy·stride + ix`, with `ix ≤ lx` and `iy ≤ ly` after wrapping (a mask by
+    // construction, a fold or remainder held there by an unsigned minimum), so the largest
+    // word read is at `ly·stride + lx < max_index ≤ quads.len()`.
     // Loads and stores of `xu`, `yu` and `acc` stay below `n`, which is within all three.
     unsafe { row_avx2(job, acc, n) };
     n
@@ -189,7 +189,7 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
     let (wrap_x, wrap_y) = (Lanes::new(job.wrap.0), Lanes::new(job.wrap.1));
     let vstride = _mm256_set1_epi32(job.stride as i32);
     let (v255, v256) = (_mm256_set1_epi32(0xff), _mm256_set1_epi32(256));
-    let base = job.texels.as_ptr() as *const i32;
+    let base = job.quads.as_ptr() as *const i32;
     let mut j = 0;
     while j < n {
         // SAFETY: j + 8 ≤ n ≤ every slice's length; gather indices are bounded as
@@ -219,12 +219,13 @@ unsafe fn row_avx2(job: &RowJob, acc: &mut [u32], n: usize) {
             let idx = _mm256_add_epi32(_mm256_mullo_epi32(iy, vstride), ix);
             let wx = _mm256_and_si256(tx, v255);
             let wy = _mm256_and_si256(ty, v255);
-            let g0 = _mm256_i32gather_epi32::<1>(base, idx);
-            let g1 = _mm256_i32gather_epi32::<1>(base, _mm256_add_epi32(idx, vstride));
-            let t00 = _mm256_and_si256(g0, v255);
-            let t10 = _mm256_and_si256(_mm256_srli_epi32(g0, 8), v255);
-            let t01 = _mm256_and_si256(g1, v255);
-            let t11 = _mm256_and_si256(_mm256_srli_epi32(g1, 8), v255);
+            // One gather of the four neighbours: a gather costs more than all the
+            // arithmetic around it (on Zen 2, two of them were three quarters of the time).
+            let q = _mm256_i32gather_epi32::<4>(base, idx);
+            let t00 = _mm256_and_si256(q, v255);
+            let t10 = _mm256_and_si256(_mm256_srli_epi32(q, 8), v255);
+            let t01 = _mm256_and_si256(_mm256_srli_epi32(q, 16), v255);
+            let t11 = _mm256_srli_epi32(q, 24);
             let iwx = _mm256_sub_epi32(v256, wx);
             let iwy = _mm256_sub_epi32(v256, wy);
             let top = _mm256_add_epi32(_mm256_mullo_epi32(t00, iwx), _mm256_mullo_epi32(t10, wx));

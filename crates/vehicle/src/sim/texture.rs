@@ -15,6 +15,10 @@ pub struct Texture {
     /// row, so that bilinear sampling reads its four neighbours without wrapping twice, and
     /// four spare bytes.
     padded: Vec<u8>,
+    /// `width × height` words, one per texel: its four bilinear neighbours (itself, the one
+    /// to its right, the one below, the one below right) as bytes, low to high, so that the
+    /// SIMD renderer fetches all four with one gather.
+    quads: Vec<u32>,
 }
 
 impl Texture {
@@ -47,12 +51,20 @@ impl Texture {
             padded[y * pw..y * pw + width].copy_from_slice(src);
             padded[y * pw + width] = src[0];
         }
+        let quads = (0..height)
+            .flat_map(|y| (0..width).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let (top, bottom) = (&padded[y * pw + x..], &padded[(y + 1) * pw + x..]);
+                u32::from_le_bytes([top[0], top[1], bottom[0], bottom[1]])
+            })
+            .collect();
         Ok(Texture {
             name,
             width,
             height,
             mm_per_texel,
             padded,
+            quads,
         })
     }
 
@@ -120,6 +132,11 @@ impl Texture {
         &self.padded
     }
 
+    /// Each texel's four bilinear neighbours, row by row (see the field's documentation).
+    pub(crate) fn quads(&self) -> &[u32] {
+        &self.quads
+    }
+
     /// Bilinear sample at texel coordinates `(tx, ty)` (texel centres at `i + 0.5`), wrapped.
     pub fn sample(&self, tx: f64, ty: f64) -> f32 {
         let x = (tx - 0.5).rem_euclid(self.width as f64);
@@ -147,5 +164,16 @@ mod tests {
         assert_eq!((c.width(), c.height(), c.mm_per_texel()), (3, 2, 0.5));
         assert_eq!(c.texels(), [0, 1, 2, 4, 5, 6]);
         assert_eq!(t.crop(9, 9).unwrap().texels(), texels);
+    }
+
+    #[test]
+    fn a_quad_holds_a_texel_and_its_neighbours_right_and_below_wrapped() {
+        let texels: Vec<u8> = (0..12).collect();
+        let t = Texture::from_texels("t", 4, 3, 0.5, &texels).unwrap();
+        assert_eq!(t.quads().len(), 12);
+        assert_eq!(t.quads()[0].to_le_bytes(), [0, 1, 4, 5]);
+        // The last column wraps to the first, the last row to the top.
+        assert_eq!(t.quads()[3].to_le_bytes(), [3, 0, 7, 4]);
+        assert_eq!(t.quads()[11].to_le_bytes(), [11, 8, 3, 0]);
     }
 }
