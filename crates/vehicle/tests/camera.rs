@@ -354,3 +354,49 @@ fn simd_and_scalar_renderers_agree_exactly() {
         );
     }
 }
+
+/// The frames of a floor with everything on it — a region's edge across the frame, leaves,
+/// dirt, a changed look, noise, blur — are pinned by their CRC-32, so that a change to how
+/// the renderer splits its work (bands of rows on several threads, each with the noise
+/// stream advanced to its first row) cannot change a byte: the figures are those of the
+/// renderer that drew the whole frame in one pass on one thread.
+#[test]
+fn frames_are_the_same_bytes_however_the_work_is_split() {
+    use groundtrack_vehicle::sim::floor::{Overlay, OverlayKind, Rect, Region, When};
+    let mut floor = Floor::uniform(Material::WoodGrain.generate(3, 1024).unwrap());
+    floor
+        .textures
+        .push(Material::CarpetTile.generate(4, 512).unwrap());
+    floor.regions.push(Region {
+        area: Rect::new(0.1, -1.0, 2.0, 0.05),
+        texture: 1,
+        when: When::Always,
+    });
+    for (kind, per_m2, seed) in [
+        (OverlayKind::Leaves, 60.0, 1),
+        (OverlayKind::Dirt, 900.0, 2),
+    ] {
+        floor.overlays.push(Overlay {
+            kind,
+            area: None,
+            per_m2,
+            when: When::Always,
+            seed,
+        });
+    }
+    floor.teach_look.gain = 0.9;
+    let config = CameraConfig::default();
+    let crcs: Vec<u32> = [(0.1, 0.0, 0.3), (0.5, 0.2, -0.4), (-0.6, 0.3, 1.0)]
+        .into_iter()
+        .enumerate()
+        .map(|(seq, (x, y, theta))| {
+            let exposure = [
+                Pose2::new(x, y, theta),
+                Pose2::new(x + 0.0003, y, theta),
+                Pose2::new(x + 0.0006, y, theta + 0.0002),
+            ];
+            crc32fast::hash(&render(&floor, &config, &exposure, seq as u64).data)
+        })
+        .collect();
+    assert_eq!(crcs, [0xc6e7accd, 0xe77a1cdf, 0x4cbd2a99], "{crcs:x?}");
+}

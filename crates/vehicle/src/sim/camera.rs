@@ -10,13 +10,16 @@
 //! reflection, because the camera looks down). [`expected_image_motion`] turns two camera
 //! poses into the image motion of DESIGN.md's `track` convention.
 
+use std::ops::Range;
+
 use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
 
-use super::floor::{Blob, Floor, Phase, Region};
-use super::render_simd::{Exposure, RowJob, Wrap, accumulate_row_avx2, expose_row, to_fixed_8};
+use super::floor::{Appearance, Blob, Floor, Phase, Region};
+use super::render_simd::{Exposure, Kernel, RowJob, Wrap, accumulate_row, expose_row, to_fixed_8};
 use super::texture::Texture;
 use crate::camera::Frame;
 use crate::pose::Pose2;
@@ -184,6 +187,14 @@ pub fn expected_image_motion(
 /// Number of standard-normal samples in the noise table (a power of two).
 const NORMALS: usize = 4096;
 
+/// Rows of a band. A frame is rendered in bands of rows, in parallel on rayon's pool, each
+/// from the floor to its 8-bit pixels (so its radiance stays in the core's cache): the
+/// simulator's camera thread was the pipeline's bottleneck on one core.
+const BAND_ROWS: usize = 32;
+
+/// Noise-table indices taken from one 64-bit draw (12 bits each).
+const INDICES_PER_DRAW: usize = 5;
+
 /// Renders frames; owns its scratch buffers so that rendering allocates nothing.
 pub struct CameraRenderer {
     config: CameraConfig,
@@ -191,14 +202,21 @@ pub struct CameraRenderer {
     gain_map: Vec<f32>,
     /// Standard-normal samples, drawn once (an array: a masked index needs no bounds check).
     normals: Box<[f32; NORMALS]>,
-    /// Scene radiance of the current frame before illumination and noise.
-    radiance: Vec<f32>,
     regions: Vec<Region>,
     blobs: Vec<Blob>,
     sub_maps: Vec<SubMap>,
+    /// Each band's buffers.
+    bands: Vec<BandScratch>,
+    seed: u64,
+}
+
+/// One band's buffers: its radiance, its rows' sampling scratch, a row of noise.
+#[derive(Default)]
+struct BandScratch {
+    /// Scene radiance of the band's rows before illumination and noise.
+    radiance: Vec<f32>,
     rows: RowScratch,
     noise_row: Vec<f32>,
-    seed: u64,
 }
 
 /// The affine map of one exposure sub-step: undistorted pixel offset `(xu, yu)` to world
@@ -311,12 +329,10 @@ impl CameraRenderer {
             config,
             gain_map,
             normals,
-            radiance: vec![0.0; (w * h) as usize],
             regions: Vec::new(),
             blobs: Vec::new(),
             sub_maps: Vec::new(),
-            rows: RowScratch::default(),
-            noise_row: Vec::new(),
+            bands: Vec::new(),
             seed,
         }
     }
@@ -373,28 +389,13 @@ impl CameraRenderer {
             });
         }
 
-        let look = floor.look(phase);
         let single =
             floor.textures_near(mid.position(), reach_mm / 1000.0, phase, &mut self.regions);
-        let geometry = Geometry {
-            width: w,
-            height: h,
-            k,
-        };
-        match single {
-            Some(t) => {
-                let view = TexView::new(&floor.textures[t], origin_mm, reach_mm);
-                sample_floor_single(
-                    &geometry,
-                    &self.sub_maps,
-                    &view,
-                    &mut self.rows,
-                    &mut self.radiance,
-                );
-            }
-            None => {
-                let base = TexView::new(&floor.textures[0], origin_mm, reach_mm);
-                let views: Vec<(Region, TexView)> = self
+        let source = match single {
+            Some(t) => Source::Single(TexView::new(&floor.textures[t], origin_mm, reach_mm)),
+            None => Source::Regions {
+                base: TexView::new(&floor.textures[0], origin_mm, reach_mm),
+                views: self
                     .regions
                     .iter()
                     .map(|r| {
@@ -403,81 +404,191 @@ impl CameraRenderer {
                             TexView::new(&floor.textures[r.texture], origin_mm, reach_mm),
                         )
                     })
-                    .collect();
-                sample_floor_regions(&geometry, &self.sub_maps, &mut self.radiance, |wx, wy| {
-                    let p = origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
-                    views
-                        .iter()
-                        .rev()
-                        .find(|(r, _)| r.area.contains(p / 1000.0))
-                        .map_or(base, |(_, v)| *v)
-                });
-            }
-        }
-        if look != super::floor::Appearance::default() {
-            for r in &mut self.radiance {
-                *r = *r * look.gain + look.offset;
-            }
-        }
-
+                    .collect(),
+            },
+        };
         floor.blobs_near(
             mid.position(),
             reach_mm / 1000.0 + 0.04,
             phase,
             &mut self.blobs,
         );
-        for blob in &self.blobs {
-            paint_blob(
-                &geometry,
-                &self.sub_maps,
+        let job = FrameJob {
+            geometry: Geometry {
+                width: w,
+                height: h,
+                k,
+            },
+            maps: &self.sub_maps,
+            source,
+            origin_mm,
+            look: floor.look(phase),
+            blobs: &self.blobs,
+            placement: Placement {
                 origin_mm,
                 mm_per_px,
-                mid,
-                blob,
-                &mut self.radiance,
-            );
-        }
-
-        self.finish(seq, out);
+                mid: *mid,
+            },
+            light: Light::new(cfg, self.seed, seq, &self.gain_map, &self.normals),
+            kernel: Kernel::current(),
+        };
+        self.bands
+            .resize_with(h.div_ceil(BAND_ROWS), BandScratch::default);
+        out.data[..w * h]
+            .par_chunks_mut(w * BAND_ROWS)
+            .zip(self.bands.par_iter_mut())
+            .enumerate()
+            .for_each(|(band, (out, scratch))| job.render_band(band * BAND_ROWS, out, scratch));
     }
+}
 
-    /// Illumination, noise and quantization: radiance → 8-bit frame.
-    fn finish(&mut self, seq: u64, out: &mut Frame) {
-        let cfg = &self.config;
-        let mut rng = Pcg64Mcg::seed_from_u64(self.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ seq);
+/// Where the floor's radiance comes from in one frame.
+enum Source<'a> {
+    /// The whole frame on one texture: the fast path.
+    Single(TexView<'a>),
+    /// The frame straddles a region's edge: the texture is chosen point by point, the
+    /// topmost region containing it, else the base.
+    Regions {
+        base: TexView<'a>,
+        views: Vec<(Region, TexView<'a>)>,
+    },
+}
+
+/// Where the frame lies: what paints the scattered objects needs.
+struct Placement {
+    /// The middle exposure pose's position, world millimetres.
+    origin_mm: DVec2,
+    /// Ground size of a pixel this frame (the height jitter's scale included).
+    mm_per_px: f64,
+    /// The middle exposure pose.
+    mid: Pose2,
+}
+
+/// The light and noise of one frame.
+struct Light<'a> {
+    exposure: Exposure,
+    /// Gain × illumination per pixel.
+    gain_map: &'a [f32],
+    normals: &'a [f32; NORMALS],
+    /// The frame's noise stream at its first row; `None` for a camera without noise.
+    noise: Option<Pcg64Mcg>,
+}
+
+impl<'a> Light<'a> {
+    fn new(
+        cfg: &CameraConfig,
+        seed: u64,
+        seq: u64,
+        gain_map: &'a [f32],
+        normals: &'a [f32; NORMALS],
+    ) -> Self {
         let (read2, shot) = (
             cfg.read_noise_dn * cfg.read_noise_dn,
             cfg.shot_noise_dn2_per_dn,
         );
-        let (light_gain, light_offset) = cfg.brightness(seq, self.seed);
-        let exposure = Exposure {
-            light_gain,
-            light_offset,
-            read2,
-            shot,
-        };
-        let w = cfg.width as usize;
-        self.noise_row.resize(w, 0.0);
-        if read2 == 0.0 && shot == 0.0 {
-            self.noise_row.fill(0.0);
+        let (light_gain, light_offset) = cfg.brightness(seq, seed);
+        let noisy = read2 > 0.0 || shot > 0.0;
+        Light {
+            exposure: Exposure {
+                light_gain,
+                light_offset,
+                read2,
+                shot,
+            },
+            gain_map,
+            normals,
+            noise: noisy
+                .then(|| Pcg64Mcg::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ seq)),
         }
-        let rows = out
-            .data
-            .chunks_exact_mut(w)
-            .zip(self.radiance.chunks_exact(w));
-        for (row, (out_row, radiance)) in rows.enumerate() {
-            if read2 > 0.0 || shot > 0.0 {
-                // Five 12-bit table indices from each 64-bit draw.
-                for chunk in self.noise_row.chunks_mut(5) {
+    }
+}
+
+/// One frame's inputs, shared by its bands.
+struct FrameJob<'a> {
+    geometry: Geometry,
+    maps: &'a [SubMap],
+    source: Source<'a>,
+    /// The middle exposure pose's position, world millimetres.
+    origin_mm: DVec2,
+    look: Appearance,
+    blobs: &'a [Blob],
+    placement: Placement,
+    light: Light<'a>,
+    kernel: Kernel,
+}
+
+impl FrameJob<'_> {
+    /// Renders the rows from `first_row` on, as many as `out` holds, into `out`: the
+    /// floor's radiance, its look, the objects on it, then light, noise and quantization.
+    fn render_band(&self, first_row: usize, out: &mut [u8], scratch: &mut BandScratch) {
+        let g = &self.geometry;
+        let rows = first_row..first_row + out.len() / g.width;
+        scratch.radiance.resize(out.len(), 0.0);
+        let radiance = &mut scratch.radiance[..];
+        match &self.source {
+            Source::Single(view) => sample_floor_single(
+                g,
+                rows.clone(),
+                self.maps,
+                view,
+                self.kernel,
+                &mut scratch.rows,
+                radiance,
+            ),
+            Source::Regions { base, views } => {
+                sample_floor_regions(g, rows.clone(), self.maps, radiance, |wx, wy| {
+                    let p = self.origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
+                    views
+                        .iter()
+                        .rev()
+                        .find(|(r, _)| r.area.contains(p / 1000.0))
+                        .map_or(*base, |(_, v)| *v)
+                });
+            }
+        }
+        if self.look != Appearance::default() {
+            for r in radiance.iter_mut() {
+                *r = *r * self.look.gain + self.look.offset;
+            }
+        }
+        for blob in self.blobs {
+            paint_blob(g, rows.clone(), self.maps, &self.placement, blob, radiance);
+        }
+        self.expose(rows.start, radiance, out, &mut scratch.noise_row);
+    }
+
+    /// Illumination, noise and quantization of the rows from `first_row` on: radiance →
+    /// 8-bit pixels. Each row's noise continues the frame's one stream where the row
+    /// before left it, however the frame is split into bands.
+    fn expose(&self, first_row: usize, radiance: &[f32], out: &mut [u8], noise_row: &mut Vec<f32>) {
+        let light = &self.light;
+        let w = self.geometry.width;
+        noise_row.resize(w, 0.0);
+        let mut noise = light.noise.clone();
+        match &mut noise {
+            Some(rng) => rng.advance((first_row * w.div_ceil(INDICES_PER_DRAW)) as u128),
+            None => noise_row.fill(0.0),
+        }
+        let rows = out.chunks_exact_mut(w).zip(radiance.chunks_exact(w));
+        for (row, (out_row, radiance)) in (first_row..).zip(rows) {
+            if let Some(rng) = &mut noise {
+                for chunk in noise_row.chunks_mut(INDICES_PER_DRAW) {
                     let mut bits = rng.random::<u64>();
                     for z in chunk {
-                        *z = self.normals[(bits as usize) & (NORMALS - 1)];
+                        *z = light.normals[(bits as usize) & (NORMALS - 1)];
                         bits >>= 12;
                     }
                 }
             }
-            let gains = &self.gain_map[row * w..][..w];
-            expose_row(out_row, radiance, gains, &self.noise_row, exposure);
+            let gains = &light.gain_map[row * w..][..w];
+            expose_row(
+                self.kernel,
+                out_row,
+                radiance,
+                gains,
+                noise_row,
+                light.exposure,
+            );
         }
     }
 }
@@ -501,21 +612,19 @@ impl Geometry {
     }
 }
 
-/// Averages the floor over the exposure's sub-steps into `radiance`. `view_at` picks the
+/// Averages the floor over the exposure's sub-steps into `radiance` (the frame's `rows`).
+/// `view_at` picks the
 /// texture at a world point (relative millimetres): the general path, for frames that
 /// straddle a region's edge.
 fn sample_floor_regions<'a>(
     g: &Geometry,
+    rows: Range<usize>,
     maps: &[SubMap],
     radiance: &mut [f32],
     view_at: impl Fn(f32, f32) -> TexView<'a>,
 ) {
     let inv_n = 1.0 / maps.len() as f32;
-    for (v, row) in radiance
-        .chunks_exact_mut(g.width)
-        .enumerate()
-        .take(g.height)
-    {
+    for (v, row) in rows.zip(radiance.chunks_exact_mut(g.width)) {
         for (u, out) in row.iter_mut().enumerate() {
             let (xu, yu) = g.undistort(u, v);
             let mut sum = 0.0;
@@ -539,13 +648,16 @@ struct RowScratch {
     acc: Vec<u32>,
 }
 
-/// The fast path: the whole frame on one texture. Row by row, the texel coordinates of each
+/// The fast path: the whole frame on one texture, its `rows` into `radiance`. Row by row,
+/// the texel coordinates of each
 /// exposure sub-step are computed in bulk (the compiler vectorizes these loops), converted
 /// to 16.16 fixed point, and sampled with integer bilinear weights.
 fn sample_floor_single(
     g: &Geometry,
+    rows: Range<usize>,
     maps: &[SubMap],
     view: &TexView,
+    kernel: Kernel,
     scratch: &mut RowScratch,
     radiance: &mut [f32],
 ) {
@@ -562,7 +674,7 @@ fn sample_floor_single(
         scratch.xc = (0..w).map(|u| u as f32 - (w / 2) as f32).collect();
     }
     let inv = view.inv_mm;
-    for (v, row) in radiance.chunks_exact_mut(w).enumerate().take(g.height) {
+    for (v, row) in rows.zip(radiance.chunks_exact_mut(w)) {
         let yc = v as f32 - (g.height / 2) as f32;
         for ((xu, yu), &xc) in scratch
             .xu
@@ -586,7 +698,7 @@ fn sample_floor_single(
                 quads: view.texture.quads(),
                 stride: view.texture.width(),
             };
-            let done = accumulate_row_avx2(&job, &mut scratch.acc);
+            let done = accumulate_row(kernel, &job, &mut scratch.acc);
             for (((tx, ty), &xu), &yu) in scratch.tx[done..]
                 .iter_mut()
                 .zip(&mut scratch.ty[done..])
@@ -627,17 +739,22 @@ fn accumulate(view: &TexView, tx: &[i32], ty: &[i32], acc: &mut [u32]) {
     }
 }
 
-/// Paints one scattered object over `radiance`, with its coverage averaged over the
-/// exposure so that its edges blur like the floor's.
+/// Paints one scattered object over `radiance` (the frame's `rows`), with its coverage
+/// averaged over the exposure so that its edges blur like the floor's.
 fn paint_blob(
     g: &Geometry,
+    rows: Range<usize>,
     maps: &[SubMap],
-    origin_mm: DVec2,
-    mm_per_px: f64,
-    mid: &Pose2,
+    placement: &Placement,
     blob: &Blob,
     radiance: &mut [f32],
 ) {
+    let Placement {
+        origin_mm,
+        mm_per_px,
+        mid,
+    } = placement;
+    let (origin_mm, mm_per_px) = (*origin_mm, *mm_per_px);
     // Where its centre appears (inverse of the pixel → floor map, without distortion).
     let local = mid.inverse_transform_point(blob.center) * 1000.0 / mm_per_px;
     let (cu, cv) = (
@@ -646,9 +763,9 @@ fn paint_blob(
     );
     let r_px = blob.semi_major_m * 1000.0 / mm_per_px * 1.01 + 4.0;
     let u0 = (cu - r_px).floor().max(0.0) as usize;
-    let v0 = (cv - r_px).floor().max(0.0) as usize;
+    let v0 = ((cv - r_px).floor().max(0.0) as usize).max(rows.start);
     let u1 = ((cu + r_px).ceil().max(0.0) as usize).min(g.width);
-    let v1 = ((cv + r_px).ceil().max(0.0) as usize).min(g.height);
+    let v1 = ((cv + r_px).ceil().max(0.0) as usize).min(rows.end);
     let c_mm = blob.center * 1000.0 - origin_mm;
     let (sa, ca) = blob.angle_rad.sin_cos();
     let (ia, ib) = (
@@ -677,7 +794,7 @@ fn paint_blob(
                 }
             }
             if cover > 0.0 {
-                let i = v * g.width + u;
+                let i = (v - rows.start) * g.width + u;
                 let value = blob.value * shade / cover;
                 let alpha = blob.opacity * cover * inv_n;
                 radiance[i] += alpha * (value - radiance[i]);

@@ -26,6 +26,28 @@ pub fn with_scalar_only<T>(f: impl FnOnce() -> T) -> T {
     out
 }
 
+/// Which code renders: the AVX2 kernels or the scalar reference. Chosen on the thread that
+/// asks for a frame ([`Kernel::current`]) and handed to the threads that render its bands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// The AVX2 kernels (the CPU has AVX2 and they are not switched off).
+    Avx2,
+    /// The scalar reference, and the loops compiled for the baseline.
+    Scalar,
+}
+
+impl Kernel {
+    /// AVX2 when the CPU has it, unless `GROUNDTRACK_FORCE_SCALAR` is set or this thread is
+    /// inside [`with_scalar_only`].
+    pub fn current() -> Kernel {
+        if avx2_enabled() && !SCALAR_ONLY.with(Cell::get) {
+            Kernel::Avx2
+        } else {
+            Kernel::Scalar
+        }
+    }
+}
+
 /// Whether the AVX2 kernel may run on this machine and has not been switched off.
 pub fn avx2_enabled() -> bool {
     static ENABLED: OnceLock<bool> = OnceLock::new();
@@ -59,11 +81,18 @@ pub struct Exposure {
 
 /// One row's illumination, noise and quantization: radiance × gain under this frame's
 /// light, plus noise scaled to the signal, rounded to 8 bits. One loop compiled twice — with
-/// AVX2 (eight lanes) when the kernel may run, else for the baseline (four) — and the same
+/// AVX2 (eight lanes) for [`Kernel::Avx2`], else for the baseline (four) — and the same
 /// float operations in the same order either way, so both give the same bytes.
-pub fn expose_row(out: &mut [u8], radiance: &[f32], gains: &[f32], noise: &[f32], e: Exposure) {
+pub fn expose_row(
+    kernel: Kernel,
+    out: &mut [u8],
+    radiance: &[f32],
+    gains: &[f32],
+    noise: &[f32],
+    e: Exposure,
+) {
     #[cfg(target_arch = "x86_64")]
-    if avx2_enabled() && !SCALAR_ONLY.with(Cell::get) {
+    if kernel == Kernel::Avx2 && avx2_enabled() {
         // SAFETY: AVX2 is present (checked just above).
         unsafe { expose_row_avx2(out, radiance, gains, noise, e) };
         return;
@@ -129,7 +158,7 @@ impl Wrap {
     }
 }
 
-/// One row's inputs for [`accumulate_row_avx2`].
+/// One row's inputs for [`accumulate_row`].
 pub struct RowJob<'a> {
     /// Undistorted pixel offsets of the row.
     pub xu: &'a [f32],
@@ -145,21 +174,21 @@ pub struct RowJob<'a> {
     pub stride: usize,
 }
 
-/// Adds the row's samples into `acc` for the first `8·⌊n/8⌋` pixels and returns how many
-/// pixels it did; the caller does the rest with the scalar reference.
+/// With [`Kernel::Avx2`], adds the row's samples into `acc` for the first `8·⌊n/8⌋` pixels
+/// and returns how many pixels it did; the caller does the rest with the scalar reference.
 ///
 /// # Panics
 /// Never; if the texel buffer is too small for the tile it does nothing and returns 0.
 #[cfg(target_arch = "x86_64")]
-pub fn accumulate_row_avx2(job: &RowJob, acc: &mut [u32]) -> usize {
+pub fn accumulate_row(kernel: Kernel, job: &RowJob, acc: &mut [u32]) -> usize {
     let n = job.xu.len().min(job.yu.len()).min(acc.len()) / 8 * 8;
     let (lx, ly) = (job.wrap.0.last(), job.wrap.1.last());
     // The number of words the largest index reads into.
     let max_index = ly as usize * job.stride + lx as usize + 1;
     // A side of 0 or 1 has nothing to wrap to; the remainder's estimate needs ≥ 2.
     let side_fits = |w: Wrap| !matches!(w, Wrap::Fold(s) | Wrap::Modulo(s) if s < 2);
-    if !avx2_enabled()
-        || SCALAR_ONLY.with(Cell::get)
+    if kernel != Kernel::Avx2
+        || !avx2_enabled()
         || !side_fits(job.wrap.0)
         || !side_fits(job.wrap.1)
         || job.quads.len() < max_index
@@ -167,7 +196,7 @@ pub fn accumulate_row_avx2(job: &RowJob, acc: &mut [u32]) -> usize {
     {
         return 0;
     }
-    // SAFETY: AVX2 is present (checked just above). Every gather reads the word at
+    // SAFETY: AVX2 is present (checked just above: `avx2_enabled`). Every gather reads the word at
     // `iy·stride + ix`, with `ix ≤ lx` and `iy ≤ ly` after wrapping (a mask by
     // construction, a fold or remainder held there by an unsigned minimum), so the largest
     // word read is at `ly·stride + lx < max_index ≤ quads.len()`.
@@ -297,6 +326,6 @@ impl Lanes {
 
 /// On other architectures the scalar reference does all the work.
 #[cfg(not(target_arch = "x86_64"))]
-pub fn accumulate_row_avx2(_job: &RowJob, _acc: &mut [u32]) -> usize {
+pub fn accumulate_row(_kernel: Kernel, _job: &RowJob, _acc: &mut [u32]) -> usize {
     0
 }
