@@ -19,7 +19,9 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use super::floor::{Appearance, Blob, Floor, Phase, Region};
-use super::render_simd::{Exposure, Kernel, RowJob, Wrap, accumulate_row, expose_row, to_fixed_8};
+use super::render_simd::{
+    Exposure, Kernel, RowJob, Wrap, accumulate_row, expose_row, to_fixed_8, with_kernel,
+};
 use super::texture::Texture;
 use crate::camera::Frame;
 use crate::pose::Pose2;
@@ -521,6 +523,14 @@ impl FrameJob<'_> {
     /// Renders the rows from `first_row` on, as many as `out` holds, into `out`: the
     /// floor's radiance, its look, the objects on it, then light, noise and quantization.
     fn render_band(&self, first_row: usize, out: &mut [u8], scratch: &mut BandScratch) {
+        with_kernel(self.kernel, || {
+            self.render_band_here(first_row, out, scratch)
+        });
+    }
+
+    /// [`Self::render_band`]'s body, compiled for the kernel it is inlined into.
+    #[inline(always)]
+    fn render_band_here(&self, first_row: usize, out: &mut [u8], scratch: &mut BandScratch) {
         let g = &self.geometry;
         let rows = first_row..first_row + out.len() / g.width;
         scratch.radiance.resize(out.len(), 0.0);
@@ -560,6 +570,7 @@ impl FrameJob<'_> {
     /// Illumination, noise and quantization of the rows from `first_row` on: radiance →
     /// 8-bit pixels. Each row's noise continues the frame's one stream where the row
     /// before left it, however the frame is split into bands.
+    #[inline(always)]
     fn expose(&self, first_row: usize, radiance: &[f32], out: &mut [u8], noise_row: &mut Vec<f32>) {
         let light = &self.light;
         let w = self.geometry.width;
@@ -616,6 +627,7 @@ impl Geometry {
 /// `view_at` picks the
 /// texture at a world point (relative millimetres): the general path, for frames that
 /// straddle a region's edge.
+#[inline(always)]
 fn sample_floor_regions<'a>(
     g: &Geometry,
     rows: Range<usize>,
@@ -652,6 +664,7 @@ struct RowScratch {
 /// the texel coordinates of each
 /// exposure sub-step are computed in bulk (the compiler vectorizes these loops), converted
 /// to 16.16 fixed point, and sampled with integer bilinear weights.
+#[inline(always)]
 fn sample_floor_single(
     g: &Geometry,
     rows: Range<usize>,

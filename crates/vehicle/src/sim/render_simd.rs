@@ -48,6 +48,22 @@ impl Kernel {
     }
 }
 
+/// Runs `f` compiled for AVX2 when `kernel` says so (the loops it inlines then run eight
+/// lanes wide), else as it is.
+#[inline(always)]
+pub fn with_kernel<R>(kernel: Kernel, f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx2 && avx2_enabled() {
+        #[target_feature(enable = "avx2")]
+        fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        // SAFETY: AVX2 is present (checked just above).
+        return unsafe { avx2(f) };
+    }
+    f()
+}
+
 /// Whether the AVX2 kernel may run on this machine and has not been switched off.
 pub fn avx2_enabled() -> bool {
     static ENABLED: OnceLock<bool> = OnceLock::new();
