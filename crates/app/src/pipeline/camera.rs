@@ -74,6 +74,34 @@ pub fn run<S: FrameSource>(
     clock: &Clock,
     live: &LiveCounts,
 ) -> Result<CameraStats> {
+    if !source.simulated() {
+        return take_frames(source, channels, clock, live);
+    }
+    lower_current_thread(BACKGROUND_NICE);
+    // The simulated camera renders each frame's rows in parallel on the current rayon pool:
+    // a pool of the world's own, below the real-time thread like this one.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("world-{i}"))
+        .start_handler(|_| {
+            lower_current_thread(BACKGROUND_NICE);
+        })
+        .build();
+    match pool {
+        Ok(pool) => pool.install(|| take_frames(source, channels, clock, live)),
+        // Without threads to spare the world renders on this one.
+        Err(_) => take_frames(source, channels, clock, live),
+    }
+}
+
+/// [`run`]'s loop.
+fn take_frames<S: FrameSource>(
+    source: &mut S,
+    channels: &CameraChannels,
+    clock: &Clock,
+    live: &LiveCounts,
+) -> Result<CameraStats> {
     let CameraChannels {
         out,
         drain,
@@ -81,9 +109,6 @@ pub fn run<S: FrameSource>(
         ended,
     } = channels;
     let (width, height) = source.size();
-    if source.simulated() {
-        lower_current_thread(BACKGROUND_NICE);
-    }
     let mut stats = CameraStats::default();
     let mut spare: Option<Frame> = None;
     let mut last_seq: Option<u64> = None;
