@@ -1,7 +1,8 @@
 //! Rendering speed of the simulated camera: one 512×480 frame with the realistic defaults
 //! (motion blur at cruise speed, noise, fall-off, distortion, jitter) of wood grain, gravel
 //! and a photograph of an odd size (923 × 840, as photos of floors come: its texel indices
-//! wrap by a subtraction, not a mask). Budget: ≥ 700 frames/s on one core, so the whole
+//! wrap by a subtraction, not a mask). The frame's bands of rows render on rayon's pool, so
+//! on all cores (`RAYON_NUM_THREADS=1` for one). Budget: ≥ 700 frames/s, so the whole
 //! pipeline can run ≥ 10× real time.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

@@ -197,7 +197,8 @@ const BAND_ROWS: usize = 32;
 /// Noise-table indices taken from one 64-bit draw (12 bits each).
 const INDICES_PER_DRAW: usize = 5;
 
-/// Renders frames; owns its scratch buffers so that rendering allocates nothing.
+/// Renders frames, in bands of rows on the current rayon pool (decision 0026); owns its
+/// scratch buffers so that rendering allocates nothing once the bands have theirs.
 pub struct CameraRenderer {
     config: CameraConfig,
     /// Gain × illumination per pixel.

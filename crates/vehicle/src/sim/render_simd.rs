@@ -5,10 +5,13 @@
 //! computes exactly what the scalar reference in [`super::camera`] computes (same float
 //! operations in the same order, same integer weights); a test renders with both and
 //! compares every byte. The frame's exposure (light, noise, rounding to 8 bits) is one loop
-//! compiled twice, for AVX2 and for the baseline.
+//! compiled twice, for AVX2 and for the baseline, and so is the rest of a band's work
+//! ([`with_kernel`]).
 //!
-//! The choice is made once per process: AVX2 when the CPU has it, unless the environment
-//! variable `GROUNDTRACK_FORCE_SCALAR` is set (CI runs the tests once more that way).
+//! The choice is a [`Kernel`], made on the thread that asks for a frame and handed to the
+//! threads that render its bands: AVX2 when the CPU has it, unless the environment variable
+//! `GROUNDTRACK_FORCE_SCALAR` is set (CI runs the tests once more that way) or the thread is
+//! inside [`with_scalar_only`].
 #![allow(unsafe_code)]
 
 use std::cell::Cell;
