@@ -198,7 +198,7 @@ const BAND_ROWS: usize = 32;
 const INDICES_PER_DRAW: usize = 5;
 
 /// Renders frames, in bands of rows on the current rayon pool (decision 0026); owns its
-/// scratch buffers so that rendering allocates nothing once the bands have theirs.
+/// scratch buffers, one set a band.
 pub struct CameraRenderer {
     config: CameraConfig,
     /// Gain × illumination per pixel.
@@ -363,6 +363,9 @@ impl CameraRenderer {
             *out = Frame::new(cfg.width, cfg.height);
         }
         out.stride = cfg.width;
+        if w == 0 || h == 0 {
+            return;
+        }
         let Some(mid) = exposure.get(exposure.len() / 2) else {
             out.data.fill(0);
             return;
@@ -424,7 +427,6 @@ impl CameraRenderer {
             },
             maps: &self.sub_maps,
             source,
-            origin_mm,
             look: floor.look(phase),
             blobs: &self.blobs,
             placement: Placement {
@@ -511,8 +513,6 @@ struct FrameJob<'a> {
     geometry: Geometry,
     maps: &'a [SubMap],
     source: Source<'a>,
-    /// The middle exposure pose's position, world millimetres.
-    origin_mm: DVec2,
     look: Appearance,
     blobs: &'a [Blob],
     placement: Placement,
@@ -548,7 +548,7 @@ impl FrameJob<'_> {
             ),
             Source::Regions { base, views } => {
                 sample_floor_regions(g, rows.clone(), self.maps, radiance, |wx, wy| {
-                    let p = self.origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
+                    let p = self.placement.origin_mm + DVec2::new(f64::from(wx), f64::from(wy));
                     views
                         .iter()
                         .rev()
@@ -625,9 +625,8 @@ impl Geometry {
 }
 
 /// Averages the floor over the exposure's sub-steps into `radiance` (the frame's `rows`).
-/// `view_at` picks the
-/// texture at a world point (relative millimetres): the general path, for frames that
-/// straddle a region's edge.
+/// `view_at` picks the texture at a world point (relative millimetres): the general path,
+/// for frames that straddle a region's edge.
 #[inline(always)]
 fn sample_floor_regions<'a>(
     g: &Geometry,
@@ -662,9 +661,9 @@ struct RowScratch {
 }
 
 /// The fast path: the whole frame on one texture, its `rows` into `radiance`. Row by row,
-/// the texel coordinates of each
-/// exposure sub-step are computed in bulk (the compiler vectorizes these loops), converted
-/// to 16.16 fixed point, and sampled with integer bilinear weights.
+/// the texel coordinates of each exposure sub-step are computed in bulk (the compiler
+/// vectorizes these loops), converted to 16.16 fixed point, and sampled with integer
+/// bilinear weights.
 #[inline(always)]
 fn sample_floor_single(
     g: &Geometry,

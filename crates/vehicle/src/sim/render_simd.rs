@@ -215,8 +215,8 @@ pub fn accumulate_row(kernel: Kernel, job: &RowJob, acc: &mut [u32]) -> usize {
     {
         return 0;
     }
-    // SAFETY: AVX2 is present (checked just above: `avx2_enabled`). Every gather reads the word at
-    // `iy·stride + ix`, with `ix ≤ lx` and `iy ≤ ly` after wrapping (a mask by
+    // SAFETY: AVX2 is present (`avx2_enabled`, checked just above). Every gather reads the
+    // word at `iy·stride + ix`, with `ix ≤ lx` and `iy ≤ ly` after wrapping (a mask by
     // construction, a fold or remainder held there by an unsigned minimum), so the largest
     // word read is at `ly·stride + lx < max_index ≤ quads.len()`.
     // Loads and stores of `xu`, `yu` and `acc` stay below `n`, which is within all three.

@@ -12,8 +12,7 @@ pub struct Texture {
     height: usize,
     mm_per_texel: f64,
     /// `(width + 1) × (height + 1)` texels: the tile plus a copy of its first column and
-    /// row, so that bilinear sampling reads its four neighbours without wrapping twice, and
-    /// four spare bytes.
+    /// row, so that bilinear sampling reads its four neighbours without wrapping twice.
     padded: Vec<u8>,
     /// `width × height` words, one per texel: its four bilinear neighbours (itself, the one
     /// to its right, the one below, the one below right) as bytes, low to high, so that the
@@ -44,8 +43,7 @@ impl Texture {
             });
         }
         let pw = width + 1;
-        // Four spare bytes at the end: the SIMD renderer reads 4 bytes per texel pair.
-        let mut padded = vec![0u8; pw * (height + 1) + 4];
+        let mut padded = vec![0u8; pw * (height + 1)];
         for y in 0..=height {
             let src = &texels[(y % height) * width..][..width];
             padded[y * pw..y * pw + width].copy_from_slice(src);
