@@ -79,10 +79,9 @@ pub fn run<S: FrameSource>(
     }
     lower_current_thread(BACKGROUND_NICE);
     // The simulated camera renders each frame's rows in parallel on the current rayon pool:
-    // a pool of the world's own, below the real-time thread like this one.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // a pool of the world's own (a thread a core, as rayon counts them), below the
+    // real-time thread like this one.
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
         .thread_name(|i| format!("world-{i}"))
         .start_handler(|_| {
             lower_current_thread(BACKGROUND_NICE);
