@@ -21,6 +21,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack::clock::Clock;
 use groundtrack::mcap_log::stream_frames;
+use groundtrack::output_file::Overwrite;
 use groundtrack::pipeline::{Captured, Collection, End, Job, Realtime, Setup};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
@@ -37,7 +38,8 @@ fn repeat_frames() -> (TaughtPath, Frame, Vec<Captured>) {
     let flat_field = config.camera.flat_field(200.0);
     let file = std::env::temp_dir().join(format!("frame-path-{}.mcap", std::process::id()));
     let run = SimRun::new(scenario, config);
-    let (outcome, _) = simulate_logged(run, &file, 1, None).expect("simulated run");
+    let (outcome, _) =
+        simulate_logged(run, &file, Overwrite::Replace, 1, None).expect("simulated run");
     let bytes = std::fs::read(&file).expect("log read");
     let _ = std::fs::remove_file(&file);
     let mut frames = Vec::new();

@@ -8,6 +8,7 @@ use std::path::Path;
 use anyhow::Result;
 use groundtrack::clock::{Clock, Pace};
 use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
+use groundtrack::output_file::Overwrite;
 use groundtrack::record::{Decision, FrameRecord};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack_control::Mode as DriveMode;
@@ -71,7 +72,8 @@ fn main() -> Result<()> {
             Pace::Live => Clock::live(),
             Pace::LockStep => Clock::lock_step(),
         };
-        let (sink, logger) = mcap_log::start(&file, &info, attachments, 1, &clock)?;
+        let (sink, logger) =
+            mcap_log::start(&file, Overwrite::Replace, &info, attachments, 1, &clock)?;
         let mut frame = Frame::new(SIDE, SIDE);
         for seq in 0..4u64 {
             frame.seq = seq;

@@ -10,6 +10,7 @@
 mod common;
 
 use groundtrack::assess::{Assessment, Verdict, assess};
+use groundtrack::output_file::Overwrite;
 use groundtrack_vehicle::sim::{Material, Texture};
 
 use common::{groundtrack, temp_dir};
@@ -21,7 +22,16 @@ fn assess_all(textures: Vec<Texture>) -> Vec<Assessment> {
     let (even, odd): (Vec<_>, Vec<_>) = jobs.into_iter().partition(|(i, _)| i % 2 == 0);
     let run = |part: Vec<(usize, Texture)>| {
         part.into_iter()
-            .map(|(i, t)| (i, assess(t, &dir.join(format!("view-{i}.png"))).unwrap()))
+            .map(|(i, t)| {
+                (
+                    i,
+                    assess(
+                        t,
+                        Some((&dir.join(format!("view-{i}.png")), Overwrite::Replace)),
+                    )
+                    .unwrap(),
+                )
+            })
             .collect::<Vec<_>>()
     };
     let (a, b) = std::thread::scope(|s| {

@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use groundtrack::clock::{Clock, Pace};
 use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
+use groundtrack::output_file::Overwrite;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack_registry::{PathParams, PathWriter};
 
@@ -90,7 +91,15 @@ fn log_with(name: &str, info: &RunInfo, flat: usize, path: Option<Vec<u8>>) -> S
     let file = temp(name);
     let mut attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; flat])];
     attachments.extend(path.map(|bytes| (TAUGHT_PATH.to_string(), bytes)));
-    let (sink, logger) = mcap_log::start(&file, info, attachments, 1, &Clock::lock_step()).unwrap();
+    let (sink, logger) = mcap_log::start(
+        &file,
+        Overwrite::Replace,
+        info,
+        attachments,
+        1,
+        &Clock::lock_step(),
+    )
+    .unwrap();
     drop(sink);
     logger.finish().unwrap();
     file.display().to_string()
@@ -172,7 +181,7 @@ fn a_log_whose_metadata_is_out_of_range_is_refused_naming_the_key() {
     let log = log_with("other.mcap", &repeated, 4096, path);
     refused(
         &["replay", &log],
-        &["taught with 512x480 frames, its frames are 64x64"],
+        &["taught with 512x480 frames at 0.390625 mm/px; this camera is 64x64"],
     );
     let flat = log_of("flat.mcap", &info, 17);
     refused(

@@ -1,6 +1,8 @@
 //! `kill -9` while teaching: the path file, written record by record as the path is
-//! taught (each synced), keeps every image up to the last one written before the kill,
-//! and loads — at most the record being written is cut, and said to be.
+//! taught (each synced) into `FILE.partial`, keeps every image up to the last one written
+//! before the kill, and loads — at most the record being written is cut, and said to be;
+//! `FILE` itself was never made, and the partial file is never written over by the next
+//! teaching.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -9,6 +11,7 @@ mod common;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use groundtrack::output_file::partial_of;
 use groundtrack_registry::{IMAGE_BYTES, path_file};
 
 /// Kind, length and CRC around a record's payload (the path file's framing).
@@ -17,7 +20,8 @@ const RECORD: u64 = (IMAGE_BYTES + 9) as u64;
 #[test]
 fn killed_while_teaching_the_path_keeps_every_image_written() {
     let dir = common::temp_dir("crash");
-    let file = dir.join("taught.gtpath");
+    let target = dir.join("taught.gtpath");
+    let file = partial_of(&target);
     let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
         .args([
             "sim",
@@ -27,7 +31,7 @@ fn killed_while_teaching_the_path_keeps_every_image_written() {
             "0.5",
             "--save-path",
         ])
-        .arg(&file)
+        .arg(&target)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -79,5 +83,32 @@ fn killed_while_teaching_the_path_keeps_every_image_written() {
         .find_map(|l| l.strip_prefix("images"))
         .map(str::trim);
     assert_eq!(counted, Some(images.to_string().as_str()), "{said}");
+    // Only renamed into place at STOP: the name taught to was never made.
+    assert!(!target.exists());
+    // Teaching to the same name again, overwrite or not, leaves the drive cut short alone.
+    let before = std::fs::read(&file).unwrap();
+    for overwrite in [false, true] {
+        let mut args = vec![
+            "sim",
+            "--scenario",
+            "straight",
+            "--trips",
+            "0.5",
+            "--save-path",
+        ];
+        args.push(target.to_str().unwrap());
+        if overwrite {
+            args.push("--overwrite");
+        }
+        let out = common::groundtrack(&args);
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{said}");
+        assert!(
+            said.contains("left by a write that did not finish"),
+            "{said}"
+        );
+        assert_eq!(std::fs::read(&file).unwrap(), before);
+        assert!(!target.exists());
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

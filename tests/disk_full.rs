@@ -12,6 +12,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use groundtrack::mcap_log::{read_head, read_outputs};
+use groundtrack::output_file::partial_of;
 
 /// Unmounts the filesystem when the test ends, however it ends.
 struct Mounted(std::path::PathBuf);
@@ -67,8 +68,13 @@ fn a_full_disk_ends_the_log_not_the_run() {
         "{last}"
     );
     assert!(last.contains("No space left on device"), "{last}");
+    // Unfinished, it was kept under its partial name, said in the line; the log's own
+    // name was never made.
+    let partial = partial_of(&log);
+    assert!(last.contains(&partial.display().to_string()), "{last}");
+    assert!(!log.exists());
     // And the log reads back: its description, and every frame of its whole chunks.
-    let bytes = std::fs::read(&log).unwrap();
+    let bytes = std::fs::read(&partial).unwrap();
     assert!(bytes.len() > 23 << 20, "{} bytes", bytes.len());
     read_head(&bytes).unwrap();
     let outputs = read_outputs(&bytes).unwrap();

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use groundtrack::mcap_log::{TAUGHT_PATH, read_head, read_outputs};
+use groundtrack::output_file::Overwrite;
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate, simulate_logged};
 use groundtrack_registry::path_file;
@@ -62,7 +63,7 @@ fn write_golden(file: &Path, name: &str, straight_m: f64, arc_deg: f64) {
         path: Some(path),
         ..SimRun::new(scenario(name, straight_m, arc_deg), small_camera())
     };
-    let (outcome, _) = simulate_logged(run, file, 1, Some(&taught)).unwrap();
+    let (outcome, _) = simulate_logged(run, file, Overwrite::Replace, 1, Some(&taught)).unwrap();
     let _ = std::fs::remove_file(&taught);
     println!(
         "{}: {} bytes, {:?}",

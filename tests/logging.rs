@@ -14,6 +14,7 @@ use std::process::Command;
 
 use groundtrack::clock::{Clock, Pace};
 use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
+use groundtrack::output_file::Overwrite;
 use groundtrack::record::{Decision, FrameRecord};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::world_frame::to_world;
@@ -69,7 +70,15 @@ fn record(seq: u64) -> FrameRecord {
 fn live_a_slow_disk_loses_images_not_records() {
     let dir = common::temp_dir("logging-live");
     let file = dir.join("live.mcap");
-    let (sink, logger) = mcap_log::start(&file, &info(), Vec::new(), 1, &Clock::live()).unwrap();
+    let (sink, logger) = mcap_log::start(
+        &file,
+        Overwrite::Replace,
+        &info(),
+        Vec::new(),
+        1,
+        &Clock::live(),
+    )
+    .unwrap();
     let mut frame = Frame::new(512, 480);
     let mut x = 0x9e37_79b9_7f4a_7c15u64;
     for v in &mut frame.data {

@@ -12,6 +12,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use groundtrack::mcap_log::{read_outputs, stream_frames};
+use groundtrack::output_file::Overwrite;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate_logged};
@@ -34,7 +35,7 @@ fn logged_run_with(file: &Path, relative: RelativeSearch) {
         relative,
         ..SimRun::new(scenario, config)
     };
-    let (outcome, stats) = simulate_logged(run, file, 1, None).unwrap();
+    let (outcome, stats) = simulate_logged(run, file, Overwrite::Replace, 1, None).unwrap();
     let stats = stats.unwrap();
     assert_eq!(stats.images_dropped, 0);
     assert_eq!(outcome.report.repeat.completed_legs, 1);

@@ -261,7 +261,7 @@ fn rate(h: &mut Harness<'static, App>, over: Duration) -> f64 {
 fn a_replay_is_paused_stepped_and_sped_up_from_the_window() {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/golden/straight-and-arc.mcap");
     let bytes = Arc::new(std::fs::read(&file).unwrap());
-    let logged = read_outputs(&bytes).unwrap();
+    let logged = read_outputs(&*bytes).unwrap();
     let (watch, watcher) = watch::pair(3);
     let session = thread::spawn(move || replay_watched(bytes, &file, Some(watch)));
     let app = App::new(watcher, Scene::Replay, WindowOptions::default());

@@ -8,9 +8,9 @@
 //! way, how strongly it repeats) says why.
 
 use std::num::NonZeroU32;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use groundtrack_registry::SearchConfig;
 use groundtrack_vehicle::sim::{
     CameraRenderer, Floor, Phase, Route, Scenario, Segment, SimConfig, SimWorld, Texture,
@@ -20,10 +20,11 @@ use groundtrack_vehicle::{Frame, Pose2};
 use serde::Serialize;
 
 use crate::cli::AssessArgs;
-use crate::input_file;
 use crate::open_loop::{self, Odometry, Script};
+use crate::output_file::{self, Named, Overwrite};
 use crate::report::Report;
 use crate::sim_run::{SimRun, simulate};
+use crate::{bounds, console, input_file};
 
 /// The verdict, from best to worst.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -105,45 +106,40 @@ const DRIVE_M: f64 = 2.0;
 pub fn run(args: &AssessArgs) -> Result<()> {
     let name = args.floor.display().to_string();
     let bytes = input_file::read(&args.floor, input_file::PNG_LIMIT, "floor photograph")?;
-    if !(args.mm_per_px.is_finite() && (0.01..=10.0).contains(&args.mm_per_px)) {
-        bail!("--mm-per-px {}: must be 0.01 to 10", args.mm_per_px);
+    bounds::MM_PER_PX.check_named("--mm-per-px", args.mm_per_px)?;
+    let overwrite = Overwrite::from_flag(args.overwrite);
+    let mut outputs = Vec::new();
+    for (what, file) in [("--view", &args.view), ("--json", &args.json)] {
+        if let Some(file) = file {
+            outputs.push(Named { what, file });
+        }
     }
+    output_file::check(&outputs, &[&args.floor], overwrite)?;
     let texture = Texture::from_png(&name, &bytes, args.mm_per_px)?;
-    let view = args
-        .view
-        .clone()
-        .unwrap_or_else(|| default_view(&args.floor));
-    let a = assess(texture, &view)?;
-    print!("{}", summary(&a));
-    println!("the camera's view: {}", view.display());
-    if let Some(json) = &args.json {
-        let text = serde_json::to_string_pretty(&a)?;
-        std::fs::write(json, text + "\n").with_context(|| format!("--json {}", json.display()))?;
+    let view = args.view.as_deref().map(|v| (v, overwrite));
+    let a = assess(texture, view)?;
+    outln!("{}", summary(&a).trim_end());
+    if let Some(view) = &args.view {
+        outln!("the camera's view: {}", view.display());
     }
-    Ok(())
+    if let Some(json) = &args.json {
+        let text = serde_json::to_string_pretty(&a)? + "\n";
+        output_file::write(json, "--json", overwrite, text.as_bytes())?;
+    }
+    console::check_stdout()
 }
 
-/// `FLOOR.camera.png` in the current directory.
-fn default_view(floor: &Path) -> PathBuf {
-    let stem = floor
-        .file_stem()
-        .map_or("floor".into(), |s| s.to_string_lossy());
-    PathBuf::from(format!("{stem}.camera.png"))
-}
-
-/// Assesses `texture`; writes the camera's view of it to `view`.
-pub fn assess(texture: Texture, view: &Path) -> Result<Assessment> {
+/// Assesses `texture`; writes the camera's view of it to `view`, if given (replacing a
+/// file there as its [`Overwrite`] says).
+pub fn assess(texture: Texture, view: Option<(&Path, Overwrite)>) -> Result<Assessment> {
     let floor = Floor::uniform(texture.clone());
     let config = SimConfig::default();
     let frame = camera_view(&floor, &config);
-    image::save_buffer(
-        view,
-        &frame.data,
-        frame.width,
-        frame.height,
-        image::ColorType::L8,
-    )
-    .with_context(|| format!("writing {}", view.display()))?;
+    if let Some((file, overwrite)) = view {
+        let size = (frame.width, frame.height);
+        let color = image::ColorType::L8;
+        output_file::write_png(file, "--view", overwrite, size, color, &frame.data)?;
+    }
     let stats = texture_stats(&texture.crop(STATS_SIDE, STATS_SIDE)?);
     let look = Look {
         repetition: stats.peak_prominence,

@@ -1,5 +1,7 @@
-//! The ranges a run's numbers must lie in, wherever they are read from: the config file
-//! and a log's metadata (which `replay` trusts no more than a config).
+//! The ranges a run's numbers must lie in, wherever they come from: the config file, a
+//! log's metadata (which `replay` trusts no more than a config), the command line, and
+//! what a calibration derives (it is printed as a value to set only if the config would
+//! take it).
 
 use std::fmt::Display;
 use std::num::NonZeroU32;
@@ -28,6 +30,12 @@ impl<T: PartialOrd + Display + Copy> Bound<T> {
                 self.unit
             )),
         }
+    }
+
+    /// [`Bound::check`] as an error that names `what` (a flag, a key, a derived value).
+    pub fn check_named(&self, what: &str, value: T) -> anyhow::Result<T> {
+        self.check(value)
+            .map_err(|e| anyhow::anyhow!("{what}: {e}"))
     }
 }
 
@@ -66,9 +74,54 @@ pub const LEGS: Bound<NonZeroU32> =
 /// Threads of the absolute search's pool.
 pub const SEARCH_THREADS: Bound<usize> = bound(1, 64, "threads");
 
+/// A flat field's mean level: darker, its noise is evened out as much as the LEDs are;
+/// brighter, its bright part is clipped and its fall-off lost.
+pub const FLAT_FIELD_MEAN: Bound<f64> = bound(32.0, 240.0, "DN");
+/// Its darkest pixel against its mean (a corner at an eighth of the centre's light is
+/// more fall-off than the LEDs give; a pixel near 0 is a dead one, or no light).
+pub const FLAT_FIELD_DARKEST: Bound<f64> = bound(0.125, 1.0, "of the mean");
+/// The share of its pixels at 255 (clipped: their fall-off unknown).
+pub const FLAT_FIELD_CLIPPED: Bound<f64> = bound(0.0, 0.01, "of the pixels");
+
+/// Refuses a flat field (`pixels`, 8-bit) that would not even out the light: all zero,
+/// too dark or bright, clipped, or with pixels far darker than the rest. `what` names it.
+pub fn check_flat_field(what: &str, pixels: &[u8]) -> anyhow::Result<()> {
+    if pixels.is_empty() {
+        anyhow::bail!("{what}: no pixels");
+    }
+    let n = pixels.len() as f64;
+    let mean = pixels.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    FLAT_FIELD_MEAN.check_named(&format!("{what}: its mean level"), mean)?;
+    let darkest = pixels.iter().copied().min().map_or(0.0, f64::from);
+    FLAT_FIELD_DARKEST.check_named(&format!("{what}: its darkest pixel"), darkest / mean)?;
+    let clipped = pixels.iter().filter(|&&v| v == 255).count() as f64 / n;
+    FLAT_FIELD_CLIPPED.check_named(&format!("{what}: its pixels at 255"), clipped)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_flat_field_that_would_not_even_out_the_light_is_refused() {
+        let err = |p: &[u8]| check_flat_field("ff", p).unwrap_err().to_string();
+        assert_eq!(
+            err(&[0; 64]),
+            "ff: its mean level: expected 32 to 240 DN, found 0"
+        );
+        assert!(err(&[10; 64]).starts_with("ff: its mean level"));
+        let mut dead = [200u8; 64];
+        dead[5] = 3;
+        assert!(err(&dead).starts_with("ff: its darkest pixel: expected 0.125 to 1"));
+        let mut clipped = [200u8; 64];
+        clipped[..2].fill(255);
+        assert!(err(&clipped).starts_with("ff: its pixels at 255"));
+        assert!(check_flat_field("ff", &[]).is_err());
+        let mut falling = [200u8; 64];
+        falling[0] = 60;
+        assert!(check_flat_field("ff", &falling).is_ok());
+    }
 
     #[test]
     fn nan_and_the_ends() {

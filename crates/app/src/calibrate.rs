@@ -18,9 +18,12 @@ use anyhow::{Context, Result, bail};
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker};
 use groundtrack_vehicle::sim::{Scenario, SimWorld, Texture};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
+use image::ColorType::L8;
 
+use crate::bounds;
 use crate::cli::{CalibrateArgs, CalibrateCommand};
 use crate::config::{CameraSetup, CameraSource, RunConfig};
+use crate::output_file::{self, Named, Overwrite};
 use crate::pipeline::{DriveLink, FrameSource};
 use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
@@ -37,7 +40,13 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             config,
             frames,
             out,
-        } => flat_field_cmd(&RunConfig::load(config)?, *frames, out.as_deref()),
+            overwrite,
+        } => flat_field_cmd(
+            &RunConfig::load(config)?,
+            *frames,
+            out.as_deref(),
+            Overwrite::from_flag(*overwrite),
+        ),
         CalibrateCommand::Scale { config, length_m } => {
             scale_cmd(&RunConfig::load(config)?, *length_m)
         }
@@ -137,7 +146,12 @@ pub fn sim_over_a_sheet(camera: &CameraSetup, seed: u64) -> Result<SimWorld> {
     Ok(world)
 }
 
-fn flat_field_cmd(config: &RunConfig, frames: u32, out: Option<&Path>) -> Result<()> {
+fn flat_field_cmd(
+    config: &RunConfig,
+    frames: u32,
+    out: Option<&Path>,
+    overwrite: Overwrite,
+) -> Result<()> {
     let cam = &config.camera;
     let out: PathBuf = match (out, &cam.flat_field) {
         (Some(out), _) => out.to_owned(),
@@ -148,6 +162,11 @@ fn flat_field_cmd(config: &RunConfig, frames: u32, out: Option<&Path>) -> Result
             .unwrap_or(Path::new(""))
             .join("flat-field.png"),
     };
+    let named = Named {
+        what: "flat field",
+        file: &out,
+    };
+    output_file::check(&[named], &[&config.file], overwrite)?;
     let ff = match &cam.source {
         CameraSource::Sim { seed, .. } => average(&mut sim_over_a_sheet(cam, *seed)?, frames)?,
         #[cfg(target_os = "linux")]
@@ -164,9 +183,13 @@ fn flat_field_cmd(config: &RunConfig, frames: u32, out: Option<&Path>) -> Result
     };
     let raw: Vec<f64> = ff.data.iter().map(|&v| f64::from(v)).collect();
     let before = evenness(&raw, ff.width as usize);
-    image::save_buffer(&out, &ff.data, ff.width, ff.height, image::ColorType::L8)
-        .with_context(|| format!("{}", out.display()))?;
-    println!(
+    // Measured, it is checked as the one a config names will be: a sheet too dark, a
+    // lens covered, a dead pixel are said now, not at the next `run`.
+    bounds::check_flat_field(&format!("the flat field of {frames} frames"), &ff.data)
+        .context("not written")?;
+    let size = (ff.width, ff.height);
+    output_file::write_png(&out, "flat field", overwrite, size, L8, &ff.data)?;
+    outln!(
         "flat field: {frames} frames averaged; the darkest part at {:.1} % of the mean, \
          the brightest at {:.1} %; written to {}",
         before.min * 100.0,
@@ -177,7 +200,7 @@ fn flat_field_cmd(config: &RunConfig, frames: u32, out: Option<&Path>) -> Result
         // Relative paths in the config are found from its directory.
         let base = config.file.parent().unwrap_or(Path::new(""));
         let shown = out.strip_prefix(base).unwrap_or(&out);
-        println!(
+        outln!(
             "set camera.flat_field = \"{}\" in {}",
             shown.display(),
             config.file.display()
@@ -274,7 +297,7 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
             let mut source = RunSource::open(cam, mcu.link.inputs())?;
             let ff = flat_field(cam, &source)?;
             let mut drive = mcu.link.drive();
-            println!("calibrate scale: REC at the first mark, drive straight, STOP at the second");
+            outln!("calibrate scale: REC at the first mark, drive straight, STOP at the second");
             let found = scale_drive(&mut tracker_with(cam, &ff)?, size, limit, |frame| {
                 let Some((inputs, _)) = source.next(frame)? else {
                     bail!("the camera has no more frames");
@@ -286,7 +309,11 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
             say_scale(length_m, &found?)
         }
     };
-    println!(
+    // A scale the config would not take is no value to set.
+    let scale = bounds::MM_PER_PX
+        .check_named("the scale measured", scale)
+        .context("check the drive's length and that the floor was tracked")?;
+    outln!(
         "set camera.mm_per_px = {scale:.6} in {}",
         config.file.display()
     );
@@ -317,7 +344,7 @@ fn scale_in_simulation(
     let true_m = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
     let found = true_m * 1000.0 / drive.pixels;
     let camera = world.config().camera.mm_per_px;
-    println!(
+    outln!(
         "simulation: REC to STOP was truly {true_m:.4} m, which gives {found:.6} mm/px: \
          {:+.3} % from the camera's {camera} mm/px",
         (found - camera) / camera * 100.0,
@@ -328,7 +355,7 @@ fn scale_in_simulation(
 /// The scale `drive` gives for `length_m`, printed.
 fn say_scale(length_m: f64, drive: &ScaleDrive) -> f64 {
     let scale = length_m * 1000.0 / drive.pixels;
-    println!(
+    outln!(
         "scale: {scale:.6} mm/px: {length_m} m over {:.1} px ({} frames, {} lost)",
         drive.pixels,
         drive.stop_frame - drive.rec_frame,

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::output_file::Overwrite;
 use crate::relative_search::RelativeSearch;
 
 /// Teach-and-repeat path tracking with only a downward-facing camera.
@@ -78,6 +79,9 @@ pub struct SimArgs {
     /// Log every Nth frame's image (0: none).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub log_images: u32,
+    /// Replace output files that exist (each kept until its new one is complete).
+    #[arg(long)]
+    pub overwrite: bool,
     /// The debug window.
     #[command(flatten)]
     pub window: WindowArgs,
@@ -115,6 +119,9 @@ pub struct TrackArgs {
     /// Output CSV (standard output when absent).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
+    /// Replace output files that exist (each kept until its new one is complete).
+    #[arg(long)]
+    pub overwrite: bool,
     /// The camera's flat-field reference image (of a uniform target), to even out the
     /// lighting; `sim --dump-frames` writes one under `DIR/calibration/`.
     #[arg(long, value_name = "PNG")]
@@ -132,9 +139,16 @@ pub struct ReplayArgs {
     /// Compare every output with the logged one; exit 1 at the first difference.
     #[arg(long)]
     pub check: bool,
+    /// Replay a damaged log (cut short, a bad CRC) as far as it goes, for inspection;
+    /// without it a damaged log is refused (exit 2). `--check` fails on one either way.
+    #[arg(long)]
+    pub partial: bool,
     /// Write the report JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+    /// Replace output files that exist (each kept until its new one is complete).
+    #[arg(long)]
+    pub overwrite: bool,
     /// The debug window.
     #[command(flatten)]
     pub window: WindowArgs,
@@ -151,7 +165,7 @@ pub struct RunArgs {
     )]
     pub config: Option<PathBuf>,
     /// Print a complete, commented config of the defaults and exit.
-    #[arg(long, conflicts_with_all = ["config", "log", "ui", "jobs", "report"])]
+    #[arg(long, conflicts_with_all = ["config", "log", "ui", "jobs", "report", "overwrite"])]
     pub print_config: bool,
     /// End after this many teaching or repeating runs (default: until stopped).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
@@ -159,6 +173,10 @@ pub struct RunArgs {
     /// Write the report JSON of the session here when it ends.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
+    /// Replace output files that exist (each kept until its new one is complete); the
+    /// paths taught follow `paths.overwrite` instead.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Log the run to an MCAP file.
     #[arg(long, value_name = "FILE.mcap")]
     pub log: Option<PathBuf>,
@@ -179,6 +197,9 @@ pub struct WindowArgs {
     /// Save a PNG of the window just before it closes by itself.
     #[arg(long, value_name = "FILE.png", requires = "ui_seconds")]
     pub ui_screenshot: Option<PathBuf>,
+    /// Whether the screenshot may replace a file: the command's `--overwrite`.
+    #[arg(skip)]
+    pub overwrite: Overwrite,
 }
 
 /// `groundtrack calibrate`.
@@ -204,6 +225,9 @@ pub enum CalibrateCommand {
         /// flat-field.png beside the config).
         #[arg(long, value_name = "FILE.png")]
         out: Option<PathBuf>,
+        /// Replace the output if it exists (kept until the new one is complete).
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Mm per pixel from a straight drive of a measured length, REC to STOP.
     Scale {
@@ -229,6 +253,9 @@ pub struct EvalArgs {
     /// and `<!-- /eval -->` markers) with this run's, naming the command and the date.
     #[arg(long, value_name = "FILE", conflicts_with = "quick")]
     pub readme: Option<PathBuf>,
+    /// Replace output files that exist (each kept until its new one is complete).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// `groundtrack assess`.
@@ -246,6 +273,9 @@ pub struct AssessArgs {
     /// Also write the assessment's figures as JSON.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
+    /// Replace output files that exist (each kept until its new one is complete).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// `groundtrack path`.

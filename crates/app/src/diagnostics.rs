@@ -32,6 +32,8 @@ pub fn init(verbose: u8) {
     };
     let stderr = tracing_subscriber::fmt::layer()
         .with_writer(std::io::stderr)
+        // Standard error gone away: the line is dropped (its own message would panic).
+        .log_internal_errors(false)
         .with_target(false)
         .without_time()
         .with_filter(filter);

@@ -12,9 +12,14 @@ use anyhow::{Context, Result, bail};
 /// A PNG file (a frame, a texture, a flat field) can be at most this big.
 pub const PNG_LIMIT: u64 = 256 << 20;
 
-/// The bytes of `path`, a regular file of at most `limit` bytes; errors name `what` and
+/// The size of `path`, a regular file of at most `limit` bytes; errors name `what` and
 /// the file (`what` is e.g. "config", "log").
-pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+pub fn regular_len(path: &Path, limit: u64, what: &str) -> Result<u64> {
+    Ok(open_regular(path, limit, what)?.1)
+}
+
+/// `path` opened, with its size, if it is a regular file of at most `limit` bytes.
+fn open_regular(path: &Path, limit: u64, what: &str) -> Result<(File, u64)> {
     let name = || format!("{what} {}", path.display());
     // Looked at before it is opened: opening a FIFO waits for a writer.
     if !std::fs::metadata(path).with_context(name)?.is_file() {
@@ -32,8 +37,16 @@ pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
             meta.len()
         );
     }
+    Ok((file, meta.len()))
+}
+
+/// The bytes of `path`, a regular file of at most `limit` bytes; errors name `what` and
+/// the file (`what` is e.g. "config", "log").
+pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    let name = || format!("{what} {}", path.display());
+    let (file, len) = open_regular(path, limit, what)?;
     // The size said may be less than what is read if the file grows meanwhile.
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    let mut bytes = Vec::with_capacity(len as usize);
     file.take(limit + 1)
         .read_to_end(&mut bytes)
         .with_context(name)?;

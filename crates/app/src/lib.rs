@@ -3,6 +3,9 @@
 //! simulated teach-and-repeat run (also through the serial link), the MCAP logs and their
 //! replay.
 
+// First, so that its macros (`outln!`, `errln!`) are in scope in every module after it.
+#[macro_use]
+pub mod console;
 pub mod assess;
 pub mod bounds;
 pub mod calibrate;
@@ -18,6 +21,7 @@ pub mod mcap_log;
 pub mod mcu_script;
 pub mod mcu_sim_cmd;
 pub mod open_loop;
+pub mod output_file;
 pub mod path_cmd;
 pub mod path_store;
 pub mod pilot_script;

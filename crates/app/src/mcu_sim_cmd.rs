@@ -39,9 +39,9 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         Some(port) => VirtualMcu::on_port(port, args.baud, log)?,
         None => VirtualMcu::on_pty(log).context("opening a pseudo-terminal")?,
     };
-    println!("mcu-sim: connect to {}", mcu.path());
+    outln!("mcu-sim: connect to {}", mcu.path());
     if args.script.is_none() {
-        println!("mcu-sim: no script: buttons up, transmitter off");
+        outln!("mcu-sim: no script: buttons up, transmitter off");
     }
     let start = Instant::now();
     // The script's time counts from the PC's first command (`run` sends one a frame):
@@ -58,7 +58,7 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         let script_t = connected.map_or(0.0, |c| c.elapsed().as_secs_f64());
         mcu.set_inputs(script.inputs_at(script_t));
         for event in log_rx.try_iter() {
-            println!("{}", event_line(&event));
+            outln!("{}", event_line(&event));
         }
         let board = mcu.snapshot();
         if connected.is_none() && board.commands > 0 {
@@ -68,7 +68,7 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
             bail!("serial port {}: {why}", mcu.path());
         }
         if !args.log && t >= next_line {
-            println!(
+            outln!(
                 "{}",
                 status_line(t, &board, board.commands - commands_before)
             );

@@ -11,6 +11,7 @@ use groundtrack_tracker::ImagePose;
 
 use crate::cli::{PathArgs, PathCommand};
 use crate::config::RunConfig;
+use crate::console;
 use crate::path_store::{PathStore, utc_minute};
 
 /// Runs `groundtrack path …`.
@@ -34,12 +35,14 @@ fn list(dir: &Path) -> Result<()> {
     }
     let entries = PathStore::open(dir)?.list()?;
     if entries.is_empty() {
-        println!("no paths in {}", dir.display());
+        outln!("no paths in {}", dir.display());
         return Ok(());
     }
-    println!(
+    outln!(
         "{:<24} {:>9} {:>7}  taught (UTC)      state",
-        "name", "length", "images"
+        "name",
+        "length",
+        "images"
     );
     for entry in entries {
         let when = utc_minute(entry.modified);
@@ -52,17 +55,21 @@ fn list(dir: &Path) -> Result<()> {
                     (None, false) => "no goal (cut short)".to_owned(),
                     (None, true) => "ok".to_owned(),
                 };
-                println!(
+                outln!(
                     "{:<24} {m:>7.2} m {:>7}  {when}  {state}",
                     entry.name,
                     path.len()
                 );
             }
-            Err(e) => println!(
+            Err(e) => outln!(
                 "{:<24} {:>9} {:>7}  {when}  unreadable: {e}",
-                entry.name, "", ""
+                entry.name,
+                "",
+                ""
             ),
-        }
+        };
+        // Nobody reads the rest: the other paths are not loaded.
+        console::check_stdout()?;
     }
     Ok(())
 }
@@ -80,29 +87,32 @@ fn info(file: &std::path::Path) -> Result<()> {
             pose.theta_rad.to_degrees()
         )
     };
-    println!("file             {}", file.display());
-    println!(
+    outln!("file             {}", file.display());
+    outln!(
         "taught with      {}x{} frames, {} mm/px, an image every {} m",
-        p.width, p.height, p.mm_per_px, p.interval_m
+        p.width,
+        p.height,
+        p.mm_per_px,
+        p.interval_m
     );
-    println!("images           {}", path.len());
-    println!("length           {:.3} m", mm(path.length_px()) / 1000.0);
-    println!("bytes per image  {IMAGE_BYTES}");
-    println!("poses in         the first frame's image axes (x right, y down)");
+    outln!("images           {}", path.len());
+    outln!("length           {:.3} m", mm(path.length_px()) / 1000.0);
+    outln!("bytes per image  {IMAGE_BYTES}");
+    outln!("poses in         the first frame's image axes (x right, y down)");
     if let Some(start) = path.start() {
-        println!("start            {}", pose(&start));
+        outln!("start            {}", pose(&start));
     }
     match (path.has_goal(), path.goal()) {
-        (true, Some(goal)) => println!("goal             {}", pose(&goal)),
-        _ => println!("goal             not recorded (teaching was cut short)"),
+        (true, Some(goal)) => outln!("goal             {}", pose(&goal)),
+        _ => outln!("goal             not recorded (teaching was cut short)"),
     }
     match &loaded.damage {
         None => {
-            println!("bad records      none");
-            Ok(())
+            outln!("bad records      none");
+            console::check_stdout()
         }
         Some(d) => {
-            println!("bad records      at byte {}: {}", d.offset, d.what);
+            outln!("bad records      at byte {}: {}", d.offset, d.what);
             Err(anyhow!(
                 "{}",
                 loaded.damage_message(file).unwrap_or_default()

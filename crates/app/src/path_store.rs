@@ -1,28 +1,25 @@
 //! The paths a vehicle keeps, by name, in one directory (the config's `paths.dir`): each
-//! teaching writes a new file `NAME.gtpath` there and never overwrites one; PLAY repeats
-//! the one selected, else the newest. `groundtrack path list` shows them.
+//! teaching writes `NAME.gtpath.partial` there, record by record, and renames it to
+//! `NAME.gtpath` when the goal is written (a path of that name is replaced only with
+//! `paths.overwrite = true`, and kept until then); PLAY repeats the one selected, else
+//! the newest. `groundtrack path list` shows them.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_registry::{PathParams, PathWriter, TaughtPath, path_file};
+use groundtrack_registry::path_file::{self, Loaded};
+use groundtrack_registry::{GroundImage, PathParams, PathWriter, TaughtPath};
+use groundtrack_tracker::ImagePose;
+
+use crate::output_file::{self, Overwrite, Pending, Unfinished};
 
 /// The extension of a path file.
 pub const EXTENSION: &str = "gtpath";
 
 /// A directory of at most this many paths is listed (and searched for the newest).
 const MAX_PATHS: usize = 10_000;
-
-/// Whether teaching may replace a path kept under the same name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Overwrite {
-    /// Never: REC is refused while the name is taken.
-    Never,
-    /// Yes, the old file kept as `NAME.gtpath.old`.
-    KeepingTheOld,
-}
 
 /// Whether `name` can name a path: 1 to 64 letters, digits, `-`, `_` or `.`, not starting
 /// with a dot (so it stays a file in the directory).
@@ -121,13 +118,13 @@ impl PathStore {
 
     /// A new path file for a path taught with `params`: named `name`, or `path-NNN` after
     /// the highest number taken. A path of that name is replaced only with
-    /// [`Overwrite::KeepingTheOld`], and then kept as `NAME.gtpath.old`.
+    /// [`Overwrite::Replace`], and only once the new one is whole.
     pub fn create(
         &self,
         params: &PathParams,
         name: Option<&str>,
         overwrite: Overwrite,
-    ) -> Result<(String, PathWriter)> {
+    ) -> Result<(String, PathOutput)> {
         let name = match name {
             Some(name) => name.to_owned(),
             None => {
@@ -141,22 +138,42 @@ impl PathStore {
             }
         };
         let file = self.file(&name);
-        if file.exists() {
-            match overwrite {
-                Overwrite::Never => bail!(
-                    "path {name} exists in {}; paths.overwrite = true replaces it",
-                    self.dir.display()
-                ),
-                Overwrite::KeepingTheOld => {
-                    let old = file.with_extension(format!("{EXTENSION}.old"));
-                    fs::rename(&file, &old).with_context(|| {
-                        format!("keeping {} as {}", file.display(), old.display())
-                    })?;
-                }
-            }
+        if file.exists() && overwrite == Overwrite::Refuse {
+            bail!(
+                "path {name} exists in {}; paths.overwrite = true replaces it",
+                self.dir.display()
+            );
         }
-        let writer = PathWriter::create_new(&file, params)?;
-        Ok((name, writer))
+        Ok((name, PathOutput::create(&file, params, overwrite)?))
+    }
+}
+
+/// A path file being taught: written record by record (each synced) into its partial
+/// file, renamed into place when the goal is written. Left unfinished (the run failed or
+/// was killed), the partial file stays with every image written, for `path info`.
+#[derive(Debug)]
+pub struct PathOutput {
+    writer: PathWriter,
+    pending: Pending,
+}
+
+impl PathOutput {
+    /// Starts the path file `file` (see [`output_file::create`]).
+    pub fn create(file: &Path, params: &PathParams, overwrite: Overwrite) -> Result<PathOutput> {
+        let (out, pending) = output_file::create(file, "path", overwrite, Unfinished::Kept)?;
+        let writer = PathWriter::new(out, pending.partial(), params)?;
+        Ok(PathOutput { writer, pending })
+    }
+
+    /// Appends one registered image.
+    pub fn append(&mut self, image: &GroundImage) -> Result<()> {
+        Ok(self.writer.append(image)?)
+    }
+
+    /// Appends the goal and puts the file in its place.
+    pub fn finish(self, goal: &ImagePose) -> Result<()> {
+        let out = self.writer.finish(goal)?;
+        self.pending.commit(out)
     }
 }
 
@@ -164,7 +181,12 @@ impl PathStore {
 /// camera than `params` says.
 pub fn load_for(file: &Path, params: &PathParams) -> Result<TaughtPath> {
     let loaded = path_file::load(file)?;
-    if let Some(message) = loaded.damage_message(file) {
+    usable(loaded, &file.display().to_string(), params)
+}
+
+/// The path `loaded` from `what` (a file, an attachment), refused as [`load_for`] says.
+pub fn usable(loaded: Loaded, what: &str, params: &PathParams) -> Result<TaughtPath> {
+    if let Some(message) = loaded.damage_message(Path::new(what)) {
         bail!("{message} (not repeating a damaged path)");
     }
     let p = loaded.path.params();
@@ -172,8 +194,7 @@ pub fn load_for(file: &Path, params: &PathParams) -> Result<TaughtPath> {
         || (p.mm_per_px - params.mm_per_px).abs() > 1e-9
     {
         bail!(
-            "{}: taught with {}x{} frames at {} mm/px; this camera is {}x{} at {} mm/px",
-            file.display(),
+            "{what}: taught with {}x{} frames at {} mm/px; this camera is {}x{} at {} mm/px",
             p.width,
             p.height,
             p.mm_per_px,
@@ -184,8 +205,7 @@ pub fn load_for(file: &Path, params: &PathParams) -> Result<TaughtPath> {
     }
     if loaded.path.len() < 2 {
         bail!(
-            "{}: a path of {} images cannot be repeated",
-            file.display(),
+            "{what}: a path of {} images cannot be repeated",
             loaded.path.len()
         );
     }
@@ -248,20 +268,30 @@ mod tests {
         let store = PathStore::open(&dir).unwrap();
         assert!(store.selected(None).unwrap().is_none());
         let params = PathParams::new(512, 480, 0.390625);
-        let (first, w1) = store.create(&params, None, Overwrite::Never).unwrap();
-        let (second, w2) = store.create(&params, None, Overwrite::Never).unwrap();
-        drop((w1, w2));
+        let goal = ImagePose::default();
+        let (first, w1) = store.create(&params, None, Overwrite::Refuse).unwrap();
+        w1.finish(&goal).unwrap();
+        let (second, w2) = store.create(&params, None, Overwrite::Refuse).unwrap();
+        w2.finish(&goal).unwrap();
         assert_eq!((first.as_str(), second.as_str()), ("path-001", "path-002"));
         // A name given is refused while it is taken, unless it may be replaced; the old
-        // file is then kept.
-        let e = store.create(&params, Some("path-001"), Overwrite::Never);
+        // file is kept until the new one is whole.
+        let e = store.create(&params, Some("path-001"), Overwrite::Refuse);
         assert!(format!("{:#}", e.unwrap_err()).contains("path path-001 exists"));
+        let before = fs::read(store.file(&first)).unwrap();
         let (again, w3) = store
-            .create(&params, Some("path-001"), Overwrite::KeepingTheOld)
+            .create(&params, Some("path-001"), Overwrite::Replace)
             .unwrap();
-        drop(w3);
         assert_eq!(again, "path-001");
-        assert!(dir.join("path-001.gtpath.old").is_file());
+        drop(w3);
+        assert_eq!(
+            fs::read(store.file(&first)).unwrap(),
+            before,
+            "unfinished: kept"
+        );
+        let partial = output_file::partial_of(&store.file(&first));
+        assert!(partial.is_file(), "the unfinished teaching kept beside it");
+        fs::remove_file(&partial).unwrap();
         // The same name again is refused, not truncated.
         assert!(PathWriter::create_new(&store.file(&first), &params).is_err());
         fs::write(dir.join("notes.txt"), "not a path").unwrap();

@@ -6,14 +6,14 @@
 //! script teaches the route over the real serial code, then has it repeated.
 
 use std::fmt::Write as _;
-use std::fs;
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use groundtrack_vehicle::sim::{PilotStage, SimWorld};
 use groundtrack_vehicle::{InputState, Inputs, RcChannels};
 
 use crate::mcu_script::Script;
+use crate::output_file::{self, Overwrite};
 
 /// Seconds before the first line: time for `run` to start and connect (the world stands
 /// still until the RC moves it, so any lead will do).
@@ -24,11 +24,11 @@ const PLAY_AFTER_S: f64 = 2.0;
 
 /// Drives `world`'s route with its pilot and writes the script to `file`; returns the
 /// script's length, seconds.
-pub fn write(world: &mut SimWorld, file: &Path) -> Result<f64> {
+pub fn write(world: &mut SimWorld, file: &Path, overwrite: Overwrite) -> Result<f64> {
     let text = script(world)?;
     // What is written must read back.
     let end = Script::parse(&text)?.end_s();
-    fs::write(file, &text).with_context(|| format!("{}", file.display()))?;
+    output_file::write(file, "--mcu-script", overwrite, text.as_bytes())?;
     Ok(end)
 }
 

@@ -28,6 +28,17 @@ pub fn lower_current_thread(nice: i32) -> bool {
     }
 }
 
+/// Ignores SIGHUP for the whole process: a vehicle's session goes on when the terminal
+/// it was started from goes away (its lines on standard output are then dropped).
+pub fn ignore_hangup() {
+    #[cfg(unix)]
+    // SAFETY: SIG_IGN as the handler runs no code of ours; signal() only swaps the
+    // disposition, and its result (the old handler) is not needed.
+    unsafe {
+        libc::signal(libc::SIGHUP, libc::SIG_IGN);
+    }
+}
+
 /// Keeps the calling thread on CPU `cpu`; returns whether it took. Elsewhere it does
 /// nothing.
 pub fn pin_current_thread(cpu: usize) -> bool {

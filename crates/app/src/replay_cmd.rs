@@ -8,7 +8,6 @@
 //! A log cut short by a crash replays up to its last complete chunk, with a warning.
 
 use std::collections::HashMap;
-use std::fs;
 use std::num::NonZeroU32;
 use std::path::Path;
 use std::sync::Arc;
@@ -23,13 +22,13 @@ use groundtrack_vehicle::Truth;
 use groundtrack_vehicle::{DriveCommand, Frame, InputState};
 
 use crate::bounds;
-use crate::cli::ReplayArgs;
+use crate::cli::{ReplayArgs, WindowArgs};
 use crate::clock::Clock;
-use crate::input_file;
 use crate::mcap_log::{
-    AbsoluteMsg, CommandMsg, FLAT_FIELD, JobMsg, LogHead, LoggedFrame, Outputs, RelativeMsg,
-    TAUGHT_PATH, read_head, read_jobs, read_outputs, stream_frames,
+    AbsoluteMsg, CommandMsg, FLAT_FIELD, JobMsg, LogFile, LogHead, LogSource, LoggedFrame, Outputs,
+    RelativeMsg, TAUGHT_PATH, read_head, read_jobs, read_outputs, stream_frames,
 };
+use crate::output_file::{self, Named, Overwrite};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Results, Setup};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
@@ -39,6 +38,7 @@ use crate::sim_run::Totals;
 use crate::watch::Watch;
 use crate::watched_source::{Pacing, Watched};
 use crate::window;
+use crate::{console, path_store};
 
 /// The replay differed from the log (exit 1).
 #[derive(Debug)]
@@ -68,24 +68,43 @@ const MAX_LOG_BYTES: u64 = 1 << 37;
 /// `groundtrack replay`.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     let file = &args.file;
-    let bytes = input_file::read(file, MAX_LOG_BYTES, "log")?;
-    let bytes = Arc::new(bytes);
-    let (shared, name) = (bytes.clone(), file.clone());
-    let replayed = window::with_window(&args.window, Scene::Replay, move |watch| {
+    let overwrite = Overwrite::from_flag(args.overwrite);
+    let mut outputs = Vec::new();
+    if let Some(report) = &args.report {
+        outputs.push(Named {
+            what: "--report",
+            file: report,
+        });
+    }
+    if let Some(screenshot) = &args.window.ui_screenshot {
+        outputs.push(Named {
+            what: "--ui-screenshot",
+            file: screenshot,
+        });
+    }
+    output_file::check(&outputs, &[file], overwrite)?;
+    let window = WindowArgs {
+        overwrite,
+        ..args.window.clone()
+    };
+    let log = Arc::new(LogFile::open(file, MAX_LOG_BYTES)?);
+    let (shared, name) = (log.clone(), file.clone());
+    let replayed = window::with_window(&window, Scene::Replay, move |watch| {
         replay_watched(shared, &name, watch)
     })?;
+    let frames = replayed.outputs.len();
+    // A damaged log is no log to pass: replayed only as far as it goes when asked.
     if let Some(why) = &replayed.truncated {
-        tracing::warn!(
-            "{} is cut short ({why}); replayed the {} frames before",
-            file.display(),
-            replayed.outputs.len()
-        );
+        let damaged = format!("{}: damaged: {why}", file.display());
+        if !args.partial {
+            bail!("{damaged}; `replay --partial` replays the {frames} frames before it");
+        }
+        tracing::warn!("{damaged}; replayed the {frames} frames before it (--partial)");
     }
     let r = &replayed.report;
-    println!(
-        "{}: replayed {} frames, {} of {} legs driven, searches {} accepted / {} rejected, in {:.1} s",
+    outln!(
+        "{}: replayed {frames} frames, {} of {} legs driven, searches {} accepted / {} rejected, in {:.1} s",
         file.display(),
-        replayed.outputs.len(),
         r.repeat.completed_legs,
         r.repeat.legs,
         r.absolute_search.accepted,
@@ -93,20 +112,30 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         r.wall_seconds
     );
     if let Some(out) = &args.report {
-        let json = serde_json::to_string_pretty(r)?;
-        fs::write(out, json + "\n").with_context(|| format!("{}", out.display()))?;
+        let json = serde_json::to_string_pretty(r)? + "\n";
+        output_file::write(out, "--report", overwrite, json.as_bytes())?;
     }
     if args.check {
-        let logged = read_outputs(&bytes).with_context(|| file.display().to_string())?;
+        let logged = read_outputs(&*log).with_context(|| file.display().to_string())?;
         let cut = logged.stopped.is_some() || replayed.truncated.is_some();
         compare(&logged.frames, &replayed.outputs, cut)?;
-        println!(
-            "{}: check passed: {} frames' poses, corrections and commands as logged",
+        if let Some(why) = replayed.truncated.as_ref().or(logged.stopped.as_ref()) {
+            return Err(CheckFailed(format!(
+                "{}: the {frames} frames before the damage are as logged, but the log is \
+                 damaged: {why}",
+                file.display()
+            ))
+            .into());
+        }
+        if frames == 0 {
+            return Err(CheckFailed(format!("{}: no frames to check", file.display())).into());
+        }
+        outln!(
+            "{}: check passed: {frames} frames' poses, corrections and commands as logged",
             file.display(),
-            replayed.outputs.len()
         );
     }
-    Ok(())
+    console::check_stdout()
 }
 
 /// The first difference between the logged and the replayed outputs, as a failed check.
@@ -148,23 +177,30 @@ fn describe(o: &Outputs, topic: &str) -> String {
     json.unwrap_or_default()
 }
 
-/// Replays a log (its bytes; `file` names it in errors).
-pub fn replay(bytes: Arc<Vec<u8>>, file: &Path) -> Result<Replayed> {
-    replay_watched(bytes, file, None)
+/// Replays a log (a file read as it goes, or bytes; `file` names it in errors).
+pub fn replay<L: LogSource + Send + Sync + ?Sized + 'static>(
+    log: Arc<L>,
+    file: &Path,
+) -> Result<Replayed> {
+    replay_watched(log, file, None)
 }
 
 /// [`replay`] with a watcher, who may hold, step and pace it.
-pub fn replay_watched(bytes: Arc<Vec<u8>>, file: &Path, watch: Option<Watch>) -> Result<Replayed> {
+pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
+    bytes: Arc<L>,
+    file: &Path,
+    watch: Option<Watch>,
+) -> Result<Replayed> {
     let name = file.display().to_string();
-    let head = read_head(&bytes).with_context(|| name.clone())?;
-    let config = ReplayConfig::of(&head, &bytes).with_context(|| name.clone())?;
+    let head = read_head(&*bytes).with_context(|| name.clone())?;
+    let config = ReplayConfig::of(&head, &*bytes).with_context(|| name.clone())?;
 
     // The log-reader thread: the log's frames, in order, to the pipeline's camera.
     let (tx, rx) = bounded::<LoggedFrame>(4);
     let reader_bytes = bytes.clone();
     let reader = thread::Builder::new()
         .name("log-reader".into())
-        .spawn(move || stream_frames(&reader_bytes, |f| tx.send(f).is_ok()))
+        .spawn(move || stream_frames(&*reader_bytes, |f| tx.send(f).is_ok()))
         .context("starting the log reader")?;
 
     let (width, height) = (config.params.width, config.params.height);
@@ -181,7 +217,7 @@ pub fn replay_watched(bytes: Arc<Vec<u8>>, file: &Path, watch: Option<Watch>) ->
     let mut totals = Totals::default();
     // A simulated run's log: teaching (unless a saved path was repeated), then the
     // repeat. A `run` session's log: its jobs as it logged them.
-    let logged_jobs = read_jobs(&bytes).with_context(|| name.clone())?;
+    let logged_jobs = read_jobs(&*bytes).with_context(|| name.clone())?;
     let jobs = match logged_jobs.is_empty() {
         true => config.teach_and_repeat(),
         false => logged_jobs
@@ -260,7 +296,7 @@ pub fn replay_watched(bytes: Arc<Vec<u8>>, file: &Path, watch: Option<Watch>) ->
 /// Reads and checks all that [`replay`] reads of a log — its metadata, attachments, jobs,
 /// every frame and every output — without replaying it; the frames it holds. The fuzz
 /// target of logs (`fuzz/`) runs this.
-pub fn check_log(bytes: &[u8]) -> Result<u64> {
+pub fn check_log<L: LogSource + ?Sized>(bytes: &L) -> Result<u64> {
     let head = read_head(bytes)?;
     let config = ReplayConfig::of(&head, bytes)?;
     for job in read_jobs(bytes)? {
@@ -343,7 +379,7 @@ impl ReplayJob {
 }
 
 impl ReplayConfig {
-    fn of(head: &LogHead, bytes: &[u8]) -> Result<ReplayConfig> {
+    fn of<L: LogSource + ?Sized>(head: &LogHead, bytes: &L) -> Result<ReplayConfig> {
         let width = head.get_within("width", bounds::FRAME_SIDE)?;
         let height = head.get_within("height", bounds::FRAME_SIDE)?;
         let mm_per_px = head.get_within("mm_per_px", bounds::MM_PER_PX)?;
@@ -369,16 +405,9 @@ impl ReplayConfig {
                 .with_context(|| format!("no {TAUGHT_PATH} attachment"))?;
             let loaded =
                 path_file::parse(data).map_err(|e| anyhow!("its {TAUGHT_PATH} attachment: {e}"))?;
-            let taught = loaded.path.params();
-            if (taught.width, taught.height) != (width, height) {
-                bail!(
-                    "its {TAUGHT_PATH} attachment was taught with {}x{} frames, its frames are \
-                     {width}x{height}",
-                    taught.width,
-                    taught.height
-                );
-            }
-            Some(loaded.path)
+            // Checked as `sim --path` checks a path file.
+            let what = format!("its {TAUGHT_PATH} attachment");
+            Some(path_store::usable(loaded, &what, &params)?)
         };
         let search = SearchConfig {
             quadrant_rule: head.get("quadrant_rule")?,

@@ -7,7 +7,6 @@
 //! vehicle is then stopped). A line a second says what it is doing.
 
 use std::collections::HashMap;
-use std::fs;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -27,8 +26,8 @@ use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
 use crate::cli::RunArgs;
 use crate::clock::{Clock, Pace};
 use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
-use crate::input_file;
 use crate::mcap_log::{self, FLAT_FIELD, JobMsg, LogSink, Logger, RunInfo, TAUGHT_PATH};
+use crate::output_file::{self, Named, Overwrite};
 use crate::path_store::{self, PathStore};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, LiveCounts, Monitor, Setup};
 use crate::priority::{self, Priority};
@@ -40,13 +39,15 @@ use crate::serial_sim::SerialSim;
 use crate::sim_run::{Beat, Totals};
 use crate::watch::{Controls, Watch};
 use crate::window;
+use crate::{bounds, console, input_file};
 
 /// Says what the session does: on standard output for the person at the terminal, and
 /// as an info event (on `/log` when logging; on standard error with `-v`).
 macro_rules! say {
     ($($arg:tt)*) => {{
         let line = format!($($arg)*);
-        println!("run: {line}");
+        // A terminal gone away drops the line; the vehicle goes on.
+        outln!("run: {line}");
         tracing::info!("{line}");
     }};
 }
@@ -66,16 +67,37 @@ const MCU_SIM_START: Duration = Duration::from_secs(5);
 /// Runs `groundtrack run`.
 pub fn run(args: &RunArgs) -> Result<()> {
     if args.print_config {
-        print!("{TEMPLATE}");
-        return Ok(());
+        outln!("{}", TEMPLATE.trim_end());
+        return console::check_stdout();
     }
     let file = args
         .config
         .as_deref()
         .context("run: --config FILE.toml is needed (or --print-config)")?;
     let config = RunConfig::load(file)?;
-    let owned = args.clone();
-    window::with_window(&args.window, Scene::Vehicle, move |watch| {
+    let overwrite = Overwrite::from_flag(args.overwrite);
+    let mut outputs = Vec::new();
+    for (what, out) in [
+        ("--report", &args.report),
+        ("--log", &args.log),
+        ("--ui-screenshot", &args.window.ui_screenshot),
+    ] {
+        if let Some(out) = out {
+            outputs.push(Named { what, file: out });
+        }
+    }
+    // Its inputs: the config, the flat field, and the paths kept (any may be repeated).
+    let kept = PathStore::open(&config.paths_dir)?.list()?;
+    let mut inputs = vec![file];
+    inputs.extend(config.camera.flat_field.as_deref());
+    inputs.extend(kept.iter().map(|e| e.file.as_path()));
+    output_file::check(&outputs, &inputs, overwrite)?;
+    // The vehicle is not stopped by its terminal going away (an SSH session dropped):
+    // the session goes on, its lines dropped, until its jobs end or the RC stops it.
+    priority::ignore_hangup();
+    let mut owned = args.clone();
+    owned.window.overwrite = overwrite;
+    window::with_window(&owned.window.clone(), Scene::Vehicle, move |watch| {
         serve(&owned, config, watch)
     })
 }
@@ -98,7 +120,13 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
     );
     let selected = store.selected(config.select.as_deref())?;
     let logger = match &args.log {
-        Some(log) => Some(start_log(log, &config, &flat_field, selected.as_ref())?),
+        Some(log) => Some(start_log(
+            log,
+            args,
+            &config,
+            &flat_field,
+            selected.as_ref(),
+        )?),
         None => None,
     };
     let session = Session {
@@ -155,9 +183,9 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
             gate_collisions,
             ..ended.totals.facts()
         });
-        let json = serde_json::to_string_pretty(&report)?;
-        fs::write(report_file, json + "\n")
-            .with_context(|| format!("{}", report_file.display()))?;
+        let json = serde_json::to_string_pretty(&report)? + "\n";
+        let overwrite = Overwrite::from_flag(args.overwrite);
+        output_file::write(report_file, "--report", overwrite, json.as_bytes())?;
     }
     log_failed.map_or(Ok(()), Err)
 }
@@ -166,6 +194,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
 /// PLAY repeats at the start (`selected`, if there is one), every frame's image.
 fn start_log(
     file: &Path,
+    args: &RunArgs,
     config: &RunConfig,
     flat_field: &Frame,
     selected: Option<&path_store::Entry>,
@@ -191,7 +220,8 @@ fn start_log(
         let bytes = input_file::read(&entry.file, path_file::MAX_BYTES, "path")?;
         attachments.push((TAUGHT_PATH.to_string(), bytes));
     }
-    mcap_log::start(file, &info, attachments, 1, &Clock::live())
+    let overwrite = Overwrite::from_flag(args.overwrite);
+    mcap_log::start(file, overwrite, &info, attachments, 1, &Clock::live())
 }
 
 /// The real-time thread's scheduling: `SCHED_FIFO` and the memory locked where the
@@ -431,6 +461,10 @@ pub(crate) fn load_flat_field(file: &Path, camera: &CameraSetup) -> Result<Frame
             camera.height
         );
     }
+    bounds::check_flat_field(
+        &format!("camera.flat_field {}", file.display()),
+        image.as_raw(),
+    )?;
     let mut frame = Frame::new(camera.width, camera.height);
     frame.data.copy_from_slice(image.as_raw());
     Ok(frame)
@@ -829,7 +863,7 @@ impl Monitor for StatusLine {
             Mode::Repeating { leg, direction } => format!("leg {} {direction:?}", leg + 1),
             Mode::Stopped(reason) => format!("stopped: {reason}"),
         };
-        println!(
+        outln!(
             "run: {mode:<16} frame {:7}  quality {:.2}  searches accepted {}/{}  lost {}  late {}",
             record.seq,
             self.quality / self.frames.max(1) as f64,

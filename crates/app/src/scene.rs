@@ -40,4 +40,6 @@ pub struct WindowOptions {
     pub close_after: Option<Duration>,
     /// Save a PNG of the window here just before closing by itself.
     pub screenshot: Option<PathBuf>,
+    /// Whether the screenshot may replace a file that is there.
+    pub overwrite: crate::output_file::Overwrite,
 }

@@ -2,10 +2,9 @@
 //! repeat on the threaded pipeline (or repeat a saved path), or with `--drive-only` just
 //! the virtual pilot's drive, optionally writing what the camera sees (`--dump-frames`).
 
-use std::fs;
 use std::io::{BufWriter, Write};
 use std::num::NonZeroU32;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -14,15 +13,17 @@ use groundtrack_vehicle::sim::{
     POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame, Truth};
+use image::ColorType::L8;
 
-use crate::cli::SimArgs;
+use crate::cli::{SimArgs, WindowArgs};
 use crate::clock::Clock;
+use crate::output_file::{self, Named, Overwrite, Unfinished};
 use crate::report::Report;
 use crate::scene::{Scene, WorldView};
 use crate::sim_run::{SimRun, Teacher, simulate, simulate_logged};
 use crate::stats::MeanMax;
 use crate::window;
-use crate::{input_file, path_store, pilot_script};
+use crate::{bounds, input_file, path_store, pilot_script};
 
 /// What a drive-only run measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,6 +55,7 @@ pub fn run_default() -> Result<()> {
 /// `groundtrack sim`.
 pub fn run(args: &SimArgs) -> Result<()> {
     window::check(&args.window)?;
+    check_outputs(args)?;
     let scenario = build_scenario(args)?;
     if !args.drive_only {
         return repeat(scenario, args);
@@ -70,8 +72,8 @@ pub fn run(args: &SimArgs) -> Result<()> {
     };
     let mut world = SimWorld::new(scenario, config);
     if let Some(file) = &args.mcu_script {
-        let seconds = pilot_script::write(&mut world, file)?;
-        println!(
+        let seconds = pilot_script::write(&mut world, file, overwrite(args))?;
+        outln!(
             "{}: the pilot's drive as a {seconds:.1} s script for `groundtrack mcu-sim`: {}",
             world.scenario().name,
             file.display()
@@ -79,10 +81,10 @@ pub fn run(args: &SimArgs) -> Result<()> {
         return Ok(());
     }
     let summary = match &args.dump_frames {
-        Some(dir) => drive(&mut world, Some((dir, args.every)))?,
+        Some(dir) => drive(&mut world, Some((dir, args.every, overwrite(args))))?,
         None => drive(&mut world, None)?,
     };
-    println!(
+    outln!(
         "{}: drove {:.2} m in {} frames ({:.1} s simulated), {:.0} frames/s, poles touched: {}",
         world.scenario().name,
         summary.distance_m,
@@ -92,6 +94,46 @@ pub fn run(args: &SimArgs) -> Result<()> {
         summary.pole_contacts
     );
     Ok(())
+}
+
+fn overwrite(args: &SimArgs) -> Overwrite {
+    Overwrite::from_flag(args.overwrite)
+}
+
+/// The outputs `args` names, refused before the run if they are an input, or exist
+/// without `--overwrite` (see `output_file`).
+fn check_outputs(args: &SimArgs) -> Result<()> {
+    let dump: Vec<PathBuf> = match &args.dump_frames {
+        Some(dir) => dump_files(dir).into(),
+        None => Vec::new(),
+    };
+    let mut outputs = Vec::new();
+    for (what, file) in [
+        ("--report", &args.report),
+        ("--save-path", &args.save_path),
+        ("--log", &args.log),
+        ("--mcu-script", &args.mcu_script),
+        ("--ui-screenshot", &args.window.ui_screenshot),
+    ] {
+        if let Some(file) = file {
+            outputs.push(Named { what, file });
+        }
+    }
+    outputs.extend(dump.iter().map(|file| Named {
+        what: "--dump-frames",
+        file,
+    }));
+    let mut inputs: Vec<&Path> = args.textures.iter().map(PathBuf::as_path).collect();
+    inputs.extend(args.path.as_deref());
+    output_file::check(&outputs, &inputs, overwrite(args))
+}
+
+/// The files `--dump-frames DIR` writes besides the frames.
+fn dump_files(dir: &Path) -> [PathBuf; 2] {
+    [
+        dir.join("truth.csv"),
+        dir.join("calibration").join("flat_field.png"),
+    ]
 }
 
 /// Teaches the scenario (or takes `--path`) and repeats it; prints our figures beside the
@@ -112,18 +154,18 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
     };
     let name = scenario.name.clone();
     match &path {
-        Some(p) => println!(
+        Some(p) => outln!(
             "{name}: repeating the {} images of {} for {} round trips",
             p.len(),
             args.path.as_deref().unwrap_or(Path::new("")).display(),
             args.trips
         ),
-        None if args.by_hand => println!(
+        None if args.by_hand => outln!(
             "{name}: REC, drive with the arrow keys, STOP in the window; then PLAY for {} \
              round trips",
             args.trips
         ),
-        None => println!(
+        None => outln!(
             "{name}: teaching with the pilot, then {} round trips",
             args.trips
         ),
@@ -147,6 +189,7 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         legs,
         path,
         save_path: args.save_path.clone(),
+        overwrite: overwrite(args),
         texture,
         relative: args.search,
         teacher,
@@ -157,7 +200,12 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         teacher,
     };
     let (log, log_images, path_file) = (args.log.clone(), args.log_images, args.path.clone());
-    let outcome = window::with_window(&args.window, scene, move |watch| {
+    let overwrite = overwrite(args);
+    let window = WindowArgs {
+        overwrite,
+        ..args.window.clone()
+    };
+    let outcome = window::with_window(&window, scene, move |watch| {
         let mut run = run;
         if watch.is_some() {
             // Watched, the world goes at the pace of the world.
@@ -167,12 +215,13 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
         let Some(file) = &log else {
             return Ok((simulate(run)?, None));
         };
-        let (outcome, stats) = simulate_logged(run, file, log_images, path_file.as_deref())?;
+        let (outcome, stats) =
+            simulate_logged(run, file, overwrite, log_images, path_file.as_deref())?;
         let stats = match stats {
             Ok(stats) => stats,
             Err(failed) => return Ok((outcome, Some(failed))),
         };
-        println!(
+        outln!(
             "log: {} ({} messages, {} images dropped)",
             file.display(),
             stats.messages,
@@ -184,8 +233,8 @@ fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
     let r = &outcome.report;
     print_table(r);
     if let Some(file) = &args.report {
-        let json = serde_json::to_string_pretty(r)?;
-        fs::write(file, json + "\n").with_context(|| format!("{}", file.display()))?;
+        let json = serde_json::to_string_pretty(r)? + "\n";
+        output_file::write(file, "--report", overwrite, json.as_bytes())?;
     }
     // The run went on to its end without its log; the log's failure is still one.
     if let Some(failed) = log_failed {
@@ -219,7 +268,7 @@ pub fn legs_of(trips: f64) -> Result<NonZeroU32> {
 /// The short table: our figures beside the paper's.
 fn print_table(r: &Report) {
     let rp = &r.repeat;
-    println!(
+    outln!(
         "{}: {} images taught; {} of {} legs driven; {:.0} s simulated in {:.1} s ({:.1}x real time)",
         r.scenario,
         r.teach.images,
@@ -234,47 +283,50 @@ fn print_table(r: &Report) {
         None => "       -".to_string(),
     };
     let a = &r.absolute_search;
-    println!("                               groundtrack   paper (indoor, 10.5 round trips)");
-    println!(
+    outln!("                               groundtrack   paper (indoor, 10.5 round trips)");
+    outln!(
         "deviation from the path, mean  {} mm   4.4 mm",
         mm(rp.deviation_mm, |v| v.mean)
     );
-    println!(
+    outln!(
         "deviation from the path, max   {} mm  20.3 mm",
         mm(rp.deviation_mm, |v| v.max)
     );
-    println!(
+    outln!(
         "heading deviation, mean        {} °    0.69 °",
         mm(rp.heading_deviation_deg, |v| v.mean)
     );
-    println!(
+    outln!(
         "correction found, mean         {} mm   0.63 mm",
         mm(Some(rp.localization_error_mm), |v| v.mean)
     );
-    println!(
+    outln!(
         "correction found, max          {} mm   4.6 mm",
         mm(Some(rp.localization_error_mm), |v| v.max)
     );
-    println!(
+    outln!(
         "true error after correction    {} mm",
         mm(rp.true_localization_error_mm, |v| v.mean)
     );
-    println!(
+    outln!(
         "searches accepted / rejected   {:>5} / {} ({} wrongly accepted)",
-        a.accepted, a.rejected, a.false_accepted
+        a.accepted,
+        a.rejected,
+        a.false_accepted
     );
-    println!(
+    outln!(
         "search time, mean / p99        {:8.2} / {:.2} ms",
-        a.ms.mean, a.ms.p99
+        a.ms.mean,
+        a.ms.p99
     );
-    println!(
+    outln!(
         "frame in -> command, p99       {:8.2} ms ({} frames late, {} of them while the machine stalled {} times)",
         r.latency_ms.p99,
         r.frame_deadline_misses,
         r.frame_deadline_misses_in_machine_stalls,
         r.machine_stalls
     );
-    println!(
+    outln!(
         "poles touched                  {:8}      0",
         rp.gate_collisions
     );
@@ -282,6 +334,9 @@ fn print_table(r: &Report) {
 
 /// The scenario of `args` with any `--texture` files in place of its floor.
 pub fn build_scenario(args: &SimArgs) -> Result<Scenario> {
+    if !args.textures.is_empty() {
+        bounds::MM_PER_PX.check_named("--texture-mm-per-px", args.texture_mm_per_px)?;
+    }
     let textures = args
         .textures
         .iter()
@@ -302,22 +357,29 @@ pub fn build_scenario(args: &SimArgs) -> Result<Scenario> {
 }
 
 /// Lets the pilot drive the route once, rendering every frame; with `dump`, writes every
-/// Nth frame as PNG and the true poses as `truth.csv` into the directory.
-pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSummary> {
+/// Nth frame as PNG and the true poses as `truth.csv` into the directory (replacing files
+/// there only with [`Overwrite::Replace`]).
+pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32, Overwrite)>) -> Result<DriveSummary> {
     let mut csv = match dump {
-        Some((dir, _)) => {
-            fs::create_dir_all(dir)
-                .with_context(|| format!("frame directory {}", dir.display()))?;
-            write_flat_field(world, &dir.join("calibration"))?;
-            let path = dir.join("truth.csv");
-            let file = fs::File::create(&path).with_context(|| format!("{}", path.display()))?;
+        Some((dir, _, overwrite)) => {
+            let [truth, flat_field] = dump_files(dir);
+            if let Some(calibration) = flat_field.parent() {
+                std::fs::create_dir_all(calibration)
+                    .with_context(|| format!("frame directory {}", calibration.display()))?;
+            }
+            let ff = world.config().camera.flat_field(200.0);
+            let size = (ff.width, ff.height);
+            output_file::write_png(&flat_field, "flat field", overwrite, size, L8, &ff.data)?;
+            let (file, pending) =
+                output_file::create(&truth, "--dump-frames", overwrite, Unfinished::Removed)?;
             let mut w = BufWriter::new(file);
             writeln!(
                 w,
                 "frame,t_s,x_px,y_px,theta_deg,camera_x_m,camera_y_m,camera_theta_deg,\
                  vehicle_x_m,vehicle_y_m,vehicle_theta_deg,speed_mps,scale"
-            )?;
-            Some(w)
+            )
+            .with_context(|| format!("writing {}", pending.partial().display()))?;
+            Some((w, pending))
         }
         None => None,
     };
@@ -333,7 +395,7 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
     while world.pilot_stage() != PilotStage::Done && frames < limit_frames {
         world.capture(&mut frame)?;
         frames += 1;
-        let (Some((dir, every)), Some(w)) = (dump, csv.as_mut()) else {
+        let (Some((dir, every, overwrite)), Some((w, pending))) = (dump, csv.as_mut()) else {
             continue;
         };
         if !frame.seq.is_multiple_of(u64::from(every)) {
@@ -358,19 +420,16 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
             truth.vehicle.theta_rad.to_degrees(),
             truth.speed_mps,
             truth.scale
-        )?;
-        let path = dir.join(format!("frame_{:06}.png", frame.seq));
-        image::save_buffer(
-            &path,
-            &frame.data,
-            frame.width,
-            frame.height,
-            image::ColorType::L8,
         )
-        .with_context(|| format!("{}", path.display()))?;
+        .with_context(|| format!("writing {}", pending.partial().display()))?;
+        let path = dir.join(format!("frame_{:06}.png", frame.seq));
+        let size = (frame.width, frame.height);
+        output_file::write_png(&path, "frame", overwrite, size, L8, &frame.data)?;
     }
-    if let Some(mut w) = csv {
-        w.flush()?;
+    if let Some((w, pending)) = csv {
+        let name = pending.partial().display().to_string();
+        let file = w.into_inner().map_err(|e| e.into_error()).context(name)?;
+        pending.commit(file)?;
     }
     let truth = world.truth();
     Ok(DriveSummary {
@@ -380,15 +439,4 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32)>) -> Result<DriveSu
         wall_seconds: start.elapsed().as_secs_f64(),
         pole_contacts: world.pole_contacts(),
     })
-}
-
-/// Writes the camera's flat-field reference image as `dir/flat_field.png`: beside the
-/// frames for `groundtrack track --flat-field`, in a folder of its own so that tools that
-/// read `*.png` as frames do not take it for one.
-fn write_flat_field(world: &SimWorld, dir: &Path) -> Result<()> {
-    fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-    let ff = world.config().camera.flat_field(200.0);
-    let path = dir.join("flat_field.png");
-    image::save_buffer(&path, &ff.data, ff.width, ff.height, image::ColorType::L8)
-        .with_context(|| format!("{}", path.display()))
 }

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_control::ControlParams;
-use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath, path_file};
+use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{
     Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, RcChannels, Truth,
@@ -27,6 +27,8 @@ use groundtrack_vehicle::{
 use crate::clock::{Clock, Pace};
 use crate::faults::{FaultState, Faults};
 use crate::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
+use crate::output_file::Overwrite;
+use crate::path_store::PathOutput;
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Results, Setup};
 use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
@@ -56,6 +58,8 @@ pub struct SimRun {
     pub path: Option<TaughtPath>,
     /// Keep the taught path in this file.
     pub save_path: Option<PathBuf>,
+    /// Whether the taught path and the log may replace files that are there.
+    pub overwrite: Overwrite,
     /// The relative search's method.
     pub relative: RelativeSearch,
     /// The absolute search's parameters.
@@ -113,6 +117,7 @@ impl SimRun {
             legs: NonZeroU32::MIN,
             path: None,
             save_path: None,
+            overwrite: Overwrite::Refuse,
             relative: RelativeSearch::Ours,
             search: SearchConfig::default(),
             search_threads: 2,
@@ -147,6 +152,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         legs,
         path,
         save_path,
+        overwrite,
         relative,
         search,
         search_threads,
@@ -200,7 +206,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         None => {
             let params = PathParams::new(camera.width, camera.height, camera.mm_per_px);
             let save = match &save_path {
-                Some(file) => Some(PathWriter::create(file, &params)?),
+                Some(file) => Some(PathOutput::create(file, &params, overwrite)?),
                 None => None,
             };
             let injected = FaultState::new(faults.in_teaching());
@@ -264,7 +270,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     })
 }
 
-/// [`simulate`] with its log in `file` (every `every`th image; 0: none), with the run's
+/// [`simulate`] with its log in `file` (every `every`th image; 0: none; an existing file
+/// replaced only with [`Overwrite::Replace`], once the log is whole), with the run's
 /// description and the attachments a replay needs: the flat field and, when a saved path
 /// is repeated, its file `path_file`. The log is finished whatever became of the run, so
 /// what it holds is kept; the run's error comes first. A log that could not be written to
@@ -272,6 +279,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
 pub fn simulate_logged(
     mut run: SimRun,
     file: &Path,
+    overwrite: Overwrite,
     every: u32,
     path_file: Option<&Path>,
 ) -> Result<(SimOutcome, Result<LogStats>)> {
@@ -298,7 +306,7 @@ pub fn simulate_logged(
         let bytes = crate::input_file::read(saved, path_file::MAX_BYTES, "path")?;
         attachments.push((TAUGHT_PATH.to_string(), bytes));
     }
-    let (sink, logger) = mcap_log::start(file, &info, attachments, every, &run.clock)?;
+    let (sink, logger) = mcap_log::start(file, overwrite, &info, attachments, every, &run.clock)?;
     run.log = Some(sink);
     let outcome = simulate(run);
     let stats = logger.finish();

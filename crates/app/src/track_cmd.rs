@@ -2,7 +2,7 @@
 //! `track` CSV of DESIGN.md (`frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros`), so that
 //! anyone can run it on frames they recorded and put it beside other trackers.
 
-use std::fs;
+use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -11,25 +11,36 @@ use anyhow::{Context, Result, anyhow, bail};
 use groundtrack_tracker::{GrayImage, Lost, Tracker};
 
 use crate::cli::TrackArgs;
-use crate::input_file;
+use crate::output_file::{self, Named, Overwrite, Pending, Unfinished};
+use crate::{bounds, console, input_file};
 
 /// The CSV header.
 pub const HEADER: &str = "frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros";
 
 /// `groundtrack track`.
 pub fn run(args: &TrackArgs) -> Result<()> {
-    if !(args.mm_per_px.is_finite() && args.mm_per_px > 0.0) {
-        bail!("--mm-per-px must be positive, got {}", args.mm_per_px);
-    }
+    bounds::MM_PER_PX.check_named("--mm-per-px", args.mm_per_px)?;
     let files = frame_files(&args.frames)?;
-    let out: Box<dyn Write> = match &args.out {
-        Some(path) => {
-            Box::new(fs::File::create(path).with_context(|| format!("{}", path.display()))?)
+    let overwrite = Overwrite::from_flag(args.overwrite);
+    let mut out = match &args.out {
+        Some(file) => {
+            let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+            inputs.extend(args.flat_field.as_deref());
+            output_file::check(
+                &[Named {
+                    what: "--out",
+                    file,
+                }],
+                &inputs,
+                overwrite,
+            )?;
+            let (out, pending) =
+                output_file::create(file, "--out", overwrite, Unfinished::Removed)?;
+            Csv::File(BufWriter::new(out), pending)
         }
-        None => Box::new(std::io::stdout().lock()),
+        None => Csv::Stdout(BufWriter::new(console::Stdout)),
     };
-    let mut out = BufWriter::new(out);
-    writeln!(out, "{HEADER}")?;
+    writeln!(out.writer(), "{HEADER}").with_context(|| out.name())?;
     let mut tracker: Option<Tracker> = None;
     let flat = match &args.flat_field {
         Some(path) => Some(load_gray(path)?),
@@ -62,7 +73,7 @@ pub fn run(args: &TrackArgs) -> Result<()> {
         gaps.frame(k, step.lost, step.carried);
         let p = step.pose;
         writeln!(
-            out,
+            out.writer(),
             "{k},{:.4},{:.4},{:.5},{:.4},{:.4},{:.3},{micros}",
             p.x_px,
             p.y_px,
@@ -70,11 +81,48 @@ pub fn run(args: &TrackArgs) -> Result<()> {
             p.x_px * args.mm_per_px,
             p.y_px * args.mm_per_px,
             step.quality
-        )?;
+        )
+        .with_context(|| out.name())?;
     }
-    out.flush()?;
+    out.finish()?;
     gaps.report(files.len());
     Ok(())
+}
+
+/// Where the CSV goes.
+enum Csv {
+    /// Standard output (an error writing it ends the command quietly: `console::Gone`).
+    Stdout(BufWriter<console::Stdout>),
+    /// `--out`, as its partial file until it is whole.
+    File(BufWriter<File>, Pending),
+}
+
+impl Csv {
+    fn writer(&mut self) -> &mut dyn Write {
+        match self {
+            Csv::Stdout(w) => w,
+            Csv::File(w, _) => w,
+        }
+    }
+
+    /// What a write error names.
+    fn name(&self) -> String {
+        match self {
+            Csv::Stdout(_) => "writing the CSV to standard output".into(),
+            Csv::File(_, pending) => format!("writing {}", pending.partial().display()),
+        }
+    }
+
+    fn finish(self) -> Result<()> {
+        let name = self.name();
+        match self {
+            Csv::Stdout(mut w) => w.flush().context(name),
+            Csv::File(w, pending) => {
+                let file = w.into_inner().map_err(|e| e.into_error()).context(name)?;
+                pending.commit(file)
+            }
+        }
+    }
 }
 
 /// Runs of frames on which the tracker measured no motion, for the operator.

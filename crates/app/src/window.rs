@@ -49,6 +49,7 @@ fn options_of(args: &WindowArgs) -> Result<WindowOptions> {
     Ok(WindowOptions {
         close_after,
         screenshot: args.ui_screenshot.clone(),
+        overwrite: args.overwrite,
     })
 }
 
@@ -81,6 +82,7 @@ mod tests {
                 ui: true,
                 ui_seconds: Some(bad),
                 ui_screenshot: None,
+                ..WindowArgs::default()
             };
             let e = check(&args).unwrap_err().to_string();
             assert!(e.starts_with("--ui"), "{e}");

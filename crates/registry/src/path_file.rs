@@ -130,8 +130,17 @@ impl PathWriter {
         params: &PathParams,
         options: &std::fs::OpenOptions,
     ) -> Result<PathWriter, PathFileError> {
+        let opened = options
+            .open(file)
+            .map_err(|e| error(file, PathFileErrorKind::Io(e)))?;
+        PathWriter::new(opened, file, params)
+    }
+
+    /// Writes the path into `out`, a file opened for writing by the caller (who may name it
+    /// otherwise in the end: `file` is the name its errors give), starting with the header.
+    pub fn new(out: File, file: &Path, params: &PathParams) -> Result<PathWriter, PathFileError> {
         let fail = |e: std::io::Error| error(file, PathFileErrorKind::Io(e));
-        let mut out = BufWriter::new(options.open(file).map_err(fail)?);
+        let mut out = BufWriter::new(out);
         out.write_all(&header_bytes(params)).map_err(fail)?;
         let mut writer = PathWriter {
             file: file.to_path_buf(),
@@ -154,9 +163,14 @@ impl PathWriter {
         self.write_record(KIND_IMAGE, &[&pose_bytes(&image.pose), &image.pixels])
     }
 
-    /// Appends the goal (where STOP was pressed) and flushes.
-    pub fn finish(mut self, goal: &ImagePose) -> Result<(), PathFileError> {
-        self.write_record(KIND_GOAL, &[&pose_bytes(goal)])
+    /// Appends the goal (where STOP was pressed) and flushes; gives back the file, all
+    /// written.
+    pub fn finish(mut self, goal: &ImagePose) -> Result<File, PathFileError> {
+        self.write_record(KIND_GOAL, &[&pose_bytes(goal)])?;
+        let file = self.file;
+        self.out
+            .into_inner()
+            .map_err(|e| error(&file, PathFileErrorKind::Io(e.into_error())))
     }
 
     /// Writes one record whose payload is `parts` one after the other.

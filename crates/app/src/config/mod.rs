@@ -20,7 +20,7 @@ use crate::bounds::{
     ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT, creep,
 };
 use crate::input_file;
-use crate::path_store::Overwrite;
+use crate::output_file::Overwrite;
 use crate::sim_cmd::legs_of;
 use raw::{RawConfig, SourceKind};
 
@@ -340,10 +340,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         paths_dir: from_base(&raw.paths.dir),
         select: raw.paths.select,
         teach_as: raw.paths.name,
-        overwrite: match raw.paths.overwrite {
-            false => Overwrite::Never,
-            true => Overwrite::KeepingTheOld,
-        },
+        overwrite: Overwrite::from_flag(raw.paths.overwrite),
         legs,
         control,
         priority,

@@ -13,6 +13,7 @@ use groundtrack_control::{Direction, Pose};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use crate::output_file::{self, Overwrite};
 use crate::trace::{Stage, Trace};
 
 /// Every figure's size in pixels.
@@ -74,11 +75,26 @@ pub const GREY: RGBColor = RGBColor(150, 150, 150);
 /// A fourth colour (the reverse legs, the rule off).
 pub const GREEN: RGBColor = RGBColor(20, 150, 60);
 
-/// Draws `chart` into the PNG file `file`, [`SIZE`] pixels.
-pub fn draw(chart: &Chart, file: &Path) -> Result<()> {
+/// Draws `chart` into the PNG file `file`, [`SIZE`] pixels (replacing one only with
+/// [`Overwrite::Replace`]).
+pub fn draw(chart: &Chart, file: &Path, overwrite: Overwrite) -> Result<()> {
+    let mut rgb = vec![0u8; SIZE.0 as usize * SIZE.1 as usize * 3];
+    draw_into(chart, file, &mut rgb)?;
+    output_file::write_png(
+        file,
+        "figure",
+        overwrite,
+        SIZE,
+        image::ColorType::Rgb8,
+        &rgb,
+    )
+}
+
+/// Draws `chart` into `rgb`, [`SIZE`] pixels of 8-bit RGB; `file` names it in errors.
+fn draw_into(chart: &Chart, file: &Path, rgb: &mut [u8]) -> Result<()> {
     register_font()?;
     let name = file.display().to_string();
-    let backend = BitMapBackend::new(file, SIZE);
+    let backend = BitMapBackend::with_buffer(rgb, SIZE);
     let root = backend.into_drawing_area();
     let fail = |e: &dyn std::fmt::Display| anyhow!("figure {name}: {e}");
     root.fill(&WHITE).map_err(|e| fail(&e))?;
@@ -402,7 +418,7 @@ pub fn true_deviation(runs: &[(&str, RGBColor, &Trace)], title: &str) -> Chart {
 }
 
 /// Draws `chart` as `dir/name`, returning the file name.
-pub fn save(chart: &Chart, dir: &Path, name: &str) -> Result<String> {
-    draw(chart, &dir.join(name)).with_context(|| format!("drawing {name}"))?;
+pub fn save(chart: &Chart, dir: &Path, name: &str, overwrite: Overwrite) -> Result<String> {
+    draw(chart, &dir.join(name), overwrite).with_context(|| format!("drawing {name}"))?;
     Ok(name.to_string())
 }

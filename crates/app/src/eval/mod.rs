@@ -19,6 +19,7 @@ use groundtrack_vehicle::sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::EvalArgs;
+use crate::output_file::{self, Named, Overwrite};
 use crate::stats::Stats;
 use experiments::{Closed, Drive, Plan, QuadrantRule, SPEEDS_MPS, Steering};
 use figures::{BLUE, RED};
@@ -58,6 +59,21 @@ impl Evaluation {
     }
 }
 
+/// The figures' files, in the order [`draw_figures`] draws them.
+const FIGURES: [&str; 8] = [
+    "fig10_indoor_registered.png",
+    "fig11_indoor_trajectories.png",
+    "fig12_indoor_deviation.png",
+    "fig13_indoor_localization_error.png",
+    "carpet_true_deviation.png",
+    "fig16_outdoor_trajectories.png",
+    "fig17_outdoor_deviation.png",
+    "fig18_outdoor_intervals.png",
+];
+
+/// A README to rewrite can be at most this big.
+const README_LIMIT: u64 = 4 << 20;
+
 /// The README's tables, by marker name.
 const README_TABLES: [&str; 3] = ["fundamental", "teach-and-repeat", "processing"];
 
@@ -69,13 +85,28 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let text = read_readme(readme)?;
         replace_tables(&text, &README_TABLES.map(|n| (n, String::new())), readme)?;
     }
+    // The report's files are looked at before the minutes of running, too.
+    let overwrite = Overwrite::from_flag(args.overwrite);
+    let report = args.out.join("report.md");
+    let files: Vec<_> = FIGURES.iter().map(|f| args.out.join(f)).collect();
+    let mut outputs = vec![Named {
+        what: "--out",
+        file: &report,
+    }];
+    outputs.extend(files.iter().map(|file| Named {
+        what: "--out",
+        file,
+    }));
+    if std::fs::metadata(&args.out).is_ok() {
+        output_file::check(&outputs, &[], overwrite)?;
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out {}: cannot make the directory", args.out.display()))?;
     let e = evaluate(plan)?;
-    let figures = draw_figures(&e, &args.out)?;
-    let report = args.out.join("report.md");
-    write_atomically(&report, &tables::report(&e, &figures))?;
-    println!("{}", report.display());
+    let figures = draw_figures(&e, &args.out, overwrite)?;
+    let text = tables::report(&e, &figures);
+    output_file::write(&report, "--out", overwrite, text.as_bytes())?;
+    outln!("{}", report.display());
     if let Some(readme) = &args.readme {
         let stamp = format!("{} ({}):", e.stamp(), e.machine);
         let blocks = [
@@ -85,8 +116,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         ]
         .map(|(name, t)| (name, format!("{stamp}\n\n{}", t.markdown())));
         let text = replace_tables(&read_readme(readme)?, &blocks, readme)?;
-        write_atomically(readme, &text)?;
-        println!("{}", readme.display());
+        // Its own tables rewritten in place is what `--readme` asks for.
+        output_file::write(readme, "--readme", Overwrite::Replace, text.as_bytes())?;
+        outln!("{}", readme.display());
     }
     Ok(())
 }
@@ -235,7 +267,7 @@ fn fundamental_test(plan: Plan, bar: &ProgressBar) -> Result<Vec<Drive>> {
 }
 
 /// Draws every figure into `dir`: (file name, caption).
-fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
+fn draw_figures(e: &Evaluation, dir: &Path, overwrite: Overwrite) -> Result<Vec<(String, String)>> {
     let legs = e.indoor.report.repeat.legs;
     let indoor = &e.indoor.trace;
     let outdoor = &e.outdoor.trace;
@@ -246,27 +278,22 @@ fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
     let gaps = gaps.mean_max();
     let list = [
         (
-            "fig10_indoor_registered.png",
             format!("Fig. 10: the {} points registered teaching the indoor course", indoor.registered.len()),
             figures::registered(indoor, "Points registered as the recording path (indoor)"),
         ),
         (
-            "fig11_indoor_trajectories.png",
             format!("Fig. 11: the estimated trajectory over {legs} legs, with and without the correction"),
             figures::trajectories(indoor, "Estimated trajectory, with (red) and without (blue) correction"),
         ),
         (
-            "fig12_indoor_deviation.png",
             "Fig. 12: the deviation from the path before each absolute search, indoor".into(),
             figures::deviation(indoor, "Deviation in position, indoor"),
         ),
         (
-            "fig13_indoor_localization_error.png",
             "Fig. 13: the localization error each absolute search found, indoor".into(),
             figures::found(indoor, "Position error of localization found by the absolute search"),
         ),
         (
-            "carpet_true_deviation.png",
             "The carpet test: the true deviation across the tile with the four-quadrant rule on and off".into(),
             figures::true_deviation(
                 &[("rule on", RED, &e.carpet_on.trace), ("rule off", BLUE, &e.carpet_off.trace)],
@@ -274,17 +301,14 @@ fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
             ),
         ),
         (
-            "fig16_outdoor_trajectories.png",
             "Fig. 16: the estimated trajectories of the outdoor path, recording and repeating".into(),
             figures::stages(outdoor, "Estimated trajectories, outdoor"),
         ),
         (
-            "fig17_outdoor_deviation.png",
             "Fig. 17: the deviation before each absolute search, outdoor the next day".into(),
             figures::deviation(outdoor, "Deviation in position, outdoor"),
         ),
         (
-            "fig18_outdoor_intervals.png",
             format!(
                 "Fig. 18: the interval between corrections, outdoor: mean {:.3} m, max {:.2} m (images registered every 0.05 m)",
                 gaps.mean, gaps.max
@@ -292,13 +316,15 @@ fn draw_figures(e: &Evaluation, dir: &Path) -> Result<Vec<(String, String)>> {
             figures::intervals(outdoor, "Interval between corrections, outdoor"),
         ),
     ];
-    list.into_iter()
-        .map(|(file, caption, chart)| Ok((figures::save(&chart, dir, file)?, caption)))
+    FIGURES
+        .into_iter()
+        .zip(list)
+        .map(|(file, (caption, chart))| Ok((figures::save(&chart, dir, file, overwrite)?, caption)))
         .collect()
 }
 
 fn read_readme(file: &Path) -> Result<String> {
-    std::fs::read_to_string(file).with_context(|| format!("--readme {}", file.display()))
+    crate::input_file::read_text(file, README_LIMIT, "--readme")
 }
 
 /// `text` with each `<!-- eval:NAME -->` … `<!-- /eval -->` block's inside replaced.
@@ -318,13 +344,6 @@ fn replace_tables(text: &str, blocks: &[(&str, String)], file: &Path) -> Result<
         out.replace_range(start..start + len, &format!("\n{content}"));
     }
     Ok(out)
-}
-
-/// Writes `file` through a temporary file beside it, so that a failure keeps the old one.
-fn write_atomically(file: &Path, text: &str) -> Result<()> {
-    let tmp = file.with_extension("tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, file).with_context(|| format!("writing {}", file.display()))
 }
 
 /// Today's date in UTC, `YYYY-MM-DD`.

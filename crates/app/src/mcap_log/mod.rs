@@ -33,9 +33,11 @@ pub use messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
 pub use reader::{
     LogHead, LoggedFrame, LoggedOutputs, Outputs, read_head, read_jobs, read_outputs, stream_frames,
 };
+pub use records::{LogFile, LogSource};
 pub use writer::RunInfo;
 
 use crate::clock::Clock;
+use crate::output_file::{self, Overwrite};
 use crate::priority::{BACKGROUND_NICE, lower_current_thread};
 use crate::record::FrameRecord;
 
@@ -43,6 +45,8 @@ use crate::record::FrameRecord;
 pub const FLAT_FIELD: &str = "flat_field.mono8";
 /// The attachment holding the path file repeated (when it was not taught in the run).
 pub const TAUGHT_PATH: &str = "path.gtpath";
+/// An attachment can be at most this big: the largest path file.
+pub const MAX_ATTACHMENT: u64 = groundtrack_registry::path_file::MAX_BYTES;
 
 /// Records the logger may fall behind by: two minutes at 70 frames a second.
 const RECORD_QUEUE: usize = 8192;
@@ -167,18 +171,20 @@ pub struct Logger {
     ticket: u64,
 }
 
-/// Starts a log in `file` (created anew): writes the run's description and the
-/// attachments first, then whatever the returned sink is given. `every`: log every Nth
-/// frame's image (0: none); `clock`: the run's, which says whether a frame waits for an
-/// image buffer.
+/// Starts a log in `file` (an existing one is replaced only with [`Overwrite::Replace`],
+/// once the new one is finished): writes the run's description and the attachments
+/// first, then whatever the returned sink is given. `every`: log every Nth frame's image
+/// (0: none); `clock`: the run's, which says whether a frame waits for an image buffer.
 pub fn start(
     file: &Path,
+    overwrite: Overwrite,
     info: &RunInfo,
     attachments: Vec<(String, Vec<u8>)>,
     every: u32,
     clock: &Clock,
 ) -> Result<(LogSink, Logger)> {
-    let mut out = writer::LogWriter::create(file, info, &attachments)?;
+    let mut out = writer::LogWriter::create(file, overwrite, info, &attachments)?;
+    let partial = output_file::partial_of(file);
     let (items_tx, items_rx) = bounded::<LogItem>(RECORD_QUEUE);
     let (free_tx, free_rx) = bounded::<Frame>(IMAGE_BUFFERS);
     if every > 0 {
@@ -216,7 +222,8 @@ pub fn start(
                 if let Err(e) = written {
                     let e = anyhow!(
                         "the log {logged} stopped at frame {frames}, keeping the frames up to \
-                         its last whole chunk: {}",
+                         its last whole chunk in {}: {}",
+                        partial.display(),
                         e.root_cause()
                     );
                     tracing::error!("{e}; the run goes on without it");

@@ -14,7 +14,7 @@ use mcap::records::Record;
 use crate::bounds::Bound;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
-use super::records::{Records, messages};
+use super::records::{LogSource, messages};
 
 /// A log's description and attachments.
 #[derive(Clone, Debug, Default)]
@@ -50,14 +50,15 @@ impl LogHead {
 }
 
 /// Reads the description and attachments (written before any message).
-pub fn read_head(bytes: &[u8]) -> Result<LogHead> {
-    if !bytes.starts_with(mcap::MAGIC) {
-        bail!("not an MCAP file (it does not begin with the MCAP magic)");
-    }
+pub fn read_head<L: LogSource + ?Sized>(log: &L) -> Result<LogHead> {
     let mut head = LogHead::default();
-    for record in Records::new(bytes) {
-        // A damaged record ends the head: the frames' reading reports it.
-        let Ok(record) = record else { break };
+    for record in log.records() {
+        let record = match record {
+            Ok(record) => record,
+            // A damaged record after the head ends it: the frames' reading reports it.
+            Err(e) if head.info.is_empty() => bail!("{e}"),
+            Err(_) => break,
+        };
         match record {
             Record::Metadata(m) if m.name == "groundtrack" => head.info = m.metadata,
             Record::Attachment { header, data, .. } => {
@@ -87,12 +88,12 @@ pub struct LoggedFrame {
 /// Calls `each` with every frame that has both its image and its inputs, in order;
 /// returns why the reading stopped early (a truncated or damaged log), if it did.
 /// Frames without an image (logged with `--log-images` other than 1) are an error.
-pub fn stream_frames(
-    bytes: &[u8],
+pub fn stream_frames<L: LogSource + ?Sized>(
+    log: &L,
     mut each: impl FnMut(LoggedFrame) -> bool,
 ) -> Result<Option<String>> {
     let mut image: Option<Frame> = None;
-    for message in messages(bytes) {
+    for message in messages(log) {
         let message = match message {
             Ok(m) => m,
             Err(e) => return Ok(Some(e)),
@@ -184,9 +185,9 @@ pub struct LoggedOutputs {
 
 /// The jobs of a `run` session's log, in order (none in other logs); a damaged log's
 /// jobs up to the damage.
-pub fn read_jobs(bytes: &[u8]) -> Result<Vec<JobMsg>> {
+pub fn read_jobs<L: LogSource + ?Sized>(log: &L) -> Result<Vec<JobMsg>> {
     let mut jobs = Vec::new();
-    for message in messages(bytes) {
+    for message in messages(log) {
         let Ok(message) = message else { break };
         if message.topic == "/run/job" {
             let job: JobMsg =
@@ -198,11 +199,11 @@ pub fn read_jobs(bytes: &[u8]) -> Result<Vec<JobMsg>> {
 }
 
 /// Reads every frame's outputs.
-pub fn read_outputs(bytes: &[u8]) -> Result<LoggedOutputs> {
+pub fn read_outputs<L: LogSource + ?Sized>(log: &L) -> Result<LoggedOutputs> {
     let mut frames = Vec::new();
     let mut absolute: Option<AbsoluteMsg> = None;
     let mut relative: Option<RelativeMsg> = None;
-    for message in messages(bytes) {
+    for message in messages(log) {
         let message = match message {
             Ok(m) => m,
             Err(e) => {

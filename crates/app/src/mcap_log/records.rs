@@ -31,84 +31,222 @@ mod op {
     pub const METADATA_INDEX: u8 = 0x0d;
 }
 
-/// Every record of `bytes` in order, those inside chunks in place of their chunk; the
-/// magic at the end is not required (a log cut short by a crash has none).
-pub struct Records<'a> {
-    /// The file's records not yet read.
-    rest: &'a [u8],
-    /// The chunk being read: its records and how far they have been read.
-    chunk: Option<(Vec<u8>, usize)>,
+/// Where a log is read from, once for each pass over it: a file, read as it goes (so that
+/// a log of any length takes the memory of its biggest record), or bytes in memory.
+pub trait LogSource {
+    /// Its records from the start.
+    fn records(&self) -> Records<Box<dyn Read + '_>>;
+}
+
+impl LogSource for [u8] {
+    fn records(&self) -> Records<Box<dyn Read + '_>> {
+        Records::new(Box::new(self), self.len() as u64)
+    }
+}
+
+impl LogSource for Vec<u8> {
+    fn records(&self) -> Records<Box<dyn Read + '_>> {
+        self.as_slice().records()
+    }
+}
+
+/// A log file, opened anew for each pass; its size taken once, when it is named.
+#[derive(Clone, Debug)]
+pub struct LogFile {
+    file: std::path::PathBuf,
+    len: u64,
+}
+
+impl LogFile {
+    /// `file`, a regular file of at most `limit` bytes (see `input_file`).
+    pub fn open(file: &std::path::Path, limit: u64) -> anyhow::Result<LogFile> {
+        let len = crate::input_file::regular_len(file, limit, "log")?;
+        Ok(LogFile {
+            file: file.to_owned(),
+            len,
+        })
+    }
+
+    /// Its size, bytes.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether it is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// How much of a log file is read at a time.
+const READ_BUFFER: usize = 1 << 20;
+
+impl LogSource for LogFile {
+    fn records(&self) -> Records<Box<dyn Read + '_>> {
+        match std::fs::File::open(&self.file) {
+            // Read no further than the size it had when it was named (a log being
+            // written grows).
+            Ok(f) => Records::new(
+                Box::new(std::io::BufReader::with_capacity(
+                    READ_BUFFER,
+                    f.take(self.len),
+                )),
+                self.len,
+            ),
+            Err(e) => Records::failed(Box::new(std::io::empty()), format!("opening it: {e}")),
+        }
+    }
+}
+
+/// Every record of a log in order, those inside chunks in place of their chunk. A log
+/// must end with its closing magic: one without (cut short by a crash) ends the reading
+/// with an error saying where, after every whole record before the cut.
+pub struct Records<R> {
+    /// The file's bytes not yet read.
+    src: R,
+    /// How far the file has been read.
+    offset: u64,
+    /// The file's size.
+    len: u64,
+    /// The chunk being read: its records, how far they have been read, and where the
+    /// chunk is in the file.
+    chunk: Option<(Vec<u8>, usize, u64)>,
     /// Why the reading ended, once it has.
     ended: Option<End>,
 }
 
 /// How a reading ends early.
-#[derive(Clone, Copy, PartialEq, Eq)]
 enum End {
-    /// The file does not begin with MCAP's magic: not said yet.
-    NotMcap,
-    /// A bad record was read: nothing after it is.
-    Failed,
+    /// Not begun: why (not MCAP, not opened), not said yet.
+    Refused(String),
+    /// A bad record was read, or the end: nothing after it is.
+    Done,
 }
 
-impl<'a> Records<'a> {
-    /// Reads `bytes`, an MCAP file.
-    pub fn new(bytes: &'a [u8]) -> Records<'a> {
-        let body = bytes.strip_prefix(mcap::MAGIC);
+/// A record may be at most this big: an attachment holding the largest path file.
+const MAX_RECORD: u64 = crate::mcap_log::MAX_ATTACHMENT + 4096;
+
+impl<R: Read> Records<R> {
+    /// Reads `src`, an MCAP file of `len` bytes.
+    pub fn new(mut src: R, len: u64) -> Records<R> {
+        let mut magic = [0u8; 8];
+        let began = len >= 8 && src.read_exact(&mut magic).is_ok() && &magic == mcap::MAGIC;
         Records {
-            rest: body.unwrap_or_default(),
+            src,
+            offset: 8,
+            len,
             chunk: None,
-            ended: body.is_none().then_some(End::NotMcap),
+            ended: (!began).then(|| {
+                End::Refused("not an MCAP file (it does not begin with MCAP's magic)".into())
+            }),
+        }
+    }
+
+    /// A reading that failed before it began, for `why`.
+    fn failed(src: R, why: String) -> Records<R> {
+        Records {
+            src,
+            offset: 0,
+            len: 0,
+            chunk: None,
+            ended: Some(End::Refused(why)),
         }
     }
 
     fn next_record(&mut self) -> Option<Result<Record<'static>, String>> {
         loop {
-            if let Some((records, at)) = &mut self.chunk {
+            if let Some((records, at, chunk_at)) = &mut self.chunk {
                 if *at < records.len() {
+                    let inner = *at;
                     let framed = frame(&records[*at..]);
-                    return Some(framed.and_then(|(opcode, body, len)| {
-                        *at += len;
-                        parse(opcode, body)
-                    }));
+                    let chunk_at = *chunk_at;
+                    return Some(
+                        framed
+                            .and_then(|(opcode, body, len)| {
+                                *at += len;
+                                parse(opcode, body)
+                            })
+                            .map_err(|e| {
+                                format!("in the chunk at byte {chunk_at}, {inner} bytes in: {e}")
+                            }),
+                    );
                 }
                 self.chunk = None;
             }
-            if self.rest.is_empty() || self.rest == mcap::MAGIC {
-                return None;
+            let at = self.offset;
+            let left = self.len - self.offset;
+            if left == 8 {
+                let mut magic = [0u8; 8];
+                let read = self.src.read_exact(&mut magic);
+                self.offset = self.len;
+                return match read.is_ok() && &magic == mcap::MAGIC {
+                    true => None,
+                    false => Some(Err(format!(
+                        "at byte {at}: 8 bytes that are not MCAP's closing magic"
+                    ))),
+                };
             }
-            let (opcode, body, len) = match frame(self.rest) {
-                Ok(framed) => framed,
-                Err(e) => return Some(Err(e)),
-            };
-            self.rest = &self.rest[len..];
+            if left == 0 {
+                return Some(Err(format!(
+                    "cut short at byte {at}: the log ends without its footer and closing \
+                     magic (its writing did not finish)"
+                )));
+            }
+            let mut head = [0u8; 9];
+            if left < 9 || self.src.read_exact(&mut head).is_err() {
+                return Some(Err(format!(
+                    "cut short at byte {at}: a record's opcode and length cut ({left} bytes left)"
+                )));
+            }
+            let opcode = head[0];
+            let len = u64::from_le_bytes(head[1..].try_into().unwrap_or_default());
+            if len > left - 9 {
+                return Some(Err(format!(
+                    "at byte {at}: a record of kind {opcode:#04x} claiming {len} bytes, past \
+                     the end of the file ({} bytes left)",
+                    left - 9
+                )));
+            }
+            if len > MAX_RECORD {
+                return Some(Err(format!(
+                    "at byte {at}: a record of kind {opcode:#04x} claiming {len} bytes, more \
+                     than any this build writes"
+                )));
+            }
+            let mut body = vec![0u8; len as usize];
+            if let Err(e) = self.src.read_exact(&mut body) {
+                return Some(Err(format!("at byte {at}: reading a record: {e}")));
+            }
+            self.offset += 9 + len;
+            let located = |e: String| format!("at byte {at}: {e}");
             if opcode != op::CHUNK {
-                return Some(parse(opcode, body));
+                return Some(parse(opcode, &body).map_err(located));
             }
-            match open_chunk(body) {
-                Ok(records) => self.chunk = Some((records, 0)),
-                Err(e) => return Some(Err(e)),
+            match open_chunk(&body) {
+                Ok(records) => self.chunk = Some((records, 0, at)),
+                Err(e) => return Some(Err(located(e))),
             }
         }
     }
 }
 
-impl Iterator for Records<'_> {
+impl<R: Read> Iterator for Records<R> {
     type Item = Result<Record<'static>, String>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        match self.ended {
-            Some(End::Failed) => None,
-            Some(End::NotMcap) => {
-                self.ended = Some(End::Failed);
-                Some(Err(
-                    "not an MCAP file (it does not begin with MCAP's magic)".into(),
-                ))
+        match self.ended.take() {
+            Some(End::Done) => {
+                self.ended = Some(End::Done);
+                None
+            }
+            Some(End::Refused(why)) => {
+                self.ended = Some(End::Done);
+                Some(Err(why))
             }
             None => {
                 let record = self.next_record();
-                if matches!(record, Some(Err(_))) {
-                    self.ended = Some(End::Failed);
+                if !matches!(record, Some(Ok(_))) {
+                    self.ended = Some(End::Done);
                 }
                 record
             }
@@ -126,9 +264,17 @@ fn frame(bytes: &[u8]) -> Result<(u8, &[u8], usize), String> {
     framed.ok_or_else(|| format!("a record cut short ({} bytes left)", bytes.len()))
 }
 
-/// A record, its length fields checked first.
+/// A record, its length fields (and an attachment's CRC) checked first.
 fn parse(opcode: u8, body: &[u8]) -> Result<Record<'static>, String> {
     check(opcode, body)?;
+    if opcode == op::ATTACHMENT {
+        // Checked whole by `check`: the CRC is its last 4 bytes, of all before them.
+        let (fields, crc) = body.split_at(body.len() - 4);
+        let crc = u32::from_le_bytes(crc.try_into().unwrap_or_default());
+        if crc != 0 && crc32fast::hash(fields) != crc {
+            return Err("an attachment whose CRC does not match".into());
+        }
+    }
     mcap::parse_record(opcode, body)
         .map(Record::into_owned)
         .map_err(|e| e.to_string())
@@ -185,11 +331,13 @@ pub struct Message {
     pub data: Vec<u8>,
 }
 
-/// Every message of `bytes` with its channel's topic, in order; a message on a channel
+/// Every message of `log` with its channel's topic, in order; a message on a channel
 /// not yet described is an error.
-pub fn messages(bytes: &[u8]) -> impl Iterator<Item = Result<Message, String>> + '_ {
+pub fn messages<L: LogSource + ?Sized>(
+    log: &L,
+) -> impl Iterator<Item = Result<Message, String>> + '_ {
     let mut topics: HashMap<u16, String> = HashMap::new();
-    Records::new(bytes).filter_map(move |record| match record {
+    log.records().filter_map(move |record| match record {
         Ok(Record::Channel(c)) => {
             topics.insert(c.id, c.topic);
             None

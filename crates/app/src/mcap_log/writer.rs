@@ -24,6 +24,7 @@ use serde::Serialize;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg, SCHEMAS};
 use crate::clock::Pace;
+use crate::output_file::{self, Overwrite, Pending, Unfinished};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::world_frame::to_world;
@@ -115,6 +116,8 @@ pub struct LogWriter {
     mcap: mcap::Writer<BufWriter<File>>,
     topics: Topics,
     file: PathBuf,
+    /// Its partial file, put in its place when the log is finished.
+    pending: Pending,
     mm_per_px: f64,
     sequence: u32,
     last_flush: Instant,
@@ -126,15 +129,17 @@ pub struct LogWriter {
 }
 
 impl LogWriter {
-    /// Creates `file` and writes the run's description and the attachments, ahead of
-    /// any chunk (so that a log cut short still has them).
+    /// Starts `file` (as its partial file until [`LogWriter::finish`]; see `output_file`)
+    /// and writes the run's description and the attachments, ahead of any chunk (so that
+    /// a log cut short still has them).
     pub fn create(
         file: &Path,
+        overwrite: Overwrite,
         info: &RunInfo,
         attachments: &[(String, Vec<u8>)],
     ) -> Result<LogWriter> {
-        let name = file.display().to_string();
-        let out = File::create(file).with_context(|| format!("creating the log {name}"))?;
+        let (out, pending) = output_file::create(file, "log", overwrite, Unfinished::Kept)?;
+        let name = pending.partial().display().to_string();
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .profile("")
@@ -164,6 +169,7 @@ impl LogWriter {
             mcap,
             topics,
             file: file.to_path_buf(),
+            pending,
             mm_per_px: info.mm_per_px,
             sequence: 0,
             last_flush: Instant::now(),
@@ -271,11 +277,20 @@ impl LogWriter {
         self.proto(self.topics.path, t, &msg)
     }
 
-    /// Finishes the file (the summary and its indexes); the messages written.
+    /// Finishes the file (the summary and its indexes) and puts it in its place; the
+    /// messages written.
     pub fn finish(mut self) -> Result<u64> {
+        let name = self.file.display().to_string();
         self.mcap
             .finish()
-            .with_context(|| format!("finishing the log {}", self.file.display()))?;
+            .with_context(|| format!("finishing the log {name}"))?;
+        let out = self
+            .mcap
+            .into_inner()
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("finishing the log {name}"))?;
+        self.pending.commit(out)?;
         Ok(u64::from(self.sequence))
     }
 

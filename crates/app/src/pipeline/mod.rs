@@ -33,11 +33,12 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_control::{ControlParams, Mode, StopReason};
-use groundtrack_registry::{PathParams, PathWriter, SearchConfig, TaughtPath};
+use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_vehicle::{Buttons, DriveCommand, Frame};
 
 use crate::clock::Clock;
 use crate::mcap_log::LogSink;
+use crate::path_store::PathOutput;
 use crate::priority::{BACKGROUND_NICE, Priority, lower_current_thread, make_current_thread_fifo};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
@@ -61,7 +62,7 @@ pub enum Job {
         /// The camera's frame size and scale, for the path.
         params: PathParams,
         /// Where to keep the path as it is taught.
-        save: Option<PathWriter>,
+        save: Option<PathOutput>,
     },
     /// Repeat `path` from PLAY for `legs` legs (two per round trip), the estimate put at
     /// the end `from` where the vehicle stands.

@@ -12,7 +12,7 @@ use std::thread;
 use anyhow::{Result, anyhow, bail};
 use crossbeam_channel::{Sender, bounded};
 use groundtrack_control::{Event, Mode, StopReason};
-use groundtrack_registry::{GroundImage, PathWriter, TaughtPath};
+use groundtrack_registry::{GroundImage, TaughtPath};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::DriveCommand;
 use groundtrack_vehicle::Truth;
@@ -20,6 +20,7 @@ use groundtrack_vehicle::Truth;
 use super::watching::Watching;
 use super::{Captured, Collected, Controller, End, Job, LiveCounts, Localizer, Setup, join, spawn};
 use crate::mcap_log::LogSink;
+use crate::path_store::PathOutput;
 use crate::record::{FrameRecord, SearchRecord};
 use crate::watch::JobKind;
 use crate::world_frame::to_world;
@@ -359,13 +360,13 @@ struct PathSaver {
 }
 
 impl PathSaver {
-    fn start(mut writer: PathWriter) -> Result<PathSaver> {
+    fn start(mut writer: PathOutput) -> Result<PathSaver> {
         let (tx, rx) = bounded::<PathMessage>(PATH_QUEUE);
         let handle = spawn("path-writer", move || {
             for message in rx {
                 match message {
                     PathMessage::Image(image) => writer.append(&image)?,
-                    PathMessage::Goal(goal) => return Ok(writer.finish(&goal)?),
+                    PathMessage::Goal(goal) => return writer.finish(&goal),
                 }
             }
             Ok(())

@@ -19,12 +19,14 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use eframe::egui;
+use image::ColorType;
 
 pub use panel::{Keys, ReplaySpeed};
 pub use seen::{Seen, Series};
 
 pub use crate::scene::{Scene, WindowOptions, WorldView};
 
+use crate::output_file::{self, Overwrite};
 use crate::watch::{self, Controls, Latest, Watch, Watcher};
 
 /// Frames between snapshots: 70 Hz / 3 ≈ 23 a second, as many as the window draws.
@@ -134,7 +136,7 @@ impl App {
                     })
                 });
                 let Some(image) = image else { return };
-                if let Err(e) = save_png(file, &image) {
+                if let Err(e) = save_png(file, self.options.overwrite, &image) {
                     tracing::warn!("{e:#}");
                 }
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -156,13 +158,18 @@ impl eframe::App for App {
     }
 }
 
-fn save_png(file: &std::path::Path, image: &egui::ColorImage) -> Result<()> {
+fn save_png(file: &std::path::Path, overwrite: Overwrite, image: &egui::ColorImage) -> Result<()> {
     let [w, h] = image.size;
     let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-    let png = image::RgbaImage::from_raw(w as u32, h as u32, bytes)
-        .ok_or_else(|| anyhow!("screenshot {}: {w}x{h} does not fit", file.display()))?;
-    png.save(file)
-        .with_context(|| format!("screenshot {}", file.display()))
+    let size = (w as u32, h as u32);
+    output_file::write_png(
+        file,
+        "screenshot",
+        overwrite,
+        size,
+        ColorType::Rgba8,
+        &bytes,
+    )
 }
 
 /// Runs `work` on a thread of its own with a watch on it, and the window on this one

@@ -1,0 +1,104 @@
+//! Standard output and standard error, which may go away: a command piped into `head`,
+//! the terminal of a vehicle's session closed. `println!` panics then; [`outln!`] and
+//! [`errln!`] do not. A line that cannot be written is dropped, and the stream is marked
+//! gone; a command whose product is its standard output (`track` without `--out`,
+//! `path info`, `run --print-config`) asks [`stdout_gone`] and ends quietly with
+//! [`Gone`], while `run` keeps driving and logging without its status line.
+
+use std::fmt;
+use std::io::{self, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static STDOUT_GONE: AtomicBool = AtomicBool::new(false);
+
+/// The error of a command that stopped because its standard output went away: the binary
+/// ends quietly with exit status 0 (the reader stopped reading; nothing went wrong here).
+#[derive(Debug, thiserror::Error)]
+#[error("standard output closed")]
+pub struct Gone;
+
+/// Writes one line (`args` and a newline) to standard output; dropped once it is gone.
+pub fn out_line(args: fmt::Arguments) {
+    if STDOUT_GONE.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = io::stdout().lock();
+    let written = out
+        .write_fmt(args)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush());
+    if written.is_err() {
+        STDOUT_GONE.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Writes one line to standard error; dropped if it cannot be written.
+pub fn err_line(args: fmt::Arguments) {
+    let mut err = io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+}
+
+/// Whether standard output has gone away (a write to it failed).
+pub fn stdout_gone() -> bool {
+    STDOUT_GONE.load(Ordering::Relaxed)
+}
+
+/// [`Gone`] as an error if standard output has gone away: a command whose output is its
+/// product stops there.
+pub fn check_stdout() -> anyhow::Result<()> {
+    match stdout_gone() {
+        true => Err(Gone.into()),
+        false => Ok(()),
+    }
+}
+
+/// Standard output as a [`Write`] for a command's product: an error writing it is
+/// [`Gone`] (the stream marked gone), so the command ends quietly.
+pub struct Stdout;
+
+impl Write for Stdout {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let written = io::stdout().lock().write(buf);
+        self.seen(written)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        let flushed = io::stdout().lock().flush();
+        self.seen(flushed)
+    }
+}
+
+impl Stdout {
+    fn seen<T>(&self, result: io::Result<T>) -> io::Result<T> {
+        result.map_err(|e| {
+            STDOUT_GONE.store(true, Ordering::Relaxed);
+            io::Error::new(e.kind(), Gone)
+        })
+    }
+}
+
+/// Whether `err` (anywhere in its chain) is standard output gone away.
+pub fn is_gone(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        e.is::<Gone>()
+            || e.downcast_ref::<io::Error>()
+                .and_then(|io| io.get_ref())
+                .is_some_and(|inner| inner.is::<Gone>())
+    })
+}
+
+/// A line on standard output, dropped if it has gone away (`println!` would panic).
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::console::out_line(format_args!($($arg)*))
+    };
+}
+
+/// A line on standard error, dropped if it has gone away (`eprintln!` would panic).
+#[macro_export]
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::console::err_line(format_args!($($arg)*))
+    };
+}
