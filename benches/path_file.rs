@@ -31,7 +31,14 @@ fn write_path(n: usize) -> std::path::PathBuf {
         };
         writer.append(&image).expect("append");
     }
-    writer.finish(&ImagePose::default()).expect("finish");
+    // The goal where the last image is (a goal far from it would be a damaged path).
+    writer
+        .finish(&ImagePose {
+            x_px: x,
+            y_px: y,
+            theta_rad: 0.8 * ((n - 1) as f64 * 0.003).sin(),
+        })
+        .expect("finish");
     file
 }
 

@@ -104,8 +104,6 @@ const DRIVE_M: f64 = 2.0;
 
 /// Runs `assess`: prints the verdict and its figures, writes the camera's view.
 pub fn run(args: &AssessArgs) -> Result<()> {
-    let name = args.floor.display().to_string();
-    let bytes = input_file::read(&args.floor, input_file::PNG_LIMIT, "floor photograph")?;
     bounds::MM_PER_PX.check_named("--mm-per-px", args.mm_per_px)?;
     let overwrite = Overwrite::from_flag(args.overwrite);
     let mut outputs = Vec::new();
@@ -115,7 +113,9 @@ pub fn run(args: &AssessArgs) -> Result<()> {
         }
     }
     output_file::check(&outputs, &[&args.floor], overwrite)?;
-    let texture = Texture::from_png(&name, &bytes, args.mm_per_px)?;
+    let mut budget = input_file::Budget::default();
+    let texture =
+        input_file::texture(&args.floor, "floor photograph", args.mm_per_px, &mut budget)?;
     let view = args.view.as_deref().map(|v| (v, overwrite));
     let a = assess(texture, view)?;
     outln!("{}", summary(&a).trim_end());

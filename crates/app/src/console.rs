@@ -77,6 +77,32 @@ impl Stdout {
     }
 }
 
+/// A message is cut to at most this many characters: what it echoes of an input (a value,
+/// a line, a name) cannot flood the terminal.
+pub const MESSAGE_CHARS: usize = 300;
+
+/// `text` fit for a terminal, on one line: control characters (an escape sequence, a
+/// newline, a NUL in a file name) written as escapes, and the middle of a text longer than
+/// [`MESSAGE_CHARS`] left out, keeping its start (what and which file) and its end (why).
+pub fn printable(text: &str) -> String {
+    let escaped: Vec<char> = text
+        .chars()
+        .flat_map(|c| match c.is_control() {
+            true => c.escape_default().collect::<Vec<_>>(),
+            false => vec![c],
+        })
+        .collect();
+    if escaped.len() <= MESSAGE_CHARS {
+        return escaped.into_iter().collect();
+    }
+    let (head, tail) = (MESSAGE_CHARS * 2 / 3, MESSAGE_CHARS / 3);
+    let left_out = escaped.len() - head - tail;
+    let mut out: String = escaped[..head].iter().collect();
+    out.push_str(&format!(" […{left_out} characters left out…] "));
+    out.extend(&escaped[escaped.len() - tail..]);
+    out
+}
+
 /// Whether `err` (anywhere in its chain) is standard output gone away.
 pub fn is_gone(err: &anyhow::Error) -> bool {
     err.chain().any(|e| {
@@ -101,4 +127,24 @@ macro_rules! errln {
     ($($arg:tt)*) => {
         $crate::console::err_line(format_args!($($arg)*))
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_one_bounded_line_without_control_characters() {
+        assert_eq!(printable("path a\u{1b}[31mb\nc"), "path a\\u{1b}[31mb\\nc");
+        let long = format!("config x: value '{}' is bad", "y".repeat(100_000));
+        let shown = printable(&long);
+        assert!(
+            shown.chars().count() < MESSAGE_CHARS + 40,
+            "{}",
+            shown.len()
+        );
+        assert!(shown.starts_with("config x: value 'yyy") && shown.ends_with("yyy' is bad"));
+        assert!(shown.contains("characters left out"));
+        assert_eq!(printable("short"), "short");
+    }
 }

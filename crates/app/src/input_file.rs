@@ -8,9 +8,41 @@ use std::io::Read;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use groundtrack_vehicle::png;
+use groundtrack_vehicle::sim::Texture;
 
 /// A PNG file (a frame, a texture, a flat field) can be at most this big.
 pub const PNG_LIMIT: u64 = 256 << 20;
+
+/// What the inputs of one command may take in memory, summed: textures, a photograph, a
+/// path, a log's attachments. Enough for the largest texture (8192 × 8192: 384 MiB) or a
+/// path of 130 000 images (6.5 km), not for several of them.
+pub const MEMORY_BUDGET: u64 = 512 << 20;
+
+/// The memory one command's inputs have taken, against [`MEMORY_BUDGET`]: each input says
+/// what it will take before it is read, and one that would go beyond is refused in a line.
+#[derive(Debug, Default)]
+pub struct Budget {
+    taken: u64,
+}
+
+impl Budget {
+    /// Takes `bytes` for `what` (a file, named as its flag names it), or says why not.
+    pub fn take(&mut self, what: &str, bytes: u64) -> Result<()> {
+        let total = self.taken.saturating_add(bytes);
+        if total > MEMORY_BUDGET {
+            bail!(
+                "{what}: would take {} MiB of memory, {} MiB with the inputs before it: more \
+                 than the {} MiB a command's inputs may take",
+                bytes >> 20,
+                total >> 20,
+                MEMORY_BUDGET >> 20
+            );
+        }
+        self.taken = total;
+        Ok(())
+    }
+}
 
 /// The size of `path`, a regular file of at most `limit` bytes; errors name `what` and
 /// the file (`what` is e.g. "config", "log").
@@ -59,10 +91,28 @@ pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// [`read`], as UTF-8 text.
+/// The texture in the PNG `file` (`what` names it: "texture", "floor photograph"), at
+/// `mm_per_px`; its memory taken from `budget` before it is decoded.
+pub fn texture(file: &Path, what: &str, mm_per_px: f64, budget: &mut Budget) -> Result<Texture> {
+    let name = file.display().to_string();
+    let bytes = read(file, PNG_LIMIT, what)?;
+    let (w, h) = png::dimensions(&bytes).map_err(|e| anyhow::anyhow!("{what} {name}: {e}"))?;
+    budget.take(
+        &format!("{what} {name}"),
+        Texture::bytes_for(w as usize, h as usize),
+    )?;
+    Ok(Texture::from_png(name, &bytes, mm_per_px)?)
+}
+
+/// [`read`], as UTF-8 text; a byte-order mark at its start (which some editors write) is
+/// left out, in every kind of text file alike.
 pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
-    String::from_utf8(read(path, limit, what)?)
-        .map_err(|e| anyhow::anyhow!("{what} {}: not UTF-8 text: {e}", path.display()))
+    let mut text = String::from_utf8(read(path, limit, what)?)
+        .map_err(|e| anyhow::anyhow!("{what} {}: not UTF-8 text: {e}", path.display()))?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
 }
 
 #[cfg(test)]

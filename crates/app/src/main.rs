@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use groundtrack::cli::{Cli, Command};
+use groundtrack::console::printable;
 use groundtrack::errln;
 use groundtrack::replay_cmd::{self, CheckFailed};
 use groundtrack::{assess, calibrate, eval, mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd};
@@ -30,11 +31,14 @@ fn main() -> ExitCode {
         // The reader of its output stopped reading (`| head`): nothing to say.
         Err(err) if groundtrack::console::is_gone(&err) => ExitCode::SUCCESS,
         Err(err) if err.downcast_ref::<CheckFailed>().is_some() => {
-            errln!("groundtrack: check failed: {err:#}");
+            errln!(
+                "groundtrack: check failed: {}",
+                printable(&format!("{err:#}"))
+            );
             ExitCode::from(1)
         }
         Err(err) => {
-            errln!("groundtrack: {err:#}");
+            errln!("groundtrack: {}", printable(&format!("{err:#}")));
             ExitCode::from(2)
         }
     }

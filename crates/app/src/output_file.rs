@@ -57,9 +57,10 @@ pub struct Named<'a> {
     pub file: &'a Path,
 }
 
-/// Refuses, before anything is opened for writing, an output that is the same file as an
-/// input or as another output, and an existing output unless `overwrite` says replace.
-/// Inputs that are not there are skipped (reading them gives their own error).
+/// Refuses, before any output is written, an output that is the same file as an input or
+/// as another output, an existing output unless `overwrite` says replace, and one whose
+/// partial file cannot be made (tried, and removed). Inputs that are not there are
+/// skipped (reading them gives their own error).
 pub fn check(outputs: &[Named], inputs: &[&Path], overwrite: Overwrite) -> Result<()> {
     let input_ids: Vec<_> = inputs
         .iter()
@@ -87,6 +88,15 @@ pub fn check(outputs: &[Named], inputs: &[&Path], overwrite: Overwrite) -> Resul
             }
         }
         refuse_partial(out.file, out.what)?;
+        // Made and removed at once: a directory missing or read-only, a file system that
+        // takes no files, is said now rather than after the job.
+        let partial = partial_of(out.file);
+        File::options()
+            .write(true)
+            .create_new(true)
+            .open(&partial)
+            .with_context(|| format!("{}: cannot create {}", name(), partial.display()))?;
+        let _ = fs::remove_file(&partial);
         seen.push((place, out));
     }
     Ok(())

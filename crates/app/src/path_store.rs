@@ -13,6 +13,7 @@ use groundtrack_registry::path_file::{self, Loaded};
 use groundtrack_registry::{GroundImage, PathParams, PathWriter, TaughtPath};
 use groundtrack_tracker::ImagePose;
 
+use crate::input_file::Budget;
 use crate::output_file::{self, Overwrite, Pending, Unfinished};
 
 /// The extension of a path file.
@@ -178,8 +179,11 @@ impl PathOutput {
 }
 
 /// The path in `file`, refused when damaged, too short to repeat, or taught with another
-/// camera than `params` says.
-pub fn load_for(file: &Path, params: &PathParams) -> Result<TaughtPath> {
+/// camera than `params` says; its memory (the file's bytes, then its images: twice its
+/// size) taken from `budget` before it is read.
+pub fn load_for(file: &Path, params: &PathParams, budget: &mut Budget) -> Result<TaughtPath> {
+    let len = std::fs::metadata(file).map_or(0, |m| m.len());
+    budget.take(&format!("path {}", file.display()), 2 * len)?;
     let loaded = path_file::load(file)?;
     usable(loaded, &file.display().to_string(), params)
 }

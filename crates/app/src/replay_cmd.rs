@@ -95,7 +95,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let frames = replayed.outputs.len();
     // A damaged log is no log to pass: replayed only as far as it goes when asked.
     if let Some(why) = &replayed.truncated {
-        let damaged = format!("{}: damaged: {why}", file.display());
+        let damaged = format!("{}: {why}", file.display());
         if !args.partial {
             bail!("{damaged}; `replay --partial` replays the {frames} frames before it");
         }
@@ -395,6 +395,7 @@ impl ReplayConfig {
                 data.len()
             );
         }
+        bounds::check_flat_field(&format!("its {FLAT_FIELD} attachment"), data)?;
         flat_field.data.copy_from_slice(data);
         let path = if head.get::<bool>("taught_here")? {
             None

@@ -26,6 +26,7 @@ use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};
 use crate::cli::RunArgs;
 use crate::clock::{Clock, Pace};
 use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
+use crate::input_file::Budget;
 use crate::mcap_log::{self, FLAT_FIELD, JobMsg, LogSink, Logger, RunInfo, TAUGHT_PATH};
 use crate::output_file::{self, Named, Overwrite};
 use crate::path_store::{self, PathStore};
@@ -617,7 +618,7 @@ impl Session<'_> {
                         say!("PLAY: no path to repeat yet; REC teaches one");
                         continue;
                     };
-                    let path = path_store::load_for(&entry.file, &params)?;
+                    let path = path_store::load_for(&entry.file, &params, &mut Budget::default())?;
                     repeated_images = path.len();
                     say!("PLAY: repeating {} from its {}", entry.name, at.name());
                     // The window's repeat count, if it has chosen one.

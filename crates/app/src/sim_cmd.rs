@@ -8,15 +8,16 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_registry::PathParams;
+use groundtrack_registry::{PathParams, TaughtPath};
 use groundtrack_vehicle::sim::{
-    POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, Texture, expected_image_motion,
+    POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame, Truth};
 use image::ColorType::L8;
 
 use crate::cli::{SimArgs, WindowArgs};
 use crate::clock::Clock;
+use crate::input_file::Budget;
 use crate::output_file::{self, Named, Overwrite, Unfinished};
 use crate::report::Report;
 use crate::scene::{Scene, WorldView};
@@ -56,9 +57,20 @@ pub fn run_default() -> Result<()> {
 pub fn run(args: &SimArgs) -> Result<()> {
     window::check(&args.window)?;
     check_outputs(args)?;
-    let scenario = build_scenario(args)?;
+    // The path to repeat and the textures, summed; the path first, as it is quick to
+    // read and to refuse.
+    let mut budget = Budget::default();
+    let path = match &args.path {
+        Some(file) => {
+            let cam = SimConfig::default().camera;
+            let params = PathParams::new(cam.width, cam.height, cam.mm_per_px);
+            Some(path_store::load_for(file, &params, &mut budget)?)
+        }
+        None => None,
+    };
+    let scenario = build_scenario(args, &mut budget)?;
     if !args.drive_only {
-        return repeat(scenario, args);
+        return repeat(scenario, path, args);
     }
     if args.every == 0 {
         bail!("--every must be at least 1");
@@ -138,19 +150,11 @@ fn dump_files(dir: &Path) -> [PathBuf; 2] {
 
 /// Teaches the scenario (or takes `--path`) and repeats it; prints our figures beside the
 /// paper's and writes the report.
-fn repeat(scenario: Scenario, args: &SimArgs) -> Result<()> {
+fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Result<()> {
     let legs = legs_of(args.trips)?;
     let config = SimConfig {
         seed: args.seed,
         ..SimConfig::default()
-    };
-    let path = match &args.path {
-        Some(file) => {
-            let cam = &config.camera;
-            let params = PathParams::new(cam.width, cam.height, cam.mm_per_px);
-            Some(path_store::load_for(file, &params)?)
-        }
-        None => None,
     };
     let name = scenario.name.clone();
     match &path {
@@ -333,21 +337,14 @@ fn print_table(r: &Report) {
 }
 
 /// The scenario of `args` with any `--texture` files in place of its floor.
-pub fn build_scenario(args: &SimArgs) -> Result<Scenario> {
+pub fn build_scenario(args: &SimArgs, budget: &mut Budget) -> Result<Scenario> {
     if !args.textures.is_empty() {
         bounds::MM_PER_PX.check_named("--texture-mm-per-px", args.texture_mm_per_px)?;
     }
     let textures = args
         .textures
         .iter()
-        .map(|p| {
-            let bytes = input_file::read(p, input_file::PNG_LIMIT, "texture")?;
-            Ok(Texture::from_png(
-                p.display().to_string(),
-                &bytes,
-                args.texture_mm_per_px,
-            )?)
-        })
+        .map(|p| input_file::texture(p, "texture", args.texture_mm_per_px, budget))
         .collect::<Result<Vec<_>>>()?;
     let mut scenario = Scenario::build(&args.scenario, args.seed)?;
     if !textures.is_empty() {

@@ -40,12 +40,17 @@ pub fn run(args: &TrackArgs) -> Result<()> {
         }
         None => Csv::Stdout(BufWriter::new(console::Stdout)),
     };
-    writeln!(out.writer(), "{HEADER}").with_context(|| out.name())?;
-    let mut tracker: Option<Tracker> = None;
     let flat = match &args.flat_field {
-        Some(path) => Some(load_gray(path)?),
+        Some(path) => {
+            let flat = load_gray(path)?;
+            let what = format!("--flat-field {}", path.display());
+            bounds::check_flat_field(&what, flat.as_raw())?;
+            Some(flat)
+        }
         None => None,
     };
+    writeln!(out.writer(), "{HEADER}").with_context(|| out.name())?;
+    let mut tracker: Option<Tracker> = None;
     let mut gaps = Gaps::default();
     for (k, path) in files.iter().enumerate() {
         let img = load_gray(path)?;

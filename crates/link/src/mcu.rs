@@ -389,4 +389,67 @@ mod tests {
         assert_eq!(mcu.status().bad_frames, 2);
         assert_eq!(mcu.status().mode, Mode::Stopped);
     }
+
+    /// What docs/serial-protocol.md settles: the longest run of nonzero bytes, what
+    /// `command_seq` holds, a kind sent the wrong way, an empty frame, a Hello of another
+    /// version.
+    #[test]
+    fn the_edges_the_protocol_settles() {
+        let mut mcu = Mcu::default();
+        // Before any command, command_seq is 0.
+        assert_eq!(mcu.status().command_seq, 0);
+        // A Command is taken, and its seq reported, whatever mode it asks for (here one
+        // that applies nothing).
+        let stop = Message::Command {
+            mode: Mode::Stopped,
+            outputs: DRIVE,
+        };
+        send(&mut mcu, stop, 42, 0);
+        assert_eq!(
+            (mcu.status().command_seq, mcu.status().applied),
+            (42, Outputs::NEUTRAL)
+        );
+        // The longest frame, a Status, is 20 nonzero bytes: read. 21 are too long.
+        let status = Frame {
+            version: wire::VERSION,
+            seq: 1,
+            message: Message::Status(mcu.status()),
+        };
+        let mut out = [0u8; MAX_FRAME];
+        let wire_bytes = encode(&status, &mut out).to_vec();
+        assert_eq!(wire_bytes.len(), 21, "20 bytes and the zero");
+        let mut d = Decoder::default();
+        let read = wire_bytes.iter().find_map(|&b| d.push(b));
+        assert!(matches!(read, Some(Ok(_))), "{read:?}");
+        let long = [&[0x15u8; 21][..], &[0]].concat();
+        let read = long.iter().find_map(|&b| d.push(b));
+        assert_eq!(read, Some(Err(wire::FrameError::TooLong)));
+        // A Status (the MCU's own kind) sent to the MCU: a bad frame, not acted on.
+        let before = mcu.status().bad_frames;
+        let own = Message::Status(mcu.status());
+        send(&mut mcu, own, 2, 1);
+        assert_eq!(mcu.status().bad_frames, before + 1);
+        // An empty frame (a zero after a zero) is nothing: not counted.
+        for b in [0u8, 0, 0] {
+            mcu.receive(b, 2);
+        }
+        assert_eq!(mcu.status().bad_frames, before + 1);
+        // A Hello of another version is answered, with the MCU's own version: the PC
+        // then says both and does not drive.
+        let hello = Frame {
+            version: 9,
+            seq: 0,
+            message: Message::Hello,
+        };
+        for &b in encode(&hello, &mut out) {
+            mcu.receive(b, 3);
+        }
+        mcu.tick(3, RawInputs::default());
+        let answer = mcu.outgoing(&mut out).unwrap().to_vec();
+        let answer = answer.iter().find_map(|&b| d.push(b)).unwrap().unwrap();
+        assert_eq!(
+            (answer.version, answer.message),
+            (wire::VERSION, Message::HelloAck)
+        );
+    }
 }

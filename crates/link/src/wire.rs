@@ -305,7 +305,8 @@ impl Decoder {
     /// Takes the next byte: at a frame's end, the frame or why it was dropped.
     pub fn push(&mut self, byte: u8) -> Option<Result<Frame, FrameError>> {
         if byte != 0 {
-            if self.len < self.buf.len() {
+            // The longest frame is 20 bytes before its zero (19 and COBS's one byte).
+            if self.len < MAX_FRAME - 1 {
                 self.buf[self.len] = byte;
                 self.len += 1;
             } else {

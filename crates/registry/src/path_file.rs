@@ -234,14 +234,18 @@ pub fn load(file: &Path) -> Result<Loaded, PathFileError> {
 /// [`load`] on bytes in memory.
 pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
     let (params, mut at) = parse_header(bytes)?;
-    let mut path = TaughtPath::new(params);
+    let mut path = TaughtPath::new(params.clone());
     let records = (bytes.len().saturating_sub(at) / (IMAGE_BYTES + FRAMING)) + 1;
     path.reserve(records);
     let mut damage = None;
+    // The pose of the record before (image or goal), for the path's own sense.
+    let mut last: Option<(u8, ImagePose)> = None;
     while at < bytes.len() {
         match parse_record(&bytes[at..]) {
             Ok((kind, payload)) => {
-                if let Err(what) = check_record_pose(kind, payload) {
+                let sensible = check_record_pose(kind, payload)
+                    .and_then(|()| check_step(last.as_ref(), kind, payload, &params));
+                if let Err(what) = sensible {
                     damage = Some(Damage {
                         offset: at as u64,
                         what,
@@ -268,6 +272,7 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
                         break;
                     }
                 }
+                last = Some((kind, read_pose(payload)));
                 at += FRAMING + payload.len();
             }
             Err(what) => {
@@ -400,6 +405,57 @@ fn check_record_pose(kind: u8, payload: &[u8]) -> Result<(), String> {
     }
 }
 
+/// Images may be at most this many registration intervals apart (teaching registers one
+/// each interval; frames lost and predicted over stretch a step by a few frames' motion).
+pub const MAX_STEP_INTERVALS: f64 = 4.0;
+
+/// The most the heading may turn from one image to the next, radians: 0.5 over at most
+/// four intervals (20 cm) is a turning radius of 0.4 m, tighter than the vehicles this
+/// is for turn.
+pub const MAX_TURN_RAD: f64 = 0.5;
+
+/// Whether the record `kind` (its `payload`) may follow `last` in a path taught with
+/// `params`: nothing follows the goal, and no image (nor the goal) is further from the one
+/// before, or turned more, than a vehicle teaching it can have moved.
+fn check_step(
+    last: Option<&(u8, ImagePose)>,
+    kind: u8,
+    payload: &[u8],
+    params: &PathParams,
+) -> Result<(), String> {
+    let Some((last_kind, before)) = last else {
+        return Ok(());
+    };
+    if *last_kind == KIND_GOAL {
+        return Err("a record after the goal (the goal ends a path)".into());
+    }
+    if !matches!(kind, KIND_IMAGE | KIND_GOAL) || payload.len() < 24 {
+        return Ok(());
+    }
+    let pose = read_pose(payload);
+    let step_px = (pose.x_px - before.x_px).hypot(pose.y_px - before.y_px);
+    let limit_px = MAX_STEP_INTERVALS * params.interval_px();
+    if step_px > limit_px {
+        return Err(format!(
+            "{:.0} mm from the image before, more than {MAX_STEP_INTERVALS} registration \
+             intervals ({:.0} mm)",
+            step_px * params.mm_per_px,
+            limit_px * params.mm_per_px
+        ));
+    }
+    let turn = (pose.theta_rad - before.theta_rad)
+        .sin()
+        .atan2((pose.theta_rad - before.theta_rad).cos());
+    if turn.abs() > MAX_TURN_RAD {
+        return Err(format!(
+            "turned {:.1}° from the image before, more than the {:.1}° a vehicle can",
+            turn.abs().to_degrees(),
+            MAX_TURN_RAD.to_degrees()
+        ));
+    }
+    Ok(())
+}
+
 fn read_pose(payload: &[u8]) -> ImagePose {
     let f = |i: usize| {
         let mut b = [0u8; 8];
@@ -454,6 +510,64 @@ mod tests {
             "groundtrack-pathfile-{name}-{}",
             std::process::id()
         ))
+    }
+
+    #[test]
+    fn a_well_formed_but_impossible_path_is_damaged_where_it_stops_making_sense() {
+        let (params, images, goal) = sample_path(5);
+        let record = (IMAGE_BYTES + FRAMING) as u64;
+        let header = header_bytes(&params).len() as u64;
+        let damaged = |edit: &dyn Fn(&mut Vec<GroundImage>), after_goal: bool| {
+            let file = temp("impossible");
+            let mut images = images.clone();
+            edit(&mut images);
+            let mut w = PathWriter::create(&file, &params).unwrap();
+            w.set_sync(false);
+            for im in &images {
+                w.append(im).unwrap();
+            }
+            let mut out = w.finish(&goal).unwrap();
+            if after_goal {
+                // One more image after the goal, framed as the writer frames it.
+                let mut record = vec![KIND_IMAGE];
+                let payload = [&pose_bytes(&goal)[..], &images[0].pixels[..]].concat();
+                record.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+                record.extend_from_slice(&payload);
+                let crc = crc32fast::hash(&record);
+                record.extend_from_slice(&crc.to_le_bytes());
+                out.write_all(&record).unwrap();
+            }
+            drop(out);
+            let loaded = load(&file).unwrap();
+            let _ = std::fs::remove_file(&file);
+            loaded.damage.expect("damaged")
+        };
+        // The third image a kilometre on.
+        let jump = damaged(&|im| im[2].pose.x_px -= 2.56e6, false);
+        assert_eq!(jump.offset, header + 2 * record);
+        assert!(
+            jump.what.contains("more than 4 registration intervals"),
+            "{}",
+            jump.what
+        );
+        // The fourth turned by 90°.
+        let turn = damaged(&|im| im[3].pose.theta_rad += 1.5, false);
+        assert_eq!(turn.offset, header + 3 * record);
+        assert!(turn.what.starts_with("turned 86.0°"), "{}", turn.what);
+        // Headings wrap: -179° follows 179° as a turn of 2°.
+        let (mut a, mut b) = (images[0].pose, images[1].clone());
+        a.theta_rad = 179f64.to_radians();
+        b.pose.theta_rad = -179f64.to_radians();
+        let payload = [&pose_bytes(&b.pose)[..], &b.pixels[..]].concat();
+        assert!(check_step(Some(&(KIND_IMAGE, a)), KIND_IMAGE, &payload, &params).is_ok());
+        // A record after the goal.
+        let after = damaged(&|_| {}, true);
+        assert_eq!(after.offset, header + 5 * record + (24 + FRAMING) as u64);
+        assert!(
+            after.what.starts_with("a record after the goal"),
+            "{}",
+            after.what
+        );
     }
 
     #[test]

@@ -24,6 +24,14 @@ pub fn decode_gray(bytes: &[u8]) -> Result<GrayImage, String> {
     Ok(image.into_luma8())
 }
 
+/// The width and height `bytes`, a PNG, says it has, from its header alone (nothing is
+/// decoded or allocated for the pixels).
+pub fn dimensions(bytes: &[u8]) -> Result<(u32, u32), String> {
+    ImageReader::with_format(Cursor::new(bytes), ImageFormat::Png)
+        .into_dimensions()
+        .map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

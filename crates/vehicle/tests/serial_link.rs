@@ -232,3 +232,54 @@ fn the_port_coming_back_reconnects_and_holds_until_play() {
     drop(link);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A board nobody reads keeps running, as a real one does: what it sends while the port's
+/// buffer is full is dropped, as a UART with nobody listening drops it, and the board's
+/// loop goes on (it ended with "writing the port failed" after ~20 s before).
+#[test]
+fn a_board_nobody_reads_keeps_running_and_drops_what_it_sends() {
+    let mcu = VirtualMcu::on_pty(None).unwrap();
+    // Statuses at 50 Hz fill the pty's buffer (≈ 19 kB here: 937 statuses) in ≈ 19 s.
+    // (Noise would fill it sooner, but a write bigger than the room left blocks a tty.)
+    let (board, full) = mcu.wait_for(Duration::from_secs(60), |b| b.frames_dropped >= 5);
+    println!(
+        "{} frames sent, {} dropped; port error {:?}",
+        board.frames_sent, board.frames_dropped, board.port_error
+    );
+    assert!(full.is_some(), "{board:?}");
+    assert_eq!(board.port_error, None);
+    // A PC that connects now is answered (the stale statuses in the buffer left out).
+    let link = SerialLink::open(mcu.path(), BAUD).unwrap();
+    assert_eq!(link.state(), LinkState::Connected);
+}
+
+/// A PC that opens a port where statuses waited (PLAY held then, let go since) never sees
+/// that PLAY: what arrived before its Hello is left out, and no button is read from a
+/// status older than the answer to it.
+#[test]
+fn statuses_sent_to_nobody_never_press_play() {
+    let mcu = VirtualMcu::on_pty(None).unwrap();
+    let play = RawInputs {
+        buttons: Buttons {
+            play: true,
+            ..Buttons::default()
+        },
+        rc: None,
+    };
+    mcu.set_inputs(play);
+    // PLAY held while statuses pile up in the port unread, past the debouncing.
+    let (board, held) = mcu.wait_for(Duration::from_secs(5), |b| b.status.buttons.play);
+    assert!(held.is_some(), "{board:?}");
+    mcu.wait_for(Duration::from_secs(5), |b| b.frames_sent >= 60);
+    mcu.set_inputs(RawInputs::default());
+    mcu.wait_for(Duration::from_secs(5), |b| !b.status.buttons.play);
+    let link = SerialLink::open(mcu.path(), BAUD).unwrap();
+    let mut inputs = link.inputs();
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_millis(300) {
+        let seen = inputs.poll().unwrap();
+        assert!(!seen.buttons.play, "a stale PLAY read");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    println!("{:?}", link.counters());
+}

@@ -52,7 +52,7 @@ impl Evaluation {
     /// "Measured by `groundtrack eval …` on DATE".
     pub fn stamp(&self) -> String {
         let command = match self.plan {
-            Plan::Full => "groundtrack eval --out docs/eval --readme README.md",
+            Plan::Full => "groundtrack eval --out docs/eval --readme README.md --overwrite",
             Plan::Quick => "groundtrack eval --quick --out DIR",
         };
         format!("Measured by `{command}` on {}", self.date)

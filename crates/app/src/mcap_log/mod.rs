@@ -45,8 +45,6 @@ use crate::record::FrameRecord;
 pub const FLAT_FIELD: &str = "flat_field.mono8";
 /// The attachment holding the path file repeated (when it was not taught in the run).
 pub const TAUGHT_PATH: &str = "path.gtpath";
-/// An attachment can be at most this big: the largest path file.
-pub const MAX_ATTACHMENT: u64 = groundtrack_registry::path_file::MAX_BYTES;
 
 /// Records the logger may fall behind by: two minutes at 70 frames a second.
 const RECORD_QUEUE: usize = 8192;

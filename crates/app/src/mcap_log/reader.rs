@@ -53,12 +53,9 @@ impl LogHead {
 pub fn read_head<L: LogSource + ?Sized>(log: &L) -> Result<LogHead> {
     let mut head = LogHead::default();
     for record in log.records() {
-        let record = match record {
-            Ok(record) => record,
-            // A damaged record after the head ends it: the frames' reading reports it.
-            Err(e) if head.info.is_empty() => bail!("{e}"),
-            Err(_) => break,
-        };
+        // The head ends at the first chunk or message: a damaged record before that is a
+        // log with nothing to replay.
+        let record = record.map_err(|e| anyhow!("{e}"))?;
         match record {
             Record::Metadata(m) if m.name == "groundtrack" => head.info = m.metadata,
             Record::Attachment { header, data, .. } => {

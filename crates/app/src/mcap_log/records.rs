@@ -123,14 +123,15 @@ enum End {
     Done,
 }
 
-/// A record may be at most this big: an attachment holding the largest path file.
-const MAX_RECORD: u64 = crate::mcap_log::MAX_ATTACHMENT + 4096;
+/// A record may be at most this big: half the memory a command's inputs may take, so that
+/// a record and what it decompresses to ([`MAX_CHUNK`]) stay within it.
+const MAX_RECORD: u64 = crate::input_file::MEMORY_BUDGET / 2;
 
 impl<R: Read> Records<R> {
     /// Reads `src`, an MCAP file of `len` bytes.
     pub fn new(mut src: R, len: u64) -> Records<R> {
         let mut magic = [0u8; 8];
-        let began = len >= 8 && src.read_exact(&mut magic).is_ok() && &magic == mcap::MAGIC;
+        let began = len >= 8 && src.read_exact(&mut magic).is_ok() && magic == *mcap::MAGIC;
         Records {
             src,
             offset: 8,
@@ -179,7 +180,7 @@ impl<R: Read> Records<R> {
                 let mut magic = [0u8; 8];
                 let read = self.src.read_exact(&mut magic);
                 self.offset = self.len;
-                return match read.is_ok() && &magic == mcap::MAGIC {
+                return match read.is_ok() && magic == *mcap::MAGIC {
                     true => None,
                     false => Some(Err(format!(
                         "at byte {at}: 8 bytes that are not MCAP's closing magic"
@@ -248,7 +249,7 @@ impl<R: Read> Iterator for Records<R> {
                 if !matches!(record, Some(Ok(_))) {
                     self.ended = Some(End::Done);
                 }
-                record
+                record.map(|r| r.map_err(|e| format!("damaged: {e}")))
             }
         }
     }

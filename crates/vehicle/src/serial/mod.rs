@@ -124,6 +124,9 @@ pub struct LinkCounters {
     pub bad_frames: u64,
     /// Statuses that never arrived, from the gaps in the MCU's `seq`.
     pub statuses_missed: u64,
+    /// Statuses left out because they came before the answer to the link's Hello (sent
+    /// while no PC read the port).
+    pub stale_statuses: u64,
     /// Times the link was lost.
     pub losses: u64,
     /// Times it came back.
@@ -256,12 +259,16 @@ impl SerialLink {
             )
         };
         match link.wait_for(CONNECT_TIMEOUT, answered) {
-            LinkState::Connected | LinkState::Holds => Ok(link),
+            // Open once a status after the answer has come: the inputs are fresh from the
+            // start (none before the answer is taken).
+            LinkState::Connected | LinkState::Holds if link.first_status(CONNECT_TIMEOUT) => {
+                Ok(link)
+            }
             LinkState::Lost(loss @ LinkLoss::Version(_)) => Err(SerialError::Refused {
                 port: port.to_owned(),
                 loss,
             }),
-            LinkState::Connecting | LinkState::Lost(_) => Err(SerialError::NoAnswer {
+            _ => Err(SerialError::NoAnswer {
                 port: port.to_owned(),
             }),
         }
@@ -288,6 +295,19 @@ impl SerialLink {
             }
         }
         inner.state.clone()
+    }
+
+    /// Waits up to `timeout` for the first Status; whether it came.
+    fn first_status(&self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        let mut inner = self.shared.lock();
+        while inner.status.is_none() {
+            match wait_until(&self.shared.changed, inner, deadline) {
+                Ok(more) => inner = more,
+                Err(_) => return false,
+            }
+        }
+        true
     }
 
     /// The last valid Status, if one has arrived.
@@ -358,6 +378,8 @@ type Port = Box<dyn SerialPort>;
 /// Opens the port for reading and a clone of it for writing.
 fn open_port(port: &str, baud: u32) -> Result<(Port, Port), serialport::Error> {
     let reading = serialport::new(port, baud).timeout(READ_TIMEOUT).open()?;
+    // What the board sent while nobody read the port is old: left out before the Hello.
+    reading.clear(serialport::ClearBuffer::Input)?;
     let mut writer = reading.try_clone()?;
     writer.set_timeout(WRITE_TIMEOUT)?;
     Ok((reading, writer))

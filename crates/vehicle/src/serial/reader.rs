@@ -86,6 +86,15 @@ impl Reader {
                 }
                 shared.set_state(&mut inner, next);
             }
+            // Before the answer to this connection's Hello, a status is one the board sent
+            // to nobody (queued in the port while no PC read it): its buttons are old, and a
+            // stale PLAY must not start a repeat.
+            Ok(Frame {
+                message: Message::Status(_),
+                ..
+            }) if matches!(inner.state, LinkState::Connecting | LinkState::Lost(_)) => {
+                inner.counters.stale_statuses += 1;
+            }
             Ok(Frame {
                 seq,
                 message: Message::Status(status),
@@ -101,6 +110,10 @@ impl Reader {
                 inner.counters.statuses += 1;
                 if inner.state == LinkState::Holds && status.buttons.play {
                     shared.set_state(&mut inner, LinkState::Connected);
+                }
+                if inner.counters.statuses == 1 {
+                    // The first: `SerialLink::open` waits for it.
+                    shared.changed.notify_all();
                 }
             }
             // The PC's own kinds are not the MCU's to send.

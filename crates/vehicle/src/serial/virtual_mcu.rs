@@ -53,6 +53,9 @@ pub struct McuSnapshot {
     pub last_command: Option<Instant>,
     /// Frames sent: statuses and answers to hellos.
     pub frames_sent: u64,
+    /// Frames dropped because nobody read the port (its buffer full), as a UART with
+    /// nobody listening loses them.
+    pub frames_dropped: u64,
     /// Why the port failed, if it did (the board then stops).
     pub port_error: Option<&'static str>,
 }
@@ -125,6 +128,7 @@ impl VirtualMcu {
                     commands: 0,
                     last_command: None,
                     frames_sent: 0,
+                    frames_dropped: 0,
                     port_error: None,
                 },
                 noise: Vec::new(),
@@ -251,14 +255,29 @@ fn run(
         let status = mcu.status();
         let new_commands = u64::from(mcu.commands().wrapping_sub(commands_before));
         commands_before = mcu.commands();
-        let mut sent = 0;
-        let mut write = |bytes: &[u8]| port.write_all(bytes).is_ok();
-        let mut ok = noise.is_empty() || write(&noise);
-        while ok && let Some(frame) = mcu.outgoing(&mut out) {
-            ok = write(frame);
-            sent += 1;
+        let (mut sent, mut dropped) = (0, 0);
+        // A UART with nobody listening drops what it sends: a write that cannot go out
+        // within a tick (the port's buffer full, no PC reading) is dropped, not an error.
+        let mut write = |bytes: &[u8]| match port.write_all(bytes) {
+            Ok(()) => Ok(true),
+            Err(e) if matches!(e.kind(), ErrorKind::TimedOut | ErrorKind::WouldBlock) => Ok(false),
+            Err(e) => Err(e),
+        };
+        let mut written = match noise.is_empty() {
+            true => Ok(true),
+            false => write(&noise),
+        };
+        while written.is_ok()
+            && let Some(frame) = mcu.outgoing(&mut out)
+        {
+            written = write(frame);
+            match written {
+                Ok(true) => sent += 1,
+                Ok(false) => dropped += 1,
+                Err(_) => {}
+            }
         }
-        if !ok {
+        if written.is_err() {
             fail(shared, "writing the port failed");
             return;
         }
@@ -286,11 +305,12 @@ fn run(
         let snapshot = &mut board.snapshot;
         snapshot.status = status;
         snapshot.frames_sent += sent;
+        snapshot.frames_dropped += dropped;
         if new_commands > 0 {
             snapshot.commands += new_commands;
             snapshot.last_command = Some(Instant::now());
         }
-        if new_commands > 0 || sent > 0 || status != before {
+        if new_commands > 0 || sent > 0 || dropped > 0 || status != before {
             shared.changed.notify_all();
         }
         before = status;

@@ -21,6 +21,12 @@ pub struct Texture {
 }
 
 impl Texture {
+    /// The memory a texture of `width × height` texels takes, bytes: its padded tile and
+    /// its word of four neighbours a texel.
+    pub fn bytes_for(width: usize, height: usize) -> u64 {
+        ((width + 1) * (height + 1) + 4 * width * height) as u64
+    }
+
     /// A texture from `width × height` texels in row order.
     pub fn from_texels(
         name: impl Into<String>,

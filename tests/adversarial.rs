@@ -1,0 +1,921 @@
+//! Ordinary mistakes and damaged files, as a new user makes and meets them: an output
+//! named over an existing file or over an input (under another name, a symlink, a hard
+//! link), a partial file a crash left, a standard output that goes away, logs damaged in
+//! every way a disk or a crash damages them, values out of range, paths that are well
+//! formed but impossible, messages that would echo a flood or an escape sequence.
+//!
+//! Every case runs the binary once and asserts its exit status, its time and its peak
+//! memory (its own, read from /proc while it runs), and that every file that was there before is
+//! there after with the same bytes and that nothing new was left beside them. The bounds
+//! are ≈ 1.5× what was measured here, plus a second for this VM's stalls on the time.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use groundtrack::clock::{Clock, Pace};
+use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
+use groundtrack::output_file::{Overwrite, partial_of};
+use groundtrack::relative_search::RelativeSearch;
+use groundtrack::sim_run::{SimRun, simulate_logged};
+use groundtrack_registry::{GroundImage, PATCH_PIXELS, PathParams, PathWriter};
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+
+/// What a case's standard output is.
+#[derive(Clone, Copy, PartialEq)]
+enum Stdout {
+    /// Read to its end.
+    Read,
+    /// Closed before the command writes (`| head -0`).
+    Closed,
+}
+
+/// One run of the binary, measured.
+struct Ran {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    seconds: f64,
+    peak_mb: f64,
+}
+
+/// The peak resident memory of process `pid` so far (its `VmHWM`), MB; 0 once it is gone.
+fn peak_mb(pid: u32) -> f64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+/// Runs `groundtrack ARGS`, killed after `limit`; its peak resident memory read from the
+/// kernel every millisecond while it runs (`VmHWM` of its own address space: `wait4`'s
+/// figure would carry over the test process's, which `spawn` forked it from).
+fn run(args: &[String], stdout: Stdout, limit: Duration) -> Ran {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let drain = |mut from: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = from.read_to_end(&mut bytes);
+            String::from_utf8_lossy(&bytes).into_owned()
+        })
+    };
+    let out = child.stdout.take().unwrap();
+    let out = match stdout {
+        Stdout::Read => Some(drain(Box::new(out))),
+        Stdout::Closed => {
+            drop(out);
+            None
+        }
+    };
+    let err = drain(Box::new(child.stderr.take().unwrap()));
+    let mut peak = 0.0f64;
+    let status = loop {
+        peak = peak.max(peak_mb(child.id()));
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("groundtrack {args:?}: still running after {limit:?}, killed");
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    Ran {
+        code: status.code(),
+        stdout: out.map(|o| o.join().unwrap()).unwrap_or_default(),
+        stderr: err.join().unwrap(),
+        seconds: started.elapsed().as_secs_f64(),
+        peak_mb: peak,
+    }
+}
+
+/// Every file under `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    let mut dirs = vec![dir.to_owned()];
+    while let Some(d) = dirs.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            let meta = std::fs::symlink_metadata(&path).unwrap();
+            if meta.is_dir() {
+                dirs.push(path);
+            } else if meta.is_file() {
+                files.insert(path.clone(), std::fs::read(&path).unwrap());
+            } else {
+                files.insert(path.clone(), Vec::new());
+            }
+        }
+    }
+    files
+}
+
+/// A case: its arguments, what it must do.
+struct Case {
+    name: &'static str,
+    args: Vec<String>,
+    stdout: Stdout,
+    /// The exit status it must end with.
+    code: i32,
+    /// What its standard error must say (each), in its last line.
+    said: Vec<String>,
+    /// The time and peak memory it may take.
+    seconds: f64,
+    mb: f64,
+}
+
+/// Runs `cases` one after the other, each against the files of `dir`: none may change,
+/// none may be added.
+fn check_all(dir: &Path, cases: Vec<Case>) {
+    let mut failed = Vec::new();
+    for case in cases {
+        let before = snapshot(dir);
+        let ran = run(&case.args, case.stdout, Duration::from_secs(120));
+        let after = snapshot(dir);
+        let last = ran.stderr.lines().last().unwrap_or_default().to_owned();
+        println!(
+            "{:<44} exit {:?} in {:.2} s, {:.0} MB: {}",
+            case.name,
+            ran.code,
+            ran.seconds,
+            ran.peak_mb,
+            last.chars().take(160).collect::<String>()
+        );
+        let mut wrong = Vec::new();
+        if ran.code != Some(case.code) {
+            wrong.push(format!("exit {:?}, not {}", ran.code, case.code));
+        }
+        for s in &case.said {
+            if !last.contains(s.as_str()) {
+                wrong.push(format!("{s:?} not said"));
+            }
+        }
+        if ran.stderr.contains("panicked") || ran.stderr.contains("RUST_BACKTRACE") {
+            wrong.push("a panic".into());
+        }
+        if ran.stderr.bytes().any(|b| b == 0x1b) {
+            wrong.push("an escape character on the terminal".into());
+        }
+        if ran.seconds > case.seconds {
+            wrong.push(format!("{:.2} s, more than {}", ran.seconds, case.seconds));
+        }
+        if ran.peak_mb > case.mb {
+            wrong.push(format!("{:.0} MB, more than {}", ran.peak_mb, case.mb));
+        }
+        if before != after {
+            let changed: Vec<_> = after
+                .keys()
+                .chain(before.keys())
+                .filter(|k| before.get(*k) != after.get(*k))
+                .collect();
+            wrong.push(format!("files changed or added: {changed:?}"));
+        }
+        if !wrong.is_empty() {
+            failed.push(format!(
+                "{}: {}\n  stdout: {}\n  stderr: {}",
+                case.name,
+                wrong.join("; "),
+                ran.stdout.chars().take(300).collect::<String>(),
+                ran.stderr
+            ));
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+fn s(text: impl AsRef<str>) -> String {
+    text.as_ref().to_owned()
+}
+
+fn p(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// A refusal: exit 2, in one line saying each of `said`; quick and small.
+fn refused(name: &'static str, args: Vec<String>, said: &[&str]) -> Case {
+    Case {
+        name,
+        args,
+        stdout: Stdout::Read,
+        code: 2,
+        said: said.iter().map(s).collect(),
+        seconds: REFUSAL_S,
+        mb: REFUSAL_MB,
+    }
+}
+
+/// A refusal before any work: measured 0.00–0.04 s and 3–11 MB (a config read, a frame
+/// decoded); the time's bound is for this VM's stalls (up to a second seen).
+const REFUSAL_S: f64 = 1.0;
+const REFUSAL_MB: f64 = 17.0;
+
+/// A case that replays a log before it finds the damage at its end: measured 0.6–0.8 s,
+/// 43–44 MB.
+fn replayed(case: Case) -> Case {
+    Case {
+        seconds: 2.2,
+        mb: 66.0,
+        ..case
+    }
+}
+
+/// A path of `n` images 5 cm apart along x, its goal at the last one.
+fn write_path(file: &Path, n: u32, edit: impl Fn(u32, &mut ImagePose)) {
+    let params = PathParams::new(512, 480, 0.390625);
+    let mut w = PathWriter::create(file, &params).unwrap();
+    w.set_sync(false);
+    let mut pose = ImagePose::default();
+    for i in 0..n {
+        pose = ImagePose {
+            x_px: -128.0 * f64::from(i),
+            y_px: 0.0,
+            theta_rad: 0.0,
+        };
+        edit(i, &mut pose);
+        w.append(&GroundImage {
+            pose,
+            pixels: [(i % 200) as u8 + 20; PATCH_PIXELS],
+        })
+        .unwrap();
+    }
+    w.finish(&pose).unwrap();
+}
+
+/// A short logged teach and repeat (1 m straight at 224 × 216): a real log to damage.
+fn write_log(file: &Path) {
+    let mut scenario = Scenario::build("straight", 1).unwrap();
+    scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(1.0)]);
+    let mut config = SimConfig::default();
+    let cam = &mut config.camera;
+    (cam.width, cam.height, cam.mm_per_px) = (224, 216, 2.0 * cam.mm_per_px);
+    let run = SimRun::new(scenario, config);
+    let (_, stats) = simulate_logged(run, file, Overwrite::Replace, 1, None).unwrap();
+    stats.unwrap();
+}
+
+/// The records of an MCAP file at the top level: (opcode, offset, framed length).
+fn records(bytes: &[u8]) -> Vec<(u8, usize, usize)> {
+    let mut out = Vec::new();
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        out.push((bytes[at], at, 9 + len));
+        at += 9 + len;
+    }
+    out
+}
+
+/// A log with no frames: its description and flat field only.
+fn empty_log(file: &Path, path: Option<Vec<u8>>) {
+    let info = RunInfo {
+        width: 512,
+        height: 480,
+        mm_per_px: 0.390625,
+        frame_period_s: 1.0 / 70.0,
+        legs: 1,
+        search_threads: 1,
+        relative: RelativeSearch::Ours,
+        quadrant_rule: true,
+        taught_here: path.is_none(),
+        source: "test".into(),
+        pace: Pace::LockStep,
+        control: Default::default(),
+    };
+    let mut attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; 512 * 480])];
+    attachments.extend(path.map(|p| (TAUGHT_PATH.to_string(), p)));
+    let clock = Clock::lock_step();
+    let (sink, logger) =
+        mcap_log::start(file, Overwrite::Replace, &info, attachments, 1, &clock).unwrap();
+    drop(sink);
+    logger.finish().unwrap();
+}
+
+#[test]
+fn outputs_never_destroy_what_is_there() {
+    let dir = common::temp_dir("adversarial-outputs");
+    let existing = dir.join("existing.json");
+    std::fs::write(
+        &existing,
+        b"{\"a report\": \"that took a drive to make\"}\n",
+    )
+    .unwrap();
+    let path = dir.join("taught.gtpath");
+    write_path(&path, 10, |_, _| {});
+    let hard = dir.join("hard.gtpath");
+    std::fs::hard_link(&path, &hard).unwrap();
+    let link = dir.join("link.gtpath");
+    std::os::unix::fs::symlink(&path, &link).unwrap();
+    let texture = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
+    let floor = dir.join("floor.png");
+    std::fs::copy(&texture, &floor).unwrap();
+    let frames = dir.join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    for k in 0..3 {
+        std::fs::copy(&floor, frames.join(format!("frame_{k}.png"))).unwrap();
+    }
+    let dump = dir.join("dump");
+    std::fs::create_dir(&dump).unwrap();
+    std::fs::write(dump.join("truth.csv"), b"frame,t_s\n0,0\n").unwrap();
+    let config = dir.join("vehicle.toml");
+    std::fs::write(
+        &config,
+        "[camera]\nsource = \"sim\"\n[serial]\nport = \"mcu-sim\"\n[paths]\ndir = \"paths\"\n",
+    )
+    .unwrap();
+    std::fs::create_dir(dir.join("paths")).unwrap();
+    let eval_out = dir.join("eval");
+    std::fs::create_dir(&eval_out).unwrap();
+    std::fs::write(eval_out.join("report.md"), b"# last week's report\n").unwrap();
+    let crashed = dir.join("crashed.gtpath");
+    std::fs::write(partial_of(&crashed), b"GTPATH and sixty images of a drive").unwrap();
+    let log = dir.join("run.mcap");
+    empty_log(&log, None);
+
+    let sim = |rest: &[String]| {
+        let mut a = vec![
+            s("sim"),
+            s("--scenario"),
+            s("straight"),
+            s("--trips"),
+            s("0.5"),
+        ];
+        a.extend_from_slice(rest);
+        a
+    };
+    let exists = "exists; --overwrite replaces it";
+    let same = "the same file as the input";
+    let (e, pth) = (p(&existing), p(&path));
+    let cases = vec![
+        refused(
+            "sim --report over a file",
+            sim(&[s("--report"), e.clone()]),
+            &[&e, exists],
+        ),
+        refused(
+            "sim --save-path over a path",
+            sim(&[s("--save-path"), pth.clone()]),
+            &[exists],
+        ),
+        refused(
+            "sim --log over a file",
+            sim(&[s("--log"), e.clone()]),
+            &["--log", exists],
+        ),
+        refused(
+            "sim --mcu-script over a file",
+            sim(&[s("--drive-only"), s("--mcu-script"), e.clone()]),
+            &["--mcu-script", exists],
+        ),
+        refused(
+            "sim --dump-frames over a truth.csv",
+            sim(&[s("--drive-only"), s("--dump-frames"), p(&dump)]),
+            &["truth.csv", exists],
+        ),
+        refused(
+            "sim --report over its --texture",
+            sim(&[
+                s("--texture"),
+                p(&floor),
+                s("--report"),
+                p(&floor),
+                s("--overwrite"),
+            ]),
+            &[same],
+        ),
+        refused(
+            "sim --save-path over --path by a hard link",
+            sim(&[
+                s("--path"),
+                pth.clone(),
+                s("--save-path"),
+                p(&hard),
+                s("--overwrite"),
+            ]),
+            &[same, &pth],
+        ),
+        refused(
+            "sim --log over --path by a symlink",
+            sim(&[
+                s("--path"),
+                pth.clone(),
+                s("--log"),
+                p(&link),
+                s("--overwrite"),
+            ]),
+            &[same],
+        ),
+        refused(
+            "sim --report and --log the same file",
+            sim(&[
+                s("--report"),
+                p(&dir.join("x")),
+                s("--log"),
+                p(&dir.join("./x")),
+            ]),
+            &["also given as the --report"],
+        ),
+        refused(
+            "sim --save-path where a crash left its partial",
+            sim(&[s("--save-path"), p(&crashed), s("--overwrite")]),
+            &["left by a write that did not finish"],
+        ),
+        refused(
+            "sim --report over a device",
+            sim(&[s("--report"), s("/dev/null"), s("--overwrite")]),
+            &["/dev/null", "not a regular file"],
+        ),
+        refused(
+            "sim --report into a missing directory",
+            sim(&[s("--report"), p(&dir.join("nowhere/r.json"))]),
+            &["nowhere"],
+        ),
+        refused(
+            "track --out over a file",
+            vec![s("track"), s("--frames"), p(&frames), s("--out"), e.clone()],
+            &["--out", exists],
+        ),
+        refused(
+            "track --out over one of its frames",
+            vec![
+                s("track"),
+                s("--frames"),
+                p(&frames),
+                s("--out"),
+                p(&frames.join("frame_1.png")),
+                s("--overwrite"),
+            ],
+            &[same],
+        ),
+        refused(
+            "track --out over its --flat-field",
+            vec![
+                s("track"),
+                s("--frames"),
+                p(&frames),
+                s("--flat-field"),
+                p(&floor),
+                s("--out"),
+                p(&floor),
+                s("--overwrite"),
+            ],
+            &[same],
+        ),
+        refused(
+            "replay --report over the log itself",
+            vec![
+                s("replay"),
+                p(&log),
+                s("--report"),
+                p(&log),
+                s("--overwrite"),
+            ],
+            &[same],
+        ),
+        refused(
+            "replay --report over a file",
+            vec![s("replay"), p(&log), s("--report"), e.clone()],
+            &[exists],
+        ),
+        refused(
+            "assess --json over a file",
+            vec![
+                s("assess"),
+                p(&floor),
+                s("--mm-per-px"),
+                s("0.4"),
+                s("--json"),
+                e.clone(),
+            ],
+            &["--json", exists],
+        ),
+        refused(
+            "assess --view over the photograph",
+            vec![
+                s("assess"),
+                p(&floor),
+                s("--mm-per-px"),
+                s("0.4"),
+                s("--view"),
+                p(&floor),
+                s("--overwrite"),
+            ],
+            &[same],
+        ),
+        refused(
+            "calibrate flat-field --out over a file",
+            vec![
+                s("calibrate"),
+                s("flat-field"),
+                s("--config"),
+                p(&config),
+                s("--out"),
+                e.clone(),
+            ],
+            &["flat field", exists],
+        ),
+        refused(
+            "calibrate flat-field --out over its config",
+            vec![
+                s("calibrate"),
+                s("flat-field"),
+                s("--config"),
+                p(&config),
+                s("--out"),
+                p(&config),
+                s("--overwrite"),
+            ],
+            &[same],
+        ),
+        refused(
+            "run --report over its config",
+            vec![
+                s("run"),
+                s("--config"),
+                p(&config),
+                s("--report"),
+                p(&config),
+                s("--overwrite"),
+            ],
+            &[same],
+        ),
+        refused(
+            "run --log over a file",
+            vec![s("run"), s("--config"), p(&config), s("--log"), e.clone()],
+            &["--log", exists],
+        ),
+        refused(
+            "eval --out over last week's report",
+            vec![s("eval"), s("--quick"), s("--out"), p(&eval_out)],
+            &["report.md", exists],
+        ),
+        // A job that fails after its output is open: the old file stays whole, and no
+        // partial file is left.
+        refused(
+            "track --out --overwrite, a frame damaged mid-way",
+            {
+                std::fs::write(frames.join("frame_2.png"), b"\x89PNG but no more").unwrap();
+                vec![
+                    s("track"),
+                    s("--frames"),
+                    p(&frames),
+                    s("--out"),
+                    e.clone(),
+                    s("--overwrite"),
+                ]
+            },
+            &["frame_2.png"],
+        ),
+    ];
+    check_all(&dir, cases);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_standard_output_that_goes_away_ends_quietly() {
+    let dir = common::temp_dir("adversarial-stdout");
+    let path = dir.join("taught.gtpath");
+    write_path(&path, 10, |_, _| {});
+    let frames = dir.join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    let texture = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
+    for k in 0..3 {
+        std::fs::copy(&texture, frames.join(format!("frame_{k}.png"))).unwrap();
+    }
+    let quiet = |name, args: Vec<String>, seconds, mb| Case {
+        name,
+        args,
+        stdout: Stdout::Closed,
+        code: 0,
+        said: Vec::new(),
+        seconds,
+        mb,
+    };
+    let cases = vec![
+        quiet(
+            "path info | closed",
+            vec![s("path"), s("info"), p(&path)],
+            REFUSAL_S,
+            20.0,
+        ),
+        quiet(
+            "path list | closed",
+            vec![s("path"), s("list"), p(&dir)],
+            REFUSAL_S,
+            20.0,
+        ),
+        quiet(
+            "run --print-config | closed",
+            vec![s("run"), s("--print-config")],
+            REFUSAL_S,
+            20.0,
+        ),
+        // Measured 0.3 s, 60 MB: it stops at the header's failed write.
+        quiet(
+            "track (CSV on stdout) | closed",
+            vec![s("track"), s("--frames"), p(&frames)],
+            1.5,
+            REFUSAL_MB,
+        ),
+        // Measured 3.8–4.4 s, 118 MB: the drive goes to its end, its line dropped.
+        quiet(
+            "sim --drive-only | closed",
+            vec![s("sim"), s("--scenario"), s("straight"), s("--drive-only")],
+            6.6,
+            180.0,
+        ),
+        quiet(
+            "mcu-sim --for 0.5 | closed",
+            vec![s("mcu-sim"), s("--for"), s("0.5")],
+            1.8,
+            20.0,
+        ),
+    ];
+    check_all(&dir, cases);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn no_damaged_log_passes() {
+    let dir = common::temp_dir("adversarial-logs");
+    let whole = dir.join("whole.mcap");
+    write_log(&whole);
+    let bytes = std::fs::read(&whole).unwrap();
+    let recs = records(&bytes);
+    let chunks: Vec<_> = recs.iter().filter(|r| r.0 == 0x06).collect();
+    assert!(chunks.len() >= 3, "{} chunks", chunks.len());
+    let (first, last) = (chunks[0], chunks[chunks.len() - 1]);
+    let attachment = recs.iter().find(|r| r.0 == 0x09).unwrap();
+    let damaged = |name: &str, edit: &dyn Fn(&mut Vec<u8>)| {
+        let mut b = bytes.clone();
+        edit(&mut b);
+        let file = dir.join(name);
+        std::fs::write(&file, b).unwrap();
+        p(&file)
+    };
+    let in_first = damaged("cut-in-first-chunk.mcap", &|b| {
+        b.truncate(first.1 + first.2 / 2)
+    });
+    let flipped = damaged("flipped.mcap", &|b| b[first.1 + first.2 / 2] ^= 0x40);
+    let claims = damaged("claims-too-much.mcap", &|b| {
+        b[first.1 + 1..first.1 + 9].copy_from_slice(&(1u64 << 40).to_le_bytes())
+    });
+    let no_footer = damaged("no-footer.mcap", &|b| b.truncate(last.1 + last.2));
+    let attached = damaged("attachment-flipped.mcap", &|b| {
+        b[attachment.1 + attachment.2 - 40] ^= 1
+    });
+    let empty = dir.join("empty.mcap");
+    empty_log(&empty, None);
+    // A log whose attached path is cut short (its goal missing, its last image cut).
+    let taught = dir.join("taught.gtpath");
+    write_path(&taught, 10, |_, _| {});
+    let mut cut_path = std::fs::read(&taught).unwrap();
+    cut_path.truncate(cut_path.len() - 100);
+    std::fs::remove_file(&taught).unwrap();
+    let bad_path = dir.join("bad-path.mcap");
+    empty_log(&bad_path, Some(cut_path));
+
+    let replay = |file: &str, more: &[&str]| {
+        let mut a = vec![s("replay"), s(file)];
+        a.extend(more.iter().map(s));
+        a
+    };
+    let cases = vec![
+        refused(
+            "replay --check, cut in its first chunk",
+            replay(&in_first, &["--check"]),
+            &[&in_first, "damaged", &format!("at byte {}", first.1)],
+        ),
+        // Measured 24 MB: the chunk read and decompressed before its CRC fails.
+        Case {
+            mb: 36.0,
+            ..refused(
+                "replay --check, a flipped byte",
+                replay(&flipped, &["--check"]),
+                &["damaged", &format!("at byte {}", first.1), "CRC"],
+            )
+        },
+        refused(
+            "replay --check, a record past the file",
+            replay(&claims, &["--check"]),
+            &["past the end of the file"],
+        ),
+        replayed(refused(
+            "replay, a log without its footer",
+            replay(&no_footer, &[]),
+            &["cut short at byte", "without its footer", "--partial"],
+        )),
+        replayed(refused(
+            "replay --check --partial, no footer",
+            replay(&no_footer, &["--check", "--partial"]),
+            &["check failed", "are as logged, but the log is damaged"],
+        ))
+        .exit(1),
+        replayed(refused(
+            "replay --partial, no footer",
+            replay(&no_footer, &["--partial"]),
+            &["damaged: cut short", "frames before it (--partial)"],
+        ))
+        .exit(0),
+        refused(
+            "replay, a flipped byte in an attachment",
+            replay(&attached, &[]),
+            &["an attachment whose CRC does not match"],
+        ),
+        refused(
+            "replay --check, no frames",
+            replay(&p(&empty), &["--check"]),
+            &["holds 0 registered images"],
+        ),
+        refused(
+            "replay, its attached path cut short",
+            replay(&p(&bad_path), &[]),
+            &["path.gtpath attachment", "not repeating a damaged path"],
+        ),
+    ];
+    check_all(&dir, cases);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+impl Case {
+    /// The case, ending with exit status `code`.
+    fn exit(self, code: i32) -> Case {
+        Case { code, ..self }
+    }
+}
+
+#[test]
+fn values_paths_and_messages_are_checked_and_bounded() {
+    let dir = common::temp_dir("adversarial-values");
+    let texture = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
+    let tex = p(&texture);
+    let frames = dir.join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    std::fs::copy(&texture, frames.join("frame_0.png")).unwrap();
+    let black = dir.join("black.png");
+    image::GrayImage::new(512, 480).save(&black).unwrap();
+    let after_goal = dir.join("after-goal.gtpath");
+    write_path(&after_goal, 10, |_, _| {});
+    {
+        // One more image after the goal, framed as the writer frames it.
+        let mut record = vec![1u8];
+        let payload = [vec![0u8; 24], vec![100u8; PATCH_PIXELS]].concat();
+        record.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        record.extend_from_slice(&payload);
+        let crc = crc32fast::hash(&record);
+        record.extend_from_slice(&crc.to_le_bytes());
+        use std::io::Write;
+        let mut f = std::fs::File::options()
+            .append(true)
+            .open(&after_goal)
+            .unwrap();
+        f.write_all(&record).unwrap();
+    }
+    let jump = dir.join("jump.gtpath");
+    write_path(&jump, 10, |i, pose| {
+        if i >= 5 {
+            pose.x_px -= 2.56e6; // a kilometre on
+        }
+    });
+    let turn = dir.join("turn.gtpath");
+    write_path(&turn, 10, |i, pose| {
+        pose.theta_rad = if i == 4 { 1.2 } else { 0.0 }
+    });
+    let bom_config = dir.join("bom.toml");
+    std::fs::write(&bom_config, "\u{feff}[paths]\ndir = \"paths\"\n").unwrap();
+    std::fs::create_dir(dir.join("paths")).unwrap();
+    let bom_script = dir.join("bom.txt");
+    std::fs::write(&bom_script, "\u{feff}0.1 rc 0 0 0\n").unwrap();
+    let escape = dir.join("a\u{1b}[31mred");
+    let sim = |rest: &[&str]| {
+        let mut a = vec![s("sim"), s("--scenario"), s("straight")];
+        a.extend(rest.iter().map(s));
+        a
+    };
+    let ok = |name, args: Vec<String>, seconds, mb| Case {
+        name,
+        args,
+        stdout: Stdout::Read,
+        code: 0,
+        said: Vec::new(),
+        seconds,
+        mb,
+    };
+    let long_scenario = "x".repeat(100_000);
+    let cases = vec![
+        refused(
+            "sim --texture-mm-per-px 0",
+            sim(&["--texture", &tex, "--texture-mm-per-px", "0"]),
+            &["--texture-mm-per-px: expected 0.01 to 10 mm, found 0"],
+        ),
+        refused(
+            "sim --texture-mm-per-px NaN",
+            sim(&["--texture", &tex, "--texture-mm-per-px", "NaN"]),
+            &["found NaN"],
+        ),
+        refused(
+            "track --mm-per-px 1e9",
+            vec![
+                s("track"),
+                s("--frames"),
+                p(&frames),
+                s("--mm-per-px"),
+                s("1e9"),
+            ],
+            &["--mm-per-px: expected 0.01 to 10 mm"],
+        ),
+        refused(
+            "assess --mm-per-px inf",
+            vec![s("assess"), tex.clone(), s("--mm-per-px"), s("inf")],
+            &["--mm-per-px: expected 0.01 to 10 mm, found inf"],
+        ),
+        refused(
+            "track --flat-field all black",
+            vec![
+                s("track"),
+                s("--frames"),
+                p(&frames),
+                s("--flat-field"),
+                p(&black),
+            ],
+            &[
+                "black.png",
+                "its mean level: expected 32 to 240 DN, found 0",
+            ],
+        ),
+        refused(
+            "path info, a record after the goal",
+            vec![s("path"), s("info"), p(&after_goal)],
+            &["after-goal.gtpath", "a record after the goal"],
+        ),
+        refused(
+            "path info, a kilometre between images",
+            vec![s("path"), s("info"), p(&jump)],
+            &[
+                "jump.gtpath: bad record at byte",
+                "more than 4 registration intervals",
+            ],
+        ),
+        refused(
+            "sim --path, a kilometre between images",
+            sim(&["--path", &p(&jump)]),
+            &["jump.gtpath", "not repeating a damaged path"],
+        ),
+        refused(
+            "path info, a turn of 69°",
+            vec![s("path"), s("info"), p(&turn)],
+            &["turned 68.8°"],
+        ),
+        refused(
+            "sim --scenario of 100 kB",
+            vec![s("sim"), s("--scenario"), long_scenario],
+            &["characters left out"],
+        ),
+        refused(
+            "sim --path with an escape sequence in its name",
+            sim(&["--path", &p(&escape)]),
+            &["\\u{1b}[31mred"],
+        ),
+        refused(
+            "sim --report where nothing can be made",
+            sim(&["--trips", "0.5", "--report", "/proc/self/r.json"]),
+            &["/proc/self/r.json"],
+        ),
+        ok(
+            "path list --config with a byte-order mark",
+            vec![s("path"), s("list"), s("--config"), p(&bom_config)],
+            REFUSAL_S,
+            20.0,
+        ),
+        ok(
+            "mcu-sim --script with a byte-order mark",
+            vec![
+                s("mcu-sim"),
+                s("--script"),
+                p(&bom_script),
+                s("--for"),
+                s("0.3"),
+            ],
+            1.5,
+            20.0,
+        ),
+    ];
+    check_all(&dir, cases);
+    let _ = std::fs::remove_dir_all(&dir);
+}
