@@ -633,11 +633,13 @@ fn a_standard_output_that_goes_away_ends_quietly() {
             1.5,
             REFUSAL_MB,
         ),
-        // Measured 3.8–4.4 s, 118 MB: the drive goes to its end, its line dropped.
+        // Measured 3.8–4.4 s, 118 MB: the drive goes to its end, its line dropped. It
+        // renders on both cores: with the machine loaded (the other tests, another
+        // process) it took 10 s, so its time bound is a hang's, not a speed's.
         quiet(
             "sim --drive-only | closed",
             vec![s("sim"), s("--scenario"), s("straight"), s("--drive-only")],
-            6.6,
+            20.0,
             180.0,
         ),
         quiet(
@@ -741,8 +743,9 @@ fn no_damaged_log_passes() {
         refused(
             "replay --check, no frames",
             replay(&p(&empty), &["--check"]),
-            &["holds 0 registered images"],
-        ),
+            &["check failed", "no frames to check"],
+        )
+        .exit(1),
         refused(
             "replay, its attached path cut short",
             replay(&p(&bad_path), &[]),

@@ -26,7 +26,8 @@ use crate::cli::{ReplayArgs, WindowArgs};
 use crate::clock::Clock;
 use crate::mcap_log::{
     AbsoluteMsg, CommandMsg, FLAT_FIELD, JobMsg, LogFile, LogHead, LogSource, LoggedFrame, Outputs,
-    RelativeMsg, TAUGHT_PATH, read_head, read_jobs, read_outputs, stream_frames,
+    OutputsReader, RelativeMsg, TAUGHT_PATH, messages, read_head, read_jobs, read_outputs,
+    stream_frames,
 };
 use crate::output_file::{self, Named, Overwrite};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Results, Setup};
@@ -56,10 +57,34 @@ impl std::error::Error for CheckFailed {}
 pub struct Replayed {
     /// The report (truth-based figures `null`: a log holds no truth the pipeline uses).
     pub report: Report,
-    /// Every frame's outputs, in order.
+    /// Every frame's outputs, in order ([`Kept::All`]; empty when compared as they came).
     pub outputs: Vec<Outputs>,
+    /// Frames replayed.
+    pub frames: u64,
     /// Why the log's reading stopped early, if it did.
     pub truncated: Option<String>,
+    /// With [`Kept::Compared`]: how the replay compared with the log.
+    pub compared: Option<Compared>,
+}
+
+/// What a replay keeps of the outputs it replays.
+pub enum Kept {
+    /// Every frame's (tests, the window): memory grows with the log's frames.
+    All,
+    /// None: each is compared with the log's as it comes (`replay --check`), so that a
+    /// log of any length replays in the same memory.
+    Compared,
+}
+
+/// How a replay compared with its log, frame by frame.
+#[derive(Debug, Default)]
+pub struct Compared {
+    /// The first frame on which they differ, said as a failed check says it.
+    pub first_difference: Option<String>,
+    /// Frames the log holds.
+    pub logged_frames: u64,
+    /// Why reading the log's outputs stopped early, if it did (damage).
+    pub logged_stopped: Option<String>,
 }
 
 /// A log can be at most this big (an hour of every image is ≈ 60 GB).
@@ -89,10 +114,14 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     };
     let log = Arc::new(LogFile::open(file, MAX_LOG_BYTES)?);
     let (shared, name) = (log.clone(), file.clone());
+    let kept = match args.check {
+        true => Kept::Compared,
+        false => Kept::All,
+    };
     let replayed = window::with_window(&window, Scene::Replay, move |watch| {
-        replay_watched(shared, &name, watch)
+        replay_watched(shared, &name, watch, kept)
     })?;
-    let frames = replayed.outputs.len();
+    let frames = replayed.frames;
     // A damaged log is no log to pass: replayed only as far as it goes when asked.
     if let Some(why) = &replayed.truncated {
         let damaged = format!("{}: {why}", file.display());
@@ -115,11 +144,24 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         let json = serde_json::to_string_pretty(r)? + "\n";
         output_file::write(out, "--report", overwrite, json.as_bytes())?;
     }
-    if args.check {
-        let logged = read_outputs(&*log).with_context(|| file.display().to_string())?;
-        let cut = logged.stopped.is_some() || replayed.truncated.is_some();
-        compare(&logged.frames, &replayed.outputs, cut)?;
-        if let Some(why) = replayed.truncated.as_ref().or(logged.stopped.as_ref()) {
+    if let Some(compared) = &replayed.compared {
+        if let Some(difference) = &compared.first_difference {
+            return Err(CheckFailed(difference.clone()).into());
+        }
+        let cut = compared.logged_stopped.is_some() || replayed.truncated.is_some();
+        if !cut && compared.logged_frames != frames {
+            return Err(CheckFailed(format!(
+                "{}: the log has {} frames, the replay {frames}",
+                file.display(),
+                compared.logged_frames
+            ))
+            .into());
+        }
+        if let Some(why) = replayed
+            .truncated
+            .as_ref()
+            .or(compared.logged_stopped.as_ref())
+        {
             return Err(CheckFailed(format!(
                 "{}: the {frames} frames before the damage are as logged, but the log is \
                  damaged: {why}",
@@ -142,14 +184,8 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
 /// When the log was cut short, only the frames both have are compared.
 pub fn compare(logged: &[Outputs], replayed: &[Outputs], cut: bool) -> Result<()> {
     for (a, b) in logged.iter().zip(replayed) {
-        if let Some(topic) = a.differs(b) {
-            return Err(CheckFailed(format!(
-                "frame {}: {topic} differs from the log: logged {}, replayed {}",
-                a.relative.seq,
-                describe(a, topic),
-                describe(b, topic)
-            ))
-            .into());
+        if let Some(difference) = difference(a, b) {
+            return Err(CheckFailed(difference).into());
         }
     }
     if !cut && logged.len() != replayed.len() {
@@ -168,6 +204,17 @@ pub fn compare(logged: &[Outputs], replayed: &[Outputs], cut: bool) -> Result<()
     Ok(())
 }
 
+/// How the replayed outputs `b` differ from the logged `a`, if they do.
+fn difference(a: &Outputs, b: &Outputs) -> Option<String> {
+    let topic = a.differs(b)?;
+    Some(format!(
+        "frame {}: {topic} differs from the log: logged {}, replayed {}",
+        a.relative.seq,
+        describe(a, topic),
+        describe(b, topic)
+    ))
+}
+
 fn describe(o: &Outputs, topic: &str) -> String {
     let json = match topic {
         "/search/absolute" => serde_json::to_string(&o.absolute),
@@ -182,7 +229,7 @@ pub fn replay<L: LogSource + Send + Sync + ?Sized + 'static>(
     log: Arc<L>,
     file: &Path,
 ) -> Result<Replayed> {
-    replay_watched(log, file, None)
+    replay_watched(log, file, None, Kept::All)
 }
 
 /// [`replay`] with a watcher, who may hold, step and pace it.
@@ -190,6 +237,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
     bytes: Arc<L>,
     file: &Path,
     watch: Option<Watch>,
+    kept: Kept,
 ) -> Result<Replayed> {
     let name = file.display().to_string();
     let head = read_head(&*bytes).with_context(|| name.clone())?;
@@ -210,10 +258,11 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         pending: None,
         size: (width, height),
     };
-    let mut monitor = (
-        ReportBuilder::new(config.params.mm_per_px),
-        Collector::default(),
-    );
+    let collector = match kept {
+        Kept::All => Collector::All(Vec::new()),
+        Kept::Compared => Collector::Compared(Comparison::start(bytes.clone())?),
+    };
+    let mut monitor = (ReportBuilder::new(config.params.mm_per_px), collector);
     let mut totals = Totals::default();
     // A simulated run's log: teaching (unless a saved path was repeated), then the
     // repeat. A `run` session's log: its jobs as it logged them.
@@ -230,6 +279,11 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
     let mut stopped = None;
     let mut images = 0;
     for job in jobs {
+        // A job that logged no frame (a REC let go at once) is not run: its pipeline
+        // would start and end for nothing, and many of them would take the time.
+        if source.next_run() != Some(job.run) {
+            continue;
+        }
         source.run = job.run;
         let pipeline_job = match job.kind {
             JobKind::Teach => Job::Teach {
@@ -286,10 +340,13 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         stopped: stopped.map(|r| r.to_string()),
         ..totals.facts()
     });
+    let (outputs, frames, compared) = collector.finish();
     Ok(Replayed {
         report,
-        outputs: collector.outputs,
+        outputs,
+        frames,
         truncated,
+        compared,
     })
 }
 
@@ -525,6 +582,16 @@ struct ReplaySource {
     size: (u32, u32),
 }
 
+impl ReplaySource {
+    /// The run of the next frame, read ahead; `None` after the last.
+    fn next_run(&mut self) -> Option<u32> {
+        if self.pending.is_none() {
+            self.pending = self.frames.recv().ok();
+        }
+        self.pending.as_ref().map(|f| f.run)
+    }
+}
+
 impl FrameSource for ReplaySource {
     fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
         let Some(logged) = self.pending.take().or_else(|| self.frames.recv().ok()) else {
@@ -564,18 +631,114 @@ impl DriveLink for NoDrive {
     }
 }
 
-/// Keeps every frame's outputs.
-#[derive(Default)]
-struct Collector {
-    outputs: Vec<Outputs>,
+/// What the replay does with each frame's outputs ([`Kept`]).
+enum Collector {
+    /// Every frame's outputs, kept.
+    All(Vec<Outputs>),
+    /// Each frame's compared with the log's as it comes.
+    Compared(Comparison),
 }
 
 impl Monitor for Collector {
     fn record(&mut self, r: &FrameRecord) {
-        self.outputs.push(Outputs {
+        let outputs = Outputs {
             relative: RelativeMsg::of(r),
             absolute: AbsoluteMsg::of(r),
             command: CommandMsg::of(r),
-        });
+        };
+        match self {
+            Collector::All(all) => all.push(outputs),
+            Collector::Compared(c) => c.next(&outputs),
+        }
+    }
+}
+
+impl Collector {
+    /// The outputs kept, the frames replayed, and the comparison if there was one.
+    fn finish(self) -> (Vec<Outputs>, u64, Option<Compared>) {
+        match self {
+            Collector::All(all) => {
+                let n = all.len() as u64;
+                (all, n, None)
+            }
+            Collector::Compared(c) => {
+                let frames = c.frames;
+                (Vec::new(), frames, Some(c.finish()))
+            }
+        }
+    }
+}
+
+/// One of the log's frames as its outputs' reader gives them.
+enum Logged {
+    Frame(Outputs),
+    /// The reading ended early: why.
+    Stopped(String),
+}
+
+/// The log's outputs, read on a thread of their own a few frames ahead, compared with the
+/// replay's one frame at a time.
+struct Comparison {
+    logged: Receiver<Logged>,
+    frames: u64,
+    compared: Compared,
+}
+
+impl Comparison {
+    fn start<L: LogSource + Send + Sync + ?Sized + 'static>(log: Arc<L>) -> Result<Comparison> {
+        let (tx, rx) = bounded(64);
+        thread::Builder::new()
+            .name("log-outputs".into())
+            .spawn(move || {
+                let mut reader = OutputsReader::new(messages(&*log));
+                for outputs in reader.by_ref() {
+                    let item = match outputs {
+                        Ok(o) => Logged::Frame(o),
+                        Err(e) => Logged::Stopped(format!("{e:#}")),
+                    };
+                    if tx.send(item).is_err() {
+                        return;
+                    }
+                }
+                if let Some(why) = reader.stopped {
+                    let _ = tx.send(Logged::Stopped(why));
+                }
+            })
+            .context("starting the log's outputs reader")?;
+        Ok(Comparison {
+            logged: rx,
+            frames: 0,
+            compared: Compared::default(),
+        })
+    }
+
+    /// The replay's outputs of its next frame.
+    fn next(&mut self, replayed: &Outputs) {
+        self.frames += 1;
+        if self.compared.first_difference.is_some() || self.compared.logged_stopped.is_some() {
+            return;
+        }
+        match self.logged.recv() {
+            Ok(Logged::Frame(logged)) => {
+                self.compared.logged_frames += 1;
+                self.compared.first_difference = difference(&logged, replayed);
+            }
+            Ok(Logged::Stopped(why)) => self.compared.logged_stopped = Some(why),
+            // The log has no more frames: counted at the end.
+            Err(_) => {}
+        }
+    }
+
+    /// The comparison, the log's frames beyond the replay's counted.
+    fn finish(mut self) -> Compared {
+        if self.compared.first_difference.is_none() {
+            for item in self.logged.iter() {
+                match item {
+                    Logged::Frame(_) => self.compared.logged_frames += 1,
+                    Logged::Stopped(why) => self.compared.logged_stopped = Some(why),
+                }
+            }
+        }
+        self.compared
     }
 }

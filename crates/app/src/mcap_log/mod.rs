@@ -31,9 +31,10 @@ use groundtrack_vehicle::Frame;
 
 pub use messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
 pub use reader::{
-    LogHead, LoggedFrame, LoggedOutputs, Outputs, read_head, read_jobs, read_outputs, stream_frames,
+    LogHead, LoggedFrame, LoggedOutputs, Outputs, OutputsReader, read_head, read_jobs,
+    read_outputs, stream_frames,
 };
-pub use records::{LogFile, LogSource};
+pub use records::{LogFile, LogSource, Message, messages};
 pub use writer::RunInfo;
 
 use crate::clock::Clock;

@@ -14,7 +14,7 @@ use mcap::records::Record;
 use crate::bounds::Bound;
 
 use super::messages::{AbsoluteMsg, CommandMsg, InputMsg, JobMsg, RelativeMsg};
-use super::records::{LogSource, messages};
+use super::records::{LogSource, Message, messages};
 
 /// A log's description and attachments.
 #[derive(Clone, Debug, Default)]
@@ -198,45 +198,86 @@ pub fn read_jobs<L: LogSource + ?Sized>(log: &L) -> Result<Vec<JobMsg>> {
 /// Reads every frame's outputs.
 pub fn read_outputs<L: LogSource + ?Sized>(log: &L) -> Result<LoggedOutputs> {
     let mut frames = Vec::new();
-    let mut absolute: Option<AbsoluteMsg> = None;
-    let mut relative: Option<RelativeMsg> = None;
-    for message in messages(log) {
-        let message = match message {
-            Ok(m) => m,
-            Err(e) => {
-                return Ok(LoggedOutputs {
-                    frames,
-                    stopped: Some(e),
-                });
-            }
-        };
-        let data = &message.data[..];
-        match message.topic.as_str() {
-            "/search/relative" => relative = Some(serde_json::from_slice(data)?),
-            "/search/absolute" => absolute = Some(serde_json::from_slice(data)?),
-            "/control/command" => {
-                let command: CommandMsg = serde_json::from_slice(data)?;
-                // A frame's messages are written relative, command, absolute: the absolute
-                // result of the frame before is already taken.
-                let relative = relative
-                    .take()
-                    .with_context(|| format!("frame {}: a command before its pose", command.seq))?;
-                frames.push(Outputs {
-                    relative,
-                    absolute: None,
-                    command,
-                });
-            }
-            _ => {}
-        }
-        if let (Some(a), Some(last)) = (&absolute, frames.last_mut())
-            && a.seq == last.command.seq
-        {
-            last.absolute = absolute.take();
-        }
+    let mut reader = OutputsReader::new(messages(log));
+    for outputs in reader.by_ref() {
+        frames.push(outputs?);
     }
     Ok(LoggedOutputs {
         frames,
-        stopped: None,
+        stopped: reader.stopped,
     })
+}
+
+/// A log's outputs frame by frame, read as they come (for `replay --check` on a log of
+/// any length); a damaged log ends them early, saying why in [`OutputsReader::stopped`].
+pub struct OutputsReader<I> {
+    messages: I,
+    relative: Option<RelativeMsg>,
+    /// The last frame read, held until the next one begins: its absolute search's result
+    /// comes after its command.
+    held: Option<Outputs>,
+    /// Why the reading stopped early, once it has.
+    pub stopped: Option<String>,
+}
+
+impl<I: Iterator<Item = Result<Message, String>>> OutputsReader<I> {
+    /// The outputs of `messages` (a log's, from `messages`).
+    pub fn new(messages: I) -> OutputsReader<I> {
+        OutputsReader {
+            messages,
+            relative: None,
+            held: None,
+            stopped: None,
+        }
+    }
+
+    fn step(&mut self) -> Result<Option<Outputs>> {
+        loop {
+            let message = match self.messages.next() {
+                Some(Ok(m)) => m,
+                Some(Err(e)) => {
+                    self.stopped = Some(e);
+                    return Ok(self.held.take());
+                }
+                None => return Ok(self.held.take()),
+            };
+            let data = &message.data[..];
+            match message.topic.as_str() {
+                "/search/relative" => self.relative = Some(serde_json::from_slice(data)?),
+                "/search/absolute" => {
+                    let a: AbsoluteMsg = serde_json::from_slice(data)?;
+                    // A frame's messages are written relative, command, absolute: the
+                    // result belongs to the frame held.
+                    if let Some(held) = self.held.as_mut()
+                        && held.command.seq == a.seq
+                    {
+                        held.absolute = Some(a);
+                    }
+                }
+                "/control/command" => {
+                    let command: CommandMsg = serde_json::from_slice(data)?;
+                    let relative = self.relative.take().with_context(|| {
+                        format!("frame {}: a command before its pose", command.seq)
+                    })?;
+                    let next = Outputs {
+                        relative,
+                        absolute: None,
+                        command,
+                    };
+                    if let Some(done) = self.held.replace(next) {
+                        return Ok(Some(done));
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+impl<I: Iterator<Item = Result<Message, String>>> Iterator for OutputsReader<I> {
+    type Item = Result<Outputs>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        self.step().transpose()
+    }
 }
