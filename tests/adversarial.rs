@@ -821,6 +821,21 @@ fn values_paths_and_messages_are_checked_and_bounded() {
         mb,
     };
     let long_scenario = "x".repeat(100_000);
+    // A PNG's signature and header claiming 8192 × 8192 (the largest side taken): two of
+    // them are more than the memory budget, refused from their headers before a pixel.
+    let huge = dir.join("huge.png");
+    {
+        let mut ihdr = b"IHDR".to_vec();
+        ihdr.extend_from_slice(&8192u32.to_be_bytes());
+        ihdr.extend_from_slice(&8192u32.to_be_bytes());
+        ihdr.extend_from_slice(&[8, 0, 0, 0, 0]);
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        png.extend_from_slice(&13u32.to_be_bytes());
+        png.extend_from_slice(&ihdr);
+        png.extend_from_slice(&crc32fast::hash(&ihdr).to_be_bytes());
+        std::fs::write(&huge, png).unwrap();
+    }
+    let huge = p(&huge);
     let cases = vec![
         refused(
             "sim --texture-mm-per-px 0",
@@ -831,6 +846,15 @@ fn values_paths_and_messages_are_checked_and_bounded() {
             "sim --texture-mm-per-px NaN",
             sim(&["--texture", &tex, "--texture-mm-per-px", "NaN"]),
             &["found NaN"],
+        ),
+        refused(
+            "sim, two textures beyond the memory budget",
+            sim(&["--drive-only", "--texture", &huge, "--texture", &huge]),
+            &[
+                "would take 320 MiB",
+                "640 MiB with the inputs before it",
+                "512 MiB",
+            ],
         ),
         refused(
             "track --mm-per-px 1e9",

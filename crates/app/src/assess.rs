@@ -113,9 +113,9 @@ pub fn run(args: &AssessArgs) -> Result<()> {
         }
     }
     output_file::check(&outputs, &[&args.floor], overwrite)?;
-    let mut budget = input_file::Budget::default();
-    let texture =
-        input_file::texture(&args.floor, "floor photograph", args.mm_per_px, &mut budget)?;
+    let what = "floor photograph";
+    input_file::reserve_texture(&args.floor, what, &mut input_file::Budget::default())?;
+    let texture = input_file::texture(&args.floor, what, args.mm_per_px)?;
     let view = args.view.as_deref().map(|v| (v, overwrite));
     let a = assess(texture, view)?;
     outln!("{}", summary(&a).trim_end());

@@ -15,7 +15,7 @@ use groundtrack_vehicle::sim::Texture;
 pub const PNG_LIMIT: u64 = 256 << 20;
 
 /// What the inputs of one command may take in memory, summed: textures, a photograph, a
-/// path, a log's attachments. Enough for the largest texture (8192 × 8192: 384 MiB) or a
+/// path, a log's attachments. Enough for the largest texture (8192 × 8192: 320 MiB) or a
 /// path of 130 000 images (6.5 km), not for several of them.
 pub const MEMORY_BUDGET: u64 = 512 << 20;
 
@@ -91,17 +91,30 @@ pub fn read(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// The texture in the PNG `file` (`what` names it: "texture", "floor photograph"), at
-/// `mm_per_px`; its memory taken from `budget` before it is decoded.
-pub fn texture(file: &Path, what: &str, mm_per_px: f64, budget: &mut Budget) -> Result<Texture> {
-    let name = file.display().to_string();
+/// Takes from `budget` what the texture in the PNG `file` will take once decoded, from
+/// its header alone (`what` names it: "texture", "floor photograph"): every input of a
+/// command is reserved so before any is decoded.
+pub fn reserve_texture(file: &Path, what: &str, budget: &mut Budget) -> Result<()> {
+    let name = format!("{what} {}", file.display());
+    let (opened, _) = open_regular(file, PNG_LIMIT, what)?;
+    // The size is in the IHDR chunk, right after the signature.
+    let mut header = Vec::with_capacity(64);
+    opened
+        .take(64)
+        .read_to_end(&mut header)
+        .with_context(|| name.clone())?;
+    let (w, h) = png::dimensions(&header).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    budget.take(&name, Texture::bytes_for(w as usize, h as usize))
+}
+
+/// The texture in the PNG `file` (`what` names it), at `mm_per_px`.
+pub fn texture(file: &Path, what: &str, mm_per_px: f64) -> Result<Texture> {
     let bytes = read(file, PNG_LIMIT, what)?;
-    let (w, h) = png::dimensions(&bytes).map_err(|e| anyhow::anyhow!("{what} {name}: {e}"))?;
-    budget.take(
-        &format!("{what} {name}"),
-        Texture::bytes_for(w as usize, h as usize),
-    )?;
-    Ok(Texture::from_png(name, &bytes, mm_per_px)?)
+    Ok(Texture::from_png(
+        file.display().to_string(),
+        &bytes,
+        mm_per_px,
+    )?)
 }
 
 /// [`read`], as UTF-8 text; a byte-order mark at its start (which some editors write) is

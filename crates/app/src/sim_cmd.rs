@@ -341,10 +341,13 @@ pub fn build_scenario(args: &SimArgs, budget: &mut Budget) -> Result<Scenario> {
     if !args.textures.is_empty() {
         bounds::MM_PER_PX.check_named("--texture-mm-per-px", args.texture_mm_per_px)?;
     }
+    for p in &args.textures {
+        input_file::reserve_texture(p, "texture", budget)?;
+    }
     let textures = args
         .textures
         .iter()
-        .map(|p| input_file::texture(p, "texture", args.texture_mm_per_px, budget))
+        .map(|p| input_file::texture(p, "texture", args.texture_mm_per_px))
         .collect::<Result<Vec<_>>>()?;
     let mut scenario = Scenario::build(&args.scenario, args.seed)?;
     if !textures.is_empty() {
