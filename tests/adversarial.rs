@@ -20,7 +20,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use groundtrack::clock::{Clock, Pace};
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
+use groundtrack::mcap_log::{self, FLAT_FIELD, JobMsg, RunInfo, TAUGHT_PATH};
 use groundtrack::output_file::{Overwrite, partial_of};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
@@ -226,12 +226,12 @@ fn refused(name: &'static str, args: Vec<String>, said: &[&str]) -> Case {
 const REFUSAL_S: f64 = 1.0;
 const REFUSAL_MB: f64 = 17.0;
 
-/// A case that replays a log before it finds the damage at its end: measured 0.6–0.8 s,
-/// 43–44 MB.
+/// A case that replays a log before it finds the damage at its end: measured 0.6–0.9 s,
+/// 43–46 MB, 67 MB with `--check` (the log read twice at once, a chunk in each reader).
 fn replayed(case: Case) -> Case {
     Case {
-        seconds: 2.2,
-        mb: 66.0,
+        seconds: 2.4,
+        mb: 100.0,
         ..case
     }
 }
@@ -307,6 +307,41 @@ fn empty_log(file: &Path, path: Option<Vec<u8>>) {
     logger.finish().unwrap();
 }
 
+/// A session's log of `jobs` teachings that logged no frame (REC let go at once).
+fn log_of_empty_jobs(file: &Path, jobs: u32) {
+    let info = RunInfo {
+        width: 512,
+        height: 480,
+        mm_per_px: 0.390625,
+        frame_period_s: 1.0 / 70.0,
+        legs: 1,
+        search_threads: 1,
+        relative: RelativeSearch::Ours,
+        quadrant_rule: true,
+        taught_here: true,
+        source: "test".into(),
+        pace: Pace::Live,
+        control: Default::default(),
+    };
+    let attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; 512 * 480])];
+    let clock = Clock::lock_step();
+    let (sink, logger) =
+        mcap_log::start(file, Overwrite::Replace, &info, attachments, 1, &clock).unwrap();
+    for run in 0..jobs {
+        sink.job(JobMsg {
+            run,
+            kind: "teach".into(),
+            legs: 0,
+            from: "start".into(),
+            path: format!("path-{run}"),
+            taught_in_run: None,
+        })
+        .unwrap();
+    }
+    drop(sink);
+    logger.finish().unwrap();
+}
+
 #[test]
 fn outputs_never_destroy_what_is_there() {
     let dir = common::temp_dir("adversarial-outputs");
@@ -340,6 +375,12 @@ fn outputs_never_destroy_what_is_there() {
     )
     .unwrap();
     std::fs::create_dir(dir.join("paths")).unwrap();
+    let frames_config = dir.join("frames.toml");
+    std::fs::write(
+        &frames_config,
+        "[camera]\nsource = \"frames\"\nframes = \"frames\"\n[serial]\nport = \"mcu-sim\"\n",
+    )
+    .unwrap();
     let eval_out = dir.join("eval");
     std::fs::create_dir(&eval_out).unwrap();
     std::fs::write(eval_out.join("report.md"), b"# last week's report\n").unwrap();
@@ -531,6 +572,19 @@ fn outputs_never_destroy_what_is_there() {
             &["flat field", exists],
         ),
         refused(
+            "calibrate flat-field --out --overwrite, no camera to average",
+            vec![
+                s("calibrate"),
+                s("flat-field"),
+                s("--config"),
+                p(&frames_config),
+                s("--out"),
+                e.clone(),
+                s("--overwrite"),
+            ],
+            &["needs a camera"],
+        ),
+        refused(
             "calibrate flat-field --out over its config",
             vec![
                 s("calibrate"),
@@ -692,6 +746,10 @@ fn no_damaged_log_passes() {
     std::fs::remove_file(&taught).unwrap();
     let bad_path = dir.join("bad-path.mcap");
     empty_log(&bad_path, Some(cut_path));
+    let jobs = dir.join("jobs.mcap");
+    log_of_empty_jobs(&jobs, 10_000);
+    let report = dir.join("report.json");
+    std::fs::write(&report, b"{\"the report of\": \"yesterday\"}\n").unwrap();
 
     let replay = |file: &str, more: &[&str]| {
         let mut a = vec![s("replay"), s(file)];
@@ -746,6 +804,24 @@ fn no_damaged_log_passes() {
             &["check failed", "no frames to check"],
         )
         .exit(1),
+        // Ten thousand jobs without frames: none is run (each would start a pipeline).
+        // Measured 0.1 s.
+        Case {
+            seconds: 1.5,
+            ..refused(
+                "replay, 10 000 jobs without frames",
+                replay(&p(&jobs), &[]),
+                &[],
+            )
+        }
+        .exit(0),
+        // A failure after the replay: the report asked for is not written, the old one
+        // stays whole.
+        replayed(refused(
+            "replay --report --overwrite of a damaged log",
+            replay(&no_footer, &["--report", &p(&report), "--overwrite"]),
+            &["cut short at byte"],
+        )),
         refused(
             "replay, its attached path cut short",
             replay(&p(&bad_path), &[]),

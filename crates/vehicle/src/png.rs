@@ -24,12 +24,16 @@ pub fn decode_gray(bytes: &[u8]) -> Result<GrayImage, String> {
     Ok(image.into_luma8())
 }
 
-/// The width and height `bytes`, a PNG, says it has, from its header alone (nothing is
-/// decoded or allocated for the pixels).
+/// The width and height `bytes`, a PNG's first 24 bytes or more, says it has: its
+/// signature, then the IHDR chunk that the format puts first (nothing else is read).
 pub fn dimensions(bytes: &[u8]) -> Result<(u32, u32), String> {
-    ImageReader::with_format(Cursor::new(bytes), ImageFormat::Png)
-        .into_dimensions()
-        .map_err(|e| e.to_string())
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    if bytes.len() < 24 || &bytes[..8] != SIGNATURE || &bytes[12..16] != b"IHDR" {
+        return Err("not a PNG file (no PNG signature and header)".into());
+    }
+    let side =
+        |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    Ok((side(16), side(20)))
 }
 
 #[cfg(test)]
@@ -49,6 +53,9 @@ mod tests {
         png[29..33].copy_from_slice(&crc.to_be_bytes());
         let err = decode_gray(&png).unwrap_err();
         assert!(err.contains("limit"), "{err}");
+        assert_eq!(dimensions(&png[..24]), Ok((60000, 60000)));
+        assert!(dimensions(&png[..20]).is_err());
+        assert!(dimensions(b"GIF89a and more bytes than that").is_err());
         assert!(decode_gray(b"\x89PNG\r\n\x1a\n").is_err());
         assert!(decode_gray(&[]).is_err());
     }
