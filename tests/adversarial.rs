@@ -1022,3 +1022,47 @@ fn values_paths_and_messages_are_checked_and_bounded() {
     check_all(&dir, cases);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `run` with its standard output closed (the terminal of an SSH session gone): the
+/// session goes on, teaches and repeats by the script of its virtual microcontroller,
+/// and writes its report; only its lines are lost.
+#[test]
+fn run_drives_on_when_its_terminal_goes_away() {
+    let dir = common::temp_dir("adversarial-run");
+    // A metre ahead by RC between REC and STOP, then PLAY (as tests/run_log.rs).
+    let script = "0.5 rc 0 0 0\n1.0 hold rec 0.3\n1.5 rc 0 0 26\n5.3 rc 0 0 0\n\
+                  6.5 hold stop 0.3\n8.0 press play\n";
+    std::fs::write(dir.join("script.txt"), script).unwrap();
+    let config = dir.join("bench.toml");
+    std::fs::write(
+        &config,
+        "[camera]\nsource = \"sim\"\nwidth = 224\nheight = 216\nmm_per_px = 0.78125\n\
+         [sim]\nscenario = \"straight\"\n[serial]\nport = \"mcu-sim\"\nscript = \"script.txt\"\n\
+         [paths]\ndir = \"paths\"\n[repeat]\ntrips = 0.5\n",
+    )
+    .unwrap();
+    let report = dir.join("report.json");
+    let args = [
+        s("run"),
+        s("--jobs"),
+        s("2"),
+        s("--config"),
+        p(&config),
+        s("--report"),
+        p(&report),
+    ];
+    let ran = run(&args, Stdout::Closed, Duration::from_secs(120));
+    println!(
+        "run, stdout closed: exit {:?} in {:.1} s, {:.0} MB: {}",
+        ran.code, ran.seconds, ran.peak_mb, ran.stderr
+    );
+    assert_eq!(ran.code, Some(0), "{}", ran.stderr);
+    assert!(!ran.stderr.contains("panicked"), "{}", ran.stderr);
+    // Measured 15.2 s (the script's pace: real time) and 137 MB.
+    assert!(ran.seconds < 23.0, "{:.1} s", ran.seconds);
+    assert!(ran.peak_mb < 206.0, "{:.0} MB", ran.peak_mb);
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_eq!(r["repeat"]["completed_legs"], 1, "{r}");
+    assert!(dir.join("paths/path-001.gtpath").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
