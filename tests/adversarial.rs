@@ -282,8 +282,9 @@ fn records(bytes: &[u8]) -> Vec<(u8, usize, usize)> {
     out
 }
 
-/// A log with no frames: its description and flat field only.
-fn empty_log(file: &Path, path: Option<Vec<u8>>) {
+/// A log with no frames: its description, its flat field, the path `path` attached if
+/// given, and `jobs` teachings of a session that logged no frame (REC let go at once).
+fn frameless_log(file: &Path, path: Option<Vec<u8>>, jobs: u32) {
     let info = RunInfo {
         width: 512,
         height: 480,
@@ -300,30 +301,6 @@ fn empty_log(file: &Path, path: Option<Vec<u8>>) {
     };
     let mut attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; 512 * 480])];
     attachments.extend(path.map(|p| (TAUGHT_PATH.to_string(), p)));
-    let clock = Clock::lock_step();
-    let (sink, logger) =
-        mcap_log::start(file, Overwrite::Replace, &info, attachments, 1, &clock).unwrap();
-    drop(sink);
-    logger.finish().unwrap();
-}
-
-/// A session's log of `jobs` teachings that logged no frame (REC let go at once).
-fn log_of_empty_jobs(file: &Path, jobs: u32) {
-    let info = RunInfo {
-        width: 512,
-        height: 480,
-        mm_per_px: 0.390625,
-        frame_period_s: 1.0 / 70.0,
-        legs: 1,
-        search_threads: 1,
-        relative: RelativeSearch::Ours,
-        quadrant_rule: true,
-        taught_here: true,
-        source: "test".into(),
-        pace: Pace::Live,
-        control: Default::default(),
-    };
-    let attachments = vec![(FLAT_FIELD.to_string(), vec![200u8; 512 * 480])];
     let clock = Clock::lock_step();
     let (sink, logger) =
         mcap_log::start(file, Overwrite::Replace, &info, attachments, 1, &clock).unwrap();
@@ -387,7 +364,7 @@ fn outputs_never_destroy_what_is_there() {
     let crashed = dir.join("crashed.gtpath");
     std::fs::write(partial_of(&crashed), b"GTPATH and sixty images of a drive").unwrap();
     let log = dir.join("run.mcap");
-    empty_log(&log, None);
+    frameless_log(&log, None, 0);
 
     let sim = |rest: &[String]| {
         let mut a = vec![
@@ -483,9 +460,9 @@ fn outputs_never_destroy_what_is_there() {
             &["/dev/null", "not a regular file"],
         ),
         refused(
-            "sim --report into a missing directory",
-            sim(&[s("--report"), p(&dir.join("nowhere/r.json"))]),
-            &["nowhere"],
+            "sim --report under a file",
+            sim(&[s("--report"), p(&existing.join("r.json"))]),
+            &["existing.json/r.json", "cannot create"],
         ),
         refused(
             "track --out over a file",
@@ -737,7 +714,7 @@ fn no_damaged_log_passes() {
         b[attachment.1 + attachment.2 - 40] ^= 1
     });
     let empty = dir.join("empty.mcap");
-    empty_log(&empty, None);
+    frameless_log(&empty, None, 0);
     // A log whose attached path is cut short (its goal missing, its last image cut).
     let taught = dir.join("taught.gtpath");
     write_path(&taught, 10, |_, _| {});
@@ -745,9 +722,9 @@ fn no_damaged_log_passes() {
     cut_path.truncate(cut_path.len() - 100);
     std::fs::remove_file(&taught).unwrap();
     let bad_path = dir.join("bad-path.mcap");
-    empty_log(&bad_path, Some(cut_path));
+    frameless_log(&bad_path, Some(cut_path), 0);
     let jobs = dir.join("jobs.mcap");
-    log_of_empty_jobs(&jobs, 10_000);
+    frameless_log(&jobs, None, 10_000);
     let report = dir.join("report.json");
     std::fs::write(&report, b"{\"the report of\": \"yesterday\"}\n").unwrap();
 

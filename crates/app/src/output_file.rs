@@ -5,9 +5,9 @@
 //!   that is one of the inputs (the same device and inode, through symlinks and hard
 //!   links) or another of the outputs is refused, and so is an existing output unless the
 //!   command was told to overwrite (`--overwrite`; `paths.overwrite` in `run`);
-//! - the bytes go to `NAME.partial` beside the output ([`create`]), which is synced and
-//!   renamed over `NAME` only when complete ([`Pending::commit`]), so an existing file is
-//!   kept whole until the new one is;
+//! - the bytes go to `NAME.partial` beside the output ([`create`]; its directory made if
+//!   need be), which is synced and renamed over `NAME` only when complete
+//!   ([`Pending::commit`]), so an existing file is kept whole until the new one is;
 //! - a write that fails removes its partial file, or keeps it for a recording (a path
 //!   taught, a log) that holds what a drive made; a partial file found when a write
 //!   begins is never replaced, since it may be the only copy of a drive cut short.
@@ -88,15 +88,7 @@ pub fn check(outputs: &[Named], inputs: &[&Path], overwrite: Overwrite) -> Resul
             }
         }
         refuse_partial(out.file, out.what)?;
-        // Made and removed at once: a directory missing or read-only, a file system that
-        // takes no files, is said now rather than after the job.
-        let partial = partial_of(out.file);
-        File::options()
-            .write(true)
-            .create_new(true)
-            .open(&partial)
-            .with_context(|| format!("{}: cannot create {}", name(), partial.display()))?;
-        let _ = fs::remove_file(&partial);
+        probe(out.file).with_context(name)?;
         seen.push((place, out));
     }
     Ok(())
@@ -123,6 +115,35 @@ fn place_of(file: &Path) -> Result<PathBuf> {
             _ => bail!("not a file name"),
         }
     }
+}
+
+/// Tries to make, and removes, a file where `file` will be written: a directory that is
+/// read-only or a file, a file system that takes no files (`/proc`), is said before the
+/// job rather than after it. Directories still to be made (they are, by [`create`]) are
+/// tried in their nearest existing parent.
+fn probe(file: &Path) -> Result<()> {
+    let parent = match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut dir = parent;
+    while fs::symlink_metadata(dir).is_err() {
+        dir = match dir.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+    }
+    let trial = match dir == parent {
+        true => partial_of(file),
+        false => dir.join(format!(".groundtrack-probe-{}.partial", std::process::id())),
+    };
+    File::options()
+        .write(true)
+        .create_new(true)
+        .open(&trial)
+        .with_context(|| format!("cannot create {}", trial.display()))?;
+    let _ = fs::remove_file(&trial);
+    Ok(())
 }
 
 /// The partial file of `file`.
@@ -170,6 +191,10 @@ pub fn create(
     let target = fs::canonicalize(file).unwrap_or_else(|_| file.to_owned());
     refuse_existing(&target, what, overwrite)?;
     refuse_partial(&target, what)?;
+    if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
+        fs::create_dir_all(dir)
+            .with_context(|| format!("{what} {}: making {}", file.display(), dir.display()))?;
+    }
     let partial = partial_of(&target);
     let out = File::options()
         .write(true)
