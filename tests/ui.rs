@@ -16,7 +16,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use groundtrack::clock::Clock;
 use groundtrack::mcap_log::read_outputs;
-use groundtrack::replay_cmd::{compare, replay_watched};
+use groundtrack::replay_cmd::{Kept, compare, replay_watched};
 use groundtrack::report::Report;
 use groundtrack::scene::{Scene, WindowOptions, WorldView};
 use groundtrack::sim_run::{SimOutcome, SimRun, Teacher, simulate};
@@ -263,7 +263,7 @@ fn a_replay_is_paused_stepped_and_sped_up_from_the_window() {
     let bytes = Arc::new(std::fs::read(&file).unwrap());
     let logged = read_outputs(&*bytes).unwrap();
     let (watch, watcher) = watch::pair(3);
-    let session = thread::spawn(move || replay_watched(bytes, &file, Some(watch)));
+    let session = thread::spawn(move || replay_watched(bytes, &file, Some(watch), Kept::All));
     let app = App::new(watcher, Scene::Replay, WindowOptions::default());
     let mut h = Harness::builder()
         .with_size([1400.0, 860.0])

@@ -670,6 +670,8 @@ impl Collector {
 }
 
 /// One of the log's frames as its outputs' reader gives them.
+// Every item but the last is a frame: boxing it would allocate once a frame for nothing.
+#[allow(clippy::large_enum_variant)]
 enum Logged {
     Frame(Outputs),
     /// The reading ended early: why.
