@@ -135,7 +135,11 @@ impl PathStore {
                     .filter_map(|e| e.name.strip_prefix("path-")?.parse::<u32>().ok())
                     .max()
                     .unwrap_or(0);
-                format!("path-{:03}", highest + 1)
+                // Past any number a teaching cut short still holds as its partial file.
+                (highest + 1..)
+                    .map(|n| format!("path-{n:03}"))
+                    .find(|n| !output_file::partial_of(&self.file(n)).exists())
+                    .unwrap_or_default()
             }
         };
         let file = self.file(&name);
@@ -296,6 +300,18 @@ mod tests {
         let partial = output_file::partial_of(&store.file(&first));
         assert!(partial.is_file(), "the unfinished teaching kept beside it");
         fs::remove_file(&partial).unwrap();
+        // A teaching cut short as path-003 holds its number: the next is path-004.
+        fs::write(
+            output_file::partial_of(&store.file("path-003")),
+            b"cut short",
+        )
+        .unwrap();
+        let (next, w4) = store.create(&params, None, Overwrite::Refuse).unwrap();
+        drop(w4);
+        assert_eq!(next, "path-004");
+        for name in ["path-003", "path-004"] {
+            fs::remove_file(output_file::partial_of(&store.file(name))).unwrap();
+        }
         // The same name again is refused, not truncated.
         assert!(PathWriter::create_new(&store.file(&first), &params).is_err());
         fs::write(dir.join("notes.txt"), "not a path").unwrap();

@@ -660,11 +660,15 @@ impl Session<'_> {
             }
             match press {
                 Press::Rec => {
-                    taught_here = true;
-                    taught_runs.insert(name.clone(), run);
-                    say_taught(&name, &finished.path);
-                    selected = self.store.selected(Some(&name))?;
-                    at = End::Goal;
+                    say_taught(&name, &finished.path, &self.store);
+                    // A teaching cut short (no STOP) is kept as its partial file, for
+                    // inspection, not as a path to repeat: PLAY repeats what it did.
+                    if finished.path.has_goal() {
+                        taught_here = true;
+                        taught_runs.insert(name.clone(), run);
+                        selected = self.store.selected(Some(&name))?;
+                        at = End::Goal;
+                    }
                 }
                 Press::Play => {
                     if let Some(reason) = finished.stopped {
@@ -733,13 +737,15 @@ fn job_msg(run: u32, job: &Job, name: &str, taught_in_run: Option<u32>) -> JobMs
     }
 }
 
-fn say_taught(name: &str, path: &TaughtPath) {
+fn say_taught(name: &str, path: &TaughtPath, store: &PathStore) {
     let m = path.length_px() * path.params().mm_per_px / 1000.0;
-    match path.goal() {
-        Some(_) => say!("STOP: {name} taught: {} images, {m:.2} m", path.len()),
-        None => say!(
-            "{name}: teaching ended before STOP: {} images, {m:.2} m kept, no goal",
-            path.len()
+    match path.has_goal() {
+        true => say!("STOP: {name} taught: {} images, {m:.2} m", path.len()),
+        false => say!(
+            "{name}: teaching ended before STOP: {} images, {m:.2} m kept in {}, no goal \
+             (not a path to repeat)",
+            path.len(),
+            output_file::partial_of(&store.file(name)).display()
         ),
     }
 }
