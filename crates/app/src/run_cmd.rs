@@ -660,7 +660,7 @@ impl Session<'_> {
             }
             match press {
                 Press::Rec => {
-                    say_taught(&name, &finished.path, &self.store);
+                    say_taught(&name, &finished.path, self.store);
                     // A teaching cut short (no STOP) is kept as its partial file, for
                     // inspection, not as a path to repeat: PLAY repeats what it did.
                     if finished.path.has_goal() {
