@@ -29,13 +29,15 @@ use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
-/// What a case's standard output is.
+/// What a case does with the binary's standard output and error.
 #[derive(Clone, Copy, PartialEq)]
 enum Stdout {
-    /// Read to its end.
+    /// Both read to their end.
     Read,
-    /// Closed before the command writes (`| head -0`).
+    /// Standard output closed before the command writes (`| head -0`).
     Closed,
+    /// Standard error closed (a terminal gone away; what is said there is lost).
+    ErrClosed,
 }
 
 /// One run of the binary, measured.
@@ -76,15 +78,12 @@ fn run(args: &[String], stdout: Stdout, limit: Duration) -> Ran {
             String::from_utf8_lossy(&bytes).into_owned()
         })
     };
-    let out = child.stdout.take().unwrap();
-    let out = match stdout {
-        Stdout::Read => Some(drain(Box::new(out))),
-        Stdout::Closed => {
-            drop(out);
-            None
-        }
+    let (out, err) = (child.stdout.take().unwrap(), child.stderr.take().unwrap());
+    let (out, err) = match stdout {
+        Stdout::Read => (Some(drain(Box::new(out))), Some(drain(Box::new(err)))),
+        Stdout::Closed => (None, Some(drain(Box::new(err)))),
+        Stdout::ErrClosed => (Some(drain(Box::new(out))), None),
     };
-    let err = drain(Box::new(child.stderr.take().unwrap()));
     let mut peak = 0.0f64;
     let status = loop {
         peak = peak.max(peak_mb(child.id()));
@@ -101,7 +100,7 @@ fn run(args: &[String], stdout: Stdout, limit: Duration) -> Ran {
     Ran {
         code: status.code(),
         stdout: out.map(|o| o.join().unwrap()).unwrap_or_default(),
-        stderr: err.join().unwrap(),
+        stderr: err.map(|e| e.join().unwrap()).unwrap_or_default(),
         seconds: started.elapsed().as_secs_f64(),
         peak_mb: peak,
     }
@@ -673,6 +672,27 @@ fn a_standard_output_that_goes_away_ends_quietly() {
             20.0,
             180.0,
         ),
+        // Standard error closed: a refusal still exits 2, a command that says much there
+        // (-vv) still ends, neither panics.
+        Case {
+            stdout: Stdout::ErrClosed,
+            code: 2,
+            ..quiet(
+                "path info of nothing, 2> closed",
+                vec![s("path"), s("info"), p(&dir.join("nothing.gtpath"))],
+                REFUSAL_S,
+                REFUSAL_MB,
+            )
+        },
+        Case {
+            stdout: Stdout::ErrClosed,
+            ..quiet(
+                "-vv path info, 2> closed",
+                vec![s("-vv"), s("path"), s("info"), p(&path)],
+                REFUSAL_S,
+                REFUSAL_MB,
+            )
+        },
         quiet(
             "mcu-sim --for 0.5 | closed",
             vec![s("mcu-sim"), s("--for"), s("0.5")],
