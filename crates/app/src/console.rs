@@ -2,7 +2,7 @@
 //! the terminal of a vehicle's session closed. `println!` panics then; [`outln!`] and
 //! [`errln!`] do not. A line that cannot be written is dropped, and the stream is marked
 //! gone; a command whose product is its standard output (`track` without `--out`,
-//! `path info`, `run --print-config`) asks [`stdout_gone`] and ends quietly with
+//! `path info`, `run --print-config`) asks [`check_stdout`] and ends quietly with
 //! [`Gone`], while `run` keeps driving and logging without its status line.
 
 use std::fmt;
@@ -38,15 +38,10 @@ pub fn err_line(args: fmt::Arguments) {
     let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
 }
 
-/// Whether standard output has gone away (a write to it failed).
-pub fn stdout_gone() -> bool {
-    STDOUT_GONE.load(Ordering::Relaxed)
-}
-
-/// [`Gone`] as an error if standard output has gone away: a command whose output is its
-/// product stops there.
+/// [`Gone`] as an error if standard output has gone away (a write to it failed): a
+/// command whose output is its product stops there.
 pub fn check_stdout() -> anyhow::Result<()> {
-    match stdout_gone() {
+    match STDOUT_GONE.load(Ordering::Relaxed) {
         true => Err(Gone.into()),
         false => Ok(()),
     }

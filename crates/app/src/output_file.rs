@@ -226,11 +226,6 @@ fn refuse_existing(target: &Path, what: &str, overwrite: Overwrite) -> Result<()
 }
 
 impl Pending {
-    /// The output's file.
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
     /// The partial file being written.
     pub fn partial(&self) -> &Path {
         &self.partial

@@ -66,16 +66,6 @@ impl LogFile {
             len,
         })
     }
-
-    /// Its size, bytes.
-    pub fn len(&self) -> u64 {
-        self.len
-    }
-
-    /// Whether it is empty.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
 }
 
 /// How much of a log file is read at a time.
