@@ -71,6 +71,8 @@ pub struct Replayed {
 pub enum Kept {
     /// Every frame's (tests, the window): memory grows with the log's frames.
     All,
+    /// None, only counted (`replay` without `--check`).
+    Counted,
     /// None: each is compared with the log's as it comes (`replay --check`), so that a
     /// log of any length replays in the same memory.
     Compared,
@@ -116,7 +118,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let (shared, name) = (log.clone(), file.clone());
     let kept = match args.check {
         true => Kept::Compared,
-        false => Kept::All,
+        false => Kept::Counted,
     };
     let replayed = window::with_window(&window, Scene::Replay, move |watch| {
         replay_watched(shared, &name, watch, kept)
@@ -260,6 +262,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
     };
     let collector = match kept {
         Kept::All => Collector::All(Vec::new()),
+        Kept::Counted => Collector::Counted(0),
         Kept::Compared => Collector::Compared(Comparison::start(bytes.clone())?),
     };
     let mut monitor = (ReportBuilder::new(config.params.mm_per_px), collector);
@@ -635,12 +638,18 @@ impl DriveLink for NoDrive {
 enum Collector {
     /// Every frame's outputs, kept.
     All(Vec<Outputs>),
+    /// The frames, counted.
+    Counted(u64),
     /// Each frame's compared with the log's as it comes.
     Compared(Comparison),
 }
 
 impl Monitor for Collector {
     fn record(&mut self, r: &FrameRecord) {
+        if let Collector::Counted(n) = self {
+            *n += 1;
+            return;
+        }
         let outputs = Outputs {
             relative: RelativeMsg::of(r),
             absolute: AbsoluteMsg::of(r),
@@ -648,6 +657,7 @@ impl Monitor for Collector {
         };
         match self {
             Collector::All(all) => all.push(outputs),
+            Collector::Counted(_) => {}
             Collector::Compared(c) => c.next(&outputs),
         }
     }
@@ -661,6 +671,7 @@ impl Collector {
                 let n = all.len() as u64;
                 (all, n, None)
             }
+            Collector::Counted(n) => (Vec::new(), n, None),
             Collector::Compared(c) => {
                 let frames = c.frames;
                 (Vec::new(), frames, Some(c.finish()))
