@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use crate::cli::AssessArgs;
 use crate::open_loop::{self, Odometry, Script};
-use crate::output_file::{self, Named, Overwrite};
+use crate::output_file::{self, Overwrite};
 use crate::report::Report;
 use crate::sim_run::{SimRun, simulate};
 use crate::{bounds, console, input_file};
@@ -106,12 +106,7 @@ const DRIVE_M: f64 = 2.0;
 pub fn run(args: &AssessArgs) -> Result<()> {
     bounds::MM_PER_PX.check_named("--mm-per-px", args.mm_per_px)?;
     let overwrite = Overwrite::from_flag(args.overwrite);
-    let mut outputs = Vec::new();
-    for (what, file) in [("--view", &args.view), ("--json", &args.json)] {
-        if let Some(file) = file {
-            outputs.push(Named { what, file });
-        }
-    }
+    let outputs = output_file::given(&[("--view", &args.view), ("--json", &args.json)]);
     output_file::check(&outputs, &[&args.floor], overwrite)?;
     let what = "floor photograph";
     input_file::reserve_texture(&args.floor, what, &mut input_file::Budget::default())?;

@@ -57,6 +57,14 @@ pub struct Named<'a> {
     pub file: &'a Path,
 }
 
+/// The outputs given of `flags` (a flag and its optional file), for [`check`].
+pub fn given<'a>(flags: &[(&'a str, &'a Option<PathBuf>)]) -> Vec<Named<'a>> {
+    flags
+        .iter()
+        .filter_map(|&(what, file)| file.as_deref().map(|file| Named { what, file }))
+        .collect()
+}
+
 /// Refuses, before any output is written, an output that is the same file as an input or
 /// as another output, an existing output unless `overwrite` says replace, and one whose
 /// partial file cannot be made (tried, and removed). Inputs that are not there are

@@ -29,7 +29,7 @@ use crate::mcap_log::{
     OutputsReader, RelativeMsg, TAUGHT_PATH, messages, read_head, read_jobs, read_outputs,
     stream_frames,
 };
-use crate::output_file::{self, Named, Overwrite};
+use crate::output_file::{self, Overwrite};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Results, Setup};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
@@ -96,19 +96,10 @@ const MAX_LOG_BYTES: u64 = 1 << 37;
 pub fn run(args: &ReplayArgs) -> Result<()> {
     let file = &args.file;
     let overwrite = Overwrite::from_flag(args.overwrite);
-    let mut outputs = Vec::new();
-    if let Some(report) = &args.report {
-        outputs.push(Named {
-            what: "--report",
-            file: report,
-        });
-    }
-    if let Some(screenshot) = &args.window.ui_screenshot {
-        outputs.push(Named {
-            what: "--ui-screenshot",
-            file: screenshot,
-        });
-    }
+    let outputs = output_file::given(&[
+        ("--report", &args.report),
+        ("--ui-screenshot", &args.window.ui_screenshot),
+    ]);
     output_file::check(&outputs, &[file], overwrite)?;
     let window = WindowArgs {
         overwrite,

@@ -28,7 +28,7 @@ use crate::clock::{Clock, Pace};
 use crate::config::{CameraSetup, CameraSource, RunConfig, SerialSetup, TEMPLATE};
 use crate::input_file::Budget;
 use crate::mcap_log::{self, FLAT_FIELD, JobMsg, LogSink, Logger, RunInfo, TAUGHT_PATH};
-use crate::output_file::{self, Named, Overwrite};
+use crate::output_file::{self, Overwrite};
 use crate::path_store::{self, PathStore};
 use crate::pipeline::{self, DriveLink, End, FrameSource, Job, LiveCounts, Monitor, Setup};
 use crate::priority::{self, Priority};
@@ -77,16 +77,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .context("run: --config FILE.toml is needed (or --print-config)")?;
     let config = RunConfig::load(file)?;
     let overwrite = Overwrite::from_flag(args.overwrite);
-    let mut outputs = Vec::new();
-    for (what, out) in [
+    let outputs = output_file::given(&[
         ("--report", &args.report),
         ("--log", &args.log),
         ("--ui-screenshot", &args.window.ui_screenshot),
-    ] {
-        if let Some(out) = out {
-            outputs.push(Named { what, file: out });
-        }
-    }
+    ]);
     // Its inputs: the config, the flat field, and the paths kept (any may be repeated).
     let kept = PathStore::open(&config.paths_dir)?.list()?;
     let mut inputs = vec![file];

@@ -119,18 +119,13 @@ fn check_outputs(args: &SimArgs) -> Result<()> {
         Some(dir) => dump_files(dir).into(),
         None => Vec::new(),
     };
-    let mut outputs = Vec::new();
-    for (what, file) in [
+    let mut outputs = output_file::given(&[
         ("--report", &args.report),
         ("--save-path", &args.save_path),
         ("--log", &args.log),
         ("--mcu-script", &args.mcu_script),
         ("--ui-screenshot", &args.window.ui_screenshot),
-    ] {
-        if let Some(file) = file {
-            outputs.push(Named { what, file });
-        }
-    }
+    ]);
     outputs.extend(dump.iter().map(|file| Named {
         what: "--dump-frames",
         file,
