@@ -220,6 +220,19 @@ fn refused(name: &'static str, args: Vec<String>, said: &[&str]) -> Case {
     }
 }
 
+/// A command that ends well (exit 0), saying nothing asked for, within `seconds` and `mb`.
+fn ended(name: &'static str, args: Vec<String>, stdout: Stdout, seconds: f64, mb: f64) -> Case {
+    Case {
+        name,
+        args,
+        stdout,
+        code: 0,
+        said: Vec::new(),
+        seconds,
+        mb,
+    }
+}
+
 /// A refusal before any work: measured 0.00–0.04 s and 3–11 MB (a config read, a frame
 /// decoded); the time's bound is for this VM's stalls (up to a second seen).
 const REFUSAL_S: f64 = 1.0;
@@ -628,15 +641,7 @@ fn a_standard_output_that_goes_away_ends_quietly() {
     for k in 0..3 {
         std::fs::copy(&texture, frames.join(format!("frame_{k}.png"))).unwrap();
     }
-    let quiet = |name, args: Vec<String>, seconds, mb| Case {
-        name,
-        args,
-        stdout: Stdout::Closed,
-        code: 0,
-        said: Vec::new(),
-        seconds,
-        mb,
-    };
+    let quiet = |name, args, seconds, mb| ended(name, args, Stdout::Closed, seconds, mb);
     let cases = vec![
         quiet(
             "path info | closed",
@@ -884,15 +889,7 @@ fn values_paths_and_messages_are_checked_and_bounded() {
         a.extend(rest.iter().map(s));
         a
     };
-    let ok = |name, args: Vec<String>, seconds, mb| Case {
-        name,
-        args,
-        stdout: Stdout::Read,
-        code: 0,
-        said: Vec::new(),
-        seconds,
-        mb,
-    };
+    let ok = |name, args, seconds, mb| ended(name, args, Stdout::Read, seconds, mb);
     let long_scenario = "x".repeat(100_000);
     // A PNG's signature and header claiming 8192 × 8192 (the largest side taken): two of
     // them are more than the memory budget, refused from their headers before a pixel.
