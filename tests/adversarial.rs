@@ -40,6 +40,17 @@ enum Stdout {
     ErrClosed,
 }
 
+/// The disk as a case finds it.
+#[derive(Clone, Copy, PartialEq)]
+enum Disk {
+    /// Room for everything.
+    Free,
+    /// Full: no byte can be written to any file, so every output fails after it is opened
+    /// (the command run with `ulimit -f 0`, its SIGXFSZ ignored, as a full disk's ENOSPC
+    /// fails a write: here it is EFBIG).
+    Full,
+}
+
 /// One run of the binary, measured.
 struct Ran {
     code: Option<i32>,
@@ -62,8 +73,21 @@ fn peak_mb(pid: u32) -> f64 {
 /// Runs `groundtrack ARGS`, killed after `limit`; its peak resident memory read from the
 /// kernel every millisecond while it runs (`VmHWM` of its own address space: `wait4`'s
 /// figure would carry over the test process's, which `spawn` forked it from).
-fn run(args: &[String], stdout: Stdout, limit: Duration) -> Ran {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
+fn run(args: &[String], stdout: Stdout, disk: Disk, limit: Duration) -> Ran {
+    let binary = env!("CARGO_BIN_EXE_groundtrack");
+    let mut command = match disk {
+        Disk::Free => Command::new(binary),
+        Disk::Full => {
+            let mut sh = Command::new("sh");
+            sh.args([
+                "-c",
+                "ulimit -f 0; trap '' XFSZ; exec \"$0\" \"$@\"",
+                binary,
+            ]);
+            sh
+        }
+    };
+    let mut child = command
         .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -131,6 +155,7 @@ struct Case {
     name: &'static str,
     args: Vec<String>,
     stdout: Stdout,
+    disk: Disk,
     /// The exit status it must end with.
     code: i32,
     /// What its standard error must say (each), in its last line.
@@ -146,7 +171,7 @@ fn check_all(dir: &Path, cases: Vec<Case>) {
     let mut failed = Vec::new();
     for case in cases {
         let before = snapshot(dir);
-        let ran = run(&case.args, case.stdout, Duration::from_secs(120));
+        let ran = run(&case.args, case.stdout, case.disk, Duration::from_secs(120));
         let after = snapshot(dir);
         let last = ran.stderr.lines().last().unwrap_or_default().to_owned();
         println!(
@@ -213,6 +238,7 @@ fn refused(name: &'static str, args: Vec<String>, said: &[&str]) -> Case {
         name,
         args,
         stdout: Stdout::Read,
+        disk: Disk::Free,
         code: 2,
         said: said.iter().map(s).collect(),
         seconds: REFUSAL_S,
@@ -226,6 +252,7 @@ fn ended(name: &'static str, args: Vec<String>, stdout: Stdout, seconds: f64, mb
         name,
         args,
         stdout,
+        disk: Disk::Free,
         code: 0,
         said: Vec::new(),
         seconds,
@@ -624,6 +651,181 @@ fn outputs_never_destroy_what_is_there() {
                 ]
             },
             &["frame_2.png"],
+        ),
+    ];
+    check_all(&dir, cases);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A case on a full disk: it fails at its first write, after the output is opened, in one
+/// line naming the output; within `seconds` (the work before the write) and `mb`.
+fn on_a_full_disk(
+    name: &'static str,
+    args: Vec<String>,
+    said: &str,
+    seconds: f64,
+    mb: f64,
+) -> Case {
+    Case {
+        disk: Disk::Full,
+        seconds,
+        mb,
+        ..refused(name, args, &[said, "File too large"])
+    }
+}
+
+/// Every command that writes, told to replace an existing file, fails after its output is
+/// open (the disk full): the file that was there keeps its bytes, and nothing is left
+/// beside it. Measured 1.5–1.9 s and 117–127 MB for `sim`, `calibrate` and `run` (the
+/// world built before the first write), 0.7 s 41 MB `replay`, 5.1 s 49 MB `assess` (8.6 s beside this
+/// file's other tests, on two cores). `eval` writes through the same `Staged` outputs as `assess` (its report and
+/// figures all, or none): its own run takes minutes, so it is shown by the unit test of
+/// `output_file::Staged` instead.
+#[test]
+fn a_job_that_fails_after_opening_its_output_changes_nothing() {
+    let dir = common::temp_dir("adversarial-full");
+    let existing = |name: &str| {
+        let file = dir.join(name);
+        std::fs::write(&file, format!("the {name} a drive made\n")).unwrap();
+        p(&file)
+    };
+    let (report, path, log, script) = (
+        existing("report.json"),
+        existing("taught.gtpath"),
+        existing("run.mcap"),
+        existing("script.txt"),
+    );
+    let (view, json, flat) = (existing("view.png"), existing("a.json"), existing("ff.png"));
+    let dump = dir.join("dump");
+    std::fs::create_dir(&dump).unwrap();
+    std::fs::write(dump.join("truth.csv"), b"frame,t_s\n0,0\n").unwrap();
+    let texture = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures/rock_ufoai.png");
+    let frames = dir.join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    for k in 0..3 {
+        std::fs::copy(&texture, frames.join(format!("frame_{k}.png"))).unwrap();
+    }
+    let logged = dir.join("logged.mcap");
+    write_log(&logged);
+    let config = dir.join("vehicle.toml");
+    std::fs::write(
+        &config,
+        "[camera]\nsource = \"sim\"\n[serial]\nport = \"mcu-sim\"\n[paths]\ndir = \"paths\"\n",
+    )
+    .unwrap();
+    let sim = |rest: &[&str]| {
+        let mut a = vec![
+            s("sim"),
+            s("--scenario"),
+            s("straight"),
+            s("--trips"),
+            s("0.5"),
+        ];
+        a.extend(rest.iter().map(s));
+        a.push(s("--overwrite"));
+        a
+    };
+    let cases = vec![
+        on_a_full_disk(
+            "sim --save-path, teaching",
+            sim(&["--save-path", &path]),
+            "path",
+            3.0,
+            180.0,
+        ),
+        on_a_full_disk(
+            "sim --log, starting",
+            sim(&["--log", &log]),
+            "log",
+            3.0,
+            180.0,
+        ),
+        on_a_full_disk(
+            "sim --mcu-script, after the drive",
+            sim(&["--drive-only", "--mcu-script", &script]),
+            "--mcu-script",
+            3.0,
+            180.0,
+        ),
+        on_a_full_disk(
+            "sim --dump-frames, its flat field",
+            sim(&["--drive-only", "--dump-frames", &p(&dump)]),
+            "flat field",
+            3.0,
+            180.0,
+        ),
+        on_a_full_disk(
+            "track --out, its first row",
+            vec![
+                s("track"),
+                s("--frames"),
+                p(&frames),
+                s("--out"),
+                report.clone(),
+                s("--overwrite"),
+            ],
+            "--out",
+            REFUSAL_S,
+            REFUSAL_MB,
+        ),
+        on_a_full_disk(
+            "replay --report, after the replay",
+            vec![
+                s("replay"),
+                p(&logged),
+                s("--report"),
+                report.clone(),
+                s("--overwrite"),
+            ],
+            "--report",
+            2.4,
+            64.0,
+        ),
+        on_a_full_disk(
+            "assess --view --json, the view",
+            vec![
+                s("assess"),
+                p(&texture),
+                s("--mm-per-px"),
+                s("0.4"),
+                s("--view"),
+                view,
+                s("--json"),
+                json,
+                s("--overwrite"),
+            ],
+            "--view",
+            13.0,
+            75.0,
+        ),
+        on_a_full_disk(
+            "calibrate flat-field --out",
+            vec![
+                s("calibrate"),
+                s("flat-field"),
+                s("--config"),
+                p(&config),
+                s("--out"),
+                flat,
+                s("--overwrite"),
+            ],
+            "flat field",
+            3.0,
+            180.0,
+        ),
+        on_a_full_disk(
+            "run --log, starting",
+            vec![
+                s("run"),
+                s("--config"),
+                p(&config),
+                s("--log"),
+                log.clone(),
+                s("--overwrite"),
+            ],
+            "log",
+            3.0,
+            190.0,
         ),
     ];
     check_all(&dir, cases);
@@ -1045,7 +1247,7 @@ fn run_drives_on_when_its_terminal_goes_away() {
         s("--report"),
         p(&report),
     ];
-    let ran = run(&args, Stdout::Closed, Duration::from_secs(120));
+    let ran = run(&args, Stdout::Closed, Disk::Free, Duration::from_secs(120));
     println!(
         "run, stdout closed: exit {:?} in {:.1} s, {:.0} MB: {}",
         ran.code, ran.seconds, ran.peak_mb, ran.stderr

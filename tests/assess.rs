@@ -10,28 +10,17 @@
 mod common;
 
 use groundtrack::assess::{Assessment, Verdict, assess};
-use groundtrack::output_file::Overwrite;
 use groundtrack_vehicle::sim::{Material, Texture};
 
 use common::{groundtrack, temp_dir};
 
 /// Assesses every texture on two threads, in order.
 fn assess_all(textures: Vec<Texture>) -> Vec<Assessment> {
-    let dir = temp_dir("assess");
     let jobs: Vec<(usize, Texture)> = textures.into_iter().enumerate().collect();
     let (even, odd): (Vec<_>, Vec<_>) = jobs.into_iter().partition(|(i, _)| i % 2 == 0);
     let run = |part: Vec<(usize, Texture)>| {
         part.into_iter()
-            .map(|(i, t)| {
-                (
-                    i,
-                    assess(
-                        t,
-                        Some((&dir.join(format!("view-{i}.png")), Overwrite::Replace)),
-                    )
-                    .unwrap(),
-                )
-            })
+            .map(|(i, t)| (i, assess(t).unwrap().0))
             .collect::<Vec<_>>()
     };
     let (a, b) = std::thread::scope(|s| {

@@ -8,7 +8,6 @@
 //! way, how strongly it repeats) says why.
 
 use std::num::NonZeroU32;
-use std::path::Path;
 
 use anyhow::Result;
 use groundtrack_registry::SearchConfig;
@@ -21,7 +20,7 @@ use serde::Serialize;
 
 use crate::cli::AssessArgs;
 use crate::open_loop::{self, Odometry, Script};
-use crate::output_file::{self, Overwrite};
+use crate::output_file::{self, Overwrite, Staged};
 use crate::report::Report;
 use crate::sim_run::{SimRun, simulate};
 use crate::{bounds, console, input_file};
@@ -111,30 +110,31 @@ pub fn run(args: &AssessArgs) -> Result<()> {
     let what = "floor photograph";
     input_file::reserve_texture(&args.floor, what, &mut input_file::Budget::default())?;
     let texture = input_file::texture(&args.floor, what, args.mm_per_px)?;
-    let view = args.view.as_deref().map(|v| (v, overwrite));
-    let a = assess(texture, view)?;
+    let (a, view) = assess(texture)?;
+    // The view and the figures are one result: both written, or neither.
+    let mut outputs = Staged::default();
+    if let Some(file) = &args.view {
+        let size = (view.width, view.height);
+        let color = image::ColorType::L8;
+        outputs.write_png(file, "--view", overwrite, size, color, &view.data)?;
+    }
+    if let Some(json) = &args.json {
+        let text = serde_json::to_string_pretty(&a)? + "\n";
+        outputs.write(json, "--json", overwrite, text.as_bytes())?;
+    }
+    outputs.commit()?;
     outln!("{}", summary(&a).trim_end());
     if let Some(view) = &args.view {
         outln!("the camera's view: {}", view.display());
     }
-    if let Some(json) = &args.json {
-        let text = serde_json::to_string_pretty(&a)? + "\n";
-        output_file::write(json, "--json", overwrite, text.as_bytes())?;
-    }
     console::check_stdout()
 }
 
-/// Assesses `texture`; writes the camera's view of it to `view`, if given (replacing a
-/// file there as its [`Overwrite`] says).
-pub fn assess(texture: Texture, view: Option<(&Path, Overwrite)>) -> Result<Assessment> {
+/// Assesses `texture`; with the camera's view of it (one frame, standing).
+pub fn assess(texture: Texture) -> Result<(Assessment, Frame)> {
     let floor = Floor::uniform(texture.clone());
     let config = SimConfig::default();
     let frame = camera_view(&floor, &config);
-    if let Some((file, overwrite)) = view {
-        let size = (frame.width, frame.height);
-        let color = image::ColorType::L8;
-        output_file::write_png(file, "--view", overwrite, size, color, &frame.data)?;
-    }
     let stats = texture_stats(&texture.crop(STATS_SIDE, STATS_SIDE)?);
     let look = Look {
         repetition: stats.peak_prominence,
@@ -172,7 +172,7 @@ pub fn assess(texture: Texture, view: Option<(&Path, Overwrite)>) -> Result<Asse
         stopped: failed.or_else(|| report.stopped.clone()),
     };
     (assessment.verdict, assessment.reasons) = judge(&assessment);
-    Ok(assessment)
+    Ok((assessment, frame))
 }
 
 /// One frame of the floor through the realistic camera, standing.

@@ -39,6 +39,20 @@ impl<T: PartialOrd + Display + Copy> Bound<T> {
     }
 }
 
+/// The legs of `trips` round trips (two each; a half trip ends at the goal), when it is a
+/// whole or half number of them that [`LEGS`] allows.
+pub fn legs_of(trips: f64) -> Result<NonZeroU32, String> {
+    let legs = (2.0 * trips).round();
+    let whole = (2.0 * trips - legs).abs() < 1e-9;
+    match NonZeroU32::new(legs.clamp(0.0, f64::from(u32::MAX)) as u32) {
+        Some(n) if whole && LEGS.range.contains(&n) => Ok(n),
+        _ => Err(format!(
+            "expected a whole or half number of round trips from 0.5 to {}, found {trips}",
+            LEGS.range.end().get() / 2
+        )),
+    }
+}
+
 const fn bound<T>(lo: T, hi: T, unit: &'static str) -> Bound<T> {
     Bound {
         range: lo..=hi,
@@ -71,6 +85,8 @@ pub const STEER_LIMIT: Bound<f64> = bound(1.0, 100.0, "servo units");
 /// Legs of a repeat (two per round trip: 0.5 to 5000 trips).
 pub const LEGS: Bound<NonZeroU32> =
     bound(NonZeroU32::MIN, NonZeroU32::new(10_000).unwrap(), "legs");
+/// The length driven in `calibrate scale`, m.
+pub const DRIVEN_M: Bound<f64> = bound(0.1, 1000.0, "m");
 /// Threads of the absolute search's pool.
 pub const SEARCH_THREADS: Bound<usize> = bound(1, 64, "threads");
 

@@ -275,9 +275,7 @@ pub fn tracker_with(camera: &CameraSetup, ff: &Frame) -> Result<Tracker> {
 }
 
 fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
-    if !(length_m.is_finite() && (0.1..=1000.0).contains(&length_m)) {
-        bail!("--length-m: expected 0.1 to 1000 m, found {length_m}");
-    }
+    bounds::DRIVEN_M.check_named("--length-m", length_m)?;
     let cam = &config.camera;
     // An hour of frames is more than any drive takes.
     let limit = (3600.0 * cam.frame_rate_hz) as u64;

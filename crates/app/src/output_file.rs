@@ -8,6 +8,9 @@
 //! - the bytes go to `NAME.partial` beside the output ([`create`]; its directory made if
 //!   need be), which is synced and renamed over `NAME` only when complete
 //!   ([`Pending::commit`]), so an existing file is kept whole until the new one is;
+//! - outputs that make one result (a report and its figures, a directory of frames) are
+//!   all written and synced before any is renamed into place ([`Staged`]), so a job that
+//!   fails half-way through them changes none;
 //! - a write that fails removes its partial file, or keeps it for a recording (a path
 //!   taught, a log) that holds what a drive made; a partial file found when a write
 //!   begins is never replaced, since it may be the only copy of a drive cut short.
@@ -44,7 +47,8 @@ pub enum Unfinished {
     /// Nothing: the partial file is removed (a report, a CSV, a PNG: made again by running
     /// the command again).
     Removed,
-    /// The partial file, for inspection (a path taught, a log: a drive's record).
+    /// The partial file, for inspection (a path taught, a log: a drive's record), unless
+    /// nothing was written to it.
     Kept,
 }
 
@@ -239,25 +243,132 @@ impl Pending {
         &self.partial
     }
 
+    /// "WHAT FILE: writing FILE.partial", what a failed write says it was doing.
+    pub fn writing(&self) -> String {
+        format!(
+            "{} {}: writing {}",
+            self.what,
+            self.target.display(),
+            self.partial.display()
+        )
+    }
+
     /// Syncs `file` (the partial file, all written) and renames it over the output, then
     /// syncs the directory so that the rename survives a power cut.
     pub fn commit(mut self, file: File) -> Result<()> {
-        let name = format!("{} {}", self.what, self.target.display());
-        file.sync_all()
-            .with_context(|| format!("{name}: syncing {}", self.partial.display()))?;
-        drop(file);
+        self.sync(file)?;
+        self.rename()?;
+        sync_dir(&self.target);
+        Ok(())
+    }
+
+    /// Syncs `file`, the partial file all written, and closes it.
+    fn sync(&self, file: File) -> Result<()> {
+        file.sync_all().with_context(|| {
+            format!(
+                "{} {}: syncing {}",
+                self.what,
+                self.target.display(),
+                self.partial.display()
+            )
+        })
+    }
+
+    /// Renames the partial file over the output.
+    fn rename(&mut self) -> Result<()> {
         refuse_existing(&self.target, &self.what, self.overwrite)?;
-        fs::rename(&self.partial, &self.target)
-            .with_context(|| format!("{name}: renaming {} over it", self.partial.display()))?;
+        fs::rename(&self.partial, &self.target).with_context(|| {
+            format!(
+                "{} {}: renaming {} over it",
+                self.what,
+                self.target.display(),
+                self.partial.display()
+            )
+        })?;
         self.committed = true;
-        let dir = match self.target.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        // A directory that cannot be opened or synced (some file systems) leaves the
-        // rename to the kernel's own time; the file itself is synced.
-        if let Ok(d) = File::open(dir) {
-            let _ = d.sync_all();
+        Ok(())
+    }
+}
+
+/// Syncs the directory of `file`, so that a rename there survives a power cut. A directory
+/// that cannot be opened or synced (some file systems) leaves it to the kernel's own time;
+/// the file itself is synced.
+fn sync_dir(file: &Path) {
+    let dir = match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Outputs that make one result (a report and its figures, a frame directory): each is
+/// written whole and synced as its partial file, and only when all are does
+/// [`Staged::commit`] rename them into place, so that a job failing half-way through its
+/// outputs changes none of the files that were there. Dropped uncommitted, the partial
+/// files are removed.
+#[derive(Debug, Default)]
+pub struct Staged {
+    ready: Vec<Pending>,
+}
+
+impl Staged {
+    /// Writes `bytes` as the output `file` (`what` names it in messages), not yet renamed
+    /// into place.
+    pub fn write(
+        &mut self,
+        file: &Path,
+        what: &str,
+        overwrite: Overwrite,
+        bytes: &[u8],
+    ) -> Result<()> {
+        use std::io::Write;
+        let (mut out, pending) = create(file, what, overwrite, Unfinished::Removed)?;
+        out.write_all(bytes).with_context(|| pending.writing())?;
+        pending.sync(out)?;
+        self.ready.push(pending);
+        Ok(())
+    }
+
+    /// Writes `pixels` (`size`, `color`) as the PNG `file`, not yet renamed into place.
+    pub fn write_png(
+        &mut self,
+        file: &Path,
+        what: &str,
+        overwrite: Overwrite,
+        size: (u32, u32),
+        color: image::ColorType,
+        pixels: &[u8],
+    ) -> Result<()> {
+        use image::ImageEncoder;
+        let mut png = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut png)
+            .write_image(pixels, size.0, size.1, color.into())
+            .with_context(|| format!("{what} {}: encoding a PNG", file.display()))?;
+        self.write(file, what, overwrite, &png)
+    }
+
+    /// Adds an output written through [`create`]: `file`, its partial file all written.
+    pub fn add(&mut self, pending: Pending, file: File) -> Result<()> {
+        pending.sync(file)?;
+        self.ready.push(pending);
+        Ok(())
+    }
+
+    /// Renames every output into place, then syncs their directories.
+    pub fn commit(mut self) -> Result<()> {
+        for pending in &mut self.ready {
+            pending.rename()?;
+        }
+        let mut dirs: Vec<&Path> = self
+            .ready
+            .iter()
+            .filter_map(|p| p.target.parent())
+            .collect();
+        dirs.dedup();
+        for dir in dirs {
+            sync_dir(&dir.join("."));
         }
         Ok(())
     }
@@ -265,27 +376,22 @@ impl Pending {
 
 impl Drop for Pending {
     fn drop(&mut self) {
-        if !self.committed && self.unfinished == Unfinished::Removed {
+        // An empty partial file (its first write failed: the disk full) holds no drive.
+        let empty = fs::metadata(&self.partial).is_ok_and(|m| m.len() == 0);
+        if !self.committed && (self.unfinished == Unfinished::Removed || empty) {
             let _ = fs::remove_file(&self.partial);
         }
     }
 }
 
-/// Writes `bytes` as the output `file` at once: [`create`], write, [`Pending::commit`].
+/// Writes `bytes` as the output `file` at once (a [`Staged`] of one).
 pub fn write(file: &Path, what: &str, overwrite: Overwrite, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let (mut out, pending) = create(file, what, overwrite, Unfinished::Removed)?;
-    out.write_all(bytes).with_context(|| {
-        format!(
-            "{what} {}: writing {}",
-            file.display(),
-            pending.partial.display()
-        )
-    })?;
-    pending.commit(out)
+    let mut staged = Staged::default();
+    staged.write(file, what, overwrite, bytes)?;
+    staged.commit()
 }
 
-/// Writes an image as the PNG output `file` (see [`write`]): `size` pixels of `color`.
+/// Writes an image as the PNG output `file` at once: `size` pixels of `color`.
 pub fn write_png(
     file: &Path,
     what: &str,
@@ -294,12 +400,9 @@ pub fn write_png(
     color: image::ColorType,
     pixels: &[u8],
 ) -> Result<()> {
-    use image::ImageEncoder;
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(pixels, size.0, size.1, color.into())
-        .with_context(|| format!("{what} {}: encoding a PNG", file.display()))?;
-    write(file, what, overwrite, &png)
+    let mut staged = Staged::default();
+    staged.write_png(file, what, overwrite, size, color, pixels)?;
+    staged.commit()
 }
 
 #[cfg(test)]
@@ -368,13 +471,50 @@ mod tests {
     }
 
     #[test]
+    fn outputs_staged_together_change_nothing_unless_all_are_written() {
+        let dir = scratch("staged");
+        let (report, figure) = (dir.join("report.md"), dir.join("fig.png"));
+        fs::write(&report, b"last week's").unwrap_or_default();
+        fs::write(partial_of(&figure), b"a crash's").unwrap_or_default();
+        let mut staged = Staged::default();
+        let written = staged.write(&report, "--out", Overwrite::Replace, b"this week's");
+        assert!(written.is_ok(), "{written:?}");
+        let failed = staged.write(&figure, "figure", Overwrite::Replace, b"a figure");
+        assert!(failed.is_err(), "its partial file is there");
+        drop(staged);
+        assert_eq!(fs::read(&report).unwrap_or_default(), b"last week's");
+        assert!(!partial_of(&report).exists());
+        assert!(!figure.exists());
+        fs::remove_file(partial_of(&figure)).unwrap_or_default();
+        let mut staged = Staged::default();
+        let both = staged
+            .write(&report, "--out", Overwrite::Replace, b"this week's")
+            .and_then(|()| staged.write(&figure, "figure", Overwrite::Replace, b"a figure"));
+        assert!(both.is_ok(), "{both:?}");
+        assert_eq!(
+            fs::read(&report).unwrap_or_default(),
+            b"last week's",
+            "not yet"
+        );
+        staged.commit().expect("committed");
+        assert_eq!(fs::read(&report).unwrap_or_default(), b"this week's");
+        assert_eq!(fs::read(&figure).unwrap_or_default(), b"a figure");
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_partial_file_left_by_a_crash_is_never_replaced() {
         let dir = scratch("partial");
         let file = dir.join("taught.gtpath");
+        let partial = partial_of(&file);
         let (out, pending) =
             create(&file, "path", Overwrite::Refuse, Unfinished::Kept).expect("created");
         drop((out, pending));
-        let partial = partial_of(&file);
+        assert!(!partial.exists(), "nothing written: nothing kept");
+        let (mut out, pending) =
+            create(&file, "path", Overwrite::Refuse, Unfinished::Kept).expect("created");
+        std::io::Write::write_all(&mut out, b"GTPATH").unwrap_or_default();
+        drop((out, pending));
         assert!(partial.exists(), "kept for inspection");
         let err = check(&[named("path", &file)], &[], Overwrite::Replace).expect_err("refused");
         assert!(

@@ -160,24 +160,35 @@ impl PathStore {
 pub struct PathOutput {
     writer: PathWriter,
     pending: Pending,
+    /// "path FILE", for messages.
+    name: String,
 }
 
 impl PathOutput {
     /// Starts the path file `file` (see [`output_file::create`]).
     pub fn create(file: &Path, params: &PathParams, overwrite: Overwrite) -> Result<PathOutput> {
+        let name = format!("path {}", file.display());
         let (out, pending) = output_file::create(file, "path", overwrite, Unfinished::Kept)?;
-        let writer = PathWriter::new(out, pending.partial(), params)?;
-        Ok(PathOutput { writer, pending })
+        let writer = PathWriter::new(out, pending.partial(), params)
+            .with_context(|| format!("{name}: writing its header"))?;
+        Ok(PathOutput {
+            writer,
+            pending,
+            name,
+        })
     }
 
     /// Appends one registered image.
     pub fn append(&mut self, image: &GroundImage) -> Result<()> {
-        Ok(self.writer.append(image)?)
+        let name = &self.name;
+        (self.writer.append(image)).with_context(|| format!("{name}: appending an image"))
     }
 
     /// Appends the goal and puts the file in its place.
     pub fn finish(self, goal: &ImagePose) -> Result<()> {
-        let out = self.writer.finish(goal)?;
+        let name = &self.name;
+        let out =
+            (self.writer.finish(goal)).with_context(|| format!("{name}: writing its goal"))?;
         self.pending.commit(out)
     }
 }

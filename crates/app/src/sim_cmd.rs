@@ -7,7 +7,7 @@ use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use groundtrack_registry::{PathParams, TaughtPath};
 use groundtrack_vehicle::sim::{
     POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, expected_image_motion,
@@ -18,7 +18,7 @@ use image::ColorType::L8;
 use crate::cli::{SimArgs, WindowArgs};
 use crate::clock::Clock;
 use crate::input_file::Budget;
-use crate::output_file::{self, Named, Overwrite, Unfinished};
+use crate::output_file::{self, Named, Overwrite, Staged, Unfinished};
 use crate::report::Report;
 use crate::scene::{Scene, WorldView};
 use crate::sim_run::{SimRun, Teacher, simulate, simulate_logged};
@@ -146,7 +146,7 @@ fn dump_files(dir: &Path) -> [PathBuf; 2] {
 /// Teaches the scenario (or takes `--path`) and repeats it; prints our figures beside the
 /// paper's and writes the report.
 fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Result<()> {
-    let legs = legs_of(args.trips)?;
+    let legs = bounds::legs_of(args.trips).map_err(|e| anyhow!("--trips: {e}"))?;
     let config = SimConfig {
         seed: args.seed,
         ..SimConfig::default()
@@ -255,15 +255,6 @@ fn world_view(run: &SimRun) -> WorldView {
     }
 }
 
-/// Legs of `trips` round trips: two each, a half trip ends at the goal.
-pub fn legs_of(trips: f64) -> Result<NonZeroU32> {
-    let legs = (2.0 * trips).round();
-    if !(1.0..=10_000.0).contains(&legs) || (2.0 * trips - legs).abs() > 1e-9 {
-        bail!("--trips must be a whole or half number from 0.5 to 5000, not {trips}");
-    }
-    NonZeroU32::new(legs as u32).context("--trips")
-}
-
 /// The short table: our figures beside the paper's.
 fn print_table(r: &Report) {
     let rp = &r.repeat;
@@ -355,6 +346,8 @@ pub fn build_scenario(args: &SimArgs, budget: &mut Budget) -> Result<Scenario> {
 /// Nth frame as PNG and the true poses as `truth.csv` into the directory (replacing files
 /// there only with [`Overwrite::Replace`]).
 pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32, Overwrite)>) -> Result<DriveSummary> {
+    // The frames, their truth and the flat field are one result: all written, or none.
+    let mut staged = Staged::default();
     let mut csv = match dump {
         Some((dir, _, overwrite)) => {
             let [truth, flat_field] = dump_files(dir);
@@ -364,7 +357,7 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32, Overwrite)>) -> Res
             }
             let ff = world.config().camera.flat_field(200.0);
             let size = (ff.width, ff.height);
-            output_file::write_png(&flat_field, "flat field", overwrite, size, L8, &ff.data)?;
+            staged.write_png(&flat_field, "flat field", overwrite, size, L8, &ff.data)?;
             let (file, pending) =
                 output_file::create(&truth, "--dump-frames", overwrite, Unfinished::Removed)?;
             let mut w = BufWriter::new(file);
@@ -373,7 +366,7 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32, Overwrite)>) -> Res
                 "frame,t_s,x_px,y_px,theta_deg,camera_x_m,camera_y_m,camera_theta_deg,\
                  vehicle_x_m,vehicle_y_m,vehicle_theta_deg,speed_mps,scale"
             )
-            .with_context(|| format!("writing {}", pending.partial().display()))?;
+            .with_context(|| pending.writing())?;
             Some((w, pending))
         }
         None => None,
@@ -416,16 +409,17 @@ pub fn drive(world: &mut SimWorld, dump: Option<(&Path, u32, Overwrite)>) -> Res
             truth.speed_mps,
             truth.scale
         )
-        .with_context(|| format!("writing {}", pending.partial().display()))?;
+        .with_context(|| pending.writing())?;
         let path = dir.join(format!("frame_{:06}.png", frame.seq));
         let size = (frame.width, frame.height);
-        output_file::write_png(&path, "frame", overwrite, size, L8, &frame.data)?;
+        staged.write_png(&path, "frame", overwrite, size, L8, &frame.data)?;
     }
     if let Some((w, pending)) = csv {
-        let name = pending.partial().display().to_string();
+        let name = pending.writing();
         let file = w.into_inner().map_err(|e| e.into_error()).context(name)?;
-        pending.commit(file)?;
+        staged.add(pending, file)?;
     }
+    staged.commit()?;
     let truth = world.truth();
     Ok(DriveSummary {
         distance_m: truth.distance_m,

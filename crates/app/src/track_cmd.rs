@@ -114,7 +114,7 @@ impl Csv {
     fn name(&self) -> String {
         match self {
             Csv::Stdout(_) => "writing the CSV to standard output".into(),
-            Csv::File(_, pending) => format!("writing {}", pending.partial().display()),
+            Csv::File(_, pending) => pending.writing(),
         }
     }
 

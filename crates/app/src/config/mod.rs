@@ -11,17 +11,17 @@ use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use groundtrack_control::{ControlParams, SpeedProfile};
 use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
 use crate::bounds::{
-    ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT, creep,
+    self, ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT,
+    creep,
 };
 use crate::input_file;
 use crate::output_file::Overwrite;
-use crate::sim_cmd::legs_of;
 use raw::{RawConfig, SourceKind};
 
 /// The config of the defaults, with a comment on every key.
@@ -306,13 +306,8 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
             ));
         }
     }
-    let legs = legs_of(raw.repeat.trips).map_err(|_| {
-        bad(
-            "repeat.trips",
-            "a whole or half number from 0.5 to 5000",
-            &raw.repeat.trips,
-        )
-    })?;
+    let legs =
+        bounds::legs_of(raw.repeat.trips).map_err(|e| anyhow!("{name}: repeat.trips: {e}"))?;
     let sp = &raw.speed;
     let cruise_mps = within("speed.cruise_mps", sp.cruise_mps, CRUISE_MPS)?;
     let speed = SpeedProfile {
@@ -443,7 +438,7 @@ mod tests {
             ),
             (
                 "[repeat]\ntrips = 0.3",
-                "repeat.trips: expected a whole or half number",
+                "repeat.trips: expected a whole or half number of round trips",
             ),
             (
                 "[realtime]\npriority = 120",

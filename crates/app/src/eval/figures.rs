@@ -13,7 +13,7 @@ use groundtrack_control::{Direction, Pose};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::output_file::{self, Overwrite};
+use crate::output_file::{Overwrite, Staged};
 use crate::trace::{Stage, Trace};
 
 /// Every figure's size in pixels.
@@ -75,19 +75,13 @@ pub const GREY: RGBColor = RGBColor(150, 150, 150);
 /// A fourth colour (the reverse legs, the rule off).
 pub const GREEN: RGBColor = RGBColor(20, 150, 60);
 
-/// Draws `chart` into the PNG file `file`, [`SIZE`] pixels (replacing one only with
-/// [`Overwrite::Replace`]).
-pub fn draw(chart: &Chart, file: &Path, overwrite: Overwrite) -> Result<()> {
+/// Draws `chart` as the PNG file `file`, [`SIZE`] pixels, staged in `outputs` (replacing a
+/// file there only with [`Overwrite::Replace`]).
+pub fn draw(chart: &Chart, file: &Path, outputs: &mut Staged, overwrite: Overwrite) -> Result<()> {
     let mut rgb = vec![0u8; SIZE.0 as usize * SIZE.1 as usize * 3];
     draw_into(chart, file, &mut rgb)?;
-    output_file::write_png(
-        file,
-        "figure",
-        overwrite,
-        SIZE,
-        image::ColorType::Rgb8,
-        &rgb,
-    )
+    let color = image::ColorType::Rgb8;
+    outputs.write_png(file, "figure", overwrite, SIZE, color, &rgb)
 }
 
 /// Draws `chart` into `rgb`, [`SIZE`] pixels of 8-bit RGB; `file` names it in errors.
@@ -417,8 +411,14 @@ pub fn true_deviation(runs: &[(&str, RGBColor, &Trace)], title: &str) -> Chart {
     }
 }
 
-/// Draws `chart` as `dir/name`, returning the file name.
-pub fn save(chart: &Chart, dir: &Path, name: &str, overwrite: Overwrite) -> Result<String> {
-    draw(chart, &dir.join(name), overwrite).with_context(|| format!("drawing {name}"))?;
+/// Draws `chart` as `dir/name` (see [`draw`]), returning the file name.
+pub fn save(
+    chart: &Chart,
+    dir: &Path,
+    name: &str,
+    outputs: &mut Staged,
+    overwrite: Overwrite,
+) -> Result<String> {
+    draw(chart, &dir.join(name), outputs, overwrite).with_context(|| format!("drawing {name}"))?;
     Ok(name.to_string())
 }

@@ -19,7 +19,7 @@ use groundtrack_vehicle::sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::EvalArgs;
-use crate::output_file::{self, Named, Overwrite};
+use crate::output_file::{self, Named, Overwrite, Staged};
 use crate::stats::Stats;
 use experiments::{Closed, Drive, Plan, QuadrantRule, SPEEDS_MPS, Steering};
 use figures::{BLUE, RED};
@@ -103,9 +103,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out {}: cannot make the directory", args.out.display()))?;
     let e = evaluate(plan)?;
-    let figures = draw_figures(&e, &args.out, overwrite)?;
+    // The report and its figures are one result: all written, or none replaced.
+    let mut staged = Staged::default();
+    let figures = draw_figures(&e, &args.out, &mut staged, overwrite)?;
     let text = tables::report(&e, &figures);
-    output_file::write(&report, "--out", overwrite, text.as_bytes())?;
+    staged.write(&report, "--out", overwrite, text.as_bytes())?;
+    staged.commit()?;
     outln!("{}", report.display());
     if let Some(readme) = &args.readme {
         let stamp = format!("{} ({}):", e.stamp(), e.machine);
@@ -266,8 +269,13 @@ fn fundamental_test(plan: Plan, bar: &ProgressBar) -> Result<Vec<Drive>> {
     Ok(all.into_iter().map(|(_, d)| d).collect())
 }
 
-/// Draws every figure into `dir`: (file name, caption).
-fn draw_figures(e: &Evaluation, dir: &Path, overwrite: Overwrite) -> Result<Vec<(String, String)>> {
+/// Draws every figure of `e` into `dir`, staged in `outputs`; their files and captions.
+fn draw_figures(
+    e: &Evaluation,
+    dir: &Path,
+    outputs: &mut Staged,
+    overwrite: Overwrite,
+) -> Result<Vec<(String, String)>> {
     let legs = e.indoor.report.repeat.legs;
     let indoor = &e.indoor.trace;
     let outdoor = &e.outdoor.trace;
@@ -319,7 +327,12 @@ fn draw_figures(e: &Evaluation, dir: &Path, overwrite: Overwrite) -> Result<Vec<
     FIGURES
         .into_iter()
         .zip(list)
-        .map(|(file, (caption, chart))| Ok((figures::save(&chart, dir, file, overwrite)?, caption)))
+        .map(|(file, (caption, chart))| {
+            Ok((
+                figures::save(&chart, dir, file, outputs, overwrite)?,
+                caption,
+            ))
+        })
         .collect()
 }
 
