@@ -76,25 +76,40 @@ impl Stdout {
 /// a line, a name) cannot flood the terminal.
 pub const MESSAGE_CHARS: usize = 300;
 
+/// One word of a message (a run without spaces: a value, a name, a path it echoes) is cut
+/// to about this many characters.
+pub const ECHO_CHARS: usize = 100;
+
 /// `text` fit for a terminal, on one line: control characters (an escape sequence, a
-/// newline, a NUL in a file name) written as escapes, and the middle of a text longer than
-/// [`MESSAGE_CHARS`] left out, keeping its start (what and which file) and its end (why).
+/// newline, a NUL in a file name) written as escapes; the middle of a word longer than
+/// [`ECHO_CHARS`] and of a text longer than [`MESSAGE_CHARS`] left out, keeping their
+/// start (what and which file) and their end (why).
 pub fn printable(text: &str) -> String {
-    let escaped: Vec<char> = text
+    let escaped: String = text
         .chars()
         .flat_map(|c| match c.is_control() {
             true => c.escape_default().collect::<Vec<_>>(),
             false => vec![c],
         })
         .collect();
-    if escaped.len() <= MESSAGE_CHARS {
-        return escaped.into_iter().collect();
+    let words: Vec<String> = escaped
+        .split(' ')
+        .map(|word| shortened(word, ECHO_CHARS))
+        .collect();
+    shortened(&words.join(" "), MESSAGE_CHARS)
+}
+
+/// `text` with its middle left out (and said to be) when it has more than `most` characters.
+fn shortened(text: &str, most: usize) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    if chars.len() <= most {
+        return text.to_owned();
     }
-    let (head, tail) = (MESSAGE_CHARS * 2 / 3, MESSAGE_CHARS / 3);
-    let left_out = escaped.len() - head - tail;
-    let mut out: String = escaped[..head].iter().collect();
+    let (head, tail) = (most * 2 / 3, most / 3);
+    let left_out = chars.len() - head - tail;
+    let mut out: String = chars[..head].iter().collect();
     out.push_str(&format!(" […{left_out} characters left out…] "));
-    out.extend(&escaped[escaped.len() - tail..]);
+    out.extend(&chars[chars.len() - tail..]);
     out
 }
 
@@ -141,5 +156,17 @@ mod tests {
         assert!(shown.starts_with("config x: value 'yyy") && shown.ends_with("yyy' is bad"));
         assert!(shown.contains("characters left out"));
         assert_eq!(printable("short"), "short");
+        // An echoed value is cut on its own, the message around it kept whole.
+        let echoed = format!(
+            "camera.source: unknown variant `{}`, expected `sim`",
+            "x".repeat(5000)
+        );
+        let shown = printable(&echoed);
+        assert!(shown.chars().count() < ECHO_CHARS + 80, "{shown}");
+        assert!(
+            shown.starts_with("camera.source: unknown variant `xx"),
+            "{shown}"
+        );
+        assert!(shown.ends_with("xx`, expected `sim`"), "{shown}");
     }
 }

@@ -3,7 +3,6 @@
 //! the virtual pilot's drive, optionally writing what the camera sees (`--dump-frames`).
 
 use std::io::{BufWriter, Write};
-use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
