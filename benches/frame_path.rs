@@ -4,7 +4,7 @@
 //! realistic camera), live — the absolute search running on its own pool beside it, its
 //! results collected when they are ready. The frames follow one another without waiting
 //! for the frame period, so a search (one every 5 cm) runs beside most frames: harder
-//! than on the vehicle, where it runs beside one frame in two. Budget: p99 ≤ 1 ms (DESIGN), goal 0.5 ms. The
+//! than on the vehicle, where it runs beside one frame in two. Budget: p99 ≤ 1 ms (docs/method.md §8), goal 0.5 ms. The
 //! frames are logged once by a simulated teach and repeat and read back from the log; the
 //! bench prints the p99 of the frames it timed beside criterion's median.
 //!

@@ -1,5 +1,5 @@
 //! The relative search on simulator frames (wood grain, realistic camera, 0.26 m/s): one
-//! frame, both groups, on one core. Budget (DESIGN): median ≤ 0.25 ms; goal ≤ 0.1 ms
+//! frame, both groups, on one core. Budget (docs/method.md §8): median ≤ 0.25 ms; goal ≤ 0.1 ms
 //! (paper: 3.5 ms mean on a 2011 laptop). Also the SAD kernel alone over the paper's whole
 //! window, SIMD against the scalar reference; and the paper's search as published
 //! (`--search paper`), to compare.

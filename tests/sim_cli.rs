@@ -1,5 +1,5 @@
 //! `groundtrack sim` teaching and repeating from the command line: the report JSON with
-//! every key of DESIGN.md, `--save-path` keeping the taught path and `--path` repeating it
+//! every key ARCHITECTURE.md lists, `--save-path` keeping the taught path and `--path` repeating it
 //! the day after without teaching, and bad input refused with one line and exit 2.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
@@ -26,7 +26,7 @@ fn report(file: &Path) -> Value {
     serde_json::from_str(&fs::read_to_string(file).unwrap()).unwrap()
 }
 
-/// Every key DESIGN.md lists for the report.
+/// Every key ARCHITECTURE.md lists for the report.
 fn assert_design_keys(r: &Value) {
     let top = [
         "scenario",

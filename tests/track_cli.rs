@@ -1,4 +1,4 @@
-//! `groundtrack track` on frames of known motion: the CSV has DESIGN.md's columns, frame 0
+//! `groundtrack track` on frames of known motion: the CSV has ARCHITECTURE.md's columns, frame 0
 //! is the identity, and every pose follows the true image motion.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap

@@ -1,7 +1,7 @@
 //! `groundtrack calibrate`: what a new vehicle's camera needs measured once.
 //!
 //! - `flat-field`: frames of a plain, evenly lit surface (a sheet of paper under the
-//!   vehicle) averaged into SPEC §1's reference image, which the tracker divides each frame
+//!   vehicle) averaged into method.md §1's reference image, which the tracker divides each frame
 //!   by to even out the LED fall-off. Written as a PNG for the config's `camera.flat_field`.
 //! - `scale`: mm per pixel from a straight drive of a measured length: the tracker follows
 //!   the floor from REC to STOP, and the length over the pixels travelled is the scale.

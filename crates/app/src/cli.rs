@@ -1,4 +1,4 @@
-//! The command line of DESIGN.md: every subcommand is listed here, including those that
+//! The command line: every subcommand is listed here, including those that
 //! later issues implement (they answer "not implemented yet" with exit 2 for now).
 
 use std::path::PathBuf;

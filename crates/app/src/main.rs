@@ -1,5 +1,5 @@
 //! The `groundtrack` binary: parses the command line, runs the subcommand, prints an error
-//! once and turns it into the exit code of DESIGN.md (0 ok, 1 a check failed, 2 bad usage
+//! once and turns it into the exit code every command keeps (0 ok, 1 a check failed, 2 bad usage
 //! or bad input).
 
 use std::process::ExitCode;

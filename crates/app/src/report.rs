@@ -1,4 +1,4 @@
-//! The report of a run (DESIGN.md, `sim` / `replay` report JSON): built frame by frame on
+//! The report of a run (ARCHITECTURE.md, `sim` / `replay` report JSON): built frame by frame on
 //! the monitor thread from the real-time thread's records, with the truth where the
 //! simulator knows it. Lengths in mm, angles in degrees, times in ms.
 
@@ -16,7 +16,7 @@ use crate::trace::{SearchFacts, Stage, Trace};
 use crate::world_frame::to_world;
 
 /// An accepted correction that moves the estimate this much farther from the truth is a
-/// false acceptance (DESIGN.md).
+/// false acceptance (ARCHITECTURE.md, report JSON).
 const FALSE_ACCEPT_MM: f64 = 2.0;
 
 /// The report JSON.

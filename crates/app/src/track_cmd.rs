@@ -1,5 +1,5 @@
 //! `groundtrack track`: the relative search on a directory of frames, written as the
-//! `track` CSV of DESIGN.md (`frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros`), so that
+//! `track` CSV of ARCHITECTURE.md (`frame,x_px,y_px,theta_deg,x_mm,y_mm,quality,micros`), so that
 //! anyone can run it on frames they recorded and put it beside other trackers.
 
 use std::fs::{self, File};

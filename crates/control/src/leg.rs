@@ -1,5 +1,5 @@
 //! One leg of a repeat: the taught way points in the order they are driven, and the choice
-//! of the way point to steer for (SPEC §5): the closest of the way points ahead that is
+//! of the way point to steer for (method.md §5): the closest of the way points ahead that is
 //! more than 0.05 m from the current position.
 
 /// A pose in the right-handed world frame: metres, radians counter-clockwise.

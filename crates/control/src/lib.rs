@@ -1,4 +1,4 @@
-//! Teach-and-repeat control (SPEC §5): the mode state machine ([`Modes`]), way-point
+//! Teach-and-repeat control (method.md §5): the mode state machine ([`Modes`]), way-point
 //! selection along a leg ([`Leg`]), the steering law with the paper's gains
 //! ([`steer`]), the speed profile ([`SpeedProfile`]) and the failsafes ([`Failsafe`]).
 //!

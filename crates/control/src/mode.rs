@@ -1,4 +1,4 @@
-//! The mode state machine (SPEC §5): REC starts recording and STOP ends it (start = where
+//! The mode state machine (method.md §5): REC starts recording and STOP ends it (start = where
 //! REC was pressed, goal = where STOP was); PLAY at the start drives the path forward, at
 //! the goal backwards, and the vehicle shuttles between them for the preset number of
 //! legs, then stops. STOP or a failsafe stops it at any time.

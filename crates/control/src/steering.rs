@@ -1,4 +1,4 @@
-//! The steering law (SPEC §5) for four-wheel steering: the signed lateral deviation L from
+//! The steering law (method.md §5) for four-wheel steering: the signed lateral deviation L from
 //! the segment P_{m−1} → P_m (pixels) and the heading deviation dA = θ − θ_m (degrees)
 //! give `δ_f = −K_p·L − K_r·dA`, `δ_r = −K_p·L + K_r·dA`, clamped to ±100 servo units.
 //! Same phase moves the vehicle sideways; opposite phase turns it. Driving backwards the
@@ -33,7 +33,7 @@ impl Default for SteeringConfig {
 }
 
 /// What a person may tune of the control law: the speed profile and the steering gains
-/// (SPEC §5's K_p and K_r, and the servo limit). The path gives the scale.
+/// (method.md §5's K_p and K_r, and the servo limit). The path gives the scale.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControlParams {
     /// Speeds and ramps.

@@ -1,4 +1,4 @@
-//! Applying a search's result to the pose (SPEC §4, eq. 5). The search ran on a frame
+//! Applying a search's result to the pose (method.md §4, eq. 5). The search ran on a frame
 //! taken at P_SEARCH; by the time it ends the estimate has moved on to P_FOUND. The error
 //! (T, Δθ) belongs to the older pose, and the motion since, V = P_FOUND − P_SEARCH, was
 //! measured with the old heading, so it turns by Δθ too:

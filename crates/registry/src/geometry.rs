@@ -1,4 +1,4 @@
-//! Where a registered ground image sits (SPEC §3): the 44 × 44 square at the centre of the
+//! Where a registered ground image sits (method.md §3): the 44 × 44 square at the centre of the
 //! half-resolution image, and the coordinates that tie its pixels to the full-resolution
 //! frame, whose centre `c = (W/2, H/2)` the poses turn about (the `track` convention).
 

@@ -1,4 +1,4 @@
-//! Registered ground images, the path file and the absolute search (SPEC §3, §4).
+//! Registered ground images, the path file and the absolute search (method.md §3, §4).
 //!
 //! While teaching, every 0.05 m of estimated travel the [`Registrar`] says to register the
 //! 44 × 44 square at the centre of the half-resolution image ([`HalfImage`]) with the

@@ -1,4 +1,4 @@
-//! The taught path (SPEC §3): the ground images registered every 0.05 m of estimated
+//! The taught path (method.md §3): the ground images registered every 0.05 m of estimated
 //! travel while teaching, whose poses are also the path's way points, its start and its
 //! goal; and the registrar that decides when to register.
 
@@ -33,7 +33,7 @@ pub struct PathParams {
 }
 
 impl PathParams {
-    /// SPEC's parameters for a camera of `width × height` at `mm_per_px`.
+    /// The method's parameters (method.md) for a camera of `width × height` at `mm_per_px`.
     pub fn new(width: u32, height: u32, mm_per_px: f64) -> PathParams {
         PathParams {
             width,

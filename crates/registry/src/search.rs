@@ -1,4 +1,4 @@
-//! The absolute search (SPEC §4): a registered ground image looked for in the current
+//! The absolute search (method.md §4): a registered ground image looked for in the current
 //! half-resolution image around where the pose estimate expects it, ±32 pixels and ±15
 //! rotation steps of atan(1/128); the four 22 × 22 quadrants' own minima must agree before
 //! the whole image's minimum, refined below a pixel and a step, is taken as the pose error.
@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
 
-/// Parameters of the absolute search. The defaults are SPEC §4's.
+/// Parameters of the absolute search. The defaults are method.md §4's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SearchConfig {
     /// Translations searched each way, half-resolution pixels (±0.025 m).

@@ -1,4 +1,4 @@
-//! Every parameter of the relative search in one place; the defaults are SPEC §2's.
+//! Every parameter of the relative search in one place; the defaults are method.md §2's.
 
 use thiserror::Error;
 
@@ -42,19 +42,19 @@ pub struct TrackerConfig {
     pub width: u32,
     /// Frame height the tracker expects.
     pub height: u32,
-    /// Reference pixels per group (SPEC: 768, two per column of a 384-wide area).
+    /// Reference pixels per group (method.md: 768, two per column of a 384-wide area).
     pub pixels_per_group: usize,
-    /// Tracking area width (SPEC: 384 of 512, chosen).
+    /// Tracking area width (method.md: 384 of 512, chosen).
     pub area_width: u32,
     /// Tracking area height.
     pub area_height: u32,
     /// Vertical distance D between the two areas' rotation centres.
     pub centre_distance: u32,
-    /// Translation search half-range, pixels (SPEC: 8).
+    /// Translation search half-range, pixels (method.md: 8).
     pub search_px: i32,
-    /// Rotation search half-range, steps (SPEC: 5).
+    /// Rotation search half-range, steps (method.md: 5).
     pub search_steps: i32,
-    /// Rotation step, radians (SPEC: atan(1/128)).
+    /// Rotation step, radians (method.md: atan(1/128)).
     pub step_rad: f64,
     /// Sub-pixel refinement.
     pub subpixel: SubPixel,
@@ -78,7 +78,7 @@ pub struct TrackerConfig {
 }
 
 impl TrackerConfig {
-    /// SPEC's parameters for a frame of `width × height`: the tracking areas keep their
+    /// The method's parameters (method.md) for a frame of `width × height`: the tracking areas keep their
     /// proportions (384 × 240 of 512 × 480, centres a quarter of the height apart) and the
     /// group size follows the area width (two pixels per column).
     pub fn for_frame(width: u32, height: u32) -> TrackerConfig {

@@ -1,4 +1,4 @@
-//! One reference pixel group (SPEC §2): its tracking area and rotation centre, each pixel's
+//! One reference pixel group (method.md §2): its tracking area and rotation centre, each pixel's
 //! Q9.7 coordinates and illuminance, selection by column maximum and minimum, the SAD
 //! search, the rigid update and the wrap-around with reselection.
 

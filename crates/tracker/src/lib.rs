@@ -1,4 +1,4 @@
-//! Relative search (SPEC §2): visual odometry from the floor's texture.
+//! Relative search (method.md §2): visual odometry from the floor's texture.
 //!
 //! Two groups of 768 reference pixels, chosen by column maximum and minimum in two
 //! overlapping tracking areas, are followed from frame to frame by a SAD search over
@@ -6,7 +6,7 @@
 //! group moves rigidly, pixels that leave their area wrap around to the other side and are
 //! selected anew. The two groups' motions give the frame's translation and rotation, which
 //! are integrated (negatively: the image moves opposite to the vehicle) into a pose in the
-//! `track` convention of DESIGN.md.
+//! `track` convention (ARCHITECTURE.md).
 //!
 //! Beyond the paper: a sub-pixel refinement of each group's motion (carried in the Q9.7
 //! coordinates), a quality figure per frame and a `lost` state instead of a silent wrong

@@ -1,4 +1,4 @@
-//! The integrated pose in image pixels, in the `track` convention of DESIGN.md: a point
+//! The integrated pose in image pixels, in the `track` convention (ARCHITECTURE.md): a point
 //! `p_f` of frame f lies at `R(θ)·(p_f − c) + c + (x, y)` in frame 0.
 
 /// Position (pixels) and rotation (radians) of the current frame in frame 0's image.
@@ -13,7 +13,7 @@ pub struct ImagePose {
 }
 
 impl ImagePose {
-    /// Adds one frame's motion, negatively (SPEC §2: the image moves opposite to the
+    /// Adds one frame's motion, negatively (method.md §2: the image moves opposite to the
     /// vehicle). `v` and `omega` map the previous frame onto the current one about the
     /// image centre: `p_cur = R(ω)(p_prev − c) + c + v`. The translation is rotated by the
     /// new heading, which composes the two maps exactly (the paper rotates by the old one;

@@ -1,5 +1,5 @@
 //! The relative search, frame after frame: both groups searched and refined, combined into
-//! the frame's translation and rotation (SPEC §2), integrated into a pose; a quality figure
+//! the frame's translation and rotation (method.md §2), integrated into a pose; a quality figure
 //! per frame and a `lost` state when there is nothing trustworthy to track.
 
 use thiserror::Error;

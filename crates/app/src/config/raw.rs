@@ -1,5 +1,5 @@
 //! The config file as it is written: one struct a table, every key with its default (the
-//! defaults of SPEC.md come from the crates that own them), unknown keys refused. Nothing
+//! defaults of docs/method.md come from the crates that own them), unknown keys refused. Nothing
 //! here is checked beyond its type; [`super::RunConfig`] checks the values.
 
 use std::path::PathBuf;
@@ -60,7 +60,7 @@ pub struct RawCamera {
 
 impl Default for RawCamera {
     fn default() -> Self {
-        // SPEC §1's camera, as the simulator's default camera has it.
+        // method.md §1's camera, as the simulator's default camera has it.
         let sim = groundtrack_vehicle::sim::CameraConfig::default();
         RawCamera {
             source: SourceKind::V4l2,

@@ -1,4 +1,4 @@
-//! The paper's experiments (SPEC §7), each run in the simulator as the tests run them: the
+//! The paper's experiments (method.md §7), each run in the simulator as the tests run them: the
 //! fundamental test (open-loop odometry over 10 m on every floor), the carpet test (the
 //! four-quadrant rule on and off), the indoor course for 10.5 round trips and the outdoor
 //! path repeated the next day. A quick plan runs each shorter, for CI.
@@ -154,7 +154,7 @@ pub fn teach_and_repeat(scenario: Scenario, legs: u32, search: SearchConfig) -> 
     })
 }
 
-/// Whether the absolute search's four-quadrant rule (SPEC §4) is on.
+/// Whether the absolute search's four-quadrant rule (method.md §4) is on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QuadrantRule {
     /// A match is accepted only when the four quadrants agree.

@@ -1,4 +1,4 @@
-//! `groundtrack eval`: the paper's experiments (SPEC §7) run again in the simulator — the
+//! `groundtrack eval`: the paper's experiments (method.md §7) run again in the simulator — the
 //! fundamental test on every floor at both speeds, the carpet test with the four-quadrant
 //! rule on and off, the indoor course for 10.5 round trips, the outdoor path repeated the
 //! next day, the searches' times on this machine and the memory — written as `report.md`

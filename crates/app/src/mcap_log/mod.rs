@@ -1,7 +1,7 @@
 //! MCAP logs that the Foxglove app and the `mcap` tools open as they are, and reading them
 //! back for replay. The real-time thread hands each frame's record (and, every Nth frame,
 //! a copy of its image in a recycled buffer) to the `logger` thread through a [`LogSink`];
-//! the logger writes the topics of DESIGN.md — Foxglove's well-known schemas in protobuf
+//! the logger writes the topics of ARCHITECTURE.md — Foxglove's well-known schemas in protobuf
 //! (`/camera/image`, `/pose`, `/tf`, `/path/taught`, `/truth/pose`, `/log`), our own in
 //! JSON with their JSON Schemas (`/search/relative`, `/search/absolute`,
 //! `/control/command`, `/vehicle/input`) — in zstd chunks flushed about once a second.

@@ -17,7 +17,7 @@ use groundtrack_vehicle::Frame;
 use crate::priority::{SEARCH_NICE, lower_current_thread};
 use crate::relative_search::RelativeSearch;
 
-/// The absolute search is asked for within this distance of a registered image (SPEC §4).
+/// The absolute search is asked for within this distance of a registered image (method.md §4).
 pub const SEARCH_RADIUS_MM: f64 = 25.0;
 
 /// Within this distance a registered image counts as reached, passed or not.
@@ -187,7 +187,7 @@ impl Localizer {
     /// or come within 2 mm of it) and that image was not searched just before; returns its
     /// index. Never waits.
     ///
-    /// Not as soon as the image is the nearest, as SPEC §4 reads: with images 5 cm apart
+    /// Not as soon as the image is the nearest, as method.md §4 reads: with images 5 cm apart
     /// that is 25 mm before it, where the frame shows the registered patch near its edge
     /// and matches it worse (indoors, SAD 10.7 DN/px there against 3.6 at 3 mm, and an
     /// occasional rejection on the unchanged floor; decision 0003).

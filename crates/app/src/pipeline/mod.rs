@@ -1,4 +1,4 @@
-//! The threaded pipeline of DESIGN.md: a camera thread, the real-time thread (relative
+//! The threaded pipeline (ARCHITECTURE.md, threads and channels): a camera thread, the real-time thread (relative
 //! search, registration or the asking and collecting of absolute searches, and control),
 //! a drive thread, the absolute search on a rayon pool of its own, a monitor thread that
 //! builds the report, and while teaching with `--save-path` a path-writer thread. All are

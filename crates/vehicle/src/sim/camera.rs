@@ -1,4 +1,4 @@
-//! The simulated downward camera (SPEC §1): bilinear sampling of the floor under the
+//! The simulated downward camera (method.md §1): bilinear sampling of the floor under the
 //! camera pose, barrel distortion, camera-height jitter (scale), motion blur over the
 //! exposure, LED fall-off with its flat-field reference, sensor read and shot noise, 8-bit
 //! output.
@@ -8,7 +8,7 @@
 //! at `(−q_x, +q_y) · mm_per_px` in the camera's (vehicle-aligned) frame: the image's −X
 //! axis is the vehicle's forward direction and image +Y is the vehicle's left (a
 //! reflection, because the camera looks down). [`expected_image_motion`] turns two camera
-//! poses into the image motion of DESIGN.md's `track` convention.
+//! poses into the image motion of the `track` convention (ARCHITECTURE.md).
 
 use std::ops::Range;
 
@@ -26,7 +26,7 @@ use super::texture::Texture;
 use crate::camera::Frame;
 use crate::pose::Pose2;
 
-/// Everything about the simulated camera. [`CameraConfig::default`] is realistic (SPEC §1
+/// Everything about the simulated camera. [`CameraConfig::default`] is realistic (method.md §1
 /// chosen values, and a modest flicker); [`CameraConfig::ideal`] turns every imperfection
 /// off.
 #[derive(Clone, Debug, PartialEq)]
@@ -168,7 +168,7 @@ impl CameraConfig {
     }
 }
 
-/// The image motion between two camera poses in DESIGN.md's `track` convention: a point
+/// The image motion between two camera poses in the `track` convention (ARCHITECTURE.md): a point
 /// `p_f` of the image taken at `camera_f` lies at `R(θ)·(p_f − c) + c + (x_px, y_px)` in the
 /// image taken at `camera_0`. Returns `(x_px, y_px, θ_rad)`.
 pub fn expected_image_motion(

@@ -1,4 +1,4 @@
-//! The vehicle (SPEC §6): four-wheel steering, servo rate limits, a first-order speed
+//! The vehicle (method.md §6): four-wheel steering, servo rate limits, a first-order speed
 //! response, forward and backward driving, and the body outline for collisions.
 //!
 //! Kinematics about the midpoint between the axles, wheelbase `L`, front and rear wheel
