@@ -249,10 +249,11 @@ pub struct EvalArgs {
     /// Directory for the report (report.md) and figures (PNG).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Also rewrite the measured tables of this README (between its `<!-- eval:NAME -->`
-    /// and `<!-- /eval -->` markers) with this run's, naming the command and the date.
+    /// Also rewrite the measured tables in this file (between its `<!-- eval:NAME -->` and
+    /// `<!-- /eval -->` markers) with this run's, naming the command and the date; given
+    /// again for another file (each rewrites the tables it marks; every table marked once).
     #[arg(long, value_name = "FILE", conflicts_with = "quick")]
-    pub readme: Option<PathBuf>,
+    pub readme: Vec<PathBuf>,
     /// Replace output files that exist (each kept until its new one is complete).
     #[arg(long)]
     pub overwrite: bool,

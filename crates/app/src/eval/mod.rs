@@ -3,14 +3,14 @@
 //! rule on and off, the indoor course for 10.5 round trips, the outdoor path repeated the
 //! next day, the searches' times on this machine and the memory — written as `report.md`
 //! with our figures beside the paper's and PNG figures in the manner of its Figs. 10–13 and
-//! 16–18. `--quick` shortens every run (CI runs it); `--readme` rewrites the README's
-//! measured tables from a full run.
+//! 16–18. `--quick` shortens every run (CI runs it); `--readme` rewrites the measured tables
+//! of the README and `docs/measured.md` from a full run.
 
 pub mod experiments;
 pub mod figures;
 pub mod tables;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant, SystemTime};
 
@@ -52,7 +52,10 @@ impl Evaluation {
     /// "Measured by `groundtrack eval …` on DATE".
     pub fn stamp(&self) -> String {
         let command = match self.plan {
-            Plan::Full => "groundtrack eval --out docs/eval --readme README.md --overwrite",
+            Plan::Full => {
+                "groundtrack eval --out docs/eval --readme README.md --readme docs/measured.md \
+                 --overwrite"
+            }
             Plan::Quick => "groundtrack eval --quick --out DIR",
         };
         format!("Measured by `{command}` on {}", self.date)
@@ -81,10 +84,7 @@ const README_TABLES: [&str; 3] = ["fundamental", "teach-and-repeat", "processing
 pub fn run(args: &EvalArgs) -> Result<()> {
     let plan = if args.quick { Plan::Quick } else { Plan::Full };
     // A README that cannot be rewritten is found out before the minutes of running.
-    if let Some(readme) = &args.readme {
-        let text = read_readme(readme)?;
-        replace_tables(&text, &README_TABLES.map(|n| (n, String::new())), readme)?;
-    }
+    marked_tables(&args.readme)?;
     // The report's files are looked at before the minutes of running, too.
     let overwrite = Overwrite::from_flag(args.overwrite);
     let report = args.out.join("report.md");
@@ -108,22 +108,61 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let figures = draw_figures(&e, &args.out, &mut staged, overwrite)?;
     let text = tables::report(&e, &figures);
     staged.write(&report, "--out", overwrite, text.as_bytes())?;
-    staged.commit()?;
-    outln!("{}", report.display());
-    if let Some(readme) = &args.readme {
-        let stamp = format!("{} ({}):", e.stamp(), e.machine);
-        let blocks = [
-            ("fundamental", tables::fundamental(&e)),
-            ("teach-and-repeat", tables::teach_and_repeat(&e)),
-            ("processing", tables::processing(&e)),
-        ]
-        .map(|(name, t)| (name, format!("{stamp}\n\n{}", t.markdown())));
+    let stamp = format!("{} ({}):", e.stamp(), e.machine);
+    let tables = [
+        ("fundamental", tables::fundamental(&e)),
+        ("teach-and-repeat", tables::teach_and_repeat(&e)),
+        ("processing", tables::processing(&e)),
+    ]
+    .map(|(name, t)| (name, format!("{stamp}\n\n{}", t.markdown())));
+    for (readme, marked) in marked_tables(&args.readme)? {
+        let blocks: Vec<_> = tables
+            .iter()
+            .filter(|(name, _)| marked.contains(name))
+            .cloned()
+            .collect();
         let text = replace_tables(&read_readme(readme)?, &blocks, readme)?;
         // Its own tables rewritten in place is what `--readme` asks for.
-        output_file::write(readme, "--readme", Overwrite::Replace, text.as_bytes())?;
+        staged.write(readme, "--readme", Overwrite::Replace, text.as_bytes())?;
+    }
+    staged.commit()?;
+    outln!("{}", report.display());
+    for readme in &args.readme {
         outln!("{}", readme.display());
     }
     Ok(())
+}
+
+/// The tables each of `readmes` marks, checked: every file marks one at least, and every
+/// table is marked in one file exactly.
+fn marked_tables(readmes: &[PathBuf]) -> Result<Vec<(&Path, Vec<&'static str>)>> {
+    let mut marked = Vec::new();
+    for readme in readmes {
+        let text = read_readme(readme)?;
+        let names: Vec<&str> = README_TABLES
+            .into_iter()
+            .filter(|name| text.contains(&format!("<!-- eval:{name} -->")))
+            .collect();
+        if names.is_empty() {
+            bail!(
+                "--readme {}: no `<!-- eval:NAME -->` marker (NAME one of {})",
+                readme.display(),
+                README_TABLES.join(", ")
+            );
+        }
+        let blank: Vec<_> = names.iter().map(|n| (*n, String::new())).collect();
+        replace_tables(&text, &blank, readme)?;
+        marked.push((readme.as_path(), names));
+    }
+    if !readmes.is_empty() {
+        for name in README_TABLES {
+            let count = marked.iter().filter(|(_, n)| n.contains(&name)).count();
+            if count != 1 {
+                bail!("--readme: the table `<!-- eval:{name} -->` is marked in {count} of the files, not one");
+            }
+        }
+    }
+    Ok(marked)
 }
 
 /// One experiment of the plan, with its weight on the progress bar (simulated seconds).
