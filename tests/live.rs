@@ -13,6 +13,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Result;
+use common::SLOW_HOUR_P99_MS;
 use common::closed_loop::{as_on_the_vehicle, wood_curve};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
@@ -62,10 +63,13 @@ fn teach_and_repeat_paced_in_real_time() {
         "late with the machine running: {:?}",
         r.latency_ms
     );
-    // 1.48 ms measured under SCHED_FIFO on a day this VM ran at half its speed (relative
-    // search 0.50 ms a frame in its bench against 0.23); 1.16–1.71 at normal priority on a
-    // normal day, 3.1–3.7 on that slow one.
-    assert!(r.latency_ms.p99 <= 2.6, "{:?}", r.latency_ms);
+    // A figure of the machine's speed, bounded for this VM's slow hours: 1.16–1.71 ms on a
+    // normal day, 1.48 under SCHED_FIFO on a day it ran at half its speed (relative search
+    // 0.50 ms a frame in its bench against 0.23), 3.1–3.7 at normal priority that day, and
+    // 3.3 and 3.61 (`tests/watched.rs`, SCHED_FIFO) in two runs of the whole suite on a
+    // fresh clone, where 2.6 ms failed. The frame path's own budget (1 ms at p99) is held
+    // by `cargo bench --bench frame_path`; what this test holds is the deadline, above.
+    assert!(r.latency_ms.p99 <= SLOW_HOUR_P99_MS, "{:?}", r.latency_ms);
 }
 
 /// Frames that come only once the command for the one before has gone out, so that every

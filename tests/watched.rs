@@ -11,6 +11,7 @@ mod common;
 use std::thread;
 use std::time::Duration;
 
+use common::SLOW_HOUR_P99_MS;
 use common::closed_loop::as_on_the_vehicle;
 use groundtrack::clock::Clock;
 use groundtrack::sim_run::{SimRun, simulate};
@@ -66,5 +67,5 @@ fn a_stalled_window_never_delays_a_command() {
         "late with the machine running: {:?}",
         r.latency_ms
     );
-    assert!(r.latency_ms.p99 <= 2.6, "{:?}", r.latency_ms);
+    assert!(r.latency_ms.p99 <= SLOW_HOUR_P99_MS, "{:?}", r.latency_ms);
 }

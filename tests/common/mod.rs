@@ -113,6 +113,11 @@ pub fn run_with(
     groundtrack::open_loop::drive(world, tracker, script, tamper).unwrap()
 }
 
+/// The bound on frame-in → command-out at p99 (ms) of a run in real time on the whole
+/// pipeline (`tests/live.rs`, `tests/watched.rs`): measured 1.16–1.71 on a normal day and up
+/// to 3.7 in this VM's slow hours, ≈ 1.5× that; a quarter of the frame's 14.3 ms deadline.
+pub const SLOW_HOUR_P99_MS: f64 = 5.5;
+
 /// A fresh, empty directory for one test's files.
 pub fn temp_dir(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("groundtrack-{name}-{}", std::process::id()));

@@ -158,7 +158,9 @@ fn marked_tables(readmes: &[PathBuf]) -> Result<Vec<(&Path, Vec<&'static str>)>>
         for name in README_TABLES {
             let count = marked.iter().filter(|(_, n)| n.contains(&name)).count();
             if count != 1 {
-                bail!("--readme: the table `<!-- eval:{name} -->` is marked in {count} of the files, not one");
+                bail!(
+                    "--readme: the table `<!-- eval:{name} -->` is marked in {count} of the files, not one"
+                );
             }
         }
     }

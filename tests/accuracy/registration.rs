@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
+use crate::common;
 
 use groundtrack_registry::{
     Geometry, GroundImage, HalfImage, IMAGE_BYTES, PathParams, PathWriter, Registrar, path_file,

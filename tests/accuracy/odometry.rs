@@ -7,9 +7,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
+use crate::common;
 
-use common::{Odometry, Script, floor_scenario, run, run_config, s_curves, straight};
+use crate::common::{Odometry, Script, floor_scenario, run, run_config, s_curves, straight};
 use groundtrack_tracker::TrackerConfig;
 use groundtrack_vehicle::sim::{Floor, Material};
 

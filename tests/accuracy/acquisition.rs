@@ -7,11 +7,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
-
 use std::path::Path;
 
-use common::{StepErrors, floor_scenario, tracker_for};
+use crate::common::{StepErrors, floor_scenario, tracker_for};
 use groundtrack_tracker::GrayImage;
 use groundtrack_vehicle::sim::{Floor, Material, Scenario, SimConfig, SimWorld, Texture};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};

@@ -7,7 +7,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
+use crate::common;
 
 use groundtrack_tracker::GrayImage;
 use groundtrack_vehicle::sim::{Scenario, SimConfig, SimWorld};

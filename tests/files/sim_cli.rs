@@ -6,9 +6,8 @@
 
 use std::fs;
 use std::path::Path;
-mod common;
 
-use common::groundtrack;
+use crate::common::groundtrack;
 use serde_json::Value;
 
 /// `sim --scenario straight --trips 0.5` with `extra`; it must succeed.

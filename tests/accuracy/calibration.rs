@@ -5,11 +5,11 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
-use common::{Odometry, Script, floor_scenario, run_with, s_curves};
+use crate::common::{Odometry, Script, floor_scenario, run_with, s_curves};
 use groundtrack::calibrate::{average, corrected, evenness, sim_over_a_sheet, tracker_with};
 use groundtrack::config::RunConfig;
 use groundtrack_tracker::Tracker;

@@ -7,12 +7,10 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
-
 use groundtrack::assess::{Assessment, Verdict, assess};
 use groundtrack_vehicle::sim::{Material, Texture};
 
-use common::{groundtrack, temp_dir};
+use crate::common::{groundtrack, temp_dir};
 
 /// Assesses every texture on two threads, in order.
 fn assess_all(textures: Vec<Texture>) -> Vec<Assessment> {

@@ -6,7 +6,7 @@
 //! command compared with the logged ones, so a change to any algorithm that moves a result
 //! fails here, naming the first frame and topic where it moved. After a change that is
 //! meant to move them, write them anew with
-//! `cargo test --release --test golden -- --ignored write_the_golden_logs` and say why in
+//! `cargo test --release --test accuracy -- --ignored golden::write_the_golden_logs` and say why in
 //! the commit. Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap

@@ -5,9 +5,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
-
-use common::{Odometry, Script, floor_scenario, run_sim, s_curves, straight};
+use crate::common::{Odometry, Script, floor_scenario, run_sim, s_curves, straight};
 use groundtrack_tracker::TrackerConfig;
 use groundtrack_vehicle::sim::{CameraConfig, Floor, Material, SimConfig};
 

@@ -7,11 +7,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
-
 use std::collections::BTreeMap;
 
-use common::{groundtrack, temp_dir};
+use crate::common::{groundtrack, temp_dir};
 
 /// The report's tables by their section's title: header and rows of cells.
 fn tables(md: &str) -> BTreeMap<String, (Vec<String>, Vec<Vec<String>>)> {

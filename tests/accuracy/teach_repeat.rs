@@ -2,7 +2,7 @@
 //! pilot teaches a route, then the vehicle repeats it by itself, localized by the tracker
 //! and the absolute search, and the report is checked against issue 5's bounds (the
 //! paper's figures for comparison). Run in release. The carpet test (the four-quadrant
-//! rule on and off) is `tests/eval.rs`'s, through `groundtrack eval --quick`. One round
+//! rule on and off) is `tests/files/eval.rs`'s, through `groundtrack eval --quick`. One round
 //! trip indoor, with the
 //! deadlines, is `tests/deadlines.rs` (alone in its binary, so no other test takes its
 //! cores). The two longest runs — indoor for 10.5 round trips, outdoor (240 m taught, 240 m
@@ -11,9 +11,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
-
-use common::closed_loop::{assert_indoor, run};
+use crate::common::closed_loop::{assert_indoor, run};
 use groundtrack_registry::SearchConfig;
 
 /// The paper's experiment: 10.5 round trips (21 legs) of the indoor course.

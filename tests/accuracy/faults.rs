@@ -8,11 +8,9 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
-
 use std::num::NonZeroU32;
 
-use common::closed_loop::wood_curve;
+use crate::common::closed_loop::wood_curve;
 use std::thread;
 use std::time::Duration;
 
@@ -96,7 +94,7 @@ fn a_tenth_of_the_frames_dropped_at_random() {
 }
 
 /// Bursts as long as the relative search can bridge: it predicts the motion over the
-/// periods the gap tells, up to four (38 px at cruise speed; `tests/lost_tracking.rs`),
+/// periods the gap tells, up to four (38 px at cruise speed; `tests/accuracy/lost_tracking.rs`),
 /// three frames dropped.
 #[test]
 fn three_frames_dropped_in_a_row_every_two_seconds() {

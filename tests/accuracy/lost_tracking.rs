@@ -5,9 +5,11 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-mod common;
+use crate::common;
 
-use common::{Odometry, Script, StepErrors, floor_scenario, run_with, straight, tracker_for};
+use crate::common::{
+    Odometry, Script, StepErrors, floor_scenario, run_with, straight, tracker_for,
+};
 use groundtrack_tracker::{GrayImage, Lost};
 use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
