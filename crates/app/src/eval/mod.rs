@@ -446,6 +446,39 @@ mod tests {
     }
 
     #[test]
+    fn every_table_is_marked_in_one_readme_exactly() {
+        let dir = std::env::temp_dir().join(format!("groundtrack-readmes-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        let file = |name: &str, tables: &[&str]| {
+            let text: String = tables
+                .iter()
+                .map(|t| format!("<!-- eval:{t} -->\nold\n<!-- /eval -->\n"))
+                .collect();
+            let path = dir.join(name);
+            std::fs::write(&path, text).unwrap_or_default();
+            path
+        };
+        let readme = file("README.md", &["teach-and-repeat"]);
+        let measured = file("measured.md", &["fundamental", "processing"]);
+        let both = [readme.clone(), measured.clone()];
+        let marked = marked_tables(&both).expect("one file each");
+        assert_eq!(marked[0].1, ["teach-and-repeat"]);
+        assert_eq!(marked[1].1, ["fundamental", "processing"]);
+        let alone = marked_tables(std::slice::from_ref(&readme)).expect_err("two tables unmarked");
+        assert!(alone.to_string().contains("eval:fundamental"), "{alone}");
+        let twice = marked_tables(&[readme.clone(), measured, readme]).expect_err("twice");
+        assert!(twice.to_string().contains("in 2 of the files"), "{twice}");
+        let none = file("none.md", &[]);
+        let err = marked_tables(&[none]).expect_err("no marker");
+        assert!(
+            err.to_string()
+                .contains("none.md: no `<!-- eval:NAME -->` marker"),
+            "{err}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn readme_blocks_are_replaced_and_markers_kept() {
         let text = "a\n<!-- eval:x -->\nold\n<!-- /eval -->\nb\n";
         let out = replace_tables(text, &[("x", "new\n".into())], Path::new("R")).unwrap();
