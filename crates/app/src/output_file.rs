@@ -258,7 +258,7 @@ impl Pending {
     pub fn commit(mut self, file: File) -> Result<()> {
         self.sync(file)?;
         self.rename()?;
-        sync_dir(&self.target);
+        sync_dir(self.target.parent());
         Ok(())
     }
 
@@ -290,11 +290,11 @@ impl Pending {
     }
 }
 
-/// Syncs the directory of `file`, so that a rename there survives a power cut. A directory
-/// that cannot be opened or synced (some file systems) leaves it to the kernel's own time;
-/// the file itself is synced.
-fn sync_dir(file: &Path) {
-    let dir = match file.parent() {
+/// Syncs the directory `dir` (none or empty: the current one), so that a rename there
+/// survives a power cut. A directory that cannot be opened or synced (some file systems)
+/// leaves it to the kernel's own time; the file itself is synced.
+fn sync_dir(dir: Option<&Path>) {
+    let dir = match dir {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
@@ -361,14 +361,11 @@ impl Staged {
         for pending in &mut self.ready {
             pending.rename()?;
         }
-        let mut dirs: Vec<&Path> = self
-            .ready
-            .iter()
-            .filter_map(|p| p.target.parent())
-            .collect();
+        let mut dirs: Vec<Option<&Path>> = self.ready.iter().map(|p| p.target.parent()).collect();
+        dirs.sort();
         dirs.dedup();
         for dir in dirs {
-            sync_dir(&dir.join("."));
+            sync_dir(dir);
         }
         Ok(())
     }
