@@ -6,7 +6,7 @@
 # `cargo install cargo-fuzz`.
 # A crash, a hang (-timeout) or an allocation beyond -malloc_limit_mb stops a target and
 # leaves the input in fuzz/artifacts/<target>/ (once fixed, keep it in
-# fuzz/found/<target>/, which tests/files/fuzz_corpora.rs replays); the log is in
+# fuzz/found/<target>/, which tests/fuzz_corpora.rs replays); the log is in
 # fuzz/logs/<target>.log.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
 set -euo pipefail

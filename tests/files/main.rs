@@ -18,7 +18,6 @@ mod crash;
 mod dependency_rule;
 mod disk_full;
 mod eval;
-mod fuzz_corpora;
 mod path_cli;
 mod replay;
 mod sim_cli;

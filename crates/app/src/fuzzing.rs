@@ -1,7 +1,7 @@
 //! The bodies of the fuzz targets (`fuzz/fuzz_targets/`), one per kind of input the
 //! program takes from outside, each reading its bytes as the program reads them. Kept in
 //! the library so that the corpora found by fuzzing are replayed by a plain `cargo test`
-//! (`tests/files/fuzz_corpora.rs`) on stable Rust as well as by `cargo +nightly fuzz`. A panic,
+//! (`tests/fuzz_corpora.rs`) on stable Rust as well as by `cargo +nightly fuzz`. A panic,
 //! an abort, a hang or an allocation beyond the input's size in any of them is a bug;
 //! an error is the right answer to bad input.
 
