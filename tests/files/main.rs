@@ -1,5 +1,5 @@
 //! Files and the command line: the binary run as a person runs it (its subcommands,
-//! exit codes and one-line errors), logs replayed, damaged and fuzzed inputs, a crash
+//! exit codes and one-line errors), logs replayed, damaged inputs, a crash
 //! and a full disk, `eval` and `assess`, and the crates' dependency rule. No test here
 //! depends on the machine's speed beyond a generous time limit.
 //!
