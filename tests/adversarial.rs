@@ -232,6 +232,16 @@ fn p(path: &Path) -> String {
     path.display().to_string()
 }
 
+/// `sim` teaching the straight scenario and repeating one leg of it (half a round trip),
+/// with `rest`.
+fn half_trip<T: AsRef<str>>(rest: &[T]) -> Vec<String> {
+    let mut args: Vec<String> = ["sim", "--scenario", "straight", "--trips", "0.5"]
+        .map(s)
+        .into();
+    args.extend(rest.iter().map(s));
+    args
+}
+
 /// A refusal: exit 2, in one line saying each of `said`; quick and small.
 fn refused(name: &'static str, args: Vec<String>, said: &[&str]) -> Case {
     Case {
@@ -405,17 +415,7 @@ fn outputs_never_destroy_what_is_there() {
     let log = dir.join("run.mcap");
     frameless_log(&log, None, 0);
 
-    let sim = |rest: &[String]| {
-        let mut a = vec![
-            s("sim"),
-            s("--scenario"),
-            s("straight"),
-            s("--trips"),
-            s("0.5"),
-        ];
-        a.extend_from_slice(rest);
-        a
-    };
+    let sim = half_trip::<String>;
     let exists = "exists; --overwrite replaces it";
     let same = "the same file as the input";
     let (e, pth) = (p(&existing), p(&path));
@@ -714,14 +714,7 @@ fn a_job_that_fails_after_opening_its_output_changes_nothing() {
     )
     .unwrap();
     let sim = |rest: &[&str]| {
-        let mut a = vec![
-            s("sim"),
-            s("--scenario"),
-            s("straight"),
-            s("--trips"),
-            s("0.5"),
-        ];
-        a.extend(rest.iter().map(s));
+        let mut a = half_trip(rest);
         a.push(s("--overwrite"));
         a
     };
