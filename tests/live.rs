@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Result;
-use common::SLOW_HOUR_P99_MS;
+use common::P99_BOUND_MS;
 use common::closed_loop::{as_on_the_vehicle, wood_curve};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
@@ -53,9 +53,13 @@ fn teach_and_repeat_paced_in_real_time() {
     let a = &r.absolute_search;
     assert!(a.accepted >= 38, "{a:?}");
     assert_eq!(a.false_accepted, 0);
-    // Nothing waits on the real-time path: no frame dropped, no record lost, and no
-    // command late but while the machine itself stalled.
-    assert_eq!(r.frames_dropped, 0);
+    // Nothing waits on the real-time path: no frame dropped and no command late but while
+    // the machine itself stalled, no record lost.
+    assert_eq!(
+        r.frames_dropped - r.frames_dropped_in_machine_stalls,
+        0,
+        "dropped with the machine running"
+    );
     assert_eq!(r.records_dropped, 0);
     assert_eq!(
         r.frame_deadline_misses - r.frame_deadline_misses_in_machine_stalls,
@@ -63,13 +67,8 @@ fn teach_and_repeat_paced_in_real_time() {
         "late with the machine running: {:?}",
         r.latency_ms
     );
-    // A figure of the machine's speed, bounded for this VM's slow hours: 1.16–1.71 ms on a
-    // normal day, 1.48 under SCHED_FIFO on a day it ran at half its speed (relative search
-    // 0.50 ms a frame in its bench against 0.23), 3.1–3.7 at normal priority that day, and
-    // 3.3 and 3.61 (`tests/watched.rs`, SCHED_FIFO) in two runs of the whole suite on a
-    // fresh clone, where 2.6 ms failed. The frame path's own budget (1 ms at p99) is held
-    // by `cargo bench --bench frame_path`; what this test holds is the deadline, above.
-    assert!(r.latency_ms.p99 <= SLOW_HOUR_P99_MS, "{:?}", r.latency_ms);
+    // At p99 within the deadline, stalls included (the figure's spread: `P99_BOUND_MS`).
+    assert!(r.latency_ms.p99 <= P99_BOUND_MS, "{:?}", r.latency_ms);
 }
 
 /// Frames that come only once the command for the one before has gone out, so that every

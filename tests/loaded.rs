@@ -11,6 +11,7 @@ mod common;
 use std::os::unix::process::CommandExt;
 use std::process::{Child, Command};
 
+use common::P99_BOUND_MS;
 use common::closed_loop::{as_on_the_vehicle, wood_curve};
 use groundtrack::clock::Clock;
 use groundtrack::sim_run::{SimRun, simulate};
@@ -72,7 +73,7 @@ fn teach_and_repeat_in_real_time_beside_a_process_that_takes_both_cores() {
     );
     // Measured under SCHED_FIFO in three runs: 0 of 1400 late, p99 2.8–3.1 ms, at most
     // 4.4–7.6 (p99 1.16 and at most 5.3 without the load, tests/live.rs, the same day)
-    // against the 14.3 ms deadline.
+    // against the 14.3 ms deadline. The p99 is the machine's speed: held to the deadline.
     assert_eq!(late, 0, "{:?}", r.latency_ms);
-    assert!(r.latency_ms.p99 <= 4.7, "{:?}", r.latency_ms);
+    assert!(r.latency_ms.p99 <= P99_BOUND_MS, "{:?}", r.latency_ms);
 }

@@ -11,7 +11,7 @@ mod common;
 use std::thread;
 use std::time::Duration;
 
-use common::SLOW_HOUR_P99_MS;
+use common::P99_BOUND_MS;
 use common::closed_loop::as_on_the_vehicle;
 use groundtrack::clock::Clock;
 use groundtrack::sim_run::{SimRun, simulate};
@@ -48,8 +48,12 @@ fn a_stalled_window_never_delays_a_command() {
     let skipped = counts.skipped();
     println!(
         "{priority:?}: {frames} frames, {skipped} snapshots skipped (the first held since frame \
-         {}), latency {:?}",
-        held.record.seq, r.latency_ms
+         {}), latency {:?}, {} machine stalls, {} frames dropped ({} in them)",
+        held.record.seq,
+        r.latency_ms,
+        r.machine_stalls,
+        r.frames_dropped,
+        r.frames_dropped_in_machine_stalls
     );
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 1);
@@ -59,7 +63,11 @@ fn a_stalled_window_never_delays_a_command() {
         "{skipped} of {frames} frames' snapshots skipped"
     );
     // ... and the frames went as they go without one (tests/live.rs: the same bounds).
-    assert_eq!(r.frames_dropped, 0);
+    assert_eq!(
+        r.frames_dropped - r.frames_dropped_in_machine_stalls,
+        0,
+        "dropped with the machine running"
+    );
     assert_eq!(r.records_dropped, 0);
     assert_eq!(
         r.frame_deadline_misses - r.frame_deadline_misses_in_machine_stalls,
@@ -67,5 +75,5 @@ fn a_stalled_window_never_delays_a_command() {
         "late with the machine running: {:?}",
         r.latency_ms
     );
-    assert!(r.latency_ms.p99 <= SLOW_HOUR_P99_MS, "{:?}", r.latency_ms);
+    assert!(r.latency_ms.p99 <= P99_BOUND_MS, "{:?}", r.latency_ms);
 }

@@ -55,6 +55,8 @@ pub struct Report {
     pub latency_ms: MeanP99Max,
     /// Frames the camera dropped because the real-time thread was behind.
     pub frames_dropped: u64,
+    /// Of those, the ones dropped while the machine had stopped running us.
+    pub frames_dropped_in_machine_stalls: u64,
     /// Frames the camera never delivered (the gaps in its sequence numbers).
     pub frames_missing: u64,
     /// Frame records the monitor missed.
@@ -306,6 +308,7 @@ impl ReportBuilder {
             machine_stalls: run.machine_stalls,
             latency_ms: run.latency_ms,
             frames_dropped: run.frames_dropped,
+            frames_dropped_in_machine_stalls: run.frames_dropped_in_stalls,
             frames_missing: run.frames_missing,
             records_dropped: run.records_dropped,
             log_images_dropped: run.log_images_dropped,
@@ -404,6 +407,8 @@ pub struct RunFacts {
     pub latency_ms: MeanP99Max,
     /// Frames dropped by the camera.
     pub frames_dropped: u64,
+    /// Of those, the ones dropped in machine stalls.
+    pub frames_dropped_in_stalls: u64,
     /// Frames the camera never delivered.
     pub frames_missing: u64,
     /// Records the monitor missed.

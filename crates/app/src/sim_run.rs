@@ -323,6 +323,7 @@ pub(crate) struct Totals {
     pub machine_stalls: u64,
     pub latency: Histogram,
     pub dropped: u64,
+    pub dropped_in_stalls: u64,
     pub missing: u64,
     pub records_dropped: u64,
 }
@@ -336,6 +337,7 @@ impl Totals {
         self.machine_stalls += done.machine_stalls;
         self.latency.merge(&done.drive_stats.latency);
         self.dropped += done.camera.dropped;
+        self.dropped_in_stalls += done.dropped_in_stalls;
         self.missing += done.camera.missing;
         self.records_dropped += done.records_dropped;
     }
@@ -350,6 +352,7 @@ impl Totals {
             machine_stalls: self.machine_stalls,
             latency_ms: self.latency.summary(),
             frames_dropped: self.dropped,
+            frames_dropped_in_stalls: self.dropped_in_stalls,
             frames_missing: self.missing,
             records_dropped: self.records_dropped,
             ..RunFacts::default()

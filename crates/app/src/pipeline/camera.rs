@@ -4,6 +4,8 @@
 //! frame is delivered. The gaps in the source's sequence numbers are counted too: frames
 //! the camera itself dropped.
 
+use std::time::Duration;
+
 use anyhow::Result;
 use crossbeam_channel::{Receiver, Sender};
 use groundtrack_vehicle::Truth;
@@ -43,16 +45,22 @@ pub trait FrameSource: Send {
 
 /// Frames handed on and frames dropped because the real-time thread had not taken the
 /// one before.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct CameraStats {
     /// Frames taken.
     pub frames: u64,
     /// Frames replaced by a newer one before they were processed.
     pub dropped: u64,
+    /// For the first of them: from when each was handed over to when it was replaced, by
+    /// the run's clock (for telling the machine's stalls from ours, as for late commands).
+    pub dropped_waiting: Vec<(Duration, Duration)>,
     /// Frames the source never gave: the gaps in its sequence numbers (a camera that
     /// dropped them before they reached us).
     pub missing: u64,
 }
+
+/// Dropped frames whose times are kept.
+const DROPS_KEPT: usize = 4096;
 
 /// The camera thread's ends of its channels.
 pub struct CameraChannels {
@@ -111,6 +119,7 @@ fn take_frames<S: FrameSource>(
     let mut stats = CameraStats::default();
     let mut spare: Option<Frame> = None;
     let mut last_seq: Option<u64> = None;
+    let mut handed_over = clock.now();
     loop {
         // Buffers come back from the real-time thread (or from a dropped frame): a new
         // one is made only while the pipeline fills.
@@ -131,14 +140,20 @@ fn take_frames<S: FrameSource>(
             inputs,
             truth,
         };
-        match clock.hand_over(captured, out, drain, ended) {
+        let outcome = clock.hand_over(captured, out, drain, ended);
+        let now = clock.now();
+        match outcome {
             HandOver::Sent => {}
             HandOver::Replaced(stale) => {
                 stats.dropped += 1;
+                if stats.dropped_waiting.len() < DROPS_KEPT {
+                    stats.dropped_waiting.push((handed_over, now));
+                }
                 live.drop_one();
                 spare = Some(stale.frame);
             }
             HandOver::Ended => return Ok(stats),
         }
+        handed_over = now;
     }
 }

@@ -192,6 +192,8 @@ pub struct Finished<S, D, M> {
     pub machine_stalls: u64,
     /// Deadline misses during such a stall.
     pub deadline_misses_in_stalls: u64,
+    /// Frames dropped while waiting through such a stall.
+    pub dropped_in_stalls: u64,
     /// Frame records the monitor did not get in time.
     pub records_dropped: u64,
     /// Absolute searches replaced by newer ones before they ran.
@@ -279,11 +281,14 @@ where
     let drive_stats = drive_stats.context("drive")?;
     let run = realtime?;
     let camera = camera_stats.context("camera")?;
-    let in_stalls = drive_stats
-        .late
-        .iter()
-        .filter(|&&(from, to)| stalls.overlaps(from, to))
-        .count();
+    let in_stalls = |times: &[(Duration, Duration)]| {
+        let overlapping = times
+            .iter()
+            .filter(|&&(from, to)| stalls.overlaps(from, to));
+        overlapping.count() as u64
+    };
+    let deadline_misses_in_stalls = in_stalls(&drive_stats.late);
+    let dropped_in_stalls = in_stalls(&camera.dropped_waiting);
     Ok(Finished {
         source,
         drive,
@@ -292,7 +297,8 @@ where
         camera,
         drive_stats,
         machine_stalls: stalls.count,
-        deadline_misses_in_stalls: in_stalls as u64,
+        deadline_misses_in_stalls,
+        dropped_in_stalls,
         records_dropped: run.records_dropped,
         searches_superseded: run.superseded,
         stopped: run.stopped,
