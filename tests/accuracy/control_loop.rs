@@ -1,17 +1,19 @@
-//! The control law in a closed loop on the simulated vehicle, localized by the truth (the
-//! pipeline will put the tracker and the absolute search in its place): taught by the
-//! virtual pilot on the `indoor` route, one way point every 5 cm, then driven forward and
-//! back from a start 8 mm and 2° off. It checks the signs of the steering law in both
+//! The pipeline's controller in a closed loop on the simulated vehicle, localized by the
+//! truth (the pipeline puts the tracker and the absolute search in its place): taught by
+//! the virtual pilot on the `indoor` route, one way point every 5 cm, then driven forward
+//! and back from a start 8 mm and 2° off. It checks the signs of the steering law in both
 //! directions, the way-point selection and the stop at each end.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use groundtrack::report::path_offset;
+use groundtrack::vehicle_terms;
 use groundtrack_control::{
-    Direction, Event, Leg, Mode, Modes, Pose, SpeedProfile, SteeringConfig, deviation, steer,
+    Buttons, ControlParams, Controller, Correction, Direction, Link, Mode, Observation, Pose,
+    SteeringConfig, Tracking,
 };
 use groundtrack_vehicle::sim::{PilotStage, Scenario, SimConfig, SimWorld};
-use groundtrack_vehicle::{Drive, DriveCommand, Pose2};
+use groundtrack_vehicle::{Drive, Pose2};
 
 fn pose(p: &Pose2) -> Pose {
     Pose {
@@ -45,53 +47,55 @@ fn the_steering_law_follows_the_taught_path_both_ways() {
         y_m: start.y_m + 0.008 * c,
         theta_rad: start.theta_rad + 2f64.to_radians(),
     });
-    let steering = SteeringConfig::default();
-    let speed = SpeedProfile::default();
-    let mut modes = Modes::new(std::num::NonZeroU32::new(2).unwrap(), true);
-    modes
-        .handle(Event::Play {
-            at_start: true,
-            at_goal: false,
-        })
-        .unwrap();
+    // The controller the pipeline runs, localized by the truth.
+    let mm_per_px = SteeringConfig::default().mm_per_px;
+    let legs = std::num::NonZeroU32::new(2).unwrap();
+    let mut controller =
+        Controller::repeat(taught.clone(), legs, mm_per_px, ControlParams::default());
+    let play = Buttons {
+        play: true,
+        ..Buttons::default()
+    };
+    let here = pose(&world.truth().camera);
+    assert!(matches!(controller.buttons(play, &here), Some(Ok(_))));
     let mut results = Vec::new();
-    while let Mode::Repeating { direction, .. } = modes.mode() {
-        let mut leg = Leg::new(&taught, direction, 0.05).unwrap();
-        let (mut travelled, mut worst, mut last) = (0.0, 0.0f64, pose(&world.truth().camera));
-        for _ in 0..20_000 {
-            let now = pose(&world.truth().camera);
-            travelled += now.distance(&last);
-            last = now;
-            let (prev, target) = leg.segment(&now);
-            // Off the path once the start's offset is steered out, up to the last 5 cm
-            // (where the stop is measured instead).
-            if travelled > 0.5 && leg.remaining_m(&now) > 0.05 {
-                worst = worst.max(path_offset(&taught, &now).0);
-            }
-            let dev = deviation(&prev, &target, &now, steering.mm_per_px);
-            let v = speed.speed(travelled, leg.remaining_m(&now));
-            if v == 0.0 && world.truth().speed_mps.abs() < 1e-3 {
-                break;
-            }
-            let (front, rear) = steer(&dev, direction, &steering);
-            let sign = if direction == Direction::Forward {
-                1.0
-            } else {
-                -1.0
-            };
-            world
-                .send(&DriveCommand::from_units(front, rear, sign * v * 100.0))
-                .unwrap();
-            world.advance_frame();
+    let (mut travelled, mut worst, mut last) = (0.0, 0.0f64, here);
+    for _ in 0..40_000 {
+        let Mode::Repeating { direction, .. } = controller.mode() else {
+            break;
+        };
+        let now = pose(&world.truth().camera);
+        travelled += now.distance(&last);
+        last = now;
+        let decision = controller.step(&Observation {
+            estimate: now,
+            tracking: Tracking::Locked,
+            correction: Correction::Applied,
+            link: Link::Up,
+        });
+        // Off the path once the start's offset is steered out, up to the last 5 cm (where
+        // the stop is measured instead): the controller's own measured span.
+        if decision.measured {
+            worst = worst.max(path_offset(&taught, &now).0);
         }
-        let end_mm = pose(&world.truth().camera).distance(&leg.end()) * 1000.0;
-        println!(
-            "{direction:?}: {travelled:.2} m, worst off the path {:.2} mm (after 0.5 m), \
-             stopped {end_mm:.1} mm from the end",
-            worst * 1000.0
-        );
-        results.push((worst * 1000.0, end_mm));
-        modes.handle(Event::LegDone).unwrap();
+        if decision.leg_done {
+            let end = match direction {
+                Direction::Forward => taught.last(),
+                Direction::Reverse => taught.first(),
+            };
+            let end_mm = now.distance(end.unwrap()) * 1000.0;
+            println!(
+                "{direction:?}: {travelled:.2} m, worst off the path {:.2} mm (after 0.5 m), \
+                 stopped {end_mm:.1} mm from the end",
+                worst * 1000.0
+            );
+            results.push((worst * 1000.0, end_mm));
+            (travelled, worst) = (0.0, 0.0);
+        }
+        assert_eq!(decision.stopped, None);
+        let drive = decision.drive.unwrap();
+        world.send(&vehicle_terms::command(drive)).unwrap();
+        world.advance_frame();
     }
     assert_eq!(results.len(), 2);
     for (worst_mm, end_mm) in results {

@@ -41,6 +41,7 @@ pub mod trace;
 pub mod track_cmd;
 #[cfg(feature = "ui")]
 pub mod ui;
+pub mod vehicle_terms;
 pub mod watch;
 pub mod watched_source;
 pub mod window;

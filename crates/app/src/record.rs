@@ -2,10 +2,10 @@
 //! decision — as one plain record. A leaf: the pipeline makes these, and the report, the
 //! MCAP log and replay read them, without any of them depending on another.
 
-use groundtrack_control::{Deviation, Mode, StopReason};
+use groundtrack_control::{Decision, Mode};
 use groundtrack_registry::Verdict;
 use groundtrack_tracker::ImagePose;
-use groundtrack_vehicle::{DriveCommand, InputState, Truth};
+use groundtrack_vehicle::{InputState, Truth};
 
 /// One absolute search as it was collected.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,21 +65,6 @@ pub struct FrameRecord {
     pub search: Option<SearchRecord>,
     /// What control decided.
     pub decision: Decision,
-}
-
-/// What the control stage decided on one frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Decision {
-    /// The command; `None` while a person drives (the RC passes through).
-    pub drive: Option<DriveCommand>,
-    /// L and dA against the current segment, while repeating.
-    pub deviation: Option<Deviation>,
-    /// Whether this frame lies within a leg's measured span.
-    pub measured: bool,
-    /// A leg ended on this frame.
-    pub leg_done: bool,
-    /// The vehicle stopped on its own on this frame, and why.
-    pub stopped: Option<StopReason>,
 }
 
 impl FrameRecord {

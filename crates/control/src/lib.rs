@@ -1,4 +1,5 @@
-//! Teach-and-repeat control (method.md §5): the mode state machine ([`Modes`]), way-point
+//! Teach-and-repeat control (method.md §5): one frame's control ([`Controller`]), built
+//! from the mode state machine ([`Modes`]), way-point
 //! selection along a leg ([`Leg`]), the steering law with the paper's gains
 //! ([`steer`]), the speed profile ([`SpeedProfile`]) and the failsafes ([`Failsafe`]).
 //!
@@ -7,12 +8,16 @@
 //! and per degree as in the paper, so the configuration carries the camera's scale. The
 //! pipeline converts the tracker's image poses into this frame in one place.
 
+mod controller;
 mod failsafe;
 mod leg;
 mod mode;
 mod speed;
 mod steering;
 
+pub use controller::{
+    Buttons, Controller, Correction, Decision, Drive, Link, Observation, Tracking,
+};
 pub use failsafe::{Failsafe, StopReason};
 pub use leg::{Direction, Leg, Pose};
 pub use mode::{Event, Mode, Modes, Refusal};

@@ -11,6 +11,7 @@ use groundtrack_vehicle::{DriveCommand, InputState, Link};
 use serde::{Deserialize, Serialize};
 
 use crate::record::FrameRecord;
+use crate::vehicle_terms;
 
 /// `/search/relative`: the estimate after the frame (and any correction).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -147,7 +148,7 @@ impl CommandMsg {
         let d = &r.decision;
         CommandMsg {
             seq: r.seq,
-            drive: d.drive.as_ref().map(drive),
+            drive: d.drive.map(|c| drive(&vehicle_terms::command(c))),
             deviation: d.deviation.map(|v| [v.lateral_px, v.heading_deg]),
             leg_done: d.leg_done,
             stopped: d.stopped.map(|s| s.to_string()),

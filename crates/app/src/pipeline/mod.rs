@@ -17,7 +17,6 @@
 //! repeating a path (from PLAY until its legs are done or a failsafe stops the vehicle).
 
 mod camera;
-mod controller;
 mod drive;
 mod localizer;
 mod realtime;
@@ -45,7 +44,6 @@ use crate::relative_search::RelativeSearch;
 use crate::watch::{Controls, Watch};
 
 pub use camera::{CameraStats, Captured, FrameSource};
-pub use controller::Controller;
 pub use drive::{Command, DriveLink, DriveStats, LiveCounts};
 pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
 pub use realtime::{Answer, Collection, Realtime};

@@ -11,17 +11,18 @@ use std::thread;
 
 use anyhow::{Result, anyhow, bail};
 use crossbeam_channel::{Sender, bounded};
-use groundtrack_control::{Event, Mode, StopReason};
+use groundtrack_control::{Controller, Correction, Event, Mode, Observation, StopReason, Tracking};
 use groundtrack_registry::{GroundImage, TaughtPath};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::DriveCommand;
 use groundtrack_vehicle::Truth;
 
 use super::watching::Watching;
-use super::{Captured, Collected, Controller, End, Job, LiveCounts, Localizer, Setup, join, spawn};
+use super::{Captured, Collected, End, Job, LiveCounts, Localizer, Setup, join, spawn};
 use crate::mcap_log::LogSink;
 use crate::path_store::PathOutput;
 use crate::record::{FrameRecord, SearchRecord};
+use crate::vehicle_terms;
 use crate::watch::JobKind;
 use crate::world_frame::to_world;
 
@@ -33,6 +34,8 @@ const PATH_QUEUE: usize = 1024;
 pub struct Realtime {
     localizer: Localizer,
     controller: Controller,
+    /// The camera's scale, for the estimate in the controller's world frame.
+    mm_per_px: f64,
     writer: Option<PathSaver>,
     log: Option<LogSink>,
     frame_limit: u64,
@@ -139,6 +142,7 @@ impl Realtime {
         Ok(Realtime {
             localizer,
             controller,
+            mm_per_px,
             writer,
             log,
             frame_limit,
@@ -216,7 +220,8 @@ impl Realtime {
         } = captured;
         let (step, relative_ms) = localizer.track(frame)?;
         let before = controller.mode();
-        let event = controller.buttons(inputs.buttons, &localizer.pose());
+        let here = |l: &Localizer| to_world(&l.pose(), self.mm_per_px);
+        let event = controller.buttons(vehicle_terms::buttons(inputs.buttons), &here(localizer));
         let mode = controller.mode();
         if let Some(Ok(Event::Play { .. })) = event {
             localizer.new_leg();
@@ -236,12 +241,21 @@ impl Realtime {
             Mode::Repeating { .. } => localizer.request_search(frame.seq, frame)?,
             _ => None,
         };
-        let corrected = collected.as_ref().is_some_and(|c| c.applied);
         let result = collected
             .as_ref()
             .and_then(|c| c.outcome.result.as_ref().ok().copied());
-        let lost = step.lost.is_some();
-        let decision = controller.step(&localizer.pose(), lost, corrected, inputs.link);
+        let decision = controller.step(&Observation {
+            estimate: here(localizer),
+            tracking: match step.lost {
+                Some(_) => Tracking::Lost,
+                None => Tracking::Locked,
+            },
+            correction: match collected.as_ref().is_some_and(|c| c.applied) {
+                true => Correction::Applied,
+                false => Correction::None,
+            },
+            link: vehicle_terms::link(inputs.link),
+        });
         if decision.leg_done {
             // Standing at the end: the next leg starts from fresh reference pixels
             // (they cost nothing standing; decision 0007).
@@ -251,7 +265,7 @@ impl Realtime {
             tracing::warn!("frame {}: the vehicle stopped: {reason}", frame.seq);
             self.stopped = decision.stopped;
         }
-        command(decision.drive)?;
+        command(decision.drive.map(vehicle_terms::command))?;
         if let (Some(_), Some(w)) = (requested, &mut self.watching) {
             // After the command: the copy is not on the way to it.
             w.searching(frame);
