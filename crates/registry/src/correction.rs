@@ -9,6 +9,8 @@
 //! interval between searches) must first take back the motions applied since its frame,
 //! or they count twice.
 
+use std::collections::VecDeque;
+
 use groundtrack_tracker::ImagePose;
 
 /// A rigid motion of the plane acting on poses: the position turned by `rotation_rad`
@@ -94,6 +96,58 @@ pub fn corrected(
     }
 }
 
+/// The corrections applied to the estimate lately, each with the frame tracked last before
+/// it, so that a result of an earlier frame takes them back first: the estimate on its
+/// frame did not have them, and its correction replaces them.
+#[derive(Clone, Debug, Default)]
+pub struct Corrections {
+    applied: VecDeque<(u64, Rigid)>,
+}
+
+impl Corrections {
+    /// None applied yet (at most a few are out at a time).
+    pub fn new() -> Corrections {
+        Corrections {
+            applied: VecDeque::with_capacity(4),
+        }
+    }
+
+    /// Forgets them all (the estimate starts over).
+    pub fn clear(&mut self) {
+        self.applied.clear();
+    }
+
+    /// Applies the correction (`t_px`, `theta_rad`) found on frame `searched`, whose
+    /// estimate then was `then`, to the estimate `now`, frame `tracked` being the last one
+    /// tracked; the corrections applied since `searched` are taken back first. Gives the
+    /// corrected estimate now and then.
+    pub fn apply(
+        &mut self,
+        searched: u64,
+        then: &ImagePose,
+        now: &ImagePose,
+        t_px: (f64, f64),
+        theta_rad: f64,
+        tracked: u64,
+    ) -> (ImagePose, ImagePose) {
+        // Those applied before the frame searched are in its estimate already.
+        while self
+            .applied
+            .front()
+            .is_some_and(|&(after, _)| after < searched)
+        {
+            self.applied.pop_front();
+        }
+        let back = (self.applied.iter().rev()).fold(Rigid::IDENTITY, |back, (_, moved)| {
+            back.then(&moved.inverse())
+        });
+        let now = corrected(then, &back.apply(now), t_px, theta_rad);
+        let moved = back.then(&Rigid::correction(then, t_px, theta_rad));
+        self.applied.push_back((tracked, moved));
+        (now, corrected(then, then, t_px, theta_rad))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,5 +217,104 @@ mod tests {
             &d.apply(&c.apply(&search))
         ));
         assert_eq!(Rigid::IDENTITY.apply(&found), found);
+    }
+
+    /// A vehicle's true poses, driving a curve at 6 px and 0.01 rad a frame. An estimate
+    /// misplaced by a rigid motion of the truth is one whose odometry is exact.
+    struct Drive {
+        truth: Vec<ImagePose>,
+    }
+
+    impl Drive {
+        fn new(frames: usize) -> Drive {
+            let mut truth = vec![ImagePose {
+                x_px: 10.0,
+                y_px: -20.0,
+                theta_rad: 0.2,
+            }];
+            for k in 1..frames {
+                let p = truth[k - 1];
+                truth.push(ImagePose {
+                    x_px: p.x_px + 6.0 * p.theta_rad.cos(),
+                    y_px: p.y_px + 6.0 * p.theta_rad.sin(),
+                    theta_rad: p.theta_rad + 0.01,
+                });
+            }
+            Drive { truth }
+        }
+
+        /// What a search on frame `k` finds of `estimate` there: the error against the
+        /// truth, as (T, Δθ) about the estimate.
+        fn found(&self, k: usize, estimate: &ImagePose) -> ((f64, f64), f64) {
+            let t = self.truth[k];
+            (
+                (t.x_px - estimate.x_px, t.y_px - estimate.y_px),
+                t.theta_rad - estimate.theta_rad,
+            )
+        }
+    }
+
+    fn assert_close(a: &ImagePose, b: &ImagePose, what: &str) {
+        let d = (a.x_px - b.x_px).hypot(a.y_px - b.y_px);
+        assert!(
+            d < 1e-9 && (a.theta_rad - b.theta_rad).abs() < 1e-12,
+            "{what}: {a:?} against {b:?}"
+        );
+    }
+
+    #[test]
+    fn a_result_arriving_late_corrects_the_estimate_now() {
+        let drive = Drive::new(40);
+        let error = Rigid::correction(&drive.truth[0], (7.0, -4.0), 0.03);
+        let estimate = |k: usize| error.apply(&drive.truth[k]);
+        let mut c = Corrections::new();
+        // Searched on frame 10, applied after frame 30 was tracked.
+        let then = estimate(10);
+        let (t, theta) = drive.found(10, &then);
+        let (now, corrected_then) = c.apply(10, &then, &estimate(30), t, theta, 30);
+        assert_close(&now, &drive.truth[30], "now");
+        assert_close(&corrected_then, &drive.truth[10], "then");
+    }
+
+    #[test]
+    fn overlapping_results_count_once() {
+        let drive = Drive::new(40);
+        let error = Rigid::correction(&drive.truth[0], (7.0, -4.0), 0.03);
+        let mut c = Corrections::new();
+        // Frames 10 and 20 searched with the same error; the first result applied after
+        // frame 25, the second after frame 30: it must take the first back, not add to it.
+        let estimate = |k: usize| error.apply(&drive.truth[k]);
+        let (t1, th1) = drive.found(10, &estimate(10));
+        let (t2, th2) = drive.found(20, &estimate(20));
+        let (at25, _) = c.apply(10, &estimate(10), &estimate(25), t1, th1, 25);
+        assert_close(&at25, &drive.truth[25], "after the first");
+        // The tracker carries the corrected estimate on to frame 30.
+        let carried = Rigid::correction(&estimate(10), t1, th1);
+        let at30 = carried.apply(&estimate(30));
+        assert_close(&at30, &drive.truth[30], "carried");
+        let (now, then) = c.apply(20, &estimate(20), &at30, t2, th2, 30);
+        assert_close(&now, &drive.truth[30], "after the second");
+        assert_close(&then, &drive.truth[20], "the second's frame");
+        // Applied without the roll-back, the second counts the error twice.
+        let twice = corrected(&estimate(20), &at30, t2, th2);
+        assert!((twice.x_px - drive.truth[30].x_px).hypot(twice.y_px - drive.truth[30].y_px) > 5.0);
+    }
+
+    #[test]
+    fn a_result_of_a_frame_after_a_correction_keeps_it() {
+        let drive = Drive::new(40);
+        let first = Rigid::correction(&drive.truth[0], (7.0, -4.0), 0.03);
+        let mut c = Corrections::new();
+        let e1 = |k: usize| first.apply(&drive.truth[k]);
+        let (t1, th1) = drive.found(10, &e1(10));
+        let (at12, _) = c.apply(10, &e1(10), &e1(12), t1, th1, 12);
+        assert_close(&at12, &drive.truth[12], "after the first");
+        // A new error from frame 15 on (drift), searched on frame 20 (after the first
+        // was applied), collected after frame 30: the first stays, only the new error goes.
+        let second = Rigid::correction(&drive.truth[15], (-3.0, 2.0), -0.02);
+        let e2 = |k: usize| second.apply(&drive.truth[k]);
+        let (t2, th2) = drive.found(20, &e2(20));
+        let (now, _) = c.apply(20, &e2(20), &e2(30), t2, th2, 30);
+        assert_close(&now, &drive.truth[30], "after the second");
     }
 }

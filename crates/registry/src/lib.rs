@@ -7,11 +7,13 @@
 //! checked records that [`path_file::load`] reads back, stopping at the first bad record
 //! and keeping every good one before it. A spatial index finds the images near a pose.
 //!
-//! While repeating, [`search()`] looks for a registered image in the current frame, ±32
+//! While repeating, the [`SearchTrigger`] says when a registered image is reached, and
+//! [`search()`] looks for a registered image in the current frame, ±32
 //! half-resolution pixels and ±15 rotation steps around where the estimate expects it,
 //! with the tracker's SAD kernels; the four quadrants' minima must agree before the
 //! correction (refined by Gauss–Newton below a pixel and a step) is accepted, and
-//! [`corrected`] applies it with the motion made meanwhile (eq. 5). The [`Searcher`] runs
+//! [`corrected`] applies it with the motion made meanwhile (eq. 5); [`Corrections`] does
+//! so for results that arrive late, after newer ones. The [`Searcher`] runs
 //! searches on a rayon pool of its own, one at a time, the newest request first.
 
 mod correction;
@@ -22,8 +24,9 @@ mod path;
 pub mod path_file;
 mod search;
 mod searcher;
+mod trigger;
 
-pub use correction::{Rigid, corrected};
+pub use correction::{Corrections, Rigid, corrected};
 pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 pub use half::{HALF_PAD, HalfImage};
 pub use index::SpatialIndex;
@@ -34,3 +37,4 @@ pub use path::{
 pub use path_file::{Damage, Loaded, PathFileError, PathFileErrorKind, PathWriter};
 pub use search::{Minimum, Query, SearchConfig, SearchResult, Verdict, search, search_with};
 pub use searcher::{SearchOutcome, SearchRequest, Searcher};
+pub use trigger::{SEARCH_RADIUS_MM, SearchTrigger};

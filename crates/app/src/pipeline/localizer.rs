@@ -8,20 +8,14 @@ use std::time::Instant;
 
 use anyhow::{Result, anyhow};
 use groundtrack_registry::{
-    Geometry, GroundImage, HalfImage, PathParams, Registrar, Rigid, SearchConfig, SearchOutcome,
-    SearchRequest, Searcher, TaughtPath, Verdict, corrected,
+    Corrections, Geometry, GroundImage, HalfImage, PathParams, Registrar, SearchConfig,
+    SearchOutcome, SearchRequest, SearchTrigger, Searcher, TaughtPath, Verdict,
 };
 use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker};
 use groundtrack_vehicle::Frame;
 
 use crate::priority::{SEARCH_NICE, lower_current_thread};
 use crate::relative_search::RelativeSearch;
-
-/// The absolute search is asked for within this distance of a registered image (method.md §4).
-pub const SEARCH_RADIUS_MM: f64 = 25.0;
-
-/// Within this distance a registered image counts as reached, passed or not.
-const REACHED_MM: f64 = 2.0;
 
 /// A search asked for and not yet collected.
 #[derive(Clone, Copy, Debug)]
@@ -53,21 +47,14 @@ pub struct Localizer {
     /// one waiting and one returned are out at a time).
     spare: Vec<HalfImage>,
     pending: Option<Pending>,
-    searched: Option<usize>,
-    /// The nearest registered image on the last frame and the estimate's offset from it
-    /// along its heading: a sign change says the estimate passed it.
-    approach: Option<(usize, f64)>,
-    radius_px: f64,
-    reached_px: f64,
+    trigger: SearchTrigger,
     /// The sequence number of the frame tracked last.
     last_seq: Option<u64>,
     /// Replaying a live log, or results made late: results finished and held until the
     /// frame they are taken on, oldest first.
     held: VecDeque<SearchOutcome>,
-    /// The motions corrections made of the estimate lately, each with the frame tracked
-    /// last before it: a result of an earlier frame takes them back first (eq. 5's
-    /// estimate then did not have them; see [`Rigid`]).
-    applied: VecDeque<(u64, Rigid)>,
+    /// The corrections applied lately, for results of earlier frames to take back.
+    corrections: Corrections,
 }
 
 impl Localizer {
@@ -105,13 +92,10 @@ impl Localizer {
             })?,
             spare: Vec::with_capacity(4),
             pending: None,
-            searched: None,
-            approach: None,
-            radius_px: SEARCH_RADIUS_MM / mm_per_px,
-            reached_px: REACHED_MM / mm_per_px,
+            trigger: SearchTrigger::new(mm_per_px),
             last_seq: None,
             held: VecDeque::new(),
-            applied: VecDeque::with_capacity(4),
+            corrections: Corrections::new(),
         })
     }
 
@@ -142,7 +126,7 @@ impl Localizer {
     /// new first frame there.
     pub fn restart(&mut self, pose: ImagePose) {
         self.tracker.restart(pose);
-        self.applied.clear();
+        self.corrections.clear();
         self.new_leg();
     }
 
@@ -178,38 +162,16 @@ impl Localizer {
 
     /// Forgets which registered image was searched last (a new leg).
     pub fn new_leg(&mut self) {
-        self.searched = None;
-        self.approach = None;
+        self.trigger.new_leg();
     }
 
-    /// While repeating: asks for a search of `frame` when the estimate has reached the
-    /// nearest registered image within the search radius (passed it since the last frame,
-    /// or come within 2 mm of it) and that image was not searched just before; returns its
-    /// index. Never waits.
-    ///
-    /// Not as soon as the image is the nearest, as method.md §4 reads: with images 5 cm apart
-    /// that is 25 mm before it, where the frame shows the registered patch near its edge
-    /// and matches it worse (indoors, SAD 10.7 DN/px there against 3.6 at 3 mm, and an
-    /// occasional rejection on the unchanged floor; decision 0003).
+    /// While repeating: asks for a search of `frame` when the trigger says a registered
+    /// image is reached ([`SearchTrigger`]); returns its index. Never waits.
     pub fn request_search(&mut self, seq: u64, frame: &Frame) -> Result<Option<usize>> {
         let estimate = self.tracker.pose();
-        let nearest = self
-            .path
-            .nearest(estimate.x_px, estimate.y_px, self.radius_px);
-        let Some((i, distance)) = nearest.filter(|&(i, _)| self.searched != Some(i)) else {
-            self.approach = None;
+        let Some(i) = self.trigger.due(&self.path, &estimate) else {
             return Ok(None);
         };
-        let at = self.path.poses()[i];
-        let (sin, cos) = at.theta_rad.sin_cos();
-        let along = (estimate.x_px - at.x_px) * cos + (estimate.y_px - at.y_px) * sin;
-        let passed =
-            matches!(self.approach, Some((j, before)) if j == i && (before < 0.0) != (along < 0.0));
-        self.approach = Some((i, along));
-        if !(passed || distance <= self.reached_px) {
-            return Ok(None);
-        }
-        self.searched = Some(i);
         // A frame a search handed back, loaded anew; a copy of ours only while the first
         // searches are out.
         let mut image = self.spare.pop().unwrap_or_else(|| self.half.clone());
@@ -299,24 +261,17 @@ impl Localizer {
         if let Ok(result) = &collected.outcome.result
             && result.verdict == Verdict::Accepted
         {
-            // Those applied before the frame searched are in its estimate already.
-            while self
-                .applied
-                .front()
-                .is_some_and(|&(after, _)| after < searched)
-            {
-                self.applied.pop_front();
-            }
-            let back = (self.applied.iter().rev()).fold(Rigid::IDENTITY, |back, (_, moved)| {
-                back.then(&moved.inverse())
-            });
-            let now = back.apply(&self.tracker.pose());
-            let (t, theta) = (result.t_px, result.theta_rad);
-            self.tracker.set_pose(corrected(&then, &now, t, theta));
-            collected.corrected_then = corrected(&then, &then, t, theta);
+            let (now, then_corrected) = self.corrections.apply(
+                searched,
+                &then,
+                &self.tracker.pose(),
+                result.t_px,
+                result.theta_rad,
+                self.last_seq.unwrap_or(0),
+            );
+            self.tracker.set_pose(now);
+            collected.corrected_then = then_corrected;
             collected.applied = true;
-            let moved = back.then(&Rigid::correction(&then, t, theta));
-            self.applied.push_back((self.last_seq.unwrap_or(0), moved));
         }
         collected
     }

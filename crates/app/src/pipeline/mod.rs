@@ -45,7 +45,7 @@ use crate::watch::{Controls, Watch};
 
 pub use camera::{CameraStats, Captured, FrameSource};
 pub use drive::{Command, DriveLink, DriveStats, LiveCounts};
-pub use localizer::{Collected, Localizer, SEARCH_RADIUS_MM};
+pub use localizer::{Collected, Localizer};
 pub use realtime::{Answer, Collection, Realtime};
 pub use stall_watch::{StallWatch, Stalls};
 
