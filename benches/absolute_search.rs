@@ -5,10 +5,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, search};
-use groundtrack_tracker::{GrayImage, ImagePose};
-use groundtrack_vehicle::sim::{
+use groundtrack_sim::{
     CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
 };
+use groundtrack_tracker::{GrayImage, ImagePose};
 use groundtrack_vehicle::{Frame, Pose2};
 
 /// The half-resolution image of the floor seen from `camera`.

@@ -27,7 +27,7 @@ use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack::watch::{Latest, Watch, Watcher, pair};
 use groundtrack_registry::{SearchConfig, TaughtPath};
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
+use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::{Frame, Pose2};
 
 /// The taught path and the repeat's frames, from a logged simulated run.

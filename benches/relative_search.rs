@@ -7,9 +7,9 @@
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use groundtrack_sim::{Floor, Material, Scenario, SimConfig, SimWorld};
 use groundtrack_tracker::kernels::{self, Kernel};
 use groundtrack_tracker::{GrayImage, Tracker, TrackerConfig};
-use groundtrack_vehicle::sim::{Floor, Material, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 /// Frames of a straight drive on wood at cruise speed.

@@ -6,7 +6,7 @@
 //! pipeline can run ≥ 10× real time.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use groundtrack_vehicle::sim::{CameraConfig, CameraRenderer, Floor, Material, Phase, Texture};
+use groundtrack_sim::{CameraConfig, CameraRenderer, Floor, Material, Phase, Texture};
 use groundtrack_vehicle::{Frame, Pose2};
 
 /// The rock photograph of `assets/textures` cropped to 923 × 840 texels of 0.39 mm.

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use groundtrack_vehicle::sim::{CameraConfig, CameraRenderer, Floor, Material, Phase, Texture};
+use groundtrack_sim::{CameraConfig, CameraRenderer, Floor, Material, Phase, Texture};
 use groundtrack_vehicle::{Frame, Pose2};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -25,9 +25,9 @@ use groundtrack::output_file::{Overwrite, partial_of};
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{GroundImage, PATCH_PIXELS, PathParams, PathWriter};
+use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
 /// What a case does with the binary's standard output and error.
 #[derive(Clone, Copy, PartialEq)]

@@ -22,7 +22,7 @@ use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::{PathParams, SearchConfig};
-use groundtrack_vehicle::sim::SimConfig;
+use groundtrack_sim::SimConfig;
 use groundtrack_vehicle::{DriveCommand, Frame, InputState, Truth};
 
 /// 2.1 m of wood: a metre straight, 30° of arc to the left (radius 1.2 m), half a metre

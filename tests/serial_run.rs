@@ -25,9 +25,9 @@ use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_control::{Mode as RunMode, StopReason};
 use groundtrack_link::{Mode, Outputs, RawInputs};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
+use groundtrack_sim::{Phase, Route, Scenario, Segment, SimConfig, SimWorld};
 use groundtrack_vehicle::serial::virtual_mcu::VirtualMcu;
 use groundtrack_vehicle::serial::{BAUD, LinkState, SerialDrive, SerialLink};
-use groundtrack_vehicle::sim::{Phase, Route, Scenario, Segment, SimConfig, SimWorld};
 use groundtrack_vehicle::{Buttons, InputState, Link, Pose2};
 
 /// The frames the pipeline took: when each was in, its link and mode.

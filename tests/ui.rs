@@ -23,7 +23,7 @@ use groundtrack::sim_run::{SimOutcome, SimRun, Teacher, simulate};
 use groundtrack::ui::App;
 use groundtrack::watch::{self, JobKind};
 use groundtrack_control::{Mode, StopReason};
-use groundtrack_vehicle::sim::{Scenario, SimConfig};
+use groundtrack_sim::{Scenario, SimConfig};
 
 /// How long the up arrow is held while teaching: about 0.5 m at the keyboard's throttle.
 const DRIVE: Duration = Duration::from_millis(2500);

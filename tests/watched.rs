@@ -16,8 +16,8 @@ use common::closed_loop::as_on_the_vehicle;
 use groundtrack::clock::Clock;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack::watch::{self, Latest};
+use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
 #[test]
 fn a_stalled_window_never_delays_a_command() {

@@ -7,12 +7,12 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, Verdict, search};
+use groundtrack_sim::{
+    Appearance, CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
+};
 use groundtrack_tracker::{GrayImage, ImagePose};
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{
-    Appearance, CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
-};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 

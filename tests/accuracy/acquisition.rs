@@ -10,8 +10,8 @@
 use std::path::Path;
 
 use crate::common::{StepErrors, floor_scenario, tracker_for};
+use groundtrack_sim::{Floor, Material, Scenario, SimConfig, SimWorld, Texture};
 use groundtrack_tracker::GrayImage;
-use groundtrack_vehicle::sim::{Floor, Material, Scenario, SimConfig, SimWorld, Texture};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 /// Frames driven (not rendered) before the tracker sees the first one: the speed settles

@@ -12,7 +12,7 @@ use groundtrack_control::{
     Buttons, ControlParams, Controller, Correction, Direction, Link, Mode, Observation, Pose,
     SteeringConfig, Tracking,
 };
-use groundtrack_vehicle::sim::{PilotStage, Scenario, SimConfig, SimWorld};
+use groundtrack_sim::{PilotStage, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Drive, Pose2};
 
 fn pose(p: &Pose2) -> Pose {

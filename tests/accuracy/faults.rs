@@ -20,7 +20,7 @@ use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack::watch::{self, Latest};
 use groundtrack_control::Mode;
-use groundtrack_vehicle::sim::SimConfig;
+use groundtrack_sim::SimConfig;
 
 /// Half a second at 70 Hz.
 const HALF_A_SECOND: u64 = 35;

@@ -6,8 +6,8 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use crate::common::{Odometry, Script, floor_scenario, run_sim, s_curves, straight};
+use groundtrack_sim::{CameraConfig, Floor, Material, SimConfig};
 use groundtrack_tracker::TrackerConfig;
-use groundtrack_vehicle::sim::{CameraConfig, Floor, Material, SimConfig};
 
 /// A 10 m run on `material` with the camera's brightness `flickering` or steady (not even
 /// the default camera's modest flicker).

@@ -19,8 +19,8 @@ use groundtrack::output_file::Overwrite;
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate, simulate_logged};
 use groundtrack_registry::path_file;
+use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
 /// The golden logs: file name, scenario (its floor), the route's straight (m) and the arc
 /// after it (°, radius 0.4 m).

@@ -10,8 +10,8 @@ use crate::common;
 use crate::common::{
     Odometry, Script, StepErrors, floor_scenario, run_with, straight, tracker_for,
 };
+use groundtrack_sim::{Floor, Material, SimConfig, SimWorld};
 use groundtrack_tracker::{GrayImage, Lost};
-use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 /// Drives 3 m straight on wood at cruise speed; `tamper` may change frame k.
@@ -146,8 +146,7 @@ fn frozen_camera_is_lost_carried_over_and_recovers() {
 fn blank_floor_is_lost_from_the_start() {
     let mut world = SimWorld::new(
         floor_scenario(Floor::uniform(
-            groundtrack_vehicle::sim::Texture::from_texels("blank", 64, 64, 0.39, &[150; 64 * 64])
-                .unwrap(),
+            groundtrack_sim::Texture::from_texels("blank", 64, 64, 0.39, &[150; 64 * 64]).unwrap(),
         )),
         SimConfig::default(),
     );
@@ -264,7 +263,7 @@ fn after_frames_without_floor_at_speed_it_locks_again() {
         (
             "rock",
             Floor::uniform(
-                groundtrack_vehicle::sim::Texture::from_png(
+                groundtrack_sim::Texture::from_png(
                     "rock",
                     &std::fs::read(&rock).unwrap(),
                     0.390625,

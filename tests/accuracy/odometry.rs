@@ -10,8 +10,8 @@
 use crate::common;
 
 use crate::common::{Odometry, Script, floor_scenario, run, run_config, s_curves, straight};
+use groundtrack_sim::{Floor, Material};
 use groundtrack_tracker::TrackerConfig;
-use groundtrack_vehicle::sim::{Floor, Material};
 
 const MAX_LENGTH_ERROR_PCT: f64 = 0.23;
 const MAX_HEADING_DRIFT_DEG_PER_M: f64 = 0.16;
@@ -145,8 +145,8 @@ fn other_floors_of_the_hardest_kinds() {
 /// goes with the lever arms (0.625×) and √N (0.79×), so its bound doubles: 0.4 °/m.
 #[test]
 fn a_smaller_camera_tracks_too() {
+    use groundtrack_sim::{CameraConfig, SimConfig};
     use groundtrack_tracker::TrackerConfig;
-    use groundtrack_vehicle::sim::{CameraConfig, SimConfig};
     let floor = Floor::uniform(Material::Asphalt.generate(1, 2048).unwrap());
     let camera = CameraConfig {
         width: 320,

@@ -9,8 +9,8 @@
 
 use crate::common;
 
+use groundtrack_sim::{Scenario, SimConfig, SimWorld};
 use groundtrack_tracker::GrayImage;
-use groundtrack_vehicle::sim::{Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Frame};
 
 /// Frames driven: the indoor course's first arcs, about 8 m.

@@ -9,8 +9,8 @@ use crate::common;
 use groundtrack_registry::{
     Geometry, GroundImage, HalfImage, IMAGE_BYTES, PathParams, PathWriter, Registrar, path_file,
 };
+use groundtrack_sim::{PilotStage, Scenario, SimConfig, SimWorld};
 use groundtrack_tracker::GrayImage;
-use groundtrack_vehicle::sim::{PilotStage, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Camera, Frame};
 
 #[test]

@@ -7,7 +7,7 @@ use groundtrack::priority::{self, Priority};
 use groundtrack::report::Report;
 use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::SearchConfig;
-use groundtrack_vehicle::sim::{Scenario, SimConfig};
+use groundtrack_sim::{Scenario, SimConfig};
 
 /// Teaches `scenario` (seed 1) and repeats `legs` legs; prints the report.
 pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {

@@ -48,8 +48,8 @@ pub fn groundtrack_within(args: &[&str], limit: std::time::Duration) -> std::pro
 
 #[allow(unused_imports)] // each test binary uses some
 pub use groundtrack::open_loop::{Odometry, Script, s_curves, straight};
+use groundtrack_sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker, TrackerConfig};
-use groundtrack_vehicle::sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Frame, Pose2};
 
 /// A floor of one texture under a straight route.

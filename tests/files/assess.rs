@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use groundtrack::assess::{Assessment, Verdict, assess};
-use groundtrack_vehicle::sim::{Material, Texture};
+use groundtrack_sim::{Material, Texture};
 
 use crate::common::{groundtrack, temp_dir};
 

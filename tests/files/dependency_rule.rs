@@ -1,8 +1,10 @@
 //! The dependency rule of ARCHITECTURE.md, checked on the resolved dependency graph:
 //! tracker, registry and control never depend (even indirectly) on serialport, egui,
-//! eframe, mcap, the link or the vehicle crate (which holds the simulator); registry may
-//! depend on the tracker; the vehicle crate depends on none of the algorithm crates, the
-//! link (which runs on the microcontroller too) on none of ours. And within each
+//! eframe, mcap, the link, the vehicle crate or the simulator; registry may depend on the
+//! tracker; the vehicle crate depends on none of the algorithm crates and not on the
+//! simulator, the simulator on the vehicle crate alone (its traits and types), the link
+//! (which runs on the microcontroller too) on none of ours; only the app sees the
+//! simulator. And within each
 //! crate, modules that share a parent depend on one another one way only (read from the
 //! sources' `crate::` and `super::` paths).
 
@@ -74,6 +76,7 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
         "eframe",
         "mcap",
         "groundtrack-vehicle",
+        "groundtrack-sim",
         "groundtrack-link",
         "groundtrack",
     ];
@@ -105,13 +108,24 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
         ours(&reachable(&g, "groundtrack-vehicle")),
         ["groundtrack-link"]
     );
+    // The simulator: the vehicle crate's traits and types, nothing of the algorithms.
+    assert_eq!(
+        ours(&reachable(&g, "groundtrack-sim")),
+        ["groundtrack-link", "groundtrack-vehicle"]
+    );
+    // Who sees the simulator: the app alone.
+    let sees_sim: Vec<&String> = (g.iter())
+        .filter(|(_, deps)| deps.contains("groundtrack-sim"))
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(sees_sim, ["groundtrack"]);
     // The link runs on the microcontroller too: none of ours, only its framing and checksum.
     let link = reachable(&g, "groundtrack-link");
     assert!(ours(&link).is_empty());
     assert!(!link.contains("serialport"));
     // Only the app depends on everything.
     let app = reachable(&g, "groundtrack");
-    for k in ["tracker", "registry", "control", "vehicle"] {
+    for k in ["tracker", "registry", "control", "vehicle", "sim"] {
         assert!(app.contains(&format!("groundtrack-{k}")));
     }
 }
@@ -195,7 +209,7 @@ fn modules_depend_one_way() {
     // Each crate with the fewest references between its modules the scan must see (that it
     // sees none would say the scan is broken): the link has two modules, one way.
     let mut srcs = vec![(root.join("crates/app/src"), 3)];
-    for krate in ["tracker", "registry", "control", "vehicle"] {
+    for krate in ["tracker", "registry", "control", "vehicle", "sim"] {
         srcs.push((root.join("crates").join(krate).join("src"), 3));
     }
     srcs.push((root.join("crates/link/src"), 1));

@@ -16,8 +16,8 @@ use groundtrack::output_file::Overwrite;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::replay_cmd::{compare, replay};
 use groundtrack::sim_run::{SimRun, simulate_logged};
+use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::{Route, Scenario, Segment, SimConfig};
 
 /// Teaches 1 m of the straight scenario and repeats it once, logging to `file`.
 fn logged_run(file: &Path) {

@@ -7,7 +7,7 @@ use crate::common;
 
 use std::process::Command;
 
-use groundtrack_vehicle::sim::{Floor, Material, SimConfig, SimWorld, expected_image_motion};
+use groundtrack_sim::{Floor, Material, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
 fn save(path: &std::path::Path, f: &Frame) {

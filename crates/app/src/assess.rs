@@ -11,7 +11,7 @@ use std::num::NonZeroU32;
 
 use anyhow::Result;
 use groundtrack_registry::SearchConfig;
-use groundtrack_vehicle::sim::{
+use groundtrack_sim::{
     CameraRenderer, Floor, Phase, Route, Scenario, Segment, SimConfig, SimWorld, Texture,
     texture_stats,
 };

@@ -15,8 +15,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use groundtrack_sim::{Scenario, SimWorld, Texture};
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker};
-use groundtrack_vehicle::sim::{Scenario, SimWorld, Texture};
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
 use image::ColorType::L8;
 

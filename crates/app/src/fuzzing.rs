@@ -10,8 +10,8 @@ use std::path::Path;
 use groundtrack_link::mcu::{Mcu, RawInputs};
 use groundtrack_link::wire::{self, Decoder, MAX_FRAME};
 use groundtrack_registry::path_file;
+use groundtrack_sim::Texture;
 use groundtrack_vehicle::png::decode_gray;
-use groundtrack_vehicle::sim::Texture;
 
 use crate::config::RunConfig;
 use crate::mcu_script::Script;

@@ -8,8 +8,8 @@ use std::io::Read;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use groundtrack_sim::Texture;
 use groundtrack_vehicle::png;
-use groundtrack_vehicle::sim::Texture;
 
 /// A PNG file (a frame, a texture, a flat field) can be at most this big.
 pub const PNG_LIMIT: u64 = 256 << 20;

@@ -4,8 +4,8 @@
 //! length error, the end-point error and the heading drift per metre.
 
 use anyhow::{Context, Result, bail};
+use groundtrack_sim::{Floor, Route, Scenario, Segment, SimWorld, expected_image_motion};
 use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
-use groundtrack_vehicle::sim::{Floor, Route, Scenario, Segment, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 
 /// How the vehicle is driven: throttle and steering as functions of the distance so far.

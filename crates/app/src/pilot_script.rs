@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use groundtrack_vehicle::sim::{PilotStage, SimWorld};
+use groundtrack_sim::{PilotStage, SimWorld};
 use groundtrack_vehicle::{InputState, Inputs, RcChannels};
 
 use crate::mcu_script::Script;
@@ -98,7 +98,7 @@ fn rc_line(rc: Option<RcChannels>) -> String {
 mod tests {
     #![allow(clippy::unwrap_used)]
 
-    use groundtrack_vehicle::sim::{Scenario, SimConfig};
+    use groundtrack_sim::{Scenario, SimConfig};
 
     use super::*;
 

@@ -4,9 +4,9 @@
 
 use groundtrack_control::{Mode, Pose};
 use groundtrack_registry::IMAGE_BYTES;
+use groundtrack_sim::expected_image_motion;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Pose2;
-use groundtrack_vehicle::sim::expected_image_motion;
 use serde::Serialize;
 
 use crate::pipeline::Monitor;

@@ -17,8 +17,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use groundtrack_control::Mode;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
+use groundtrack_sim::{Scenario, SimWorld};
 use groundtrack_vehicle::serial::{SerialDrive, SerialInputs, SerialLink};
-use groundtrack_vehicle::sim::{Scenario, SimWorld};
 #[cfg(target_os = "linux")]
 use groundtrack_vehicle::v4l2::V4l2Camera;
 use groundtrack_vehicle::{Buttons, Camera, Frame, InputState, Inputs, Truth};

@@ -12,8 +12,8 @@ use std::time::Duration;
 
 use anyhow::Result;
 use groundtrack_link::{Mode, Outputs};
+use groundtrack_sim::SimWorld;
 use groundtrack_vehicle::serial::{LinkState, SerialDrive, SerialInputs};
-use groundtrack_vehicle::sim::SimWorld;
 use groundtrack_vehicle::{
     Camera, Drive, DriveCommand, DriveError, Frame, InputState, Inputs, Truth,
 };

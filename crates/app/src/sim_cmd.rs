@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use groundtrack_registry::{PathParams, TaughtPath};
-use groundtrack_vehicle::sim::{
+use groundtrack_sim::{
     POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame, Truth};

@@ -19,7 +19,7 @@ use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_control::ControlParams;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
-use groundtrack_vehicle::sim::{Phase, Scenario, SimConfig, SimWorld};
+use groundtrack_sim::{Phase, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{
     Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, RcChannels, Truth,
 };

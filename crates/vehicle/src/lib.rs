@@ -1,11 +1,11 @@
-//! Everything that touches the vehicle's hardware, behind small traits, and the simulated
-//! world that implements the same traits.
+//! Everything that touches the vehicle's hardware, behind small traits.
 //!
 //! The algorithm crates (tracker, registry, control) never depend on this crate; the app
 //! wires a [`Camera`], a [`Drive`] and an [`Inputs`] to them. On the robot these are a V4L2
 //! camera ([`v4l2`]) and [`serial`], the link to the microcontroller; in simulation they are
-//! [`sim::SimWorld`], which renders the floor under a simulated camera, moves a
-//! four-wheel-steering vehicle and plays the person holding the RC transmitter.
+//! the `groundtrack-sim` crate's `SimWorld`, which renders the floor under a simulated
+//! camera, moves a four-wheel-steering vehicle and plays the person holding the RC
+//! transmitter.
 
 pub mod camera;
 pub mod drive;
@@ -13,7 +13,6 @@ pub mod inputs;
 pub mod png;
 pub mod pose;
 pub mod serial;
-pub mod sim;
 pub mod truth;
 pub mod v4l2;
 

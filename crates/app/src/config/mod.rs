@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use anyhow::{Result, anyhow, bail};
 use groundtrack_control::{ControlParams, SpeedProfile};
-use groundtrack_vehicle::sim::{CameraConfig, Scenario, SimConfig};
+use groundtrack_sim::{CameraConfig, Scenario, SimConfig};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
 use crate::bounds::{

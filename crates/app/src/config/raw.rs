@@ -61,7 +61,7 @@ pub struct RawCamera {
 impl Default for RawCamera {
     fn default() -> Self {
         // method.md §1's camera, as the simulator's default camera has it.
-        let sim = groundtrack_vehicle::sim::CameraConfig::default();
+        let sim = groundtrack_sim::CameraConfig::default();
         RawCamera {
             source: SourceKind::V4l2,
             device: "/dev/video0".into(),

@@ -7,7 +7,7 @@ use std::num::NonZeroU32;
 
 use anyhow::{Context, Result};
 use groundtrack_registry::SearchConfig;
-use groundtrack_vehicle::sim::{Floor, Material, Scenario, SimConfig, SimWorld};
+use groundtrack_sim::{Floor, Material, Scenario, SimConfig, SimWorld};
 
 use crate::open_loop::{self, Odometry, Script};
 use crate::report::Report;
@@ -44,7 +44,7 @@ impl Plan {
     /// Periods of the outdoor route (30.4 m each) and legs repeated.
     pub fn outdoor(self) -> (usize, u32) {
         match self {
-            Plan::Full => (groundtrack_vehicle::sim::OUTDOOR_PERIODS, 2),
+            Plan::Full => (groundtrack_sim::OUTDOOR_PERIODS, 2),
             Plan::Quick => (1, 1),
         }
     }

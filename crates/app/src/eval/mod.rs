@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::{Context, Result, bail};
-use groundtrack_vehicle::sim::Material;
+use groundtrack_sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::EvalArgs;

@@ -10,10 +10,10 @@ use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
-use super::kinematics::Vehicle;
-use super::route::Route;
-use crate::drive::clamp_units;
-use crate::inputs::{Buttons, InputState, RcChannels};
+use crate::kinematics::Vehicle;
+use crate::route::Route;
+use groundtrack_vehicle::drive::clamp_units;
+use groundtrack_vehicle::{Buttons, InputState, RcChannels};
 
 /// How the pilot drives.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,7 +1,7 @@
 //! Floor textures: a periodic tile of 8-bit texels with a physical scale, sampled
 //! bilinearly, loaded from PNG files or made by [`super::procedural`].
 
-use super::SimError;
+use crate::SimError;
 
 /// A periodic grayscale tile covering the floor: texel `(i, j)` spans
 /// `[i, i+1) × [j, j+1)` texels, `mm_per_texel` millimetres a side, and the tile repeats.
@@ -80,10 +80,11 @@ impl Texture {
         mm_per_texel: f64,
     ) -> Result<Self, SimError> {
         let name = name.into();
-        let img = crate::png::decode_gray(bytes).map_err(|reason| SimError::Texture {
-            name: name.clone(),
-            reason,
-        })?;
+        let img =
+            groundtrack_vehicle::png::decode_gray(bytes).map_err(|reason| SimError::Texture {
+                name: name.clone(),
+                reason,
+            })?;
         let (w, h) = img.dimensions();
         Texture::from_texels(name, w as usize, h as usize, mm_per_texel, img.as_raw())
     }

@@ -4,7 +4,7 @@
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex32;
 
-use super::texture::Texture;
+use crate::texture::Texture;
 
 /// What [`texture_stats`] measures.
 #[derive(Clone, Copy, Debug, PartialEq)]

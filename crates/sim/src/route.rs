@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 
-use crate::pose::Pose2;
+use groundtrack_vehicle::Pose2;
 
 /// One piece of a route.
 #[derive(Clone, Copy, Debug, PartialEq)]

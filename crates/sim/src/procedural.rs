@@ -16,8 +16,8 @@ use rand_pcg::Pcg64Mcg;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex32;
 
-use super::SimError;
-use super::texture::Texture;
+use crate::SimError;
+use crate::texture::Texture;
 
 /// Texel size of every procedural texture: one camera pixel.
 pub const MM_PER_TEXEL: f64 = 0.390625;

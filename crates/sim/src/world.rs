@@ -4,16 +4,16 @@
 //! vehicle (the microcontroller passes them through); once a command is sent through
 //! [`Drive`], the computer drives.
 
-use super::camera::{CameraConfig, CameraRenderer};
-use super::floor::Phase;
-use super::kinematics::{Vehicle, VehicleParams};
-use super::pilot::{Pilot, PilotConfig, PilotStage};
-use super::scenario::{POLE_RADIUS_M, Scenario};
-use crate::camera::{Camera, CameraError, Frame};
-use crate::drive::{Drive, DriveCommand, DriveError};
-use crate::inputs::{InputError, InputState, Inputs};
-use crate::pose::Pose2;
-use crate::truth::Truth;
+use crate::camera::{CameraConfig, CameraRenderer};
+use crate::floor::Phase;
+use crate::kinematics::{Vehicle, VehicleParams};
+use crate::pilot::{Pilot, PilotConfig, PilotStage};
+use crate::scenario::{POLE_RADIUS_M, Scenario};
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::Truth;
+use groundtrack_vehicle::{Camera, CameraError, Frame};
+use groundtrack_vehicle::{Drive, DriveCommand, DriveError};
+use groundtrack_vehicle::{InputError, InputState, Inputs};
 
 /// Everything configurable about the world besides the scenario.
 #[derive(Clone, Debug, PartialEq)]

@@ -9,8 +9,8 @@
 
 use glam::DVec2;
 
-use crate::drive::{DriveCommand, SERVO_MAX};
-use crate::pose::Pose2;
+use groundtrack_vehicle::Pose2;
+use groundtrack_vehicle::{DriveCommand, SERVO_MAX};
 
 /// The vehicle's dimensions and actuators.
 #[derive(Clone, Debug, PartialEq)]

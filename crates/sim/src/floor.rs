@@ -4,7 +4,7 @@
 
 use glam::DVec2;
 
-use super::texture::Texture;
+use crate::texture::Texture;
 
 /// Which run of the experiment is being rendered: the floor may change in between.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,12 +3,12 @@
 
 use glam::DVec2;
 
-use super::SimError;
-use super::floor::{Appearance, Floor, Overlay, OverlayKind, Rect, Region, When};
-use super::procedural::{Material, TILE_TEXELS};
-use super::route::{Route, Segment};
-use super::texture::Texture;
-use crate::pose::Pose2;
+use crate::SimError;
+use crate::floor::{Appearance, Floor, Overlay, OverlayKind, Rect, Region, When};
+use crate::procedural::{Material, TILE_TEXELS};
+use crate::route::{Route, Segment};
+use crate::texture::Texture;
+use groundtrack_vehicle::Pose2;
 
 /// Names accepted by [`Scenario::build`].
 pub const SCENARIOS: [&str; 4] = ["straight", "indoor", "outdoor", "carpet"];

@@ -18,13 +18,13 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
-use super::floor::{Appearance, Blob, Floor, Phase, Region};
-use super::render_simd::{
+use crate::floor::{Appearance, Blob, Floor, Phase, Region};
+use crate::render_simd::{
     Exposure, Kernel, RowJob, Wrap, accumulate_row, expose_row, to_fixed_8, with_kernel,
 };
-use super::texture::Texture;
-use crate::camera::Frame;
-use crate::pose::Pose2;
+use crate::texture::Texture;
+use groundtrack_vehicle::Frame;
+use groundtrack_vehicle::Pose2;
 
 /// Everything about the simulated camera. [`CameraConfig::default`] is realistic (method.md §1
 /// chosen values, and a modest flicker); [`CameraConfig::ideal`] turns every imperfection

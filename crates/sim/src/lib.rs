@@ -1,12 +1,15 @@
 //! The simulated world: the stand-in for the physical world only (floor, camera, vehicle,
-//! and the person with the RC transmitter), deterministic from a seed.
+//! and the person with the RC transmitter), deterministic from a seed. It implements the
+//! vehicle crate's hardware traits, so that the app drives it as it drives the robot; only
+//! the app (and its tests, benches and the eval) may depend on it, never the vehicle crate
+//! or an algorithm crate (`tests/files/dependency_rule.rs`).
 //!
 //! - [`procedural`] and [`texture`]: floor textures, made or loaded from PNG;
 //! - [`floor`]: regions, scattered leaves and dirt, and changes between teach and repeat;
 //! - [`camera`]: the camera model and its renderer;
 //! - [`kinematics`]: the four-wheel-steering vehicle;
 //! - [`route`], [`scenario`] and [`pilot`]: the paper's routes and a virtual driver;
-//! - [`world`]: all of it in lock-step, behind the crate's hardware traits.
+//! - [`world`]: all of it in lock-step, behind the vehicle crate's hardware traits.
 
 pub mod camera;
 pub mod floor;

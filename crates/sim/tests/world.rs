@@ -4,10 +4,8 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use glam::DVec2;
-use groundtrack_vehicle::sim::floor::OverlayKind;
-use groundtrack_vehicle::sim::{
-    Phase, PilotStage, Scenario, SimConfig, SimWorld, Vehicle, VehicleParams,
-};
+use groundtrack_sim::floor::OverlayKind;
+use groundtrack_sim::{Phase, PilotStage, Scenario, SimConfig, SimWorld, Vehicle, VehicleParams};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Inputs, Pose2};
 
 fn frames(world: &mut SimWorld, n: usize) -> Vec<Frame> {
@@ -276,7 +274,7 @@ fn the_floor_changes_between_teach_and_repeat() {
     ] {
         let scenario = Scenario::build(name, 3).unwrap();
         let config = SimConfig {
-            camera: groundtrack_vehicle::sim::CameraConfig::ideal(),
+            camera: groundtrack_sim::CameraConfig::ideal(),
             ..SimConfig::default()
         };
         let mut world = SimWorld::new(scenario, config);

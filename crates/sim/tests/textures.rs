@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use groundtrack_vehicle::sim::{Material, Texture, texture_stats};
+use groundtrack_sim::{Material, Texture, texture_stats};
 
 #[test]
 fn procedural_textures_match_their_design() {

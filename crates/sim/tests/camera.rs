@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use groundtrack_vehicle::sim::{
+use groundtrack_sim::{
     CameraConfig, CameraRenderer, Floor, Material, Phase, Texture, expected_image_motion,
 };
 use groundtrack_vehicle::{Frame, Pose2};
@@ -335,9 +335,8 @@ fn simd_and_scalar_renderers_agree_exactly() {
             Pose2::new(x + 0.0004, y - 0.0001, 0.7001),
         ];
         let simd = render(floor, &config, &exposure, 4);
-        let scalar = groundtrack_vehicle::sim::render_simd::with_scalar_only(|| {
-            render(floor, &config, &exposure, 4)
-        });
+        let scalar =
+            groundtrack_sim::render_simd::with_scalar_only(|| render(floor, &config, &exposure, 4));
         assert_eq!(simd.data.len(), scalar.data.len());
         let differing = simd
             .data
@@ -362,7 +361,7 @@ fn simd_and_scalar_renderers_agree_exactly() {
 /// renderer that drew the whole frame in one pass on one thread.
 #[test]
 fn frames_are_the_same_bytes_however_the_work_is_split() {
-    use groundtrack_vehicle::sim::floor::{Overlay, OverlayKind, Rect, Region, When};
+    use groundtrack_sim::floor::{Overlay, OverlayKind, Rect, Region, When};
     let mut floor = Floor::uniform(Material::WoodGrain.generate(3, 1024).unwrap());
     floor
         .textures
