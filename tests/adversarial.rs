@@ -14,7 +14,6 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -74,57 +73,58 @@ fn peak_mb(pid: u32) -> f64 {
 /// kernel every millisecond while it runs (`VmHWM` of its own address space: `wait4`'s
 /// figure would carry over the test process's, which `spawn` forked it from).
 fn run(args: &[String], stdout: Stdout, disk: Disk, limit: Duration) -> Ran {
-    let binary = env!("CARGO_BIN_EXE_groundtrack");
     let mut command = match disk {
-        Disk::Free => Command::new(binary),
+        Disk::Free => common::binary(),
         Disk::Full => {
             let mut sh = Command::new("sh");
             sh.args([
                 "-c",
                 "ulimit -f 0; trap '' XFSZ; exec \"$0\" \"$@\"",
-                binary,
+                env!("CARGO_BIN_EXE_groundtrack"),
             ]);
             sh
         }
     };
-    let mut child = command
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut spawned = common::Spawned::start(
+        command
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped()),
+    );
     let started = Instant::now();
-    let drain = |mut from: Box<dyn Read + Send>| {
-        std::thread::spawn(move || {
-            let mut bytes = Vec::new();
-            let _ = from.read_to_end(&mut bytes);
-            String::from_utf8_lossy(&bytes).into_owned()
-        })
-    };
-    let (out, err) = (child.stdout.take().unwrap(), child.stderr.take().unwrap());
+    let child = spawned.child();
+    let (out, err) = (child.stdout.take(), child.stderr.take());
+    let text = |bytes: Vec<u8>| String::from_utf8_lossy(&bytes).into_owned();
     let (out, err) = match stdout {
-        Stdout::Read => (Some(drain(Box::new(out))), Some(drain(Box::new(err)))),
-        Stdout::Closed => (None, Some(drain(Box::new(err)))),
-        Stdout::ErrClosed => (Some(drain(Box::new(out))), None),
+        Stdout::Read => (Some(common::drain(out)), Some(common::drain(err))),
+        Stdout::Closed => {
+            drop(out);
+            (None, Some(common::drain(err)))
+        }
+        Stdout::ErrClosed => {
+            drop(err);
+            (Some(common::drain(out)), None)
+        }
     };
     let mut peak = 0.0f64;
     let status = loop {
+        let child = spawned.child();
         peak = peak.max(peak_mb(child.id()));
         if let Some(status) = child.try_wait().unwrap() {
             break status;
         }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("groundtrack {args:?}: still running after {limit:?}, killed");
-        }
+        // Killed by `Spawned` as the test fails.
+        assert!(
+            started.elapsed() <= limit,
+            "groundtrack {args:?}: still running after {limit:?}"
+        );
         std::thread::sleep(Duration::from_millis(1));
     };
     Ran {
         code: status.code(),
-        stdout: out.map(|o| o.join().unwrap()).unwrap_or_default(),
-        stderr: err.map(|e| e.join().unwrap()).unwrap_or_default(),
+        stdout: out.map(|o| text(o.join().unwrap())).unwrap_or_default(),
+        stderr: err.map(|e| text(e.join().unwrap())).unwrap_or_default(),
         seconds: started.elapsed().as_secs_f64(),
         peak_mb: peak,
     }

@@ -11,6 +11,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Duration;
 
 use groundtrack::clock::{Clock, Pace};
 use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
@@ -192,11 +193,12 @@ fn a_reader_we_did_not_write_decodes_the_image_and_the_pose() {
         .status()
         .is_ok_and(|s| s.success());
     if !have {
-        assert!(
-            std::env::var_os("GROUNDTRACK_INTEROP").is_none(),
-            "GROUNDTRACK_INTEROP is set but Python's mcap and mcap-protobuf-support are missing"
+        common::skipped(
+            "a_reader_we_did_not_write_decodes_the_image_and_the_pose",
+            "Python's mcap and mcap-protobuf-support are missing: pip install mcap \
+             mcap-protobuf-support (as .ci/run does)",
+            "GROUNDTRACK_INTEROP",
         );
-        println!("skipped: pip install mcap mcap-protobuf-support (as .ci/run does) to run it");
         return;
     }
     let dir = common::temp_dir("logging-interop");
@@ -204,10 +206,10 @@ fn a_reader_we_did_not_write_decodes_the_image_and_the_pose() {
     let bytes = std::fs::read(&log).unwrap();
     let pose_index = 3000;
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/read_log.py");
-    let out = Command::new("python3")
-        .args([script, log.to_str().unwrap(), &pose_index.to_string()])
-        .output()
-        .unwrap();
+    let out = common::output_within(
+        Command::new("python3").args([script, log.to_str().unwrap(), &pose_index.to_string()]),
+        Duration::from_secs(120),
+    );
     assert!(
         out.status.success(),
         "{}",

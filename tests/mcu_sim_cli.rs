@@ -5,8 +5,10 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+mod common;
+
 use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use groundtrack_vehicle::Inputs;
@@ -14,18 +16,18 @@ use groundtrack_vehicle::serial::{BAUD, SerialLink};
 
 #[test]
 fn the_example_script_reaches_the_serial_link() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args([
-            "mcu-sim",
-            "--script",
-            "assets/mcu-sim-teach-repeat.txt",
-            "--for",
-            "2.6",
-        ])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let mut child = common::Spawned::start(
+        common::binary()
+            .args([
+                "mcu-sim",
+                "--script",
+                "assets/mcu-sim-teach-repeat.txt",
+                "--for",
+                "2.6",
+            ])
+            .stdout(Stdio::piped()),
+    );
+    let mut lines = BufReader::new(child.child().stdout.take().unwrap()).lines();
     let first = lines.next().unwrap().unwrap();
     let path = first.strip_prefix("mcu-sim: connect to ").unwrap();
     let link = SerialLink::open(path, BAUD).unwrap();
@@ -46,7 +48,7 @@ fn the_example_script_reaches_the_serial_link() {
     let rc_at = rc_seen.unwrap();
     assert!(rc_at > Duration::from_millis(1300), "{rc_at:?}");
     let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
-    assert!(child.wait().unwrap().success());
+    assert!(child.wait_within(Duration::from_secs(60)).success());
     println!("{first}\n{}", rest.join("\n"));
     // "  2.0 s  pass-through   68 commands/s  applied   +0   +0  +26  buttons ---  rc …"
     let second = rest
@@ -77,10 +79,7 @@ fn a_bad_script_is_refused_naming_the_line() {
     std::fs::create_dir_all(&dir).unwrap();
     let script = dir.join("bad.txt");
     std::fs::write(&script, "0.5 rc 0 0 0\n1.0 press record\n").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["mcu-sim", "--script", script.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = common::groundtrack(&["mcu-sim", "--script", script.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");

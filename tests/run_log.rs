@@ -10,7 +10,7 @@ mod common;
 
 use std::fs;
 use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread;
@@ -95,18 +95,18 @@ fn a_logged_session_replays_as_it_ran() {
     let config = dir.join("bench.toml");
     fs::write(&config, CONFIG).unwrap();
     let log = dir.join("session.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["run", "--jobs", "2", "--config"])
-        .arg(&config)
-        .arg("--log")
-        .arg(&log)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = common::Spawned::start(
+        common::binary()
+            .args(["run", "--jobs", "2", "--config"])
+            .arg(&config)
+            .arg("--log")
+            .arg(&log)
+            .stdout(Stdio::piped()),
+    );
     // Teaching as it comes; the repeat, where the searches run, under load.
     let mut load = None;
     let mut stdout = String::new();
-    for line in BufReader::new(child.stdout.take().unwrap()).lines() {
+    for line in BufReader::new(child.child().stdout.take().unwrap()).lines() {
         let line = line.unwrap();
         if line.contains("PLAY: repeating") {
             load = Some(Load::start());
@@ -115,7 +115,7 @@ fn a_logged_session_replays_as_it_ran() {
         stdout.push('\n');
     }
     drop(load);
-    let status = child.wait().unwrap();
+    let status = child.wait_within(common::LIMIT);
     let said: Vec<&str> = stdout
         .lines()
         .filter(|l| !l.starts_with("run: recording") && !l.starts_with("run: leg"))

@@ -8,37 +8,43 @@
 #![cfg(feature = "ui")]
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
+mod common;
+
 use std::collections::HashSet;
-use std::process::Command;
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 /// Runs `groundtrack ARGS --ui --ui-seconds S --ui-screenshot …` under Xvfb; its standard
 /// output, once the screenshot has been checked (`None`: no Xvfb here).
 fn in_a_window(args: &[&str], seconds: &str) -> Option<String> {
     let have = Command::new("xvfb-run")
         .arg("--help")
-        .output()
-        .is_ok_and(|o| o.status.success());
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
     if !have {
-        assert!(
-            std::env::var_os("GROUNDTRACK_XVFB").is_none(),
-            "GROUNDTRACK_XVFB is set but xvfb-run is missing"
+        common::skipped(
+            &format!("ui_window ({})", args[0]),
+            "xvfb-run is missing: apt-get install xvfb libgl1-mesa-dri (as .ci/run does)",
+            "GROUNDTRACK_XVFB",
         );
-        println!("skipped: apt-get install xvfb libgl1-mesa-dri (as .ci/run does) to run it");
         return None;
     }
     let name = format!("groundtrack-ui-{}-{}", args[0], std::process::id());
     let dir = std::env::temp_dir().join(name);
     std::fs::create_dir_all(&dir).unwrap();
     let shot = dir.join("window.png");
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1600x1000x24"])
-        .arg(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(args)
-        .args(["--ui", "--ui-seconds", seconds, "--ui-screenshot"])
-        .arg(&shot)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let out = common::output_within(
+        Command::new("xvfb-run")
+            .args(["-a", "-s", "-screen 0 1600x1000x24"])
+            .arg(env!("CARGO_BIN_EXE_groundtrack"))
+            .args(args)
+            .args(["--ui", "--ui-seconds", seconds, "--ui-screenshot"])
+            .arg(&shot)
+            .current_dir(env!("CARGO_MANIFEST_DIR")),
+        Duration::from_secs(120),
+    );
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{}\n{stdout}\n{stderr}", out.status);

@@ -1,50 +1,17 @@
 //! Shared by the whole-system tests: runs the relative search on a simulated drive and
 //! measures it against the truth, as `peers.py` does (length error, end-point error,
-//! heading drift per metre).
+//! heading drift per metre); and every launch of a program, with its time limit
+//! ([`process`]).
 
 #![allow(dead_code, clippy::unwrap_used)]
 
 pub mod closed_loop;
+pub mod process;
 
-/// Runs the `groundtrack` binary with `args`, killed (and the test failed) if it is still
-/// running after ten minutes: a command that hangs fails its test instead of holding CI.
-pub fn groundtrack(args: &[&str]) -> std::process::Output {
-    groundtrack_within(args, std::time::Duration::from_secs(600))
-}
-
-/// [`groundtrack`], killed after `limit`.
-pub fn groundtrack_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
-    use std::io::Read;
-    use std::process::{Command, Stdio};
-    use wait_timeout::ChildExt;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run groundtrack");
-    // Read on threads: a child whose output fills a pipe would wait on it for ever.
-    let drain = |mut from: Box<dyn Read + Send>| {
-        std::thread::spawn(move || {
-            let mut bytes = Vec::new();
-            let _ = from.read_to_end(&mut bytes);
-            bytes
-        })
-    };
-    let stdout = drain(Box::new(child.stdout.take().unwrap()));
-    let stderr = drain(Box::new(child.stderr.take().unwrap()));
-    let Some(status) = child.wait_timeout(limit).unwrap() else {
-        let _ = child.kill();
-        let _ = child.wait();
-        panic!("groundtrack {args:?}: still running after {limit:?}, killed");
-    };
-    std::process::Output {
-        status,
-        stdout: stdout.join().unwrap(),
-        stderr: stderr.join().unwrap(),
-    }
-}
+#[allow(unused_imports)] // each test binary uses some
+pub use process::{
+    LIMIT, Spawned, binary, drain, groundtrack, groundtrack_within, output_within, skipped,
+};
 
 #[allow(unused_imports)] // each test binary uses some
 pub use groundtrack::open_loop::{Odometry, Script, s_curves, straight};

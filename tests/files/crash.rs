@@ -8,7 +8,7 @@
 
 use crate::common;
 
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use groundtrack::output_file::partial_of;
@@ -22,20 +22,20 @@ fn killed_while_teaching_the_path_keeps_every_image_written() {
     let dir = common::temp_dir("crash");
     let target = dir.join("taught.gtpath");
     let file = partial_of(&target);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args([
-            "sim",
-            "--scenario",
-            "indoor",
-            "--trips",
-            "0.5",
-            "--save-path",
-        ])
-        .arg(&target)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = common::Spawned::start(
+        common::binary()
+            .args([
+                "sim",
+                "--scenario",
+                "indoor",
+                "--trips",
+                "0.5",
+                "--save-path",
+            ])
+            .arg(&target)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    );
     // Killed once 60 images are on disk: well into the 267 of the route.
     let started = Instant::now();
     let size = loop {
@@ -49,8 +49,7 @@ fn killed_while_teaching_the_path_keeps_every_image_written() {
         );
         std::thread::sleep(Duration::from_millis(2));
     };
-    child.kill().unwrap();
-    let status = child.wait().unwrap();
+    let status = child.kill().unwrap();
     assert_eq!(status.code(), None, "killed by a signal, not ended");
     let on_disk = std::fs::metadata(&file).unwrap().len();
     let loaded = path_file::load(&file).unwrap();

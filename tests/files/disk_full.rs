@@ -35,7 +35,11 @@ fn a_full_disk_ends_the_log_not_the_run() {
         .is_ok_and(|s| s.success());
     if !mounted {
         assert!(!is_root(), "root, yet a tmpfs could not be mounted");
-        println!("skipped: mounting a small filesystem needs root");
+        common::skipped(
+            "disk_full::a_full_disk_ends_the_log_not_the_run",
+            "mounting a small filesystem needs root (CI runs as root)",
+            "GROUNDTRACK_ROOT",
+        );
         return;
     }
     let _unmount = Mounted(disk.clone());

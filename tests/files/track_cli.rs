@@ -5,8 +5,6 @@
 
 use crate::common;
 
-use std::process::Command;
-
 use groundtrack_sim::{Floor, Material, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame};
 
@@ -42,15 +40,17 @@ fn track_follows_frames_of_known_motion() {
     }
     std::fs::write(frames_dir.join("notes.txt"), "not a frame").unwrap();
     let out = dir.join("track.csv");
-    let status = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["track", "--frames"])
-        .arg(&frames_dir)
-        .arg("--flat-field")
-        .arg(dir.join("flat.png"))
-        .arg("--out")
-        .arg(&out)
-        .status()
-        .unwrap();
+    let status = common::output_within(
+        common::binary()
+            .args(["track", "--frames"])
+            .arg(&frames_dir)
+            .arg("--flat-field")
+            .arg(dir.join("flat.png"))
+            .arg("--out")
+            .arg(&out),
+        common::LIMIT,
+    )
+    .status;
     assert!(status.success());
     let csv = std::fs::read_to_string(&out).unwrap();
     let mut lines = csv.lines();
@@ -95,22 +95,20 @@ fn a_frame_of_another_size_is_named() {
     let dir = common::temp_dir("track-bad");
     save(&dir.join("a.png"), &Frame::new(512, 480));
     save(&dir.join("b.png"), &Frame::new(320, 240));
-    let o = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["track", "--frames"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let o = common::output_within(
+        common::binary().args(["track", "--frames"]).arg(&dir),
+        common::LIMIT,
+    );
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("b.png") && err.contains("320x240"), "{err}");
 
     let empty = common::temp_dir("track-empty");
-    let o = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["track", "--frames"])
-        .arg(&empty)
-        .output()
-        .unwrap();
+    let o = common::output_within(
+        common::binary().args(["track", "--frames"]).arg(&empty),
+        common::LIMIT,
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no PNG frames"));
 }
@@ -136,13 +134,14 @@ fn a_gap_in_the_floor_is_named() {
         save(&dir.join(format!("f{k:04}.png")), &frame);
     }
     let out = dir.join("track.csv");
-    let o = Command::new(env!("CARGO_BIN_EXE_groundtrack"))
-        .args(["track", "--frames"])
-        .arg(&dir)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = common::output_within(
+        common::binary()
+            .args(["track", "--frames"])
+            .arg(&dir)
+            .arg("--out")
+            .arg(&out),
+        common::LIMIT,
+    );
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
