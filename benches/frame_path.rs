@@ -20,12 +20,12 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack::clock::Clock;
-use groundtrack::mcap_log::stream_frames;
-use groundtrack::output_file::Overwrite;
-use groundtrack::pipeline::{Captured, Collection, End, Job, Realtime, Setup};
+use groundtrack::files::mcap_log::stream_frames;
+use groundtrack::files::output_file::Overwrite;
+use groundtrack::harness::sim_run::{SimRun, simulate_logged};
 use groundtrack::relative_search::RelativeSearch;
-use groundtrack::sim_run::{SimRun, simulate_logged};
-use groundtrack::watch::{Latest, Watch, Watcher, pair};
+use groundtrack::runtime::pipeline::{Captured, Collection, End, Job, Realtime, Setup};
+use groundtrack::runtime::watch::{Latest, Watch, Watcher, pair};
 use groundtrack_registry::{SearchConfig, TaughtPath};
 use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::{Frame, Pose2};

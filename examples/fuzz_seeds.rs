@@ -7,8 +7,8 @@ use std::path::Path;
 
 use anyhow::Result;
 use groundtrack::clock::{Clock, Pace};
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
-use groundtrack::output_file::Overwrite;
+use groundtrack::files::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
+use groundtrack::files::output_file::Overwrite;
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack_control::Decision;

@@ -19,10 +19,10 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use groundtrack::clock::{Clock, Pace};
-use groundtrack::mcap_log::{self, FLAT_FIELD, JobMsg, RunInfo, TAUGHT_PATH};
-use groundtrack::output_file::{Overwrite, partial_of};
+use groundtrack::files::mcap_log::{self, FLAT_FIELD, JobMsg, RunInfo, TAUGHT_PATH};
+use groundtrack::files::output_file::{Overwrite, partial_of};
+use groundtrack::harness::sim_run::{SimRun, simulate_logged};
 use groundtrack::relative_search::RelativeSearch;
-use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_registry::{GroundImage, PATCH_PIXELS, PathParams, PathWriter};
 use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_tracker::ImagePose;

@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
+use groundtrack::commands::replay::check_log;
+use groundtrack::files::mcu_script::Script;
 use groundtrack::fuzzing::TARGETS;
-use groundtrack::mcu_script::Script;
-use groundtrack::replay_cmd::check_log;
 
 /// The most one allocation may take here, as `scripts/fuzz.sh`'s `-malloc_limit_mb`: more
 /// is refused, and the refusal aborts the test binary (what libFuzzer calls out of memory).

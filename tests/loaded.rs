@@ -14,7 +14,7 @@ use std::process::{Child, Command};
 use common::P99_BOUND_MS;
 use common::closed_loop::{as_on_the_vehicle, wood_curve};
 use groundtrack::clock::Clock;
-use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::harness::sim_run::{SimRun, simulate};
 use groundtrack_sim::SimConfig;
 
 /// Another process keeping both cores busy until dropped: a shell and its two loops, in a

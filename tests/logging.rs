@@ -14,8 +14,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use groundtrack::clock::{Clock, Pace};
-use groundtrack::mcap_log::{self, RunInfo, read_outputs, stream_frames};
-use groundtrack::output_file::Overwrite;
+use groundtrack::files::mcap_log::{self, RunInfo, read_outputs, stream_frames};
+use groundtrack::files::output_file::Overwrite;
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack::world_frame::to_world;

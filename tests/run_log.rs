@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread;
 
-use groundtrack::mcap_log::read_outputs;
+use groundtrack::files::mcap_log::read_outputs;
 use groundtrack::priority::SEARCH_NICE;
 
 /// A metre ahead by RC between REC and STOP, then PLAY.

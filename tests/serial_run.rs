@@ -17,11 +17,11 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use groundtrack::clock::Clock;
-use groundtrack::pipeline::{self, End, Finished, Job, Monitor, Setup};
+use groundtrack::harness::sim_run::{SimRun, simulate};
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
-use groundtrack::serial_sim::SerialSim;
-use groundtrack::sim_run::{SimRun, simulate};
+use groundtrack::rig::serial_sim::SerialSim;
+use groundtrack::runtime::pipeline::{self, End, Finished, Job, Monitor, Setup};
 use groundtrack_control::{Mode as RunMode, StopReason};
 use groundtrack_link::{Mode, Outputs, RawInputs};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};

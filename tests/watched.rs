@@ -14,8 +14,8 @@ use std::time::Duration;
 use common::P99_BOUND_MS;
 use common::closed_loop::as_on_the_vehicle;
 use groundtrack::clock::Clock;
-use groundtrack::sim_run::{SimRun, simulate};
-use groundtrack::watch::{self, Latest};
+use groundtrack::harness::sim_run::{SimRun, simulate};
+use groundtrack::runtime::watch::{self, Latest};
 use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::Pose2;
 

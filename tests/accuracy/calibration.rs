@@ -10,8 +10,10 @@ use crate::common;
 use std::path::Path;
 
 use crate::common::{Odometry, Script, floor_scenario, run_with, s_curves};
-use groundtrack::calibrate::{average, corrected, evenness, sim_over_a_sheet, tracker_with};
-use groundtrack::config::RunConfig;
+use groundtrack::commands::calibrate::{
+    average, corrected, evenness, sim_over_a_sheet, tracker_with,
+};
+use groundtrack::files::config::RunConfig;
 use groundtrack_sim::{CameraConfig, Floor, Material, SimConfig, SimWorld};
 use groundtrack_tracker::Tracker;
 use groundtrack_vehicle::{Camera, Frame};

@@ -1,4 +1,4 @@
-//! Faults injected into a simulated teach and repeat (`groundtrack::faults`, issue 17): the
+//! Faults injected into a simulated teach and repeat (`groundtrack::harness::faults`, issue 17): the
 //! camera dropping frames at random and in bursts, its exposure jumping, the absolute
 //! search's results arriving half a second late — and frames without floor (black,
 //! saturated, frozen) while repeating. Each run is a round trip of a 2.1 m route on wood, in
@@ -14,11 +14,11 @@ use crate::common::closed_loop::wood_curve;
 use std::thread;
 use std::time::Duration;
 
-use groundtrack::faults::{Blind, Drops, During, Exposure, Faults, Shows};
-use groundtrack::pipeline::Results;
+use groundtrack::harness::faults::{Blind, Drops, During, Exposure, Faults, Shows};
+use groundtrack::harness::sim_run::{SimRun, simulate};
 use groundtrack::report::Report;
-use groundtrack::sim_run::{SimRun, simulate};
-use groundtrack::watch::{self, Latest};
+use groundtrack::runtime::pipeline::Results;
+use groundtrack::runtime::watch::{self, Latest};
 use groundtrack_control::Mode;
 use groundtrack_sim::SimConfig;
 

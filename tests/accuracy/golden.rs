@@ -14,10 +14,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use groundtrack::mcap_log::{TAUGHT_PATH, read_head, read_outputs};
-use groundtrack::output_file::Overwrite;
-use groundtrack::replay_cmd::{compare, replay};
-use groundtrack::sim_run::{SimRun, simulate, simulate_logged};
+use groundtrack::commands::replay::{compare, replay};
+use groundtrack::files::mcap_log::{TAUGHT_PATH, read_head, read_outputs};
+use groundtrack::files::output_file::Overwrite;
+use groundtrack::harness::sim_run::{SimRun, simulate, simulate_logged};
 use groundtrack_registry::path_file;
 use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::Pose2;

@@ -1,4 +1,4 @@
-//! Teach and repeat on the threaded pipeline in simulation (`groundtrack::sim_run`): the
+//! Teach and repeat on the threaded pipeline in simulation (`groundtrack::harness::sim_run`): the
 //! pilot teaches a route, then the vehicle repeats it by itself, localized by the tracker
 //! and the absolute search, and the report is checked against issue 5's bounds (the
 //! paper's figures for comparison). Run in release. The carpet test (the four-quadrant

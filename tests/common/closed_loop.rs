@@ -3,9 +3,9 @@
 
 use std::num::NonZeroU32;
 
+use groundtrack::harness::sim_run::{SimRun, simulate};
 use groundtrack::priority::{self, Priority};
 use groundtrack::report::Report;
-use groundtrack::sim_run::{SimRun, simulate};
 use groundtrack_registry::SearchConfig;
 use groundtrack_sim::{Scenario, SimConfig};
 
@@ -68,7 +68,7 @@ pub fn assert_indoor(r: &Report) {
 /// straight (about 8 s a leg at cruise speed).
 pub fn wood_curve() -> Scenario {
     let mut scenario = Scenario::build("straight", 1).unwrap();
-    scenario.route = groundtrack::assess::short_curve();
+    scenario.route = groundtrack::commands::assess::short_curve();
     scenario
 }
 

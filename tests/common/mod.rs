@@ -14,14 +14,14 @@ pub use process::{
 };
 
 #[allow(unused_imports)] // each test binary uses some
-pub use groundtrack::open_loop::{Odometry, Script, s_curves, straight};
+pub use groundtrack::harness::open_loop::{Odometry, Script, s_curves, straight};
 use groundtrack_sim::{Floor, Scenario, SimConfig, SimWorld, expected_image_motion};
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker, TrackerConfig};
 use groundtrack_vehicle::{Frame, Pose2};
 
 /// A floor of one texture under a straight route.
 pub fn floor_scenario(floor: Floor) -> Scenario {
-    groundtrack::open_loop::straight_on(floor)
+    groundtrack::harness::open_loop::straight_on(floor)
 }
 
 /// Drives `scenario`'s world by `script` and tracks every frame.
@@ -66,7 +66,7 @@ pub fn run_sim(
 
 /// A tracker for the simulator's camera, flat-field corrected.
 pub fn tracker_for(world: &SimWorld) -> Tracker {
-    groundtrack::open_loop::tracker_for(world).unwrap()
+    groundtrack::harness::open_loop::tracker_for(world).unwrap()
 }
 
 /// Like [`run`] with a given world and tracker; `tamper` may change each frame before
@@ -77,7 +77,7 @@ pub fn run_with(
     script: &Script,
     tamper: impl FnMut(usize, &mut Frame),
 ) -> Odometry {
-    groundtrack::open_loop::drive(world, tracker, script, tamper).unwrap()
+    groundtrack::harness::open_loop::drive(world, tracker, script, tamper).unwrap()
 }
 
 /// The bound on frame-in → command-out at p99 (ms) of a run in real time on the whole

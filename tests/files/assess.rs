@@ -7,7 +7,7 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use groundtrack::assess::{Assessment, Verdict, assess};
+use groundtrack::commands::assess::{Assessment, Verdict, assess};
 use groundtrack_sim::{Material, Texture};
 
 use crate::common::{groundtrack, temp_dir};
@@ -30,7 +30,7 @@ fn assess_all(textures: Vec<Texture>) -> Vec<Assessment> {
     all.sort_by_key(|(i, _)| *i);
     all.into_iter()
         .map(|(_, a)| {
-            println!("{}", groundtrack::assess::summary(&a));
+            println!("{}", groundtrack::commands::assess::summary(&a));
             a
         })
         .collect()

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use groundtrack::clock::{Clock, Pace};
-use groundtrack::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
-use groundtrack::output_file::Overwrite;
+use groundtrack::files::mcap_log::{self, FLAT_FIELD, RunInfo, TAUGHT_PATH};
+use groundtrack::files::output_file::Overwrite;
 use groundtrack::relative_search::RelativeSearch;
 use groundtrack_registry::{PathParams, PathWriter};
 

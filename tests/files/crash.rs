@@ -11,7 +11,7 @@ use crate::common;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use groundtrack::output_file::partial_of;
+use groundtrack::files::output_file::partial_of;
 use groundtrack_registry::{IMAGE_BYTES, path_file};
 
 /// Kind, length and CRC around a record's payload (the path file's framing).

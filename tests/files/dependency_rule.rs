@@ -6,7 +6,7 @@
 //! (which runs on the microcontroller too) on none of ours; only the app sees the
 //! simulator. And within each
 //! crate, modules that share a parent depend on one another one way only (read from the
-//! sources' `crate::` and `super::` paths).
+//! sources' `crate::` and `super::` paths), and in the app no command uses another.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -214,26 +214,7 @@ fn modules_depend_one_way() {
     }
     srcs.push((root.join("crates/link/src"), 1));
     for (src, least) in srcs {
-        let mut files = Vec::new();
-        rust_files(&src, &mut files);
-        let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(&src, f)).collect();
-        // (parent, from, to): `from` and `to` are children of `parent`.
-        let mut edges: BTreeSet<(Vec<String>, String, String)> = BTreeSet::new();
-        for file in &files {
-            let from = module_of(&src, file);
-            let is_mod_file = file.file_name().is_some_and(|n| n == "mod.rs");
-            let text = std::fs::read_to_string(file).unwrap();
-            for to in references(&from, is_mod_file, &text) {
-                let shared = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
-                if shared >= from.len() || shared >= to.len() {
-                    continue; // itself, a parent or one of its own children
-                }
-                if modules.contains(&to[..=shared]) {
-                    let parent = from[..shared].to_vec();
-                    edges.insert((parent, from[shared].clone(), to[shared].clone()));
-                }
-            }
-        }
+        let edges = edges_of(&src);
         assert!(
             edges.len() >= least,
             "{}: too few references seen",
@@ -249,6 +230,57 @@ fn modules_depend_one_way() {
             );
         }
     }
+}
+
+/// The references between modules that share a parent, as (parent, from, to), of the crate
+/// whose sources are under `src`.
+fn edges_of(src: &Path) -> BTreeSet<(Vec<String>, String, String)> {
+    let mut files = Vec::new();
+    rust_files(src, &mut files);
+    let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(src, f)).collect();
+    // (parent, from, to): `from` and `to` are children of `parent`.
+    let mut edges: BTreeSet<(Vec<String>, String, String)> = BTreeSet::new();
+    for file in &files {
+        let from = module_of(src, file);
+        let is_mod_file = file.file_name().is_some_and(|n| n == "mod.rs");
+        let text = std::fs::read_to_string(file).unwrap();
+        for to in references(&from, is_mod_file, &text) {
+            let shared = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+            if shared >= from.len() || shared >= to.len() {
+                continue; // itself, a parent or one of its own children
+            }
+            if modules.contains(&to[..=shared]) {
+                let parent = from[..shared].to_vec();
+                edges.insert((parent, from[shared].clone(), to[shared].clone()));
+            }
+        }
+    }
+    edges
+}
+
+/// The app by roles: no command uses another (what two commands share lives in a layer
+/// below them: the rig, the harness, files), and the commands are the top: no other
+/// module of the app uses one, but the fuzz targets' bodies (which check what `replay`
+/// reads) and the binary's `main`.
+#[test]
+fn no_command_uses_another() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/app/src");
+    let edges = edges_of(&src);
+    let commands = ["commands".to_owned()];
+    let between: Vec<_> = edges.iter().filter(|(p, _, _)| p[..] == commands).collect();
+    assert!(
+        between.is_empty(),
+        "commands using one another: {between:?}"
+    );
+    let users: BTreeSet<&str> = (edges.iter())
+        .filter(|(p, _, to)| p.is_empty() && to == "commands")
+        .map(|(_, from, _)| from.as_str())
+        .collect();
+    assert_eq!(
+        users,
+        BTreeSet::from(["fuzzing"]),
+        "modules that use a command"
+    );
 }
 
 /// The children of `parent` that `from` reaches.

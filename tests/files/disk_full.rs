@@ -11,8 +11,8 @@ use crate::common;
 use std::process::Command;
 use std::time::Duration;
 
-use groundtrack::mcap_log::{read_head, read_outputs};
-use groundtrack::output_file::partial_of;
+use groundtrack::files::mcap_log::{read_head, read_outputs};
+use groundtrack::files::output_file::partial_of;
 
 /// Unmounts the filesystem when the test ends, however it ends.
 struct Mounted(std::path::PathBuf);

@@ -11,11 +11,11 @@ use crate::common;
 use std::path::Path;
 use std::sync::Arc;
 
-use groundtrack::mcap_log::{read_outputs, stream_frames};
-use groundtrack::output_file::Overwrite;
+use groundtrack::commands::replay::{compare, replay};
+use groundtrack::files::mcap_log::{read_outputs, stream_frames};
+use groundtrack::files::output_file::Overwrite;
+use groundtrack::harness::sim_run::{SimRun, simulate_logged};
 use groundtrack::relative_search::RelativeSearch;
-use groundtrack::replay_cmd::{compare, replay};
-use groundtrack::sim_run::{SimRun, simulate_logged};
 use groundtrack_sim::{Route, Scenario, Segment, SimConfig};
 use groundtrack_vehicle::Pose2;
 
@@ -50,7 +50,7 @@ fn a_run_with_the_papers_search_replays_with_it() {
     let file = dir.join("paper.mcap");
     logged_run_with(&file, RelativeSearch::Paper);
     let bytes = std::fs::read(&file).unwrap();
-    let head = groundtrack::mcap_log::read_head(&bytes).unwrap();
+    let head = groundtrack::files::mcap_log::read_head(&bytes).unwrap();
     assert_eq!(
         head.info.get("relative_search").map(String::as_str),
         Some("paper")

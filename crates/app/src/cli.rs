@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::output_file::Overwrite;
+use crate::files::output_file::Overwrite;
 use crate::relative_search::RelativeSearch;
 
 /// Teach-and-repeat path tracking with only a downward-facing camera.

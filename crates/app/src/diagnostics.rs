@@ -13,7 +13,7 @@ use tracing_subscriber::filter::{LevelFilter, Targets};
 use tracing_subscriber::layer::{Context, Layer, SubscriberExt};
 use tracing_subscriber::util::SubscriberInitExt;
 
-use crate::mcap_log;
+use crate::files::mcap_log;
 
 /// Installs the subscriber: `verbose` counts `-v`; `RUST_LOG`, when set and readable, wins.
 pub fn init(verbose: u8) {

@@ -13,9 +13,9 @@ use groundtrack_registry::path_file;
 use groundtrack_sim::Texture;
 use groundtrack_vehicle::png::decode_gray;
 
-use crate::config::RunConfig;
-use crate::mcu_script::Script;
-use crate::replay_cmd::check_log;
+use crate::commands::replay::check_log;
+use crate::files::config::RunConfig;
+use crate::files::mcu_script::Script;
 
 /// A target's body: takes any bytes.
 pub type Body = fn(&[u8]);

@@ -6,22 +6,25 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use groundtrack::cli::{Cli, Command};
+use groundtrack::commands::replay::{self, CheckFailed};
 use groundtrack::console::printable;
 use groundtrack::errln;
-use groundtrack::replay_cmd::{self, CheckFailed};
-use groundtrack::{assess, calibrate, eval, mcu_sim_cmd, path_cmd, run_cmd, sim_cmd, track_cmd};
+use groundtrack::{
+    commands::assess, commands::calibrate, commands::eval, commands::mcu_sim, commands::path,
+    commands::run, commands::sim, commands::track,
+};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     groundtrack::diagnostics::init(cli.verbose);
     let result = match cli.command {
-        None => sim_cmd::run_default(),
-        Some(Command::Sim(args)) => sim_cmd::run(&args),
-        Some(Command::Track(args)) => track_cmd::run(&args),
-        Some(Command::Path(args)) => path_cmd::run(&args),
-        Some(Command::Replay(args)) => replay_cmd::run(&args),
-        Some(Command::McuSim(args)) => mcu_sim_cmd::run(&args),
-        Some(Command::Run(args)) => run_cmd::run(&args),
+        None => sim::run_default(),
+        Some(Command::Sim(args)) => sim::run(&args),
+        Some(Command::Track(args)) => track::run(&args),
+        Some(Command::Path(args)) => path::run(&args),
+        Some(Command::Replay(args)) => replay::run(&args),
+        Some(Command::McuSim(args)) => mcu_sim::run(&args),
+        Some(Command::Run(args)) => run::run(&args),
         Some(Command::Calibrate(args)) => calibrate::run(&args),
         Some(Command::Eval(args)) => eval::run(&args),
         Some(Command::Assess(args)) => assess::run(&args),

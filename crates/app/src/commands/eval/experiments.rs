@@ -1,0 +1,188 @@
+//! The paper's experiments (method.md §7), each run in the simulator as the tests run them: the
+//! fundamental test (open-loop odometry over 10 m on every floor), the carpet test (the
+//! four-quadrant rule on and off), the indoor course for 10.5 round trips and the outdoor
+//! path repeated the next day. A quick plan runs each shorter, for CI.
+
+use std::num::NonZeroU32;
+
+use anyhow::{Context, Result};
+use groundtrack_registry::SearchConfig;
+use groundtrack_sim::{Floor, Material, Scenario, SimConfig, SimWorld};
+
+use crate::harness::open_loop::{self, Odometry, Script};
+use crate::harness::sim_run::{Course, SimRun, simulate};
+use crate::report::Report;
+use crate::report::trace::Trace;
+
+/// How long each experiment runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Plan {
+    /// As the paper: 10 m fundamental drives, 10.5 round trips indoor, the whole outdoor
+    /// path there and back.
+    Full,
+    /// Each of them shorter (2 m drives, one leg indoor, 30 m outdoor one way): minutes.
+    Quick,
+}
+
+impl Plan {
+    /// The fundamental test's distance, metres.
+    pub fn drive_m(self) -> f64 {
+        match self {
+            Plan::Full => 10.0,
+            Plan::Quick => 2.0,
+        }
+    }
+
+    /// Legs of the indoor repeat.
+    pub fn indoor_legs(self) -> u32 {
+        match self {
+            Plan::Full => 21,
+            Plan::Quick => 1,
+        }
+    }
+
+    /// Periods of the outdoor route (30.4 m each) and legs repeated.
+    pub fn outdoor(self) -> (usize, u32) {
+        match self {
+            Plan::Full => (groundtrack_sim::OUTDOOR_PERIODS, 2),
+            Plan::Quick => (1, 1),
+        }
+    }
+}
+
+/// The speeds of the fundamental test, m/s (the paper's cruise, and fast).
+pub const SPEEDS_MPS: [f64; 2] = [0.26, 0.9];
+
+/// How the fundamental test steers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Steering {
+    /// Straight ahead, as the paper.
+    Straight,
+    /// S-curves both ways (about 1.5 m radius).
+    SCurves,
+}
+
+impl Steering {
+    /// Both, in the report's order.
+    pub const BOTH: [Steering; 2] = [Steering::Straight, Steering::SCurves];
+
+    /// As the report names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Steering::Straight => "straight",
+            Steering::SCurves => "S-curves",
+        }
+    }
+}
+
+/// One drive of the fundamental test.
+#[derive(Clone, Debug)]
+pub struct Drive {
+    /// The floor.
+    pub material: Material,
+    /// Straight or curving.
+    pub steering: Steering,
+    /// m/s.
+    pub speed_mps: f64,
+    /// What the odometry measured.
+    pub odometry: Odometry,
+}
+
+/// `material`'s floor as the fundamental test lays it (seed 1, a 2048² tile).
+pub fn floor_of(material: Material) -> Result<Floor> {
+    Ok(Floor::uniform(material.generate(1, 2048)?))
+}
+
+/// Drives `distance_m` on `floor` (of `material`) and tracks every frame.
+pub fn fundamental(
+    material: Material,
+    floor: &Floor,
+    steering: Steering,
+    speed_mps: f64,
+    distance_m: f64,
+) -> Result<Drive> {
+    let config = SimConfig {
+        seed: 1,
+        ..SimConfig::default()
+    };
+    let mut world = SimWorld::new(open_loop::straight_on(floor.clone()), config);
+    let mut tracker = open_loop::tracker_for(&world)?;
+    let script = Script {
+        throttle: (speed_mps * 100.0).round() as i8,
+        steer: match steering {
+            Steering::Straight => open_loop::straight,
+            Steering::SCurves => open_loop::s_curves,
+        },
+        distance_m,
+    };
+    let mut odometry = open_loop::drive(&mut world, &mut tracker, &script, |_, _| ())
+        .with_context(|| format!("the fundamental test on {}", material.name()))?;
+    // The figures are kept; the per-frame steps are not needed any more.
+    odometry.steps = Vec::new();
+    odometry.truth = Vec::new();
+    Ok(Drive {
+        material,
+        steering,
+        speed_mps,
+        odometry,
+    })
+}
+
+/// A teach-and-repeat run: its report and course.
+#[derive(Clone, Debug)]
+pub struct Closed {
+    /// The report.
+    pub report: Report,
+    /// Every frame and search.
+    pub trace: Trace,
+}
+
+/// Teaches `scenario` (seed 1) with the virtual pilot and repeats it for `legs` legs in
+/// lock-step, keeping the course.
+pub fn teach_and_repeat(scenario: Scenario, legs: u32, search: SearchConfig) -> Result<Closed> {
+    let name = scenario.name.clone();
+    let outcome = simulate(SimRun {
+        legs: NonZeroU32::new(legs).unwrap_or(NonZeroU32::MIN),
+        search,
+        course: Course::Kept,
+        ..SimRun::new(scenario, SimConfig::default())
+    })
+    .with_context(|| format!("the {name} run"))?;
+    Ok(Closed {
+        report: outcome.report,
+        trace: outcome.trace.unwrap_or_default(),
+    })
+}
+
+/// Whether the absolute search's four-quadrant rule (method.md §4) is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuadrantRule {
+    /// A match is accepted only when the four quadrants agree.
+    On,
+    /// Every match is accepted.
+    Off,
+}
+
+/// The carpet test: the path taught on wood, a carpet tile laid across it, repeated once.
+pub fn carpet(rule: QuadrantRule) -> Result<Closed> {
+    let search = SearchConfig {
+        quadrant_rule: rule == QuadrantRule::On,
+        ..SearchConfig::default()
+    };
+    teach_and_repeat(Scenario::build("carpet", 1)?, 1, search)
+}
+
+/// The indoor course: 13.4 m through four gates, repeated for `legs` legs.
+pub fn indoor(legs: u32) -> Result<Closed> {
+    teach_and_repeat(Scenario::build("indoor", 1)?, legs, SearchConfig::default())
+}
+
+/// The outdoor path over `periods` of its pattern, repeated the next day (duller light,
+/// leaves and dirt) for `legs` legs.
+pub fn outdoor(periods: usize, legs: u32) -> Result<Closed> {
+    teach_and_repeat(
+        Scenario::outdoor(1, periods)?,
+        legs,
+        SearchConfig::default(),
+    )
+}

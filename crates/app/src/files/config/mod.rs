@@ -1,0 +1,509 @@
+//! The `run` config: a TOML file parsed into its raw form (`raw`, every key with its
+//! default, unknown keys refused), then checked once into the typed [`RunConfig`] that the
+//! rest of `run` takes — ripgrep's lowargs/hiargs. Every error is one line naming the file,
+//! the key and what was expected. `groundtrack run --print-config` prints [`TEMPLATE`], a
+//! complete, commented config of the defaults (a test keeps the two the same).
+
+mod raw;
+
+use std::fmt::Display;
+use std::num::NonZeroU32;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Result, anyhow, bail};
+use groundtrack_control::{ControlParams, SpeedProfile};
+use groundtrack_sim::{CameraConfig, Scenario, SimConfig};
+use groundtrack_vehicle::v4l2::V4l2Settings;
+
+use crate::bounds::{
+    self, ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT,
+    creep,
+};
+use crate::files::input_file;
+use crate::files::output_file::Overwrite;
+use raw::{RawConfig, SourceKind};
+
+/// The config of the defaults, with a comment on every key.
+pub const TEMPLATE: &str = include_str!("../../../../../assets/vehicle.toml");
+
+/// A config file can be at most this big.
+const MAX_BYTES: u64 = 1 << 20;
+
+/// Where the frames come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CameraSource {
+    /// A V4L2 device: its path or its driver's name for it, the fixed exposure and gain.
+    V4l2 {
+        /// Path (`/dev/video0`) or name.
+        device: String,
+        /// Exposure, microseconds.
+        exposure_us: u32,
+        /// Gain in the driver's units; `None` leaves it.
+        gain: Option<i32>,
+    },
+    /// The simulated world of a scenario, moved by what the microcontroller applies.
+    Sim {
+        /// The scenario's name.
+        scenario: String,
+        /// Its seed.
+        seed: u64,
+    },
+    /// PNG frames of a directory, in name order, at the frame rate.
+    Frames {
+        /// The directory.
+        dir: PathBuf,
+    },
+}
+
+/// The camera's geometry and where its frames come from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraSetup {
+    /// The source.
+    pub source: CameraSource,
+    /// Frame width, pixels.
+    pub width: u32,
+    /// Frame height, pixels.
+    pub height: u32,
+    /// Frames per second.
+    pub frame_rate_hz: f64,
+    /// Ground size of a pixel, mm.
+    pub mm_per_px: f64,
+    /// The flat-field reference image, if there is one.
+    pub flat_field: Option<PathBuf>,
+}
+
+impl CameraSetup {
+    /// The time between frames.
+    pub fn frame_period(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.frame_rate_hz)
+    }
+
+    /// The V4L2 device and what to ask of it, when the camera is one.
+    pub fn v4l2(&self) -> Option<(&str, V4l2Settings)> {
+        let CameraSource::V4l2 {
+            device,
+            exposure_us,
+            gain,
+        } = &self.source
+        else {
+            return None;
+        };
+        let settings = V4l2Settings {
+            width: self.width,
+            height: self.height,
+            frame_rate_hz: self.frame_rate_hz,
+            exposure_us: *exposure_us,
+            gain: *gain,
+        };
+        Some((device, settings))
+    }
+
+    /// The simulated world of this camera's geometry and `seed` (the rest the
+    /// simulator's realistic defaults).
+    pub fn simulated(&self, seed: u64) -> SimConfig {
+        SimConfig {
+            camera: CameraConfig {
+                width: self.width,
+                height: self.height,
+                mm_per_px: self.mm_per_px,
+                frame_rate_hz: self.frame_rate_hz,
+                ..CameraConfig::default()
+            },
+            seed,
+            ..SimConfig::default()
+        }
+    }
+}
+
+/// The microcontroller.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SerialSetup {
+    /// A serial port.
+    Port {
+        /// Its path.
+        path: String,
+        /// Its baud rate.
+        baud: u32,
+    },
+    /// `groundtrack mcu-sim` started by `run`, with this script of buttons and RC.
+    McuSim {
+        /// The script, if any.
+        script: Option<PathBuf>,
+    },
+}
+
+/// The `run` config, checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConfig {
+    /// The file it came from.
+    pub file: PathBuf,
+    /// The camera.
+    pub camera: CameraSetup,
+    /// The microcontroller.
+    pub serial: SerialSetup,
+    /// Where paths are kept.
+    pub paths_dir: PathBuf,
+    /// The path PLAY repeats (`None`: the newest).
+    pub select: Option<String>,
+    /// The name a taught path gets (`None`: `path-NNN`).
+    pub teach_as: Option<String>,
+    /// Whether teaching may replace a path of that name.
+    pub overwrite: Overwrite,
+    /// Legs PLAY drives.
+    pub legs: NonZeroU32,
+    /// Speeds and steering gains.
+    pub control: ControlParams,
+    /// The real-time thread's SCHED_FIFO priority, if it is to be asked for.
+    pub priority: Option<u8>,
+}
+
+impl RunConfig {
+    /// Reads and checks `file`.
+    pub fn load(file: &Path) -> Result<RunConfig> {
+        let text = input_file::read_text(file, MAX_BYTES, "config")?;
+        RunConfig::parse(&text, file)
+    }
+
+    /// Parses and checks `text`, the contents of `file` (relative paths in it are taken
+    /// from the file's directory).
+    pub fn parse(text: &str, file: &Path) -> Result<RunConfig> {
+        let raw: RawConfig = toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|s| s.start).unwrap_or(0);
+            let (line, key) = key_at(text, at);
+            let message = e.message().trim_end_matches('\n').replace('\n', " ");
+            anyhow::anyhow!("{}:{line}: {key}{message}", file.display())
+        })?;
+        let base = file.parent().unwrap_or(Path::new(""));
+        check(raw, file, base)
+    }
+}
+
+/// The line (from 1) at byte `offset` of `text`, and the key there as `table.key: ` (empty
+/// when there is none, e.g. a syntax error).
+fn key_at(text: &str, offset: usize) -> (usize, String) {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset).unwrap_or(text);
+    let line_no = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    let table = before
+        .lines()
+        .map(str::trim)
+        .rfind(|l| l.starts_with('[') && !l.starts_with("[["))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
+    if line.starts_with('[') {
+        return (
+            line_no,
+            format!("[{}]: ", line.trim_matches(|c| c == '[' || c == ']')),
+        );
+    }
+    let key = line.split('=').next().unwrap_or("").trim();
+    if key.is_empty() || key.starts_with('#') {
+        return (line_no, String::new());
+    }
+    match table {
+        Some(t) => (line_no, format!("{t}.{key}: ")),
+        None => (line_no, format!("{key}: ")),
+    }
+}
+
+/// Checks every value of `raw` (from `file`, relative paths from `base`).
+/// `value` of `key` in `file`, when it lies within `bound`.
+fn checked<T: PartialOrd + Display + Copy>(
+    file: &Path,
+    key: &str,
+    value: T,
+    bound: Bound<T>,
+) -> Result<T> {
+    bound
+        .check(value)
+        .map_err(|e| anyhow::anyhow!("{}: {key}: {e}", file.display()))
+}
+
+fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
+    let name = file.display();
+    let bad = |key: &str, expected: &str, found: &dyn std::fmt::Display| {
+        anyhow::anyhow!("{name}: {key}: expected {expected}, found {found}")
+    };
+    let within = |key: &str, value, bound| checked(file, key, value, bound);
+    let from_base = |p: &Path| base.join(p);
+    let c = &raw.camera;
+    checked(file, "camera.width", c.width, FRAME_SIDE)?;
+    checked(file, "camera.height", c.height, FRAME_SIDE)?;
+    within("camera.frame_rate_hz", c.frame_rate_hz, FRAME_RATE_HZ)?;
+    within("camera.mm_per_px", c.mm_per_px, MM_PER_PX)?;
+    if !(1..=1_000_000).contains(&c.exposure_us) {
+        return Err(bad("camera.exposure_us", "1 to 1000000 µs", &c.exposure_us));
+    }
+    let source = match c.source {
+        SourceKind::V4l2 => {
+            if c.device.is_empty() {
+                return Err(bad("camera.device", "a device path or name", &"\"\""));
+            }
+            CameraSource::V4l2 {
+                device: c.device.clone(),
+                exposure_us: c.exposure_us,
+                gain: c.gain,
+            }
+        }
+        SourceKind::Sim => {
+            let s = &raw.sim;
+            if let Err(e) = Scenario::check_name(&s.scenario) {
+                bail!("{name}: sim.scenario: {e:#}");
+            }
+            CameraSource::Sim {
+                scenario: s.scenario.clone(),
+                seed: s.seed,
+            }
+        }
+        SourceKind::Frames => match &c.frames {
+            Some(dir) => CameraSource::Frames {
+                dir: from_base(dir),
+            },
+            None => bail!("{name}: camera.frames: expected a directory with source = \"frames\""),
+        },
+    };
+    let camera = CameraSetup {
+        source,
+        width: c.width,
+        height: c.height,
+        frame_rate_hz: c.frame_rate_hz,
+        mm_per_px: c.mm_per_px,
+        flat_field: c.flat_field.as_deref().map(from_base),
+    };
+    let s = &raw.serial;
+    let serial = if s.port == "mcu-sim" {
+        SerialSetup::McuSim {
+            script: s.script.as_deref().map(from_base),
+        }
+    } else {
+        if s.port.is_empty() {
+            return Err(bad("serial.port", "a port or \"mcu-sim\"", &"\"\""));
+        }
+        if s.script.is_some() {
+            bail!("{name}: serial.script: only with port = \"mcu-sim\"");
+        }
+        if !(1200..=4_000_000).contains(&s.baud) {
+            return Err(bad("serial.baud", "1200 to 4000000", &s.baud));
+        }
+        SerialSetup::Port {
+            path: s.port.clone(),
+            baud: s.baud,
+        }
+    };
+    for (key, name) in [
+        ("paths.select", &raw.paths.select),
+        ("paths.name", &raw.paths.name),
+    ] {
+        if let Some(name) = name
+            && !crate::files::path_store::valid_name(name)
+        {
+            return Err(bad(
+                key,
+                "a path's name (letters, digits, '-', '_', '.')",
+                name,
+            ));
+        }
+    }
+    let legs =
+        bounds::legs_of(raw.repeat.trips).map_err(|e| anyhow!("{name}: repeat.trips: {e}"))?;
+    let sp = &raw.speed;
+    let cruise_mps = within("speed.cruise_mps", sp.cruise_mps, CRUISE_MPS)?;
+    let speed = SpeedProfile {
+        cruise_mps,
+        accel_mps2: within("speed.accel_mps2", sp.accel_mps2, ACCEL_MPS2)?,
+        creep_mps: within("speed.creep_mps", sp.creep_mps, creep(cruise_mps))?,
+        ..SpeedProfile::default()
+    };
+    let st = &raw.steering;
+    let control = ControlParams {
+        speed,
+        kp: within("steering.kp", st.kp, KP)?,
+        kr: within("steering.kr", st.kr, KR)?,
+        limit: within("steering.limit", st.limit, STEER_LIMIT)?,
+    };
+    let priority = match raw.realtime.priority {
+        0 => None,
+        p @ 1..=99 => Some(p),
+        p => return Err(bad("realtime.priority", "0 to 99", &p)),
+    };
+    Ok(RunConfig {
+        file: file.to_owned(),
+        camera,
+        serial,
+        paths_dir: from_base(&raw.paths.dir),
+        select: raw.paths.select,
+        teach_as: raw.paths.name,
+        overwrite: Overwrite::from_flag(raw.paths.overwrite),
+        legs,
+        control,
+        priority,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    fn parse(text: &str) -> Result<RunConfig> {
+        RunConfig::parse(text, Path::new("dir/vehicle.toml"))
+    }
+
+    fn error(text: &str) -> String {
+        format!("{:#}", parse(text).unwrap_err())
+    }
+
+    #[test]
+    fn the_template_is_the_defaults_and_names_every_key() {
+        let parsed: RawConfig = toml::from_str(TEMPLATE).unwrap();
+        assert_eq!(parsed, RawConfig::default());
+        // Every key the defaults have is written out (or shown commented, when it has no
+        // default value).
+        let defaults = toml::Table::try_from(RawConfig::default()).unwrap();
+        for (table, keys) in &defaults {
+            assert!(TEMPLATE.contains(&format!("[{table}]")), "[{table}]");
+            for key in keys.as_table().unwrap().keys() {
+                assert!(TEMPLATE.contains(&format!("\n{key} = ")), "{table}.{key}");
+            }
+        }
+        for optional in ["frames", "gain", "flat_field", "script", "select", "name"] {
+            assert!(
+                TEMPLATE.contains(&format!("\n# {optional} = ")),
+                "{optional}"
+            );
+        }
+        let config = parse(TEMPLATE).unwrap();
+        assert_eq!(config.control, ControlParams::default());
+        assert_eq!(config.legs.get(), 2);
+        assert_eq!(config.paths_dir, Path::new("dir/paths"));
+    }
+
+    #[test]
+    fn an_empty_file_is_the_defaults() {
+        assert_eq!(parse("").unwrap(), parse(TEMPLATE).unwrap());
+    }
+
+    #[test]
+    fn an_unknown_key_is_an_error_naming_it() {
+        let e = error("[camera]\nwidth = 512\nwdth = 3\n");
+        assert!(
+            e.starts_with("dir/vehicle.toml:3: camera.wdth: unknown field `wdth`"),
+            "{e}"
+        );
+        let e = error("[camra]\n");
+        assert!(
+            e.starts_with("dir/vehicle.toml:1: [camra]: unknown field `camra`"),
+            "{e}"
+        );
+        assert!(!e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_names_the_key() {
+        let e = error("[camera]\nsource = \"sim\"\n\n[speed]\ncruise_mps = \"fast\"\n");
+        assert!(
+            e.starts_with("dir/vehicle.toml:5: speed.cruise_mps: invalid type"),
+            "{e}"
+        );
+        let e = error("[camera]\nsource = \"usb\"\n");
+        assert!(e.contains("camera.source: unknown variant `usb`"), "{e}");
+        let e = error("[camera]\nwidth = -5\n");
+        assert!(e.contains("camera.width: "), "{e}");
+        let e = error("[camera\n");
+        assert!(e.starts_with("dir/vehicle.toml:1: "), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn values_out_of_range_are_errors_naming_the_key_and_the_range() {
+        for (text, expected) in [
+            (
+                "[camera]\nwidth = 10",
+                "camera.width: expected 64 to 4096 pixels, found 10",
+            ),
+            (
+                "[camera]\nmm_per_px = nan",
+                "camera.mm_per_px: expected 0.01 to 10 mm, found NaN",
+            ),
+            (
+                "[speed]\ncruise_mps = 5.0",
+                "speed.cruise_mps: expected 0.01 to 2 m/s, found 5",
+            ),
+            (
+                "[speed]\ncreep_mps = 0.5",
+                "speed.creep_mps: expected 0.001 to 0.26 m/s",
+            ),
+            (
+                "[repeat]\ntrips = 0.3",
+                "repeat.trips: expected a whole or half number of round trips",
+            ),
+            (
+                "[realtime]\npriority = 120",
+                "realtime.priority: expected 0 to 99, found 120",
+            ),
+            (
+                "[serial]\nbaud = 7",
+                "serial.baud: expected 1200 to 4000000, found 7",
+            ),
+            (
+                "[serial]\nscript = \"a.txt\"",
+                "serial.script: only with port = \"mcu-sim\"",
+            ),
+            (
+                "[paths]\nselect = \"../x\"",
+                "paths.select: expected a path's name",
+            ),
+            (
+                "[camera]\nsource = \"frames\"",
+                "camera.frames: expected a directory",
+            ),
+            (
+                "[camera]\nsource = \"sim\"\n[sim]\nscenario = \"moon\"",
+                "sim.scenario: ",
+            ),
+        ] {
+            let e = error(text);
+            assert!(e.starts_with("dir/vehicle.toml: "), "{e}");
+            assert!(e.contains(expected), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn every_example_config_in_assets_reads() {
+        let mut read = 0;
+        for entry in std::fs::read_dir("assets").unwrap() {
+            let file = entry.unwrap().path();
+            if file.extension().is_some_and(|e| e == "toml") {
+                RunConfig::load(&file).unwrap_or_else(|e| panic!("{e:#}"));
+                read += 1;
+            }
+        }
+        // vehicle, sim-serial, bench-board, bench-camera.
+        assert_eq!(read, 4);
+    }
+
+    #[test]
+    fn a_simulated_bench_config_reads() {
+        let text = "[camera]\nsource = \"sim\"\n[serial]\nport = \"mcu-sim\"\n\
+                    script = \"teach.txt\"\n[repeat]\ntrips = 10.5\n[realtime]\npriority = 0\n";
+        let config = parse(text).unwrap();
+        assert_eq!(
+            config.camera.source,
+            CameraSource::Sim {
+                scenario: "indoor".into(),
+                seed: 1
+            }
+        );
+        assert_eq!(
+            config.serial,
+            SerialSetup::McuSim {
+                script: Some("dir/teach.txt".into())
+            }
+        );
+        assert_eq!(config.legs.get(), 21);
+        assert_eq!(config.priority, None);
+    }
+}

@@ -1,0 +1,8 @@
+//! The simulated runs: teach and repeat on the simulated world with faults injected, the
+//! open-loop drives of the odometry tests, and the pilot's drive as a script. The
+//! simulator stands in for the physical world only; the pipeline it drives is the real one.
+
+pub mod faults;
+pub mod open_loop;
+pub mod pilot_script;
+pub mod sim_run;

@@ -1,0 +1,495 @@
+//! The report of a run (ARCHITECTURE.md, `sim` / `replay` report JSON): built frame by frame on
+//! the monitor thread from the real-time thread's records, with the truth where the
+//! simulator knows it. Lengths in mm, angles in degrees, times in ms.
+
+pub mod trace;
+
+use groundtrack_control::{Mode, Pose};
+use groundtrack_registry::IMAGE_BYTES;
+use groundtrack_sim::expected_image_motion;
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::Pose2;
+use serde::Serialize;
+
+use crate::record::{FrameRecord, SearchRecord};
+use crate::report::trace::{SearchFacts, Stage, Trace};
+use crate::runtime::pipeline::Monitor;
+use crate::stats::{Histogram, MeanMax, MeanP99Max, Stats};
+use crate::world_frame::to_world;
+
+/// An accepted correction that moves the estimate this much farther from the truth is a
+/// false acceptance (ARCHITECTURE.md, report JSON).
+const FALSE_ACCEPT_MM: f64 = 2.0;
+
+/// The report JSON.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Report {
+    /// Scenario name.
+    pub scenario: String,
+    /// The floor: "procedural" or the texture files given.
+    pub texture: String,
+    /// Seed of the simulated world.
+    pub seed: u64,
+    /// Frames processed.
+    pub frames: u64,
+    /// Simulated (or logged) seconds.
+    pub sim_seconds: f64,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+    /// `sim_seconds / wall_seconds`.
+    pub realtime_factor: f64,
+    /// The taught route.
+    pub teach: Teach,
+    /// The repeat.
+    pub repeat: Repeat,
+    /// The absolute search.
+    pub absolute_search: AbsoluteSearch,
+    /// The relative search.
+    pub relative_search: RelativeSearch,
+    /// Frames whose command went out more than one frame period after the frame came in.
+    pub frame_deadline_misses: u64,
+    /// Of those, the ones late while the machine had stopped running us (a virtual
+    /// machine's host taking the CPU away), which no code of ours can prevent.
+    pub frame_deadline_misses_in_machine_stalls: u64,
+    /// Times the machine stopped running us for 5 ms or more (at once, or in a burst).
+    pub machine_stalls: u64,
+    /// Frame in → command out.
+    pub latency_ms: MeanP99Max,
+    /// Frames the camera dropped because the real-time thread was behind.
+    pub frames_dropped: u64,
+    /// Of those, the ones dropped while the machine had stopped running us.
+    pub frames_dropped_in_machine_stalls: u64,
+    /// Frames the camera never delivered (the gaps in its sequence numbers).
+    pub frames_missing: u64,
+    /// Frame records the monitor missed.
+    pub records_dropped: u64,
+    /// Images the MCAP log left out because the disk was behind (`null` without a log).
+    pub log_images_dropped: Option<u64>,
+    /// Why the vehicle stopped on its own, if it did.
+    pub stopped: Option<String>,
+}
+
+/// Teaching.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Teach {
+    /// True distance driven while recording, metres.
+    pub distance_m: f64,
+    /// Ground images registered.
+    pub images: usize,
+    /// Bytes of one registered image.
+    pub bytes_per_image: usize,
+    /// Odometry's length error over the taught route, percent (`None` without truth).
+    pub odometry_distance_error_pct: Option<f64>,
+    /// Odometry's heading error at the goal per metre taught.
+    pub odometry_heading_drift_deg_per_m: Option<f64>,
+}
+
+/// Repeating. Deviations are taken from 0.5 m into each leg to 5 cm before its end.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Repeat {
+    /// Legs asked for.
+    pub legs: u32,
+    /// Legs driven to their end.
+    pub completed_legs: u32,
+    /// Times the body started touching a gate's pole.
+    pub gate_collisions: u32,
+    /// True offset from the taught path (`None` when the taught truth is unknown).
+    pub deviation_mm: Option<MeanMax>,
+    /// L as the robot sees it (paper Fig. 12).
+    pub measured_deviation_mm: MeanMax,
+    /// True heading difference from the taught path.
+    pub heading_deviation_deg: Option<MeanMax>,
+    /// The corrections found (paper Fig. 13).
+    pub localization_error_mm: MeanMax,
+    /// How far each corrected estimate was from the truth, relative to its registered
+    /// image.
+    pub true_localization_error_mm: Option<MeanMax>,
+}
+
+/// The absolute search.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct AbsoluteSearch {
+    /// Asked for.
+    pub attempted: u64,
+    /// Accepted and applied.
+    pub accepted: u64,
+    /// Rejected (quadrants disagreed, out of range, no texture, failed).
+    pub rejected: u64,
+    /// Replaced by a newer request before they ran.
+    pub skipped: u64,
+    /// Accepted corrections that moved the estimate more than 2 mm away from the truth.
+    pub false_accepted: u64,
+    /// Time of one search.
+    pub ms: MeanP99Max,
+}
+
+/// The relative search over the run: its time, and the frames on which it measured no
+/// motion (the tracker then carries the pose on at the last motion for a while).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RelativeSearch {
+    /// Mean, p99, max.
+    pub ms: MeanP99Max,
+    /// Frames lost (no texture, ambiguous, a mismatch, a frozen camera).
+    pub lost_frames: u64,
+}
+
+/// Builds a [`Report`] from frame records (the monitor of a run).
+#[derive(Clone, Debug, Default)]
+pub struct ReportBuilder {
+    mm_per_px: f64,
+    origin: Option<Pose2>,
+    frames: u64,
+    first_ns: Option<u64>,
+    last_ns: u64,
+    // Teaching.
+    teach_start: Option<(f64, Pose)>,
+    teach_end: Option<(f64, Pose, Pose)>,
+    odometry_m: f64,
+    last_estimate: Option<Pose>,
+    // The true camera pose at each registration, and the estimate registered.
+    taught_truth: Vec<Pose>,
+    taught_estimate: Vec<Pose>,
+    // Repeating.
+    legs_done: u32,
+    deviation: Stats,
+    measured: Stats,
+    heading: Stats,
+    found: Stats,
+    true_error: Stats,
+    attempted: u64,
+    accepted: u64,
+    rejected: u64,
+    false_accepted: u64,
+    search_ms: Histogram,
+    relative_ms: Histogram,
+    lost_frames: u64,
+    /// The run's course, when asked for.
+    trace: Option<Box<Trace>>,
+}
+
+impl ReportBuilder {
+    /// The builder, keeping the run's course too (for `eval`'s figures).
+    pub fn with_trace(self) -> ReportBuilder {
+        ReportBuilder {
+            trace: Some(Box::default()),
+            ..self
+        }
+    }
+
+    /// The run's course, when it was kept.
+    pub fn take_trace(&mut self) -> Option<Trace> {
+        self.trace.take().map(|t| *t)
+    }
+
+    /// A builder for a camera of `mm_per_px`.
+    pub fn new(mm_per_px: f64) -> ReportBuilder {
+        ReportBuilder {
+            mm_per_px,
+            ..ReportBuilder::default()
+        }
+    }
+
+    /// The true pose in the control's frame (that of the first frame's camera).
+    fn true_pose(&mut self, camera: &Pose2) -> Pose {
+        let origin = *self.origin.get_or_insert(*camera);
+        let (x_px, y_px, theta_rad) = expected_image_motion(&origin, camera, self.mm_per_px);
+        let image = ImagePose {
+            x_px,
+            y_px,
+            theta_rad,
+        };
+        to_world(&image, self.mm_per_px)
+    }
+
+    fn world(&self, p: &ImagePose) -> Pose {
+        to_world(p, self.mm_per_px)
+    }
+
+    fn search(&mut self, s: &SearchRecord, mode: Mode, distance_m: Option<f64>) {
+        if let (true, Mode::Repeating { leg, direction }) = (self.trace.is_some(), mode) {
+            let truth = s.truth.map(|t| self.true_pose(&t.camera));
+            let true_mm = truth
+                .filter(|_| !self.taught_truth.is_empty())
+                .map(|t| path_offset(&self.taught_truth, &t).0 * 1000.0);
+            let facts = SearchFacts {
+                applied: s
+                    .applied
+                    .then(|| (self.world(&s.before), self.world(&s.after))),
+                found_mm: s.t_px.0.hypot(s.t_px.1) * self.mm_per_px,
+                distance_m,
+                true_mm,
+            };
+            if let Some(trace) = &mut self.trace {
+                trace.searched((leg, direction), facts);
+            }
+        }
+        if !s.applied {
+            self.rejected += 1;
+            return;
+        }
+        self.accepted += 1;
+        self.found.add(s.t_px.0.hypot(s.t_px.1) * self.mm_per_px);
+        let Some(truth) = s.truth else { return };
+        let (Some(&taught), Some(&registered)) = (
+            self.taught_truth.get(s.image_index),
+            self.taught_estimate.get(s.image_index),
+        ) else {
+            return;
+        };
+        let truth = self.true_pose(&truth.camera);
+        let true_offset = relative(&taught, &truth);
+        let error = |p: &ImagePose| {
+            let offset = relative(&registered, &self.world(p));
+            (offset.0 - true_offset.0).hypot(offset.1 - true_offset.1) * 1000.0
+        };
+        let (before, after) = (error(&s.before), error(&s.after));
+        self.true_error.add(after);
+        if after - before > FALSE_ACCEPT_MM {
+            self.false_accepted += 1;
+        }
+    }
+
+    /// The report so far, with what only the caller knows.
+    pub fn report(&self, run: RunFacts) -> Report {
+        let sim_seconds = (self.last_ns - self.first_ns.unwrap_or(0)) as f64 / 1e9;
+        let teach = match (self.teach_start, self.teach_end) {
+            (Some((d0, _)), Some((d1, estimate, truth))) => {
+                let distance_m = d1 - d0;
+                let known = distance_m > 0.0;
+                let turn = angle_between(estimate.theta_rad, truth.theta_rad).to_degrees();
+                Teach {
+                    distance_m,
+                    images: self.taught_truth.len(),
+                    bytes_per_image: IMAGE_BYTES,
+                    odometry_distance_error_pct: known
+                        .then(|| (self.odometry_m - distance_m) / distance_m * 100.0),
+                    odometry_heading_drift_deg_per_m: known.then(|| turn.abs() / distance_m),
+                }
+            }
+            _ => Teach {
+                images: run.images,
+                bytes_per_image: IMAGE_BYTES,
+                ..Teach::default()
+            },
+        };
+        let truth_known = !self.taught_truth.is_empty();
+        let if_known = |s: &Stats| truth_known.then(|| s.mean_max());
+        Report {
+            scenario: run.scenario,
+            texture: run.texture,
+            seed: run.seed,
+            frames: self.frames,
+            sim_seconds,
+            wall_seconds: run.wall_seconds,
+            realtime_factor: sim_seconds / run.wall_seconds.max(1e-9),
+            teach,
+            repeat: Repeat {
+                legs: run.legs,
+                completed_legs: self.legs_done,
+                gate_collisions: run.gate_collisions,
+                deviation_mm: if_known(&self.deviation),
+                measured_deviation_mm: self.measured.mean_max(),
+                heading_deviation_deg: if_known(&self.heading),
+                localization_error_mm: self.found.mean_max(),
+                true_localization_error_mm: if_known(&self.true_error),
+            },
+            absolute_search: AbsoluteSearch {
+                attempted: self.attempted,
+                accepted: self.accepted,
+                rejected: self.rejected,
+                skipped: run.searches_skipped,
+                false_accepted: self.false_accepted,
+                ms: self.search_ms.summary(),
+            },
+            relative_search: RelativeSearch {
+                ms: self.relative_ms.summary(),
+                lost_frames: self.lost_frames,
+            },
+            frame_deadline_misses: run.deadline_misses,
+            frame_deadline_misses_in_machine_stalls: run.deadline_misses_in_stalls,
+            machine_stalls: run.machine_stalls,
+            latency_ms: run.latency_ms,
+            frames_dropped: run.frames_dropped,
+            frames_dropped_in_machine_stalls: run.frames_dropped_in_stalls,
+            frames_missing: run.frames_missing,
+            records_dropped: run.records_dropped,
+            log_images_dropped: run.log_images_dropped,
+            stopped: run.stopped,
+        }
+    }
+}
+
+impl Monitor for ReportBuilder {
+    fn record(&mut self, r: &FrameRecord) {
+        self.frames += 1;
+        self.first_ns.get_or_insert(r.timestamp_ns);
+        self.last_ns = r.timestamp_ns;
+        self.relative_ms.add(r.relative_ms);
+        self.lost_frames += u64::from(r.lost);
+        let estimate = self.world(&r.estimate);
+        let truth = r.truth.map(|t| (t.distance_m, self.true_pose(&t.camera)));
+        let moved = self
+            .last_estimate
+            .replace(estimate)
+            .map_or(0.0, |p| p.distance(&estimate));
+        if r.mode == Mode::Recording {
+            self.odometry_m += moved;
+            if let Some((distance, truth)) = truth {
+                self.teach_start.get_or_insert((distance, truth));
+                self.teach_end = Some((distance, estimate, truth));
+                if r.registered.is_some() {
+                    self.taught_truth.push(truth);
+                    self.taught_estimate.push(estimate);
+                    if let Some(trace) = &mut self.trace {
+                        trace.registered(estimate, Some(truth));
+                    }
+                }
+            }
+        }
+        if r.requested.is_some() {
+            self.attempted += 1;
+        }
+        if let Some(s) = &r.search {
+            self.search_ms.add(s.ms);
+            self.search(s, r.mode, truth.map(|t| t.0));
+        }
+        if r.decision.leg_done {
+            self.legs_done += 1;
+        }
+        if let Some(trace) = &mut self.trace {
+            let stage = match r.mode {
+                Mode::Recording => Some(Stage::Teaching),
+                Mode::Repeating { leg, direction } => Some(Stage::Leg(leg, direction)),
+                Mode::Idle | Mode::Stopped(_) => None,
+            };
+            if let Some(stage) = stage {
+                trace.frame(stage, estimate, truth, r.decision.measured);
+            }
+            if let Some(dev) = r.decision.deviation {
+                trace.measured(dev.lateral_px * self.mm_per_px);
+            }
+        }
+        if let (true, Some(dev)) = (r.decision.measured, r.decision.deviation) {
+            self.measured.add(dev.lateral_px.abs() * self.mm_per_px);
+            if let (Some((_, truth)), false) = (truth, self.taught_truth.is_empty()) {
+                let (off_m, heading_rad) = path_offset(&self.taught_truth, &truth);
+                self.deviation.add(off_m * 1000.0);
+                self.heading.add(heading_rad.abs().to_degrees());
+            }
+        }
+    }
+}
+
+/// What the report needs from outside the frame records.
+#[derive(Clone, Debug, Default)]
+pub struct RunFacts {
+    /// Scenario name.
+    pub scenario: String,
+    /// "procedural" or the texture files.
+    pub texture: String,
+    /// Seed.
+    pub seed: u64,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+    /// Legs asked for.
+    pub legs: u32,
+    /// Images of the path repeated (when it was not taught in this run).
+    pub images: usize,
+    /// Pole contacts.
+    pub gate_collisions: u32,
+    /// Searches replaced before they ran.
+    pub searches_skipped: u64,
+    /// Deadline misses.
+    pub deadline_misses: u64,
+    /// Deadline misses during machine stalls.
+    pub deadline_misses_in_stalls: u64,
+    /// Machine stalls.
+    pub machine_stalls: u64,
+    /// Frame in → command out.
+    pub latency_ms: MeanP99Max,
+    /// Frames dropped by the camera.
+    pub frames_dropped: u64,
+    /// Of those, the ones dropped in machine stalls.
+    pub frames_dropped_in_stalls: u64,
+    /// Frames the camera never delivered.
+    pub frames_missing: u64,
+    /// Records the monitor missed.
+    pub records_dropped: u64,
+    /// Images the log left out, when there is a log.
+    pub log_images_dropped: Option<u64>,
+    /// Why the vehicle stopped on its own.
+    pub stopped: Option<String>,
+}
+
+/// `b` seen from `a`: the displacement in `a`'s axes, metres.
+fn relative(a: &Pose, b: &Pose) -> (f64, f64) {
+    let (s, c) = a.theta_rad.sin_cos();
+    let (dx, dy) = (b.x_m - a.x_m, b.y_m - a.y_m);
+    (c * dx + s * dy, -s * dx + c * dy)
+}
+
+/// `a − b` wrapped into (−π, π].
+fn angle_between(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
+}
+
+/// Distance (metres) from `p` to the polyline through `points`, and `p`'s heading against
+/// the path's there (radians).
+pub fn path_offset(points: &[Pose], p: &Pose) -> (f64, f64) {
+    let mut best = (f64::INFINITY, 0.0);
+    for w in points.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (ux, uy) = (b.x_m - a.x_m, b.y_m - a.y_m);
+        let t = (((p.x_m - a.x_m) * ux + (p.y_m - a.y_m) * uy) / (ux * ux + uy * uy).max(1e-18))
+            .clamp(0.0, 1.0);
+        let d = (p.x_m - a.x_m - t * ux).hypot(p.y_m - a.y_m - t * uy);
+        if d < best.0 {
+            let heading = a.theta_rad + t * angle_between(b.theta_rad, a.theta_rad);
+            best = (d, angle_between(p.theta_rad, heading));
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_are_measured_across_the_nearest_segment() {
+        let at = |x_m, y_m, theta_rad| Pose {
+            x_m,
+            y_m,
+            theta_rad,
+        };
+        let path = [at(0.0, 0.0, 0.0), at(1.0, 0.0, 0.0), at(2.0, 1.0, 0.5)];
+        let (d, h) = path_offset(
+            &path,
+            &Pose {
+                x_m: 0.5,
+                y_m: -0.004,
+                theta_rad: 0.01,
+            },
+        );
+        assert!((d - 0.004).abs() < 1e-12 && (h - 0.01).abs() < 1e-12);
+        assert!((angle_between(3.1, -3.1) - (6.2 - std::f64::consts::TAU)).abs() < 1e-12);
+        let (x, y) = relative(
+            &Pose {
+                x_m: 1.0,
+                y_m: 1.0,
+                theta_rad: std::f64::consts::FRAC_PI_2,
+            },
+            &Pose {
+                x_m: 1.0,
+                y_m: 2.0,
+                theta_rad: 0.0,
+            },
+        );
+        assert!((x - 1.0).abs() < 1e-12 && y.abs() < 1e-12);
+    }
+}

@@ -1,0 +1,402 @@
+//! The real-time thread's work on each frame, apart from its channels: the relative
+//! search, the buttons into the mode machine, registration while recording or the absolute
+//! search's request while repeating, control, and the frame's record (and log). The
+//! pipeline's `realtime` thread calls it frame by frame; `benches/frame_path.rs` calls it
+//! directly, to measure frame-in → command-out.
+
+use std::collections::VecDeque;
+use std::num::NonZeroU32;
+use std::sync::Arc;
+use std::thread;
+
+use anyhow::{Result, anyhow, bail};
+use crossbeam_channel::{Sender, bounded};
+use groundtrack_control::{Controller, Correction, Event, Mode, Observation, StopReason, Tracking};
+use groundtrack_registry::{GroundImage, TaughtPath};
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::DriveCommand;
+use groundtrack_vehicle::Truth;
+
+use super::watching::Watching;
+use super::{Captured, Collected, End, Job, LiveCounts, Localizer, Setup, join, spawn};
+use crate::files::mcap_log::LogSink;
+use crate::files::path_store::PathOutput;
+use crate::record::{FrameRecord, SearchRecord};
+use crate::runtime::watch::JobKind;
+use crate::vehicle_terms;
+use crate::world_frame::to_world;
+
+/// Registered images the path writer may fall behind by (51 m of path) before the
+/// real-time thread waits for the disk.
+const PATH_QUEUE: usize = 1024;
+
+/// The state the real-time thread keeps from frame to frame.
+pub struct Realtime {
+    localizer: Localizer,
+    controller: Controller,
+    /// The camera's scale, for the estimate in the controller's world frame.
+    mm_per_px: f64,
+    writer: Option<PathSaver>,
+    log: Option<LogSink>,
+    frame_limit: u64,
+    frames: u64,
+    /// The truth at the frames searched and not yet collected (simulation), oldest
+    /// first, for their records.
+    searched_truth: VecDeque<(u64, Truth)>,
+    /// Whether the job (recording or repeating) has begun.
+    began: bool,
+    stopped: Option<StopReason>,
+    /// Who watches, if anyone.
+    watching: Option<Watching>,
+    live: Arc<LiveCounts>,
+}
+
+/// How a frame takes an absolute search's result.
+#[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // by value: the real-time path must not allocate
+pub enum Collection {
+    /// Whatever has finished by now (live).
+    Ready,
+    /// This one, found before the frame came in, or none (lock-step; replaying a live
+    /// log, the one the log collected on the frame).
+    Given(Option<Collected>),
+}
+
+/// What one frame gave.
+pub struct Answer {
+    /// Its record.
+    pub record: FrameRecord,
+    /// The job ended with it.
+    pub job_done: bool,
+}
+
+impl Realtime {
+    /// Ready for the first frame of `setup`'s job.
+    pub fn new(setup: Setup) -> Result<Realtime> {
+        let Setup {
+            job,
+            flat_field,
+            relative,
+            search,
+            search_threads,
+            frame_limit,
+            log,
+            control,
+            watch,
+            live,
+            ..
+        } = setup;
+        let mm_per_px = job.params().mm_per_px;
+        let watching = watch.map(|w| {
+            let kind = match &job {
+                Job::Teach { .. } => JobKind::Teach,
+                Job::Repeat { .. } => JobKind::Repeat,
+            };
+            let p = job.params();
+            Watching::new(w, kind, p.width, p.height, p.mm_per_px)
+        });
+        let (localizer, controller, writer) = match job {
+            Job::Teach { params, save } => {
+                let localizer = Localizer::new(
+                    TaughtPath::new(params),
+                    &flat_field,
+                    relative,
+                    search,
+                    search_threads,
+                )?;
+                let writer = match save {
+                    Some(writer) => Some(PathSaver::start(writer)?),
+                    None => None,
+                };
+                (localizer, Controller::teach(mm_per_px, control), writer)
+            }
+            Job::Repeat { path, legs, from } => {
+                if path.len() < 2 {
+                    bail!("the path to repeat holds {} registered images", path.len());
+                }
+                let way_points: Vec<_> = path
+                    .poses()
+                    .iter()
+                    .map(|p| to_world(p, mm_per_px))
+                    .collect();
+                let at = match from {
+                    End::Start => path.start(),
+                    End::Goal => path.goal(),
+                };
+                let mut localizer =
+                    Localizer::new(path, &flat_field, relative, search, search_threads)?;
+                if let Some(at) = at {
+                    // Standing at that end: the estimate begins there.
+                    localizer.restart(at);
+                }
+                if let Some(log) = &log {
+                    log.path(localizer.path().poses())?;
+                }
+                (
+                    localizer,
+                    Controller::repeat(way_points, legs, mm_per_px, control),
+                    None,
+                )
+            }
+        };
+        Ok(Realtime {
+            localizer,
+            controller,
+            mm_per_px,
+            writer,
+            log,
+            frame_limit,
+            frames: 0,
+            searched_truth: VecDeque::with_capacity(4),
+            began: false,
+            stopped: None,
+            watching,
+            live,
+        })
+    }
+
+    /// The mode after the last frame.
+    pub fn mode(&self) -> Mode {
+        self.controller.mode()
+    }
+
+    /// Legs a repeat drives.
+    pub fn legs(&self) -> NonZeroU32 {
+        self.controller.legs()
+    }
+
+    /// Legs to repeat from the next PLAY.
+    pub fn set_legs(&mut self, legs: NonZeroU32) {
+        self.controller.set_legs(legs);
+    }
+
+    /// Lock-step: waits for the search asked for on the last frame (due now).
+    pub fn due(&mut self) -> Option<Collected> {
+        self.localizer.collect(true)
+    }
+
+    /// Replaying a live log: waits for the search asked for on the last frame, and holds
+    /// its result for the frame the log collected it on.
+    pub fn hold_due(&mut self) {
+        self.localizer.hold_finished();
+    }
+
+    /// Replaying a live log: the held result of the search of frame `searched`.
+    pub fn held(&mut self, searched: u64) -> Option<Collected> {
+        self.localizer.collect_held(searched)
+    }
+
+    /// Results late by `late` frames: the oldest held result, if frame `seq` is that
+    /// many frames or more after the frame it searched.
+    pub fn held_since(&mut self, seq: u64, late: u64) -> Option<Collected> {
+        self.localizer.collect_late(seq, late)
+    }
+
+    /// One frame, taking a search's result as `collection` says; `command` is called with
+    /// the drive command as soon as control has decided it.
+    pub fn frame(
+        &mut self,
+        captured: &Captured,
+        collection: Collection,
+        command: impl FnOnce(Option<DriveCommand>) -> Result<()>,
+    ) -> Result<Answer> {
+        self.frames += 1;
+        if self.frames > self.frame_limit {
+            return Err(anyhow!(
+                "the run did not end in {} frames",
+                self.frame_limit
+            ));
+        }
+        let localizer = &mut self.localizer;
+        let controller = &mut self.controller;
+        let collected = match collection {
+            Collection::Ready => localizer.collect(false),
+            Collection::Given(given) => given,
+        };
+        let Captured {
+            frame,
+            inputs,
+            truth,
+        } = captured;
+        let (step, relative_ms) = localizer.track(frame)?;
+        let before = controller.mode();
+        let here = |l: &Localizer| to_world(&l.pose(), self.mm_per_px);
+        let event = controller.buttons(vehicle_terms::buttons(inputs.buttons), &here(localizer));
+        let mode = controller.mode();
+        if let Some(Ok(Event::Play { .. })) = event {
+            localizer.new_leg();
+        }
+        let registered = match mode {
+            Mode::Recording => localizer.register(frame)?,
+            _ => None,
+        };
+        if let (Some(i), Some(w)) = (registered, &self.writer) {
+            let image = GroundImage {
+                pose: localizer.path().poses()[i],
+                pixels: *localizer.path().pixels(i),
+            };
+            w.send(PathMessage::Image(Box::new(image)))?;
+        }
+        let requested = match mode {
+            Mode::Repeating { .. } => localizer.request_search(frame.seq, frame)?,
+            _ => None,
+        };
+        let result = collected
+            .as_ref()
+            .and_then(|c| c.outcome.result.as_ref().ok().copied());
+        let decision = controller.step(&Observation {
+            estimate: here(localizer),
+            tracking: match step.lost {
+                Some(_) => Tracking::Lost,
+                None => Tracking::Locked,
+            },
+            correction: match collected.as_ref().is_some_and(|c| c.applied) {
+                true => Correction::Applied,
+                false => Correction::None,
+            },
+            link: vehicle_terms::link(inputs.link),
+        });
+        if decision.leg_done {
+            // Standing at the end: the next leg starts from fresh reference pixels
+            // (they cost nothing standing; decision 0007).
+            localizer.restart(localizer.pose());
+        }
+        if let Some(reason) = decision.stopped {
+            tracing::warn!("frame {}: the vehicle stopped: {reason}", frame.seq);
+            self.stopped = decision.stopped;
+        }
+        command(decision.drive.map(vehicle_terms::command))?;
+        if let (Some(_), Some(w)) = (requested, &mut self.watching) {
+            // After the command: the copy is not on the way to it.
+            w.searching(frame);
+        }
+        let search = collected.map(|c| {
+            let truth = truth_searched(&mut self.searched_truth, c.outcome.frame_seq);
+            search_record(c, truth)
+        });
+        if let (Some(_), Some(truth)) = (requested, truth) {
+            self.searched_truth.push_back((frame.seq, *truth));
+        }
+        let record = FrameRecord {
+            seq: frame.seq,
+            timestamp_ns: frame.timestamp_ns,
+            inputs: *inputs,
+            mode,
+            estimate: localizer.pose(),
+            truth: *truth,
+            relative_ms,
+            lost: step.lost.is_some(),
+            quality: step.quality,
+            sad_per_px: step.sad_per_px,
+            unrefined: step.unrefined,
+            registered,
+            requested,
+            search,
+            decision,
+        };
+        if let Some(log) = &self.log {
+            log.frame(&record, frame)?;
+        }
+        if let Some(w) = &mut self.watching {
+            w.searched(&record, result, localizer);
+            w.offer(&record, frame, localizer, controller.legs(), &self.live);
+        }
+        let busy = |m: Mode| matches!(m, Mode::Recording | Mode::Repeating { .. });
+        self.began |= busy(mode);
+        if before == Mode::Recording && mode == Mode::Idle {
+            localizer.set_goal();
+            if let (Some(goal), Some(w)) = (localizer.path().goal(), &self.writer) {
+                w.send(PathMessage::Goal(goal))?;
+            }
+            if let Some(log) = &self.log {
+                log.path(localizer.path().poses())?;
+            }
+        }
+        Ok(Answer {
+            record,
+            job_done: self.began && !busy(mode),
+        })
+    }
+
+    /// After the last frame: the path (as recorded, or as repeated), the searches
+    /// superseded before they ran, and why the vehicle stopped on its own, if it did.
+    pub fn finish(self) -> Result<(TaughtPath, u64, Option<StopReason>)> {
+        if let Some(w) = self.writer {
+            w.finish()?;
+        }
+        let superseded = self.localizer.superseded();
+        Ok((self.localizer.into_path(), superseded, self.stopped))
+    }
+}
+
+/// The truth at frame `searched`, kept in `kept` since it was searched; those before it are
+/// forgotten (their searches were collected, or replaced before they ran).
+fn truth_searched(kept: &mut VecDeque<(u64, Truth)>, searched: u64) -> Option<Truth> {
+    while let Some((seq, truth)) = kept.pop_front() {
+        if seq == searched {
+            return Some(truth);
+        }
+        if seq > searched {
+            kept.push_front((seq, truth));
+            break;
+        }
+    }
+    None
+}
+
+fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
+    let result = c.outcome.result.as_ref().ok();
+    SearchRecord {
+        image_index: c.outcome.image_index,
+        searched_seq: c.outcome.frame_seq,
+        verdict: result.map(|r| r.verdict),
+        t_px: result.map_or((0.0, 0.0), |r| r.t_px),
+        theta_rad: result.map_or(0.0, |r| r.theta_rad),
+        ms: c.outcome.ms,
+        applied: c.applied,
+        before: c.outcome.estimate,
+        after: c.corrected_then,
+        truth,
+    }
+}
+
+/// What the path writer is told.
+enum PathMessage {
+    Image(Box<GroundImage>),
+    Goal(ImagePose),
+}
+
+/// The path-writer thread: appends each registered image to the path file (synced, so a
+/// crash keeps what was taught) off the real-time path.
+struct PathSaver {
+    tx: Sender<PathMessage>,
+    handle: thread::JoinHandle<Result<()>>,
+}
+
+impl PathSaver {
+    fn start(mut writer: PathOutput) -> Result<PathSaver> {
+        let (tx, rx) = bounded::<PathMessage>(PATH_QUEUE);
+        let handle = spawn("path-writer", move || {
+            for message in rx {
+                match message {
+                    PathMessage::Image(image) => writer.append(&image)?,
+                    PathMessage::Goal(goal) => return writer.finish(&goal),
+                }
+            }
+            Ok(())
+        })?;
+        Ok(PathSaver { tx, handle })
+    }
+
+    fn send(&self, message: PathMessage) -> Result<()> {
+        // A full queue (the disk 51 m behind) waits rather than lose a taught image.
+        self.tx
+            .send(message)
+            .map_err(|_| anyhow!("the path writer stopped"))
+    }
+
+    fn finish(self) -> Result<()> {
+        drop(self.tx);
+        join(self.handle, "path-writer")?
+    }
+}
