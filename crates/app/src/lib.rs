@@ -1,7 +1,9 @@
-//! The `groundtrack` application: the command line, the threaded pipeline that wires
-//! camera, tracker, registry, control and drive together, the report of a run, and the
-//! simulated teach-and-repeat run (also through the serial link), the MCAP logs and their
-//! replay.
+//! The `groundtrack` application, by role: the subcommands ([`commands`], none using
+//! another), the threaded pipeline that wires camera, tracker, registry, control and drive
+//! together ([`runtime`]), what `run` assembles on the vehicle ([`rig`]), the simulated
+//! teach-and-repeat runs ([`harness`]), the files it reads and writes, MCAP logs among them
+//! ([`files`]), the report of a run ([`report`]) and the debug window ([`ui`]); the modules
+//! at the top are the leaves all of them share.
 
 // First, so that its macros (`outln!`, `errln!`) are in scope in every module after it.
 #[macro_use]
