@@ -9,33 +9,25 @@
 use groundtrack::report::path_offset;
 use groundtrack::vehicle_terms;
 use groundtrack_control::{
-    Buttons, ControlParams, Controller, Correction, Direction, Link, Mode, Observation, Pose,
+    Buttons, ControlParams, Controller, Correction, Direction, Link, Mode, Observation,
     SteeringConfig, Tracking,
 };
 use groundtrack_sim::{PilotStage, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{Drive, Pose2};
 
-fn pose(p: &Pose2) -> Pose {
-    Pose {
-        x_m: p.x_m,
-        y_m: p.y_m,
-        theta_rad: p.theta_rad,
-    }
-}
-
 #[test]
 fn the_steering_law_follows_the_taught_path_both_ways() {
     let mut world = SimWorld::new(Scenario::build("indoor", 1).unwrap(), SimConfig::default());
     // Teach: a way point every 5 cm of the pilot's drive.
-    let mut taught: Vec<Pose> = Vec::new();
+    let mut taught: Vec<Pose2> = Vec::new();
     while world.pilot_stage() != PilotStage::Done {
         world.advance_frame();
         let t = world.truth();
         let due = taught
             .last()
-            .is_none_or(|last| last.distance(&pose(&t.camera)) >= 0.05);
+            .is_none_or(|last| last.distance(&t.camera) >= 0.05);
         if world.pilot_stage() == PilotStage::Driving && due {
-            taught.push(pose(&t.camera));
+            taught.push(t.camera);
         }
     }
     let contacts_taught = world.pole_contacts();
@@ -56,7 +48,7 @@ fn the_steering_law_follows_the_taught_path_both_ways() {
         play: true,
         ..Buttons::default()
     };
-    let here = pose(&world.truth().camera);
+    let here = world.truth().camera;
     assert!(matches!(controller.buttons(play, &here), Some(Ok(_))));
     let mut results = Vec::new();
     let (mut travelled, mut worst, mut last) = (0.0, 0.0f64, here);
@@ -64,7 +56,7 @@ fn the_steering_law_follows_the_taught_path_both_ways() {
         let Mode::Repeating { direction, .. } = controller.mode() else {
             break;
         };
-        let now = pose(&world.truth().camera);
+        let now = world.truth().camera;
         travelled += now.distance(&last);
         last = now;
         let decision = controller.step(&Observation {

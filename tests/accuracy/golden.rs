@@ -107,7 +107,8 @@ fn the_golden_logs_replay_as_logged() {
             .iter()
             .filter_map(|o| o.absolute.as_ref())
             .filter(|a| a.applied)
-            .map(|a| a.error[0].hypot(a.error[1]) * small_camera().camera.mm_per_px)
+            .filter_map(|a| a.error)
+            .map(|e| e[0].hypot(e[1]) * small_camera().camera.mm_per_px)
             .collect();
         assert!(
             corrections.len() >= 3,

@@ -1,7 +1,7 @@
 //! The dependency rule of ARCHITECTURE.md, checked on the resolved dependency graph:
 //! tracker, registry and control never depend (even indirectly) on serialport, egui,
 //! eframe, mcap, the link, the vehicle crate or the simulator; registry may depend on the
-//! tracker; the vehicle crate depends on none of the algorithm crates and not on the
+//! tracker, control and the vehicle crate on the world pose's leaf crate (geometry); the vehicle crate depends on none of the algorithm crates and not on the
 //! simulator, the simulator on the vehicle crate alone (its traits and types), the link
 //! (which runs on the microcontroller too) on none of ours; only the app sees the
 //! simulator. And within each
@@ -97,7 +97,12 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
             .collect()
     };
     assert!(ours(&reachable(&g, "groundtrack-tracker")).is_empty());
-    assert!(ours(&reachable(&g, "groundtrack-control")).is_empty());
+    // The world pose is a leaf crate of its own, so that control and the vehicle share it.
+    assert!(ours(&reachable(&g, "groundtrack-geometry")).is_empty());
+    assert_eq!(
+        ours(&reachable(&g, "groundtrack-control")),
+        ["groundtrack-geometry"]
+    );
     assert_eq!(
         ours(&reachable(&g, "groundtrack-registry")),
         ["groundtrack-tracker"]
@@ -106,12 +111,16 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
     // port.
     assert_eq!(
         ours(&reachable(&g, "groundtrack-vehicle")),
-        ["groundtrack-link"]
+        ["groundtrack-geometry", "groundtrack-link"]
     );
     // The simulator: the vehicle crate's traits and types, nothing of the algorithms.
     assert_eq!(
         ours(&reachable(&g, "groundtrack-sim")),
-        ["groundtrack-link", "groundtrack-vehicle"]
+        [
+            "groundtrack-geometry",
+            "groundtrack-link",
+            "groundtrack-vehicle"
+        ]
     );
     // Who sees the simulator: the app alone.
     let sees_sim: Vec<&String> = (g.iter())

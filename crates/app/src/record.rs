@@ -7,6 +7,17 @@ use groundtrack_registry::Verdict;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{InputState, Truth};
 
+/// What an absolute search that ran found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Found {
+    /// Accepted, or why not.
+    pub verdict: Verdict,
+    /// The pose error found, full-resolution pixels and radians.
+    pub t_px: (f64, f64),
+    /// See `t_px`.
+    pub theta_rad: f64,
+}
+
 /// One absolute search as it was collected.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SearchRecord {
@@ -14,12 +25,8 @@ pub struct SearchRecord {
     pub image_index: usize,
     /// The frame searched.
     pub searched_seq: u64,
-    /// The verdict; `None` when the search could not run.
-    pub verdict: Option<Verdict>,
-    /// The pose error found, full-resolution pixels and radians.
-    pub t_px: (f64, f64),
-    /// See `t_px`.
-    pub theta_rad: f64,
+    /// What it found; `None` when the search could not run.
+    pub found: Option<Found>,
     /// How long it took.
     pub ms: f64,
     /// Whether it was applied.

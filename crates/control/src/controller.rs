@@ -5,9 +5,11 @@
 
 use std::num::NonZeroU32;
 
+use groundtrack_geometry::Pose2;
+
 use crate::{
-    ControlParams, Deviation, Direction, Event, Failsafe, Leg, Mode, Modes, Pose, Refusal,
-    SpeedProfile, SteeringConfig, StopReason, deviation, steer,
+    ControlParams, Deviation, Direction, Event, Failsafe, Leg, Mode, Modes, Refusal, SpeedProfile,
+    SteeringConfig, StopReason, deviation, steer,
 };
 
 /// PLAY counts as "at the start" (or goal) within this distance of it.
@@ -73,7 +75,7 @@ pub enum Link {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Observation {
     /// The estimate, after any correction on this frame.
-    pub estimate: Pose,
+    pub estimate: Pose2,
     /// The relative search's state.
     pub tracking: Tracking,
     /// A correction on this frame.
@@ -120,16 +122,16 @@ struct LegState {
     direction: Direction,
     travelled_m: f64,
     uncorrected_m: f64,
-    last: Pose,
+    last: Pose2,
     /// The last estimates, the oldest at `frames % STILL_FRAMES`.
-    recent: [Pose; STILL_FRAMES],
+    recent: [Pose2; STILL_FRAMES],
     frames: usize,
 }
 
 /// Modes, legs, steering, speed and failsafes.
 pub struct Controller {
     modes: Modes,
-    way_points: Vec<Pose>,
+    way_points: Vec<Pose2>,
     mm_per_px: f64,
     steering: SteeringConfig,
     speed: SpeedProfile,
@@ -147,7 +149,7 @@ impl Controller {
 
     /// A controller that repeats `legs` legs of the path through `way_points`.
     pub fn repeat(
-        way_points: Vec<Pose>,
+        way_points: Vec<Pose2>,
         legs: NonZeroU32,
         mm_per_px: f64,
         params: ControlParams,
@@ -156,7 +158,7 @@ impl Controller {
     }
 
     fn new(
-        way_points: Vec<Pose>,
+        way_points: Vec<Pose2>,
         legs: NonZeroU32,
         mm_per_px: f64,
         params: ControlParams,
@@ -196,9 +198,9 @@ impl Controller {
     /// Takes the buttons as they are on this frame, the vehicle `here`: a button counts
     /// when pressed, not while held; buttons pressed together count in the order STOP,
     /// REC, PLAY. Returns the last event taken, else why a press was refused.
-    pub fn buttons(&mut self, buttons: Buttons, here: &Pose) -> Option<Result<Event, Refusal>> {
+    pub fn buttons(&mut self, buttons: Buttons, here: &Pose2) -> Option<Result<Event, Refusal>> {
         let before = std::mem::replace(&mut self.buttons, buttons);
-        let near = |p: Option<&Pose>| p.is_some_and(|p| p.distance(here) < AT_END_M);
+        let near = |p: Option<&Pose2>| p.is_some_and(|p| p.distance(here) < AT_END_M);
         let play = Event::Play {
             at_start: near(self.way_points.first()),
             at_goal: near(self.way_points.last()),
@@ -219,7 +221,7 @@ impl Controller {
         outcome
     }
 
-    fn handle(&mut self, event: Event, here: &Pose) -> Result<(), Refusal> {
+    fn handle(&mut self, event: Event, here: &Pose2) -> Result<(), Refusal> {
         self.modes.handle(event)?;
         self.leg = match self.modes.mode() {
             Mode::Repeating { direction, .. } => Leg::new(&self.way_points, direction, MIN_AHEAD_M)
@@ -316,20 +318,20 @@ mod tests {
     const MM_PER_PX: f64 = 0.1;
 
     /// Way points every 5 cm along x from 0 to `length_m`.
-    fn straight(length_m: f64) -> Vec<Pose> {
+    fn straight(length_m: f64) -> Vec<Pose2> {
         let n = (length_m / 0.05).round() as usize;
         (0..=n).map(|i| at(i as f64 * 0.05, 0.0)).collect()
     }
 
-    fn at(x_m: f64, y_m: f64) -> Pose {
-        Pose {
+    fn at(x_m: f64, y_m: f64) -> Pose2 {
+        Pose2 {
             x_m,
             y_m,
             theta_rad: 0.0,
         }
     }
 
-    fn seen(estimate: Pose) -> Observation {
+    fn seen(estimate: Pose2) -> Observation {
         Observation {
             estimate,
             tracking: Tracking::Locked,
@@ -350,7 +352,7 @@ mod tests {
     };
 
     /// A controller repeating `legs` legs of `path`, PLAY pressed and released at `here`.
-    fn playing(path: Vec<Pose>, legs: u32, here: Pose) -> Controller {
+    fn playing(path: Vec<Pose2>, legs: u32, here: Pose2) -> Controller {
         let legs = NonZeroU32::new(legs).unwrap();
         let mut c = Controller::repeat(path, legs, MM_PER_PX, ControlParams::default());
         assert!(matches!(

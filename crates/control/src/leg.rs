@@ -2,23 +2,7 @@
 //! of the way point to steer for (method.md §5): the closest of the way points ahead that is
 //! more than 0.05 m from the current position.
 
-/// A pose in the right-handed world frame: metres, radians counter-clockwise.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Pose {
-    /// x, metres.
-    pub x_m: f64,
-    /// y, metres.
-    pub y_m: f64,
-    /// Heading, radians counter-clockwise from +x.
-    pub theta_rad: f64,
-}
-
-impl Pose {
-    /// Distance between two positions, metres.
-    pub fn distance(&self, other: &Pose) -> f64 {
-        (self.x_m - other.x_m).hypot(self.y_m - other.y_m)
-    }
-}
+use groundtrack_geometry::Pose2;
 
 /// Which way a leg is driven: forward from start to goal, or backwards from goal to
 /// start (the vehicle does not turn round).
@@ -33,7 +17,7 @@ pub enum Direction {
 /// A leg: way points in driving order and how far along them the vehicle is.
 #[derive(Clone, Debug)]
 pub struct Leg {
-    points: Vec<Pose>,
+    points: Vec<Pose2>,
     direction: Direction,
     /// The way point currently steered for (at least 1).
     target: usize,
@@ -44,7 +28,7 @@ impl Leg {
     /// A leg over the taught way points `taught` (in teaching order), driven `direction`;
     /// the target is the first way point ahead more than `min_ahead_m` away. `None` for
     /// fewer than two way points.
-    pub fn new(taught: &[Pose], direction: Direction, min_ahead_m: f64) -> Option<Leg> {
+    pub fn new(taught: &[Pose2], direction: Direction, min_ahead_m: f64) -> Option<Leg> {
         if taught.len() < 2 {
             return None;
         }
@@ -66,18 +50,18 @@ impl Leg {
     }
 
     /// The way points in driving order.
-    pub fn points(&self) -> &[Pose] {
+    pub fn points(&self) -> &[Pose2] {
         &self.points
     }
 
     /// Where the leg ends.
-    pub fn end(&self) -> Pose {
+    pub fn end(&self) -> Pose2 {
         self.points[self.points.len() - 1]
     }
 
     /// Moves the target on past the way points that are behind `current` or within
     /// `min_ahead_m` of it, and returns `(P_{m−1}, P_m)`, the segment to steer along.
-    pub fn segment(&mut self, current: &Pose) -> (Pose, Pose) {
+    pub fn segment(&mut self, current: &Pose2) -> (Pose2, Pose2) {
         let last = self.points.len() - 1;
         while self.target < last {
             let (a, b) = (self.points[self.target - 1], self.points[self.target]);
@@ -98,7 +82,7 @@ impl Leg {
 
     /// Distance left to drive: to the target, then along the way points to the end. Past
     /// the end it is negative (the distance beyond it along the last segment).
-    pub fn remaining_m(&self, current: &Pose) -> f64 {
+    pub fn remaining_m(&self, current: &Pose2) -> f64 {
         let last = self.points.len() - 1;
         if self.target == last {
             let (a, b) = (self.points[last - 1], self.points[last]);
@@ -120,11 +104,11 @@ impl Leg {
 mod tests {
     use super::*;
 
-    fn line(n: usize) -> Vec<Pose> {
+    fn line(n: usize) -> Vec<Pose2> {
         (0..n)
-            .map(|i| Pose {
+            .map(|i| Pose2 {
                 x_m: 0.05 * i as f64,
-                ..Pose::default()
+                ..Pose2::default()
             })
             .collect()
     }
@@ -132,7 +116,7 @@ mod tests {
     #[test]
     fn the_target_is_the_closest_way_point_ahead_beyond_5_cm() {
         let mut leg = Leg::new(&line(11), Direction::Forward, 0.05).unwrap();
-        let at = |x: f64| Pose {
+        let at = |x: f64| Pose2 {
             x_m: x,
             y_m: 0.01,
             theta_rad: 0.0,

@@ -19,7 +19,8 @@ pub use controller::{
     Buttons, Controller, Correction, Decision, Drive, Link, Observation, Tracking,
 };
 pub use failsafe::{Failsafe, StopReason};
-pub use leg::{Direction, Leg, Pose};
+pub use groundtrack_geometry::Pose2;
+pub use leg::{Direction, Leg};
 pub use mode::{Event, Mode, Modes, Refusal};
 pub use speed::SpeedProfile;
 pub use steering::{ControlParams, Deviation, SteeringConfig, deviation, steer};

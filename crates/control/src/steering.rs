@@ -5,7 +5,9 @@
 //! turn's sign flips (the wheels push the other way), the sideways part does not, since
 //! L is taken relative to the direction of travel.
 
-use crate::leg::{Direction, Pose};
+use groundtrack_geometry::Pose2;
+
+use crate::leg::Direction;
 use crate::speed::SpeedProfile;
 
 /// Gains and limits of the steering law. The defaults are the paper's.
@@ -68,7 +70,7 @@ pub struct Deviation {
 }
 
 /// L and dA of `current` against the segment `prev → target`.
-pub fn deviation(prev: &Pose, target: &Pose, current: &Pose, mm_per_px: f64) -> Deviation {
+pub fn deviation(prev: &Pose2, target: &Pose2, current: &Pose2, mm_per_px: f64) -> Deviation {
     let (ux, uy) = (target.x_m - prev.x_m, target.y_m - prev.y_m);
     let (vx, vy) = (current.x_m - prev.x_m, current.y_m - prev.y_m);
     let len = ux.hypot(uy).max(1e-12);
@@ -100,8 +102,8 @@ pub fn steer(dev: &Deviation, direction: Direction, config: &SteeringConfig) -> 
 mod tests {
     use super::*;
 
-    fn pose(x: f64, y: f64, deg: f64) -> Pose {
-        Pose {
+    fn pose(x: f64, y: f64, deg: f64) -> Pose2 {
+        Pose2 {
             x_m: x,
             y_m: y,
             theta_rad: deg.to_radians(),

@@ -11,13 +11,12 @@ pub mod camera;
 pub mod drive;
 pub mod inputs;
 pub mod png;
-pub mod pose;
 pub mod serial;
 pub mod truth;
 pub mod v4l2;
 
 pub use camera::{Camera, CameraError, Frame};
 pub use drive::{Drive, DriveCommand, DriveError, SERVO_MAX};
+pub use groundtrack_geometry::Pose2;
 pub use inputs::{Buttons, InputError, InputState, Inputs, Link, RcChannels};
-pub use pose::Pose2;
 pub use truth::Truth;

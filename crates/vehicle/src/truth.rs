@@ -4,7 +4,7 @@
 //! itself against it (deviation from the taught path, the error of a correction); no
 //! decision ever reads it.
 
-use crate::pose::Pose2;
+use groundtrack_geometry::Pose2;
 
 /// The truth at one frame: what a perfect localizer would report.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,11 +4,11 @@
 
 pub mod trace;
 
-use groundtrack_control::{Mode, Pose};
+use groundtrack_control::{Mode, Pose2};
+use groundtrack_geometry::wrap_angle;
 use groundtrack_registry::IMAGE_BYTES;
 use groundtrack_sim::expected_image_motion;
 use groundtrack_tracker::ImagePose;
-use groundtrack_vehicle::Pose2;
 use serde::Serialize;
 
 use crate::record::{FrameRecord, SearchRecord};
@@ -142,13 +142,13 @@ pub struct ReportBuilder {
     first_ns: Option<u64>,
     last_ns: u64,
     // Teaching.
-    teach_start: Option<(f64, Pose)>,
-    teach_end: Option<(f64, Pose, Pose)>,
+    teach_start: Option<(f64, Pose2)>,
+    teach_end: Option<(f64, Pose2, Pose2)>,
     odometry_m: f64,
-    last_estimate: Option<Pose>,
+    last_estimate: Option<Pose2>,
     // The true camera pose at each registration, and the estimate registered.
-    taught_truth: Vec<Pose>,
-    taught_estimate: Vec<Pose>,
+    taught_truth: Vec<Pose2>,
+    taught_estimate: Vec<Pose2>,
     // Repeating.
     legs_done: u32,
     deviation: Stats,
@@ -190,7 +190,7 @@ impl ReportBuilder {
     }
 
     /// The true pose in the control's frame (that of the first frame's camera).
-    fn true_pose(&mut self, camera: &Pose2) -> Pose {
+    fn true_pose(&mut self, camera: &Pose2) -> Pose2 {
         let origin = *self.origin.get_or_insert(*camera);
         let (x_px, y_px, theta_rad) = expected_image_motion(&origin, camera, self.mm_per_px);
         let image = ImagePose {
@@ -201,7 +201,7 @@ impl ReportBuilder {
         to_world(&image, self.mm_per_px)
     }
 
-    fn world(&self, p: &ImagePose) -> Pose {
+    fn world(&self, p: &ImagePose) -> Pose2 {
         to_world(p, self.mm_per_px)
     }
 
@@ -215,7 +215,7 @@ impl ReportBuilder {
                 applied: s
                     .applied
                     .then(|| (self.world(&s.before), self.world(&s.after))),
-                found_mm: s.t_px.0.hypot(s.t_px.1) * self.mm_per_px,
+                found_mm: s.found.map(|f| f.t_px.0.hypot(f.t_px.1) * self.mm_per_px),
                 distance_m,
                 true_mm,
             };
@@ -228,7 +228,9 @@ impl ReportBuilder {
             return;
         }
         self.accepted += 1;
-        self.found.add(s.t_px.0.hypot(s.t_px.1) * self.mm_per_px);
+        if let Some(f) = s.found {
+            self.found.add(f.t_px.0.hypot(f.t_px.1) * self.mm_per_px);
+        }
         let Some(truth) = s.truth else { return };
         let (Some(&taught), Some(&registered)) = (
             self.taught_truth.get(s.image_index),
@@ -256,7 +258,7 @@ impl ReportBuilder {
             (Some((d0, _)), Some((d1, estimate, truth))) => {
                 let distance_m = d1 - d0;
                 let known = distance_m > 0.0;
-                let turn = angle_between(estimate.theta_rad, truth.theta_rad).to_degrees();
+                let turn = wrap_angle(estimate.theta_rad - truth.theta_rad).to_degrees();
                 Teach {
                     distance_m,
                     images: self.taught_truth.len(),
@@ -422,25 +424,15 @@ pub struct RunFacts {
 }
 
 /// `b` seen from `a`: the displacement in `a`'s axes, metres.
-fn relative(a: &Pose, b: &Pose) -> (f64, f64) {
+fn relative(a: &Pose2, b: &Pose2) -> (f64, f64) {
     let (s, c) = a.theta_rad.sin_cos();
     let (dx, dy) = (b.x_m - a.x_m, b.y_m - a.y_m);
     (c * dx + s * dy, -s * dx + c * dy)
 }
 
-/// `a − b` wrapped into (−π, π].
-fn angle_between(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(std::f64::consts::TAU);
-    if d > std::f64::consts::PI {
-        d - std::f64::consts::TAU
-    } else {
-        d
-    }
-}
-
 /// Distance (metres) from `p` to the polyline through `points`, and `p`'s heading against
 /// the path's there (radians).
-pub fn path_offset(points: &[Pose], p: &Pose) -> (f64, f64) {
+pub fn path_offset(points: &[Pose2], p: &Pose2) -> (f64, f64) {
     let mut best = (f64::INFINITY, 0.0);
     for w in points.windows(2) {
         let (a, b) = (w[0], w[1]);
@@ -449,8 +441,8 @@ pub fn path_offset(points: &[Pose], p: &Pose) -> (f64, f64) {
             .clamp(0.0, 1.0);
         let d = (p.x_m - a.x_m - t * ux).hypot(p.y_m - a.y_m - t * uy);
         if d < best.0 {
-            let heading = a.theta_rad + t * angle_between(b.theta_rad, a.theta_rad);
-            best = (d, angle_between(p.theta_rad, heading));
+            let heading = a.theta_rad + t * wrap_angle(b.theta_rad - a.theta_rad);
+            best = (d, wrap_angle(p.theta_rad - heading));
         }
     }
     best
@@ -462,7 +454,7 @@ mod tests {
 
     #[test]
     fn offsets_are_measured_across_the_nearest_segment() {
-        let at = |x_m, y_m, theta_rad| Pose {
+        let at = |x_m, y_m, theta_rad| Pose2 {
             x_m,
             y_m,
             theta_rad,
@@ -470,21 +462,21 @@ mod tests {
         let path = [at(0.0, 0.0, 0.0), at(1.0, 0.0, 0.0), at(2.0, 1.0, 0.5)];
         let (d, h) = path_offset(
             &path,
-            &Pose {
+            &Pose2 {
                 x_m: 0.5,
                 y_m: -0.004,
                 theta_rad: 0.01,
             },
         );
         assert!((d - 0.004).abs() < 1e-12 && (h - 0.01).abs() < 1e-12);
-        assert!((angle_between(3.1, -3.1) - (6.2 - std::f64::consts::TAU)).abs() < 1e-12);
+        assert!((wrap_angle(3.1 - -3.1) - (6.2 - std::f64::consts::TAU)).abs() < 1e-12);
         let (x, y) = relative(
-            &Pose {
+            &Pose2 {
                 x_m: 1.0,
                 y_m: 1.0,
                 theta_rad: std::f64::consts::FRAC_PI_2,
             },
-            &Pose {
+            &Pose2 {
                 x_m: 1.0,
                 y_m: 2.0,
                 theta_rad: 0.0,

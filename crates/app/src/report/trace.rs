@@ -5,7 +5,7 @@
 //! builder keeps one when asked ([`crate::report::ReportBuilder::with_trace`]); a run
 //! without it pays nothing.
 
-use groundtrack_control::{Direction, Pose};
+use groundtrack_control::{Direction, Pose2};
 
 /// What the vehicle was doing on a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,11 +22,11 @@ pub struct Sample {
     /// See [`Stage`].
     pub stage: Stage,
     /// The estimate after any correction.
-    pub estimate: Pose,
+    pub estimate: Pose2,
     /// The estimate with every correction so far taken back: the odometry alone.
-    pub uncorrected: Pose,
+    pub uncorrected: Pose2,
     /// Where the camera truly was, in simulation.
-    pub truth: Option<Pose>,
+    pub truth: Option<Pose2>,
     /// The distance truly travelled since the start, in simulation.
     pub distance_m: Option<f64>,
     /// Whether the frame lies within a leg's measured span (not past its end).
@@ -52,13 +52,13 @@ pub struct Searched {
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     /// Each registered image: the estimate it was registered at and the truth there.
-    pub registered: Vec<(Pose, Option<Pose>)>,
+    pub registered: Vec<(Pose2, Option<Pose2>)>,
     /// Every frame.
     pub frames: Vec<Sample>,
     /// Every absolute search collected while repeating.
     pub searches: Vec<Searched>,
     /// The corrections so far, composed: estimate = corrections ∘ odometry.
-    corrections: Option<Pose>,
+    corrections: Option<Pose2>,
     /// The last deviation measured while repeating (the controller's L), mm.
     last_measured_mm: Option<f64>,
 }
@@ -68,8 +68,8 @@ impl Trace {
     pub(crate) fn frame(
         &mut self,
         stage: Stage,
-        estimate: Pose,
-        truth: Option<(f64, Pose)>,
+        estimate: Pose2,
+        truth: Option<(f64, Pose2)>,
         measured: bool,
     ) {
         let undo = inverse(&self.corrections.unwrap_or(IDENTITY));
@@ -84,7 +84,7 @@ impl Trace {
     }
 
     /// An image registered at `estimate`, truly at `truth`.
-    pub(crate) fn registered(&mut self, estimate: Pose, truth: Option<Pose>) {
+    pub(crate) fn registered(&mut self, estimate: Pose2, truth: Option<Pose2>) {
         self.registered.push((estimate, truth));
     }
 
@@ -105,7 +105,7 @@ impl Trace {
             distance_m: search.distance_m,
             measured_mm: self.last_measured_mm,
             true_mm: search.true_mm,
-            found_mm: search.applied.map(|_| search.found_mm),
+            found_mm: search.applied.and(search.found_mm),
         });
     }
 }
@@ -113,25 +113,25 @@ impl Trace {
 /// What [`Trace::searched`] needs of a search.
 pub(crate) struct SearchFacts {
     /// The estimate before and after, when it was applied.
-    pub applied: Option<(Pose, Pose)>,
-    /// The correction found, mm.
-    pub found_mm: f64,
+    pub applied: Option<(Pose2, Pose2)>,
+    /// The correction found, mm, when the search could run.
+    pub found_mm: Option<f64>,
     /// The distance truly travelled, in simulation.
     pub distance_m: Option<f64>,
     /// The true deviation from the taught path, in simulation.
     pub true_mm: Option<f64>,
 }
 
-const IDENTITY: Pose = Pose {
+const IDENTITY: Pose2 = Pose2 {
     x_m: 0.0,
     y_m: 0.0,
     theta_rad: 0.0,
 };
 
 /// `a ∘ b`: `b` expressed in `a`'s frame, then in the world.
-fn compose(a: &Pose, b: &Pose) -> Pose {
+fn compose(a: &Pose2, b: &Pose2) -> Pose2 {
     let (s, c) = a.theta_rad.sin_cos();
-    Pose {
+    Pose2 {
         x_m: a.x_m + c * b.x_m - s * b.y_m,
         y_m: a.y_m + s * b.x_m + c * b.y_m,
         theta_rad: a.theta_rad + b.theta_rad,
@@ -139,9 +139,9 @@ fn compose(a: &Pose, b: &Pose) -> Pose {
 }
 
 /// `a⁻¹`, so that `a ∘ a⁻¹` is the identity.
-fn inverse(a: &Pose) -> Pose {
+fn inverse(a: &Pose2) -> Pose2 {
     let (s, c) = a.theta_rad.sin_cos();
-    Pose {
+    Pose2 {
         x_m: -(c * a.x_m + s * a.y_m),
         y_m: -(-s * a.x_m + c * a.y_m),
         theta_rad: -a.theta_rad,
@@ -152,8 +152,8 @@ fn inverse(a: &Pose) -> Pose {
 mod tests {
     use super::*;
 
-    fn at(x_m: f64, y_m: f64, theta_rad: f64) -> Pose {
-        Pose {
+    fn at(x_m: f64, y_m: f64, theta_rad: f64) -> Pose2 {
+        Pose2 {
             x_m,
             y_m,
             theta_rad,
@@ -174,7 +174,7 @@ mod tests {
             (0, Direction::Forward),
             SearchFacts {
                 applied: Some((at(1.0, 0.0, 0.0), at(1.0, 0.1, 0.1))),
-                found_mm: 100.0,
+                found_mm: Some(100.0),
                 distance_m: None,
                 true_mm: None,
             },

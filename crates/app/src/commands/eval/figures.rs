@@ -9,7 +9,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::{Context, Result, anyhow};
-use groundtrack_control::{Direction, Pose};
+use groundtrack_control::{Direction, Pose2};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -185,7 +185,7 @@ fn ranges(chart: &Chart) -> ((f64, f64), (f64, f64)) {
     (x, y)
 }
 
-fn xy(p: &Pose) -> (f64, f64) {
+fn xy(p: &Pose2) -> (f64, f64) {
     (p.x_m, p.y_m)
 }
 
@@ -388,7 +388,7 @@ pub fn correction_intervals(trace: &Trace) -> Vec<(f64, f64)> {
 /// distance travelled (the carpet test, rule on and off side by side).
 pub fn true_deviation(runs: &[(&str, RGBColor, &Trace)], title: &str) -> Chart {
     let series_of = |(name, color, trace): &(&str, RGBColor, &Trace)| {
-        let taught: Vec<Pose> = trace.registered.iter().filter_map(|r| r.1).collect();
+        let taught: Vec<Pose2> = trace.registered.iter().filter_map(|r| r.1).collect();
         let points = trace
             .frames
             .iter()

@@ -5,7 +5,6 @@
 //! replay can be compared with the log bit for bit; the times (`ms`) are wall-clock and
 //! left out of that comparison.
 
-use groundtrack_registry::Verdict;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{DriveCommand, InputState, Link};
 use serde::{Deserialize, Serialize};
@@ -52,8 +51,9 @@ pub struct AbsoluteMsg {
     pub image_index: usize,
     /// `Accepted`, `Disagree`, `OutOfRange`, `NoTexture`; `null` when it could not run.
     pub verdict: Option<String>,
-    /// The pose error found: x, y (pixels) and heading (radians).
-    pub error: [f64; 3],
+    /// The pose error found: x, y (pixels) and heading (radians); `None` when the search
+    /// could not run (logs before 2026-12-20 wrote zeros).
+    pub error: Option<[f64; 3]>,
     /// Whether it was applied.
     pub applied: bool,
     /// The estimate at the searched frame, before and after the correction.
@@ -132,8 +132,8 @@ impl AbsoluteMsg {
             seq: r.seq,
             searched_seq: s.searched_seq,
             image_index: s.image_index,
-            verdict: s.verdict.map(|v: Verdict| format!("{v:?}")),
-            error: [s.t_px.0, s.t_px.1, s.theta_rad],
+            verdict: s.found.map(|f| format!("{:?}", f.verdict)),
+            error: s.found.map(|f| [f.t_px.0, f.t_px.1, f.theta_rad]),
             applied: s.applied,
             before: pose(&s.before),
             after: pose(&s.after),

@@ -21,7 +21,7 @@ use super::watching::Watching;
 use super::{Captured, Collected, End, Job, LiveCounts, Localizer, Setup, join, spawn};
 use crate::files::mcap_log::LogSink;
 use crate::files::path_store::PathOutput;
-use crate::record::{FrameRecord, SearchRecord};
+use crate::record::{Found, FrameRecord, SearchRecord};
 use crate::runtime::watch::JobKind;
 use crate::vehicle_terms;
 use crate::world_frame::to_world;
@@ -345,13 +345,14 @@ fn truth_searched(kept: &mut VecDeque<(u64, Truth)>, searched: u64) -> Option<Tr
 }
 
 fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
-    let result = c.outcome.result.as_ref().ok();
     SearchRecord {
         image_index: c.outcome.image_index,
         searched_seq: c.outcome.frame_seq,
-        verdict: result.map(|r| r.verdict),
-        t_px: result.map_or((0.0, 0.0), |r| r.t_px),
-        theta_rad: result.map_or(0.0, |r| r.theta_rad),
+        found: c.outcome.result.as_ref().ok().map(|r| Found {
+            verdict: r.verdict,
+            t_px: r.t_px,
+            theta_rad: r.theta_rad,
+        }),
         ms: c.outcome.ms,
         applied: c.applied,
         before: c.outcome.estimate,

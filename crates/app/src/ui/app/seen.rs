@@ -2,7 +2,7 @@
 //! estimated and true trajectories on the map, and the series of the live plots. Nothing
 //! here draws; the views read it.
 
-use groundtrack_control::{Mode, Pose};
+use groundtrack_control::{Mode, Pose2};
 use groundtrack_tracker::ImagePose;
 
 use crate::runtime::watch::Snapshot;
@@ -39,7 +39,7 @@ struct Align {
 
 impl Align {
     /// The move that puts `from` on `to`.
-    fn between(from: Pose, to: Pose) -> Align {
+    fn between(from: Pose2, to: Pose2) -> Align {
         let turn = to.theta_rad - from.theta_rad;
         let (sin, cos) = turn.sin_cos();
         Align {
@@ -91,7 +91,7 @@ pub struct Seen {
     align: Option<Align>,
     leg: Option<u32>,
     leg_m: f64,
-    last: Option<Pose>,
+    last: Option<Pose2>,
     last_search: Option<u64>,
     /// The estimate of the snapshot before, by frame.
     before: Option<(u64, ImagePose)>,
@@ -117,11 +117,7 @@ impl Seen {
         let r = &s.record;
         let estimate = to_world(&r.estimate, mm_per_px);
         if let (None, Some(truth)) = (self.align, r.truth) {
-            let camera = Pose {
-                x_m: truth.camera.x_m,
-                y_m: truth.camera.y_m,
-                theta_rad: truth.camera.theta_rad,
-            };
+            let camera = truth.camera;
             self.align = Some(Align::between(estimate, camera));
         }
         let [x, y] = self.map_point(estimate.x_m, estimate.y_m);
@@ -201,12 +197,12 @@ mod tests {
 
     #[test]
     fn the_alignment_puts_one_pose_on_the_other() {
-        let from = Pose {
+        let from = Pose2 {
             x_m: 1.0,
             y_m: 2.0,
             theta_rad: 0.3,
         };
-        let to = Pose {
+        let to = Pose2 {
             x_m: -4.0,
             y_m: 0.5,
             theta_rad: 1.9,

@@ -189,14 +189,14 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             }
         });
     });
-    let verdict = match rec.verdict {
+    let verdict = match rec.found.map(|f| f.verdict) {
         Some(Verdict::Accepted) => "accepted",
         Some(Verdict::Disagree) => "rejected: the quadrants disagree",
         Some(Verdict::OutOfRange) => "rejected: the minimum is at the edge of the range",
         Some(Verdict::NoTexture) => "rejected: the registered image shows no texture",
         None => "could not run",
     };
-    ui.colored_label(verdict_colour(rec.verdict), verdict);
+    ui.colored_label(verdict_colour(rec.found.map(|f| f.verdict)), verdict);
     if let Some(result) = &view.result {
         egui::Grid::new("quadrants").striped(true).show(ui, |ui| {
             ui.strong("quadrant");

@@ -1,5 +1,9 @@
-//! A planar pose (position and heading) in metres and radians, world frame x forward at
-//! the start, y left, θ counter-clockwise (ROS REP-103).
+//! The one world pose of groundtrack: a planar pose (position and heading) in metres and
+//! radians, world frame x forward at the start, y left, θ counter-clockwise (ROS REP-103).
+//! The simulator's truth, the controller's estimate and way points, and the report's
+//! figures are all this type; the tracker's image poses (pixels, the `track` convention)
+//! become it in one place in the app. A leaf crate, so that both the control crate and the
+//! vehicle crate may use it while neither depends on the other.
 
 use glam::DVec2;
 
@@ -22,6 +26,11 @@ impl Pose2 {
             y_m,
             theta_rad,
         }
+    }
+
+    /// Distance between the two positions, metres.
+    pub fn distance(&self, other: &Pose2) -> f64 {
+        (self.x_m - other.x_m).hypot(self.y_m - other.y_m)
     }
 
     /// The position as a vector.
