@@ -283,7 +283,7 @@ const ABSOLUTE_SCHEMA: &str = r#"{
     "searched_seq": {"type": "integer"},
     "image_index": {"type": "integer"},
     "verdict": {"type": ["string", "null"]},
-    "error": {"type": "array", "items": {"type": "number"}},
+    "error": {"type": ["array", "null"], "items": {"type": "number"}},
     "applied": {"type": "boolean"},
     "before": {"type": "array", "items": {"type": "number"}},
     "after": {"type": "array", "items": {"type": "number"}},

@@ -245,7 +245,12 @@ impl<I: Iterator<Item = Result<Message, String>>> OutputsReader<I> {
             match message.topic.as_str() {
                 "/search/relative" => self.relative = Some(serde_json::from_slice(data)?),
                 "/search/absolute" => {
-                    let a: AbsoluteMsg = serde_json::from_slice(data)?;
+                    let mut a: AbsoluteMsg = serde_json::from_slice(data)?;
+                    // Logs before 2026-12-20 wrote zeros as the error of a search that
+                    // could not run (no verdict); read as the absent error it is.
+                    if a.verdict.is_none() {
+                        a.error = None;
+                    }
                     // A frame's messages are written relative, command, absolute: the
                     // result belongs to the frame held.
                     if let Some(held) = self.held.as_mut()
