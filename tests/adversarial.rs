@@ -5,8 +5,10 @@
 //! formed but impossible, messages that would echo a flood or an escape sequence.
 //!
 //! Every case runs the binary once and asserts its exit status, its time and its peak
-//! memory (its own, read from /proc while it runs), and that every file that was there before is
-//! there after with the same bytes and that nothing new was left beside them. The bounds
+//! memory (its own, read from /proc while it runs), that what it says on standard error
+//! holds no control character and no line beyond 320 characters, and that every file that
+//! was there before is there after with the same bytes and that nothing new was left
+//! beside them. The bounds
 //! are ≈ 1.5× what was measured here, plus a second for this VM's stalls on the time.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
@@ -194,8 +196,11 @@ fn check_all(dir: &Path, cases: Vec<Case>) {
         if ran.stderr.contains("panicked") || ran.stderr.contains("RUST_BACKTRACE") {
             wrong.push("a panic".into());
         }
-        if ran.stderr.bytes().any(|b| b == 0x1b) {
-            wrong.push("an escape character on the terminal".into());
+        if ran.stderr.chars().any(|c| c.is_control() && c != '\n') {
+            wrong.push("a control character on the terminal".into());
+        }
+        if let Some(line) = ran.stderr.lines().find(|l| l.chars().count() > LINE_CHARS) {
+            wrong.push(format!("a line of {} characters", line.chars().count()));
         }
         if ran.seconds > case.seconds {
             wrong.push(format!("{:.2} s, more than {}", ran.seconds, case.seconds));
@@ -269,6 +274,9 @@ fn ended(name: &'static str, args: Vec<String>, stdout: Stdout, seconds: f64, mb
         mb,
     }
 }
+
+/// The longest line any message may be: 300 characters and the program's name.
+const LINE_CHARS: usize = 320;
 
 /// A refusal before any work: measured 0.00–0.04 s and 3–11 MB (a config read, a frame
 /// decoded); the time's bound is for this VM's stalls (up to a second seen).
@@ -457,11 +465,11 @@ fn outputs_never_destroy_what_is_there() {
             &[same],
         ),
         refused(
-            "sim --save-path over --path by a hard link",
+            "sim --report over --path by a hard link",
             sim(&[
                 s("--path"),
                 pth.clone(),
-                s("--save-path"),
+                s("--report"),
                 p(&hard),
                 s("--overwrite"),
             ]),
@@ -1178,6 +1186,36 @@ fn values_paths_and_messages_are_checked_and_bounded() {
             "sim --scenario of 100 kB",
             vec![s("sim"), s("--scenario"), long_scenario],
             &["characters left out"],
+        ),
+        refused(
+            "sim --trips of 100 kB (a value the parser refuses)",
+            vec![s("sim"), s("--trips"), "7".repeat(100_000) + "x"],
+            &["--help"],
+        ),
+        refused(
+            "sim --trips with a carriage return and a bell",
+            vec![s("sim"), s("--trips"), s("\r\u{7}\u{8}")],
+            &["--help"],
+        ),
+        refused(
+            "mcu-sim --baud 0 (checked as serial.baud is)",
+            vec![s("mcu-sim"), s("--baud"), s("0"), s("--for"), s("0.1")],
+            &["--baud: expected 1200 to 4000000 baud, found 0"],
+        ),
+        refused(
+            "path list of a file, not a directory",
+            vec![s("path"), s("list"), p(&after_goal)],
+            &["after-goal.gtpath: not a directory"],
+        ),
+        refused(
+            "sim --drive-only --report (a report it would not write)",
+            sim(&["--drive-only", "--report", &p(&dir.join("r.json"))]),
+            &["--help"],
+        ),
+        refused(
+            "a subcommand of 100 kB",
+            vec!["y".repeat(100_000)],
+            &["--help"],
         ),
         refused(
             "sim --path with an escape sequence in its name",

@@ -81,14 +81,34 @@ fn eval_and_assess_refuse_bad_input_in_one_line_before_running() {
     assert!(!std::path::Path::new(out).exists());
 }
 
+/// What a drive-only run would not make (a log, a report, a path) or not use (a path to
+/// repeat) is refused by the parser, not left out in silence; and frames are dumped only
+/// by a drive-only run.
 #[test]
-fn a_log_of_a_drive_only_run_is_refused() {
-    let o = groundtrack(&["sim", "--drive-only", "--log", "x.mcap"]);
+fn what_a_drive_only_run_would_leave_out_is_refused() {
+    for (flag, value) in [
+        ("--log", "x.mcap"),
+        ("--report", "x.json"),
+        ("--save-path", "x.gtpath"),
+        ("--path", "x.gtpath"),
+    ] {
+        let o = groundtrack(&["sim", "--drive-only", flag, value]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        let e = stderr(&o);
+        assert!(e.contains("cannot be used with"), "{flag}: {e}");
+        assert!(
+            e.contains("--drive-only") && e.contains(flag),
+            "{flag}: {e}"
+        );
+        assert!(!std::path::Path::new(value).exists());
+    }
+    let o = groundtrack(&["sim", "--dump-frames", "x-frames"]);
     assert_eq!(o.status.code(), Some(2));
-    let e = stderr(&o);
-    assert_eq!(e.lines().count(), 1, "{e}");
-    assert!(e.contains("--drive-only"), "{e}");
-    assert!(!std::path::Path::new("x.mcap").exists());
+    assert!(stderr(&o).contains("--drive-only"), "{}", stderr(&o));
+    assert!(!std::path::Path::new("x-frames").exists());
+    let o = groundtrack(&["sim", "--path", "x.gtpath", "--save-path", "y.gtpath"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
 }
 
 #[test]

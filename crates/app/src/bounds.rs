@@ -66,6 +66,14 @@ pub const FRAME_SIDE: Bound<u32> = bound(*FRAME_SIDE_PX.start(), *FRAME_SIDE_PX.
 pub const FRAME_RATE_HZ: Bound<f64> = bound(1.0, 1000.0, "frames/s");
 /// The time between frames (the frame rate's range, inverted).
 pub const FRAME_PERIOD_S: Bound<f64> = bound(0.001, 1.0, "s");
+/// The camera's exposure time.
+pub const EXPOSURE_US: Bound<u32> = bound(1, 1_000_000, "µs");
+/// The serial link's rate.
+pub const BAUD: Bound<u32> = bound(1200, 4_000_000, "baud");
+/// A real-time priority (SCHED_FIFO's; 0 in the config: none asked for).
+pub const PRIORITY: Bound<u8> = bound(0, 99, "(0: none)");
+/// A time given in seconds: how long a tool runs, when a script's event comes (a day).
+pub const DURATION_S: Bound<f64> = bound(0.0, 86_400.0, "s");
 /// The ground size of a pixel (as a path file's).
 pub const MM_PER_PX: Bound<f64> = bound(*PATH_MM_PER_PX.start(), *PATH_MM_PER_PX.end(), "mm");
 /// The repeat's cruising speed.

@@ -68,7 +68,7 @@ pub struct SimArgs {
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
     /// Keep the taught path in this file.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "path")]
     pub save_path: Option<PathBuf>,
     /// Skip teaching and repeat this saved path.
     #[arg(long, value_name = "FILE")]
@@ -89,11 +89,12 @@ pub struct SimArgs {
     /// window), then PLAY where the vehicle stands.
     #[arg(long, requires = "ui", conflicts_with = "path")]
     pub by_hand: bool,
-    /// Only drive the route with the virtual pilot (no localization, no repeat).
-    #[arg(long)]
+    /// Only drive the route with the virtual pilot (no localization, no repeat): nothing
+    /// of a repeat's (a report, a path, a log) is made.
+    #[arg(long, conflicts_with_all = ["report", "save_path", "path", "log"])]
     pub drive_only: bool,
-    /// Write PNG frames and a CSV of the true poses into this directory.
-    #[arg(long, value_name = "DIR")]
+    /// With --drive-only: write PNG frames and a CSV of the true poses into this directory.
+    #[arg(long, value_name = "DIR", requires = "drive_only")]
     pub dump_frames: Option<PathBuf>,
     /// With --drive-only: write the pilot's RC and buttons as a `mcu-sim --script` that
     /// teaches the route and then presses PLAY.

@@ -9,13 +9,17 @@ use groundtrack::cli::{Cli, Command};
 use groundtrack::commands::replay::{self, CheckFailed};
 use groundtrack::console::printable;
 use groundtrack::errln;
+use groundtrack::outln;
 use groundtrack::{
     commands::assess, commands::calibrate, commands::eval, commands::mcu_sim, commands::path,
     commands::run, commands::sim, commands::track,
 };
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => return refused(&err),
+    };
     groundtrack::diagnostics::init(cli.verbose);
     let result = match cli.command {
         None => sim::run_default(),
@@ -45,4 +49,20 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// A command line clap could not take, or `--help` and `--version`: help goes to standard
+/// output as it is; an error to standard error a line at a time, each made printable as
+/// every other message is (clap echoes what it was given whole, control characters
+/// included: a 100 kB argument, a carriage return).
+fn refused(err: &clap::Error) -> ExitCode {
+    let text = err.render().to_string();
+    if !err.use_stderr() {
+        outln!("{}", text.trim_end());
+        return ExitCode::SUCCESS;
+    }
+    for line in text.trim_end().lines() {
+        errln!("{}", printable(line));
+    }
+    ExitCode::from(2)
 }

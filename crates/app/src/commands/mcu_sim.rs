@@ -11,8 +11,9 @@ use anyhow::{Context, Result, bail};
 use groundtrack_link::{Buttons, Mode, Outputs};
 use groundtrack_vehicle::serial::virtual_mcu::{McuEvent, McuSnapshot, VirtualMcu};
 
+use crate::bounds::{BAUD, DURATION_S};
 use crate::cli::McuSimArgs;
-use crate::files::mcu_script::{MAX_TIME_S, Script};
+use crate::files::mcu_script::Script;
 use crate::priority::make_current_thread_fifo;
 
 /// The script is read this often.
@@ -24,11 +25,10 @@ pub fn run(args: &McuSimArgs) -> Result<()> {
         Some(path) => Script::load(path)?,
         None => Script::default(),
     };
-    if let Some(s) = args.for_s
-        && !(s > 0.0 && s <= MAX_TIME_S)
-    {
-        bail!("--for: expected seconds from 0 to {MAX_TIME_S}, found {s}");
+    if let Some(s) = args.for_s {
+        DURATION_S.check_named("--for", s)?;
     }
+    BAUD.check_named("--baud", args.baud)?;
     if let Some(p) = args.fifo {
         // Before the board's thread starts: it inherits it.
         make_current_thread_fifo(p).with_context(|| format!("--fifo {p}"))?;

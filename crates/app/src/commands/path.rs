@@ -30,7 +30,7 @@ pub fn run(args: &PathArgs) -> Result<()> {
 }
 
 fn list(dir: &Path) -> Result<()> {
-    if !dir.is_dir() {
+    if !dir.exists() {
         return Err(anyhow!("paths directory {}: not found", dir.display()));
     }
     let entries = PathStore::open(dir)?.list()?;

@@ -74,9 +74,6 @@ pub fn run(args: &SimArgs) -> Result<()> {
     if args.every == 0 {
         bail!("--every must be at least 1");
     }
-    if args.log.is_some() {
-        bail!("--log logs the pipeline: it does not run with --drive-only");
-    }
     let config = SimConfig {
         seed: args.seed,
         ..SimConfig::default()

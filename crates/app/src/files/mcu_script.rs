@@ -24,7 +24,7 @@ use groundtrack_link::{Outputs, RawInputs};
 const PRESS_S: f64 = 0.1;
 
 /// A script can be at most this long, seconds (a day).
-pub const MAX_TIME_S: f64 = 86_400.0;
+pub const MAX_TIME_S: f64 = *crate::bounds::DURATION_S.range.end();
 
 /// A script file can be at most this big (a line a second for a day is 2 MB).
 pub const MAX_BYTES: u64 = 4 << 20;

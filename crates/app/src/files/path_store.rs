@@ -52,10 +52,12 @@ pub struct PathStore {
 impl PathStore {
     /// The store in `dir`, made if it is not there.
     pub fn open(dir: &Path) -> Result<PathStore> {
-        fs::create_dir_all(dir).with_context(|| format!("paths directory {}", dir.display()))?;
-        if !dir.is_dir() {
+        // A file where the directory belongs is named as such, not as create_dir_all's
+        // "File exists".
+        if dir.exists() && !dir.is_dir() {
             bail!("paths directory {}: not a directory", dir.display());
         }
+        fs::create_dir_all(dir).with_context(|| format!("paths directory {}", dir.display()))?;
         Ok(PathStore {
             dir: dir.to_owned(),
         })

@@ -40,10 +40,9 @@ pub fn with_window<T: Send + 'static>(
 /// refused.
 fn options_of(args: &WindowArgs) -> Result<WindowOptions> {
     let close_after = match args.ui_seconds {
-        Some(s) if s.is_finite() && (0.0..=86_400.0).contains(&s) => {
-            Some(Duration::from_secs_f64(s))
-        }
-        Some(s) => anyhow::bail!("--ui-seconds: expected 0 to 86400 seconds, found {s}"),
+        Some(s) => Some(Duration::from_secs_f64(
+            crate::bounds::DURATION_S.check_named("--ui-seconds", s)?,
+        )),
         None => None,
     };
     Ok(WindowOptions {

@@ -17,8 +17,8 @@ use groundtrack_sim::{CameraConfig, Scenario, SimConfig};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
 use crate::bounds::{
-    self, ACCEL_MPS2, Bound, CRUISE_MPS, FRAME_RATE_HZ, FRAME_SIDE, KP, KR, MM_PER_PX, STEER_LIMIT,
-    creep,
+    self, ACCEL_MPS2, BAUD, Bound, CRUISE_MPS, EXPOSURE_US, FRAME_RATE_HZ, FRAME_SIDE, KP, KR,
+    MM_PER_PX, PRIORITY, STEER_LIMIT, creep,
 };
 use crate::files::input_file;
 use crate::files::output_file::Overwrite;
@@ -233,9 +233,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
     checked(file, "camera.height", c.height, FRAME_SIDE)?;
     within("camera.frame_rate_hz", c.frame_rate_hz, FRAME_RATE_HZ)?;
     within("camera.mm_per_px", c.mm_per_px, MM_PER_PX)?;
-    if !(1..=1_000_000).contains(&c.exposure_us) {
-        return Err(bad("camera.exposure_us", "1 to 1000000 µs", &c.exposure_us));
-    }
+    checked(file, "camera.exposure_us", c.exposure_us, EXPOSURE_US)?;
     let source = match c.source {
         SourceKind::V4l2 => {
             if c.device.is_empty() {
@@ -284,9 +282,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         if s.script.is_some() {
             bail!("{name}: serial.script: only with port = \"mcu-sim\"");
         }
-        if !(1200..=4_000_000).contains(&s.baud) {
-            return Err(bad("serial.baud", "1200 to 4000000", &s.baud));
-        }
+        checked(file, "serial.baud", s.baud, BAUD)?;
         SerialSetup::Port {
             path: s.port.clone(),
             baud: s.baud,
@@ -323,10 +319,9 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         kr: within("steering.kr", st.kr, KR)?,
         limit: within("steering.limit", st.limit, STEER_LIMIT)?,
     };
-    let priority = match raw.realtime.priority {
+    let priority = match checked(file, "realtime.priority", raw.realtime.priority, PRIORITY)? {
         0 => None,
-        p @ 1..=99 => Some(p),
-        p => return Err(bad("realtime.priority", "0 to 99", &p)),
+        p => Some(p),
     };
     Ok(RunConfig {
         file: file.to_owned(),
@@ -442,11 +437,11 @@ mod tests {
             ),
             (
                 "[realtime]\npriority = 120",
-                "realtime.priority: expected 0 to 99, found 120",
+                "realtime.priority: expected 0 to 99 (0: none), found 120",
             ),
             (
                 "[serial]\nbaud = 7",
-                "serial.baud: expected 1200 to 4000000, found 7",
+                "serial.baud: expected 1200 to 4000000 baud, found 7",
             ),
             (
                 "[serial]\nscript = \"a.txt\"",
