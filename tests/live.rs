@@ -20,10 +20,13 @@ use groundtrack::clock::{Clock, ManualTime, Pace, TimeSource};
 use groundtrack::harness::sim_run::{SimRun, simulate};
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
-use groundtrack::runtime::pipeline::{self, DriveLink, FrameSource, Job, Monitor, Setup};
+use groundtrack::runtime::pipeline::{self, Job, Monitor, Setup};
 use groundtrack_registry::{PathParams, SearchConfig};
 use groundtrack_sim::SimConfig;
-use groundtrack_vehicle::{DriveCommand, Frame, InputState, Truth};
+use groundtrack_vehicle::{
+    Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError, InputState,
+    Inputs,
+};
 
 /// 2.1 m of wood: a metre straight, 30° of arc to the left (radius 1.2 m), half a metre
 /// straight; taught by the pilot and repeated once, all in real time (≈ 20 s).
@@ -79,19 +82,29 @@ struct Paced {
     acks: Receiver<()>,
 }
 
-impl FrameSource for Paced {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl Camera for Paced {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         // After the first frame: wait until the command for the last one has gone out.
         if self.sent > 0 && self.acks.recv().is_err() || self.sent == self.frames {
-            return Ok(None);
+            return Ok(Capture::Ended);
         }
         self.sent += 1;
         frame.seq = self.sent;
-        Ok(Some((InputState::default(), None)))
+        Ok(Capture::Taken)
     }
 
-    fn size(&self) -> (u32, u32) {
-        (224, 216)
+    fn width(&self) -> u32 {
+        224
+    }
+
+    fn height(&self) -> u32 {
+        216
+    }
+}
+
+impl Inputs for Paced {
+    fn poll(&mut self) -> Result<InputState, InputError> {
+        Ok(InputState::default())
     }
 }
 
@@ -102,11 +115,15 @@ struct SlowDrive {
     acks: Sender<()>,
 }
 
-impl DriveLink for SlowDrive {
-    fn deliver(&mut self, _seq: u64, _command: Option<DriveCommand>) -> Result<()> {
+impl Drive for SlowDrive {
+    fn send(&mut self, _command: &DriveCommand) -> Result<(), DriveError> {
         self.time.advance(self.takes);
         let _ = self.acks.send(());
         Ok(())
+    }
+
+    fn pass_through(&mut self) -> Result<(), DriveError> {
+        self.send(&DriveCommand::STOP)
     }
 }
 
@@ -188,17 +205,24 @@ struct FailingDrive {
     acks: Option<Sender<()>>,
 }
 
-impl DriveLink for FailingDrive {
-    fn deliver(&mut self, _seq: u64, _command: Option<DriveCommand>) -> Result<()> {
+impl Drive for FailingDrive {
+    fn send(&mut self, _command: &DriveCommand) -> Result<(), DriveError> {
         self.delivered += 1;
         if self.delivered == 10 {
             self.acks = None;
-            anyhow::bail!("the board caught fire");
+            return Err(DriveError::Io {
+                port: "the test's".into(),
+                source: std::io::Error::other("the board caught fire"),
+            });
         }
         if let Some(acks) = &self.acks {
             let _ = acks.send(());
         }
         Ok(())
+    }
+
+    fn pass_through(&mut self) -> Result<(), DriveError> {
+        self.send(&DriveCommand::STOP)
     }
 }
 

@@ -11,8 +11,8 @@ use std::io::{BufRead, BufReader};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use groundtrack_vehicle::Inputs;
 use groundtrack_vehicle::serial::{BAUD, SerialLink};
+use groundtrack_vehicle::{Drive, Inputs};
 
 #[test]
 fn the_example_script_reaches_the_serial_link() {

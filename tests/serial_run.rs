@@ -1,7 +1,7 @@
 //! The pipeline through the real serial code, in real time: the virtual pilot's RC and
 //! buttons go onto a virtual microcontroller's pins (the link crate's `Mcu` on a
 //! pseudo-terminal, reached through a symlink as udev names a board), its pass-through
-//! moves the simulated vehicle, the pipeline's commands go out through `SerialDrive`. The
+//! moves the simulated vehicle, the pipeline's commands go out through `McuDrive` (the serial link). The
 //! link goes — the port closing (the board unplugged) or the board hanging — and comes back
 //! (plugged in again, a new pseudo-terminal behind the same name; the board waking):
 //! teaching goes on through it and keeps every image; a repeat stops the vehicle, and the
@@ -20,6 +20,7 @@ use groundtrack::clock::Clock;
 use groundtrack::harness::sim_run::{SimRun, simulate};
 use groundtrack::record::FrameRecord;
 use groundtrack::relative_search::RelativeSearch;
+use groundtrack::rig::mcu::McuDrive;
 use groundtrack::rig::serial_sim::SerialSim;
 use groundtrack::runtime::pipeline::{self, End, Finished, Job, Monitor, Setup};
 use groundtrack_control::{Mode as RunMode, StopReason};
@@ -27,7 +28,7 @@ use groundtrack_link::{Mode, Outputs, RawInputs};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_sim::{Phase, Route, Scenario, Segment, SimConfig, SimWorld};
 use groundtrack_vehicle::serial::virtual_mcu::VirtualMcu;
-use groundtrack_vehicle::serial::{BAUD, LinkState, SerialDrive, SerialLink};
+use groundtrack_vehicle::serial::{BAUD, LinkState, SerialLink};
 use groundtrack_vehicle::{Buttons, InputState, Link, Pose2};
 
 /// The frames the pipeline took: when each was in, its link and mode.
@@ -109,11 +110,7 @@ fn run_over_serial(
     job: Job,
     mut hands: impl FnMut(&InputState) -> RawInputs + Send + 'static,
     trouble: impl FnOnce(&Socket) + Send + 'static,
-) -> (
-    Finished<impl Sized, SerialDrive, Frames>,
-    SerialLink,
-    Instant,
-) {
+) -> (Finished<impl Sized, McuDrive, Frames>, SerialLink, Instant) {
     let link = SerialLink::open(socket.port(), BAUD).unwrap();
     let period = Duration::from_secs_f64(world.config().camera.frame_period_s());
     let setup = setup(job, &world);
@@ -131,7 +128,7 @@ fn run_over_serial(
         trouble(&troubled);
         at
     });
-    let done = pipeline::run(setup, source, link.drive(), Frames::default()).unwrap();
+    let done = pipeline::run(setup, source, McuDrive(link.drive()), Frames::default()).unwrap();
     let at = troublemaker.join().unwrap();
     (done, link, at)
 }
@@ -264,7 +261,7 @@ fn a_repeat_stops_when_the_port_closes_and_is_held_when_it_comes_back() {
     socket.plug_in();
     let state = link.wait_for(Duration::from_millis(500), |s| s == &LinkState::Holds);
     assert_eq!(state, LinkState::Holds);
-    let mut drive = done.drive;
+    let mut drive = done.drive.0;
     groundtrack_vehicle::Drive::send(&mut drive, &groundtrack_vehicle::DriveCommand::STOP).unwrap();
     let (board, _) = socket
         .board()

@@ -11,7 +11,7 @@ use crate::pilot::{Pilot, PilotConfig, PilotStage};
 use crate::scenario::{POLE_RADIUS_M, Scenario};
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::Truth;
-use groundtrack_vehicle::{Camera, CameraError, Frame};
+use groundtrack_vehicle::{Camera, CameraError, Capture, Frame};
 use groundtrack_vehicle::{Drive, DriveCommand, DriveError};
 use groundtrack_vehicle::{InputError, InputState, Inputs};
 
@@ -103,12 +103,6 @@ impl SimWorld {
     /// The vehicle as it is.
     pub fn vehicle(&self) -> &Vehicle {
         &self.vehicle
-    }
-
-    /// The microcontroller passes the pilot's RC through again, after commands from the
-    /// computer (an emergency stop released while the pilot teaches).
-    pub fn pass_through(&mut self) {
-        self.pilot_drives = true;
     }
 
     /// The pilot's stage.
@@ -234,10 +228,18 @@ impl Camera for SimWorld {
         self.config.camera.height
     }
 
-    fn capture(&mut self, frame: &mut Frame) -> Result<(), CameraError> {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         self.advance_frame();
         self.render(frame);
-        Ok(())
+        Ok(Capture::Taken)
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        Some(SimWorld::truth(self))
+    }
+
+    fn simulated(&self) -> bool {
+        true
     }
 }
 
@@ -245,6 +247,13 @@ impl Drive for SimWorld {
     fn send(&mut self, command: &DriveCommand) -> Result<(), DriveError> {
         self.command = *command;
         self.pilot_drives = false;
+        Ok(())
+    }
+
+    /// The microcontroller passes the pilot's RC through again, after commands from the
+    /// computer (an emergency stop released while the pilot teaches).
+    fn pass_through(&mut self) -> Result<(), DriveError> {
+        self.pilot_drives = true;
         Ok(())
     }
 }

@@ -3,6 +3,8 @@
 
 use thiserror::Error;
 
+use crate::Truth;
+
 /// One 8-bit monochrome image from the downward camera.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Frame {
@@ -76,6 +78,10 @@ pub enum CameraError {
         /// Height delivered.
         got_height: u32,
     },
+    /// A source that is no device failed: a log damaged, a PNG frame unreadable, the
+    /// simulated world's partner gone. Its own message and chain.
+    #[error(transparent)]
+    Source(Box<dyn std::error::Error + Send + Sync>),
     /// Any other I/O failure. (Its cause is in the message, not a `source`: a chain
     /// printed in full would say it twice.)
     #[error("camera {device}: {why}")]
@@ -87,12 +93,34 @@ pub enum CameraError {
     },
 }
 
-/// A source of frames: the V4L2 camera on the vehicle, the simulator, or a log.
+/// Whether a capture took a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Capture {
+    /// The frame was written.
+    Taken,
+    /// There are no more (a log or a directory of frames at its end, a window closed):
+    /// the frame is left as it was.
+    Ended,
+}
+
+/// A source of frames, as the pipeline's camera thread takes them: the V4L2 camera on the
+/// vehicle, PNG frames, a log, the simulated world. What is seen with each frame (the
+/// buttons and RC) comes from the same source's [`Inputs`](crate::Inputs), read right
+/// after it.
 pub trait Camera {
     /// Width of every frame this camera delivers.
     fn width(&self) -> u32;
     /// Height of every frame this camera delivers.
     fn height(&self) -> u32;
     /// Waits for the next frame and writes it into `frame`, reusing its buffer.
-    fn capture(&mut self, frame: &mut Frame) -> Result<(), CameraError>;
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError>;
+    /// Where the camera truly was for the last frame: known in simulation only.
+    fn truth(&self) -> Option<Truth> {
+        None
+    }
+    /// Whether taking a frame renders a simulated world (its thread may then yield to
+    /// the real-time one; a real camera's is the start of the real-time path).
+    fn simulated(&self) -> bool {
+        false
+    }
 }

@@ -65,8 +65,11 @@ pub enum DriveError {
     },
 }
 
-/// Something that moves the vehicle: the serial microcontroller link or the simulator.
+/// Something that moves the vehicle, as the pipeline's drive thread gives it commands: the
+/// serial microcontroller link or the simulator.
 pub trait Drive {
     /// Sends one command; it holds until the next one.
     fn send(&mut self, command: &DriveCommand) -> Result<(), DriveError>;
+    /// Gives the wheels to the RC transmitter (a person drives: teaching, or no repeat).
+    fn pass_through(&mut self) -> Result<(), DriveError>;
 }

@@ -12,7 +12,7 @@
 use std::io;
 use std::time::{Duration, Instant};
 
-use crate::camera::{Camera, CameraError, Frame};
+use crate::camera::{Camera, CameraError, Capture, Frame};
 
 /// How the device lays out a frame's bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -305,7 +305,7 @@ mod device {
             self.height
         }
 
-        fn capture(&mut self, frame: &mut Frame) -> Result<(), CameraError> {
+        fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
             let (layout, bytes_per_line) = (self.layout, self.bytes_per_line);
             frame.width = self.width;
             frame.height = self.height;
@@ -318,7 +318,7 @@ mod device {
             self.seq += 1 + self.drops.arrived(now);
             frame.seq = self.seq - 1;
             frame.timestamp_ns = now.duration_since(self.started).as_nanos() as u64;
-            Ok(())
+            Ok(Capture::Taken)
         }
     }
 }

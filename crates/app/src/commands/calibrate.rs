@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use groundtrack_sim::{Scenario, SimWorld, Texture};
 use groundtrack_tracker::{GrayImage, ImagePose, Tracker};
-use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
+use groundtrack_vehicle::{Buttons, Camera, Capture, Drive, DriveCommand, Frame, Inputs};
 use image::ColorType::L8;
 
 use crate::bounds;
@@ -26,9 +26,8 @@ use crate::files::config::{CameraSetup, CameraSource, RunConfig};
 use crate::files::output_file::{self, Named, Overwrite};
 use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
-use crate::rig::mcu::Mcu;
+use crate::rig::mcu::{Mcu, McuDrive};
 use crate::rig::source::{RunSource, flat_field, load_flat_field};
-use crate::runtime::pipeline::{DriveLink, FrameSource};
 
 /// The plain sheet the simulated camera is calibrated over: its texel level (DN at the
 /// centre with the default gain).
@@ -66,7 +65,9 @@ pub fn average(camera: &mut impl Camera, frames: u32) -> Result<Frame> {
     let mut sum = vec![0u32; w as usize * h as usize];
     let mut frame = Frame::new(w, h);
     for _ in 0..frames {
-        camera.capture(&mut frame)?;
+        if camera.capture(&mut frame)? == Capture::Ended {
+            bail!("the camera ended before {frames} frames");
+        }
         for y in 0..h {
             let row = frame.row(y);
             let out = &mut sum[(y * w) as usize..((y + 1) * w) as usize];
@@ -295,16 +296,17 @@ fn scale_cmd(config: &RunConfig, length_m: f64) -> Result<()> {
             let mcu = Mcu::connect(&config.serial, Priority::Normal)?;
             let mut source = RunSource::open(cam, mcu.link.inputs())?;
             let ff = flat_field(cam, &source)?;
-            let mut drive = mcu.link.drive();
+            let mut drive = McuDrive(mcu.link.drive());
             outln!("calibrate scale: REC at the first mark, drive straight, STOP at the second");
             let found = scale_drive(&mut tracker_with(cam, &ff)?, size, limit, |frame| {
-                let Some((inputs, _)) = source.next(frame)? else {
+                if source.capture(frame)? == Capture::Ended {
                     bail!("the camera has no more frames");
-                };
-                drive.deliver(frame.seq, None)?;
+                }
+                let inputs = source.poll()?;
+                drive.pass_through()?;
                 Ok(inputs.buttons)
             });
-            let _ = drive.stop();
+            let _ = drive.0.stop();
             say_scale(length_m, &found?)
         }
     };

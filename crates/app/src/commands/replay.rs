@@ -18,8 +18,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use crossbeam_channel::{Receiver, bounded};
 use groundtrack_control::ControlParams;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
-use groundtrack_vehicle::Truth;
-use groundtrack_vehicle::{DriveCommand, Frame, InputState};
+use groundtrack_vehicle::{
+    Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError, InputState,
+    Inputs,
+};
 
 use crate::bounds;
 use crate::cli::{ReplayArgs, WindowArgs};
@@ -34,7 +36,7 @@ use crate::harness::sim_run::Totals;
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{Report, ReportBuilder, RunFacts};
-use crate::runtime::pipeline::{self, DriveLink, End, FrameSource, Job, Monitor, Results, Setup};
+use crate::runtime::pipeline::{self, End, Job, Monitor, Results, Setup};
 use crate::runtime::watch::Watch;
 use crate::runtime::watched_source::{Pacing, Watched};
 use crate::ui::scene::Scene;
@@ -250,6 +252,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         run: 0,
         pending: None,
         size: (width, height),
+        inputs: InputState::default(),
     };
     let collector = match kept {
         Kept::All => Collector::All(Vec::new()),
@@ -574,6 +577,8 @@ struct ReplaySource {
     /// The first frame of the next run, read ahead.
     pending: Option<LoggedFrame>,
     size: (u32, u32),
+    /// The buttons and RC logged with the last frame taken.
+    inputs: InputState,
 }
 
 impl ReplaySource {
@@ -586,14 +591,15 @@ impl ReplaySource {
     }
 }
 
-impl FrameSource for ReplaySource {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl ReplaySource {
+    /// The log's next frame of this run into `frame`, its inputs kept for [`Inputs::poll`].
+    fn take(&mut self, frame: &mut Frame) -> Result<Capture> {
         let Some(logged) = self.pending.take().or_else(|| self.frames.recv().ok()) else {
-            return Ok(None);
+            return Ok(Capture::Ended);
         };
         if logged.run != self.run {
             self.pending = Some(logged);
-            return Ok(None);
+            return Ok(Capture::Ended);
         }
         let f = &logged.frame;
         if (f.width, f.height) != self.size || f.data.len() != frame.data.len() {
@@ -608,19 +614,40 @@ impl FrameSource for ReplaySource {
         }
         frame.data.copy_from_slice(&f.data);
         (frame.seq, frame.timestamp_ns) = (f.seq, f.timestamp_ns);
-        Ok(Some((logged.inputs, None)))
+        self.inputs = logged.inputs;
+        Ok(Capture::Taken)
+    }
+}
+
+impl Camera for ReplaySource {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
+        self.take(frame).map_err(|e| CameraError::Source(e.into()))
     }
 
-    fn size(&self) -> (u32, u32) {
-        self.size
+    fn width(&self) -> u32 {
+        self.size.0
+    }
+
+    fn height(&self) -> u32 {
+        self.size.1
+    }
+}
+
+impl Inputs for ReplaySource {
+    fn poll(&mut self) -> Result<InputState, InputError> {
+        Ok(self.inputs)
     }
 }
 
 /// Commands go nowhere: there is no vehicle.
 struct NoDrive;
 
-impl DriveLink for NoDrive {
-    fn deliver(&mut self, _seq: u64, _command: Option<DriveCommand>) -> Result<()> {
+impl Drive for NoDrive {
+    fn send(&mut self, _command: &DriveCommand) -> Result<(), DriveError> {
+        Ok(())
+    }
+
+    fn pass_through(&mut self) -> Result<(), DriveError> {
         Ok(())
     }
 }

@@ -14,8 +14,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use groundtrack_control::Mode;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
-use groundtrack_vehicle::serial::SerialDrive;
-use groundtrack_vehicle::{Buttons, Frame, InputState, Truth};
+use groundtrack_vehicle::{
+    Buttons, Camera, CameraError, Capture, Drive, Frame, InputError, InputState, Inputs, Truth,
+};
 
 use crate::cli::RunArgs;
 use crate::clock::{Clock, Pace};
@@ -29,11 +30,9 @@ use crate::priority::{self, Priority};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::report::{ReportBuilder, RunFacts};
-use crate::rig::mcu::Mcu;
+use crate::rig::mcu::{Mcu, McuDrive};
 use crate::rig::source::{RunSource, flat_field};
-use crate::runtime::pipeline::{
-    self, DriveLink, End, FrameSource, Job, LiveCounts, Monitor, Setup,
-};
+use crate::runtime::pipeline::{self, End, Job, LiveCounts, Monitor, Setup};
 use crate::runtime::watch::{Controls, Watch};
 use crate::ui::scene::Scene;
 use crate::ui::window;
@@ -128,7 +127,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
         log: logger.as_ref().map(|(sink, _)| sink.clone()),
         watch,
     };
-    let outcome = session.run(source, mcu.link.drive(), selected, args.jobs);
+    let outcome = session.run(source, McuDrive(mcu.link.drive()), selected, args.jobs);
     // Whatever happened, the vehicle stands.
     let _ = mcu.link.drive().stop();
     drop(session);
@@ -283,7 +282,7 @@ impl Session<'_> {
     fn run(
         &self,
         mut source: RunSource,
-        mut drive: SerialDrive,
+        mut drive: McuDrive,
         mut selected: Option<path_store::Entry>,
         jobs: Option<u32>,
     ) -> Result<Ended> {
@@ -474,7 +473,7 @@ fn say_taught(name: &str, path: &TaughtPath, store: &PathStore) {
 /// holds the vehicle stopped.
 fn wait_for_press(
     source: &mut RunSource,
-    drive: &mut SerialDrive,
+    drive: &mut McuDrive,
     frame: &mut Frame,
     controls: Option<&Controls>,
 ) -> Result<Option<Press>> {
@@ -483,9 +482,10 @@ fn wait_for_press(
         if controls.is_some_and(Controls::closed) {
             return Ok(None);
         }
-        let Some((inputs, _)) = source.next(frame)? else {
+        if source.capture(frame)? == Capture::Ended {
             return Ok(None);
-        };
+        }
+        let inputs = source.poll()?;
         let mut now = inputs.buttons;
         let command = match controls {
             Some(c) => {
@@ -496,7 +496,10 @@ fn wait_for_press(
             }
             None => None,
         };
-        drive.deliver(frame.seq, command)?;
+        match command {
+            Some(command) => drive.send(&command)?,
+            None => drive.pass_through()?,
+        }
         let pressed = |now: bool, before: bool| now && !before;
         if pressed(now.rec, before.rec) {
             return Ok(Some(Press::Rec));
@@ -518,29 +521,40 @@ struct Pressed {
     controls: Option<Arc<Controls>>,
 }
 
-impl FrameSource for Pressed {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl Camera for Pressed {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         if self.controls.as_ref().is_some_and(|c| c.closed()) {
-            return Ok(None);
+            return Ok(Capture::Ended);
         }
-        let mut next = self.source.next(frame)?;
-        if let Some((inputs, _)) = next.as_mut()
-            && let Some(press) = self.press.take()
-        {
-            match press {
-                Press::Rec => inputs.buttons.rec = true,
-                Press::Play => inputs.buttons.play = true,
-            }
-        }
-        Ok(next)
+        self.source.capture(frame)
     }
 
-    fn size(&self) -> (u32, u32) {
-        self.source.size()
+    fn width(&self) -> u32 {
+        self.source.width()
+    }
+
+    fn height(&self) -> u32 {
+        self.source.height()
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        self.source.truth()
     }
 
     fn simulated(&self) -> bool {
         self.source.simulated()
+    }
+}
+
+impl Inputs for Pressed {
+    fn poll(&mut self) -> Result<InputState, InputError> {
+        let mut inputs = self.source.poll()?;
+        match self.press.take() {
+            Some(Press::Rec) => inputs.buttons.rec = true,
+            Some(Press::Play) => inputs.buttons.play = true,
+            None => {}
+        }
+        Ok(inputs)
     }
 }
 

@@ -21,7 +21,8 @@ use groundtrack_control::ControlParams;
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
 use groundtrack_sim::{Phase, Scenario, SimConfig, SimWorld};
 use groundtrack_vehicle::{
-    Buttons, Camera, Drive, DriveCommand, Frame, InputState, Inputs, RcChannels, Truth,
+    Buttons, Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError,
+    InputState, Inputs, RcChannels, Truth,
 };
 
 use crate::clock::{Clock, Pace};
@@ -33,7 +34,7 @@ use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::report::trace::Trace;
 use crate::report::{Report, ReportBuilder, RunFacts};
-use crate::runtime::pipeline::{self, DriveLink, End, FrameSource, Job, Results, Setup};
+use crate::runtime::pipeline::{self, End, Job, Results, Setup};
 use crate::runtime::watch::{Controls, Watch};
 use crate::stats::Histogram;
 
@@ -384,6 +385,7 @@ fn link(
         press_play: 0,
         controls: None,
         person_drives: true,
+        hand: None,
     };
     (source, SimDrive { commands: tx })
 }
@@ -438,20 +440,26 @@ pub struct SimSource {
     controls: Option<Arc<Controls>>,
     /// The pipeline's last command was `None`: the RC (here, the keyboard) drives.
     person_drives: bool,
+    /// The keyboard's driving at the last frame taken, if it drove.
+    hand: Option<RcChannels>,
 }
 
 impl SimSource {
-    /// A command from the pipeline (`None`: the person drives).
-    fn apply(&mut self, command: Option<DriveCommand>) -> Result<()> {
+    /// A command from the pipeline (`None`: the person drives). The simulated world fails
+    /// at nothing it is given, here and below.
+    fn apply(&mut self, command: Option<DriveCommand>) {
         self.person_drives = command.is_none();
         match command {
-            Some(command) => self.world.send(&command)?,
+            Some(command) => {
+                let _ = self.world.send(&command);
+            }
             // While the pilot teaches, the wheels go back to the RC (a window's emergency
             // stop released).
-            None if self.pilot_buttons => self.world.pass_through(),
+            None if self.pilot_buttons => {
+                let _ = self.world.pass_through();
+            }
             None => {}
         }
-        Ok(())
     }
 
     /// The keyboard's driving, while the person drives and the window has a hand on it.
@@ -464,17 +472,17 @@ impl SimSource {
     }
 }
 
-impl FrameSource for SimSource {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl Camera for SimSource {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         if self.controls.as_ref().is_some_and(|c| c.closed()) {
-            return Ok(None);
+            return Ok(Capture::Ended);
         }
         match &mut self.pacing {
             Pacing::LockStep if self.taken >= COMMAND_LAG => {
                 // The world waits for the pipeline's answer to an earlier frame.
                 match self.commands.recv() {
-                    Ok(command) => self.apply(command)?,
-                    Err(_) => return Ok(None),
+                    Ok(command) => self.apply(command),
+                    Err(_) => return Ok(Capture::Ended),
                 }
             }
             Pacing::LockStep => {}
@@ -482,21 +490,21 @@ impl FrameSource for SimSource {
                 beat.wait();
                 loop {
                     match self.commands.try_recv() {
-                        Ok(command) => self.apply(command)?,
+                        Ok(command) => self.apply(command),
                         Err(TryRecvError::Empty) => break,
-                        Err(TryRecvError::Disconnected) => return Ok(None),
+                        Err(TryRecvError::Disconnected) => return Ok(Capture::Ended),
                     }
                 }
             }
         }
-        let hand = self.hand();
-        if let Some(rc) = hand {
+        self.hand = self.hand();
+        if let Some(rc) = self.hand {
             // The microcontroller passes the RC through to the servos.
-            self.world.send(&DriveCommand {
+            let _ = self.world.send(&DriveCommand {
                 steer_front: rc.steer_front,
                 steer_rear: rc.steer_rear,
                 throttle: rc.throttle,
-            })?;
+            });
         }
         for _ in 0..self.faults.drop_next() {
             // Lived through, never delivered.
@@ -505,23 +513,39 @@ impl FrameSource for SimSource {
         self.world.capture(frame)?;
         self.faults.expose(&mut frame.data);
         self.taken += 1;
-        let mut inputs = self.world.poll()?;
-        if !self.pilot_buttons {
-            inputs.buttons = Buttons::default();
-        }
-        if hand.is_some() {
-            inputs.rc = hand;
-        }
-        inputs.buttons.play |= self.taken <= self.press_play;
-        Ok(Some((inputs, Some(self.world.truth()))))
+        Ok(Capture::Taken)
     }
 
-    fn size(&self) -> (u32, u32) {
-        (self.world.width(), self.world.height())
+    fn width(&self) -> u32 {
+        self.world.width()
+    }
+
+    fn height(&self) -> u32 {
+        self.world.height()
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        Some(self.world.truth())
     }
 
     fn simulated(&self) -> bool {
         true
+    }
+}
+
+/// The pilot's buttons and RC as the frame just taken saw them: the pilot's buttons only
+/// while they count, the keyboard's driving as the RC, PLAY held on the first frames.
+impl Inputs for SimSource {
+    fn poll(&mut self) -> Result<InputState, InputError> {
+        let mut inputs = self.world.poll()?;
+        if !self.pilot_buttons {
+            inputs.buttons = Buttons::default();
+        }
+        if self.hand.is_some() {
+            inputs.rc = self.hand;
+        }
+        inputs.buttons.play |= self.taken <= self.press_play;
+        Ok(inputs)
     }
 }
 
@@ -530,10 +554,15 @@ pub struct SimDrive {
     commands: Sender<Option<DriveCommand>>,
 }
 
-impl DriveLink for SimDrive {
-    fn deliver(&mut self, _seq: u64, command: Option<DriveCommand>) -> Result<()> {
+impl Drive for SimDrive {
+    fn send(&mut self, command: &DriveCommand) -> Result<(), DriveError> {
         // The world has stopped taking frames when the run ends: nothing left to move.
-        let _ = self.commands.send(command);
+        let _ = self.commands.send(Some(*command));
+        Ok(())
+    }
+
+    fn pass_through(&mut self) -> Result<(), DriveError> {
+        let _ = self.commands.send(None);
         Ok(())
     }
 }

@@ -8,7 +8,8 @@ use std::thread;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use groundtrack_vehicle::serial::SerialLink;
+use groundtrack_vehicle::serial::{SerialDrive, SerialLink};
+use groundtrack_vehicle::{Drive, DriveCommand, DriveError};
 
 use crate::files::config::SerialSetup;
 use crate::priority::Priority;
@@ -109,5 +110,28 @@ impl Drop for McuSimChild {
     fn drop(&mut self) {
         let _ = self.process.kill();
         let _ = self.process.wait();
+    }
+}
+
+/// The pipeline's commands over the serial link: none while a person drives (the
+/// microcontroller passes the RC through), the controller's while repeating. A lost link
+/// ends nothing: the inputs say so and the vehicle is stopped (the microcontroller's
+/// watchdog has stopped it already); the command has nowhere to go meanwhile, and the
+/// link says why and keeps trying.
+pub struct McuDrive(pub SerialDrive);
+
+impl Drive for McuDrive {
+    fn send(&mut self, command: &DriveCommand) -> Result<(), DriveError> {
+        tolerate_loss(self.0.send(command))
+    }
+
+    fn pass_through(&mut self) -> Result<(), DriveError> {
+        tolerate_loss(self.0.pass_through())
+    }
+}
+
+fn tolerate_loss(sent: Result<(), DriveError>) -> Result<(), DriveError> {
+    match sent {
+        Ok(()) | Err(DriveError::Disconnected { .. } | DriveError::Io { .. }) => Ok(()),
     }
 }

@@ -1,5 +1,5 @@
 //! The simulated world driven through the real serial code, in real time: the world is the
-//! camera; the pipeline's commands go out through [`SerialDrive`] to a microcontroller (a
+//! camera; the pipeline's commands go out through the serial link to a microcontroller (a
 //! `VirtualMcu` on a pseudo-terminal, or `groundtrack mcu-sim`), its buttons and RC come
 //! back through [`SerialInputs`]; and the world moves by the outputs the microcontroller
 //! reports it applied — what its servos would get. Whoever plays the person at the vehicle
@@ -10,16 +10,14 @@
 
 use std::time::Duration;
 
-use anyhow::Result;
 use groundtrack_link::{Mode, Outputs};
 use groundtrack_sim::SimWorld;
-use groundtrack_vehicle::serial::{LinkState, SerialDrive, SerialInputs};
+use groundtrack_vehicle::serial::{LinkState, SerialInputs};
 use groundtrack_vehicle::{
-    Camera, Drive, DriveCommand, DriveError, Frame, InputState, Inputs, Truth,
+    Camera, CameraError, Capture, Drive, Frame, InputError, InputState, Inputs, Truth,
 };
 
 use crate::harness::sim_run::Beat;
-use crate::runtime::pipeline::{DriveLink, FrameSource};
 
 /// The world as the camera, moved by what the microcontroller applies.
 pub struct SerialSim<F> {
@@ -47,8 +45,8 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
     }
 }
 
-impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl<F: FnMut(&InputState) + Send> Camera for SerialSim<F> {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         self.beat.wait();
         let status = self.inputs.status();
         let applied = match (self.inputs.state(), status) {
@@ -58,15 +56,25 @@ impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
             (LinkState::Lost(_), _) => Outputs::NEUTRAL,
             (_, status) => status.map(|s| s.applied).unwrap_or_default(),
         };
-        self.world.send(&applied.into())?;
+        // The simulated world fails at nothing it is given or asked.
+        let _ = self.world.send(&applied.into());
         self.world.capture(frame)?;
-        (self.operator)(&self.world.poll()?);
-        let inputs = self.inputs.poll()?;
-        Ok(Some((inputs, Some(self.world.truth()))))
+        if let Ok(pilot) = self.world.poll() {
+            (self.operator)(&pilot);
+        }
+        Ok(Capture::Taken)
     }
 
-    fn size(&self) -> (u32, u32) {
-        (self.world.width(), self.world.height())
+    fn width(&self) -> u32 {
+        self.world.width()
+    }
+
+    fn height(&self) -> u32 {
+        self.world.height()
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        Some(self.world.truth())
     }
 
     fn simulated(&self) -> bool {
@@ -74,19 +82,9 @@ impl<F: FnMut(&InputState) + Send> FrameSource for SerialSim<F> {
     }
 }
 
-/// The pipeline's commands over the serial link: none while a person drives (the
-/// microcontroller passes the RC through), the controller's while repeating.
-impl DriveLink for SerialDrive {
-    fn deliver(&mut self, _seq: u64, command: Option<DriveCommand>) -> Result<()> {
-        let sent = match command {
-            None => self.pass_through(),
-            Some(command) => self.send(&command),
-        };
-        match sent {
-            // The link is lost: the inputs say so, and the vehicle is stopped (the
-            // microcontroller's watchdog has stopped it already); the command has nowhere
-            // to go meanwhile. The link says why, and keeps trying.
-            Ok(()) | Err(DriveError::Disconnected { .. } | DriveError::Io { .. }) => Ok(()),
-        }
+/// The buttons and RC as the microcontroller reports them.
+impl<F> Inputs for SerialSim<F> {
+    fn poll(&mut self) -> Result<InputState, InputError> {
+        self.inputs.poll()
     }
 }

@@ -10,13 +10,14 @@ use groundtrack_sim::{Scenario, SimWorld};
 use groundtrack_vehicle::serial::SerialInputs;
 #[cfg(target_os = "linux")]
 use groundtrack_vehicle::v4l2::V4l2Camera;
-use groundtrack_vehicle::{Camera, Frame, InputState, Inputs, Truth};
+use groundtrack_vehicle::{
+    Camera, CameraError, Capture, Frame, InputError, InputState, Inputs, Truth,
+};
 
 use crate::bounds;
 use crate::files::config::{CameraSetup, CameraSource};
 use crate::harness::sim_run::Beat;
 use crate::rig::serial_sim::SerialSim;
-use crate::runtime::pipeline::FrameSource;
 
 /// Where `run`'s frames come from, with the microcontroller's inputs.
 pub enum RunSource {
@@ -74,29 +75,54 @@ impl RunSource {
     }
 }
 
-impl FrameSource for RunSource {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl Camera for RunSource {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         match self {
             #[cfg(target_os = "linux")]
-            RunSource::V4l2(camera, inputs) => {
-                camera.capture(frame)?;
-                Ok(Some((inputs.poll()?, None)))
-            }
-            RunSource::Sim(sim) => sim.next(frame),
-            RunSource::Frames(files) => files.next(frame),
+            RunSource::V4l2(camera, _) => camera.capture(frame),
+            RunSource::Sim(sim) => sim.capture(frame),
+            RunSource::Frames(files) => files.capture(frame),
+        }
+    }
+
+    fn width(&self) -> u32 {
+        match self {
+            #[cfg(target_os = "linux")]
+            RunSource::V4l2(camera, _) => camera.width(),
+            RunSource::Sim(sim) => sim.width(),
+            RunSource::Frames(files) => files.width,
+        }
+    }
+
+    fn height(&self) -> u32 {
+        match self {
+            #[cfg(target_os = "linux")]
+            RunSource::V4l2(camera, _) => camera.height(),
+            RunSource::Sim(sim) => sim.height(),
+            RunSource::Frames(files) => files.height,
+        }
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        match self {
+            RunSource::Sim(sim) => sim.truth(),
+            _ => None,
         }
     }
 
     fn simulated(&self) -> bool {
         matches!(self, RunSource::Sim(_))
     }
+}
 
-    fn size(&self) -> (u32, u32) {
+/// The microcontroller's buttons and RC, whichever the camera.
+impl Inputs for RunSource {
+    fn poll(&mut self) -> Result<InputState, InputError> {
         match self {
             #[cfg(target_os = "linux")]
-            RunSource::V4l2(camera, _) => (camera.width(), camera.height()),
-            RunSource::Sim(sim) => sim.size(),
-            RunSource::Frames(files) => (files.width, files.height),
+            RunSource::V4l2(_, inputs) => inputs.poll(),
+            RunSource::Sim(sim) => sim.poll(),
+            RunSource::Frames(files) => files.inputs.poll(),
         }
     }
 }
@@ -168,9 +194,10 @@ impl FrameFiles {
         })
     }
 
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+    /// The next file's frame, at the frame rate.
+    fn take(&mut self, frame: &mut Frame) -> Result<Capture> {
         let Some(file) = self.files.get(self.taken) else {
-            return Ok(None);
+            return Ok(Capture::Ended);
         };
         self.beat.wait();
         let image = crate::files::frames::load_gray(file)?;
@@ -192,6 +219,20 @@ impl FrameFiles {
         frame.seq = self.taken as u64;
         frame.timestamp_ns = self.started.elapsed().as_nanos() as u64;
         self.taken += 1;
-        Ok(Some((self.inputs.poll()?, None)))
+        Ok(Capture::Taken)
+    }
+}
+
+impl Camera for FrameFiles {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
+        self.take(frame).map_err(|e| CameraError::Source(e.into()))
+    }
+
+    fn width(&self) -> u32 {
+        self.width
+    }
+
+    fn height(&self) -> u32 {
+        self.height
     }
 }

@@ -1,4 +1,4 @@
-//! A frame source under a watcher's hand: it ends when the window closes, and when it
+//! A camera under a watcher's hand: it ends when the window closes, and when it
 //! replays a log it holds, steps and paces its frames as the window says (pause, single
 //! step, speed). The waiting is the camera thread's: the real-time thread only waits for
 //! frames, as it always does.
@@ -7,10 +7,10 @@ use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
-use groundtrack_vehicle::{Frame, InputState, Truth};
+use groundtrack_vehicle::{
+    Camera, CameraError, Capture, Frame, InputError, InputState, Inputs, Truth,
+};
 
-use crate::runtime::pipeline::FrameSource;
 use crate::runtime::watch::Controls;
 
 /// How often a held replay looks at the window's buttons.
@@ -74,25 +74,39 @@ impl<S> Watched<S> {
     }
 }
 
-impl<S: FrameSource> FrameSource for Watched<S> {
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>> {
+impl<S: Camera> Camera for Watched<S> {
+    fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
         if let Some(c) = self.controls.clone() {
             let open = match self.pacing {
                 Pacing::Own => !c.closed(),
                 Pacing::Replay { period } => self.wait(&c, period),
             };
             if !open {
-                return Ok(None);
+                return Ok(Capture::Ended);
             }
         }
-        self.inner.next(frame)
+        self.inner.capture(frame)
     }
 
-    fn size(&self) -> (u32, u32) {
-        self.inner.size()
+    fn width(&self) -> u32 {
+        self.inner.width()
+    }
+
+    fn height(&self) -> u32 {
+        self.inner.height()
+    }
+
+    fn truth(&self) -> Option<Truth> {
+        self.inner.truth()
     }
 
     fn simulated(&self) -> bool {
         self.inner.simulated()
+    }
+}
+
+impl<S: Inputs> Inputs for Watched<S> {
+    fn poll(&mut self) -> Result<InputState, InputError> {
+        self.inner.poll()
     }
 }

@@ -425,11 +425,6 @@ impl SerialDrive {
         })
     }
 
-    /// RC pass-through: the person's transmitter drives (teaching).
-    pub fn pass_through(&mut self) -> Result<(), DriveError> {
-        self.command(Mode::PassThrough, Outputs::NEUTRAL)
-    }
-
     /// Outputs neutral.
     pub fn stop(&mut self) -> Result<(), DriveError> {
         self.command(Mode::Stopped, Outputs::NEUTRAL)
@@ -439,6 +434,11 @@ impl SerialDrive {
 impl Drive for SerialDrive {
     fn send(&mut self, command: &DriveCommand) -> Result<(), DriveError> {
         self.command(Mode::Autonomous, (*command).into())
+    }
+
+    /// RC pass-through: the person's transmitter drives (teaching).
+    fn pass_through(&mut self) -> Result<(), DriveError> {
+        self.command(Mode::PassThrough, Outputs::NEUTRAL)
     }
 }
 

@@ -1,4 +1,5 @@
-//! The camera thread: takes frames from a [`FrameSource`] into recycled buffers and hands
+//! The camera thread: takes frames from a [`Camera`] (and the [`Inputs`] seen with each, from
+//! the same source) into recycled buffers and hands
 //! them to the real-time thread as the clock says (`Clock::hand_over`): live, the channel
 //! keeps only the newest frame (an old one is dropped and counted); in lock-step every
 //! frame is delivered. The gaps in the source's sequence numbers are counted too: frames
@@ -9,7 +10,7 @@ use std::time::Duration;
 use anyhow::Result;
 use crossbeam_channel::{Receiver, Sender};
 use groundtrack_vehicle::Truth;
-use groundtrack_vehicle::{Frame, InputState};
+use groundtrack_vehicle::{Camera, Capture, Frame, InputState, Inputs};
 
 use super::LiveCounts;
 use crate::clock::{Clock, HandOver};
@@ -24,23 +25,6 @@ pub struct Captured {
     pub inputs: InputState,
     /// In simulation: where the camera truly was.
     pub truth: Option<Truth>,
-}
-
-/// Where frames come from: a camera, the simulator, a log.
-pub trait FrameSource: Send {
-    /// Fills `frame` with the next image; `Ok(None)` when there are no more. The inputs
-    /// and truth come back with it.
-    fn next(&mut self, frame: &mut Frame) -> Result<Option<(InputState, Option<Truth>)>>;
-
-    /// Frame width and height.
-    fn size(&self) -> (u32, u32);
-
-    /// Whether taking a frame renders a simulated world: the camera thread then runs
-    /// below the real-time thread (a nice value), so that the world does not take its
-    /// core. A real camera's thread is the start of the real-time path and stays as it is.
-    fn simulated(&self) -> bool {
-        false
-    }
 }
 
 /// Frames handed on and frames dropped because the real-time thread had not taken the
@@ -76,7 +60,7 @@ pub struct CameraChannels {
 
 /// Runs the camera until the source ends or the real-time thread goes away; `clock` says
 /// how each frame is handed over.
-pub fn run<S: FrameSource>(
+pub fn run<S: Camera + Inputs + Send>(
     source: &mut S,
     channels: &CameraChannels,
     clock: &Clock,
@@ -103,7 +87,7 @@ pub fn run<S: FrameSource>(
 }
 
 /// [`run`]'s loop.
-fn take_frames<S: FrameSource>(
+fn take_frames<S: Camera + Inputs + Send>(
     source: &mut S,
     channels: &CameraChannels,
     clock: &Clock,
@@ -115,7 +99,7 @@ fn take_frames<S: FrameSource>(
         free,
         ended,
     } = channels;
-    let (width, height) = source.size();
+    let (width, height) = (source.width(), source.height());
     let mut stats = CameraStats::default();
     let mut spare: Option<Frame> = None;
     let mut last_seq: Option<u64> = None;
@@ -127,9 +111,12 @@ fn take_frames<S: FrameSource>(
             .take()
             .or_else(|| free.try_recv().ok())
             .unwrap_or_else(|| Frame::new(width, height));
-        let Some((inputs, truth)) = source.next(&mut frame)? else {
+        if source.capture(&mut frame)? == Capture::Ended {
             return Ok(stats);
-        };
+        }
+        // The buttons and RC of the frame's moment, and in simulation its truth.
+        let inputs = source.poll()?;
+        let truth = source.truth();
         stats.frames += 1;
         if let Some(last) = last_seq {
             stats.missing += frame.seq.saturating_sub(last).saturating_sub(1);

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Result;
 use crossbeam_channel::Receiver;
-use groundtrack_vehicle::DriveCommand;
+use groundtrack_vehicle::{Drive, DriveCommand};
 
 use crate::clock::Clock;
 use crate::runtime::watch::Controls;
@@ -22,12 +22,6 @@ pub struct Command {
     pub frame_in: Duration,
     /// The command; `None` while a person drives.
     pub drive: Option<DriveCommand>,
-}
-
-/// Where commands go.
-pub trait DriveLink: Send {
-    /// Delivers the command for frame `seq` (`None`: leave the wheels to the RC).
-    fn deliver(&mut self, seq: u64, command: Option<DriveCommand>) -> Result<()>;
 }
 
 /// Latency and deadlines.
@@ -79,7 +73,7 @@ const LATE_KEPT: usize = 4096;
 
 /// Runs the drive until the real-time thread ends; command-out is read from `clock`. A
 /// watcher's emergency stop (`controls`) turns every command into STOP while engaged.
-pub fn run<D: DriveLink>(
+pub fn run<D: Drive>(
     drive: &mut D,
     commands: &Receiver<Command>,
     deadline: Duration,
@@ -96,7 +90,10 @@ pub fn run<D: DriveLink>(
             Some(c) => c.guard(command.drive),
             None => command.drive,
         };
-        drive.deliver(command.seq, given)?;
+        match given {
+            Some(command) => drive.send(&command)?,
+            None => drive.pass_through()?,
+        }
         let out = clock.now();
         let latency = out.saturating_sub(command.frame_in);
         let ms = latency.as_secs_f64() * 1000.0;

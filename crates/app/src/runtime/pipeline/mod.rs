@@ -33,7 +33,7 @@ use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_control::{ControlParams, Mode, StopReason};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
-use groundtrack_vehicle::{Buttons, DriveCommand, Frame};
+use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
 
 use crate::clock::Clock;
 use crate::files::mcap_log::LogSink;
@@ -43,8 +43,8 @@ use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
 use crate::runtime::watch::{Controls, Watch};
 
-pub use camera::{CameraStats, Captured, FrameSource};
-pub use drive::{Command, DriveLink, DriveStats, LiveCounts};
+pub use camera::{CameraStats, Captured};
+pub use drive::{Command, DriveStats, LiveCounts};
 pub use localizer::{Collected, Localizer};
 pub use realtime::{Answer, Collection, Realtime};
 pub use stall_watch::{StallWatch, Stalls};
@@ -212,8 +212,8 @@ pub fn run<S, D, M>(
     mut monitor: M,
 ) -> Result<Finished<S, D, M>>
 where
-    S: FrameSource + 'static,
-    D: DriveLink + 'static,
+    S: Camera + Inputs + Send + 'static,
+    D: Drive + Send + 'static,
     M: Monitor + 'static,
 {
     let started = Instant::now();
