@@ -78,8 +78,8 @@ pub enum CameraError {
         /// Height delivered.
         got_height: u32,
     },
-    /// A source that is no device failed: a log damaged, a PNG frame unreadable, the
-    /// simulated world's partner gone. Its own message and chain.
+    /// A source that is no device failed: a log damaged, a PNG frame unreadable or of
+    /// another size. Its own message and chain.
     #[error(transparent)]
     Source(Box<dyn std::error::Error + Send + Sync>),
     /// Any other I/O failure. (Its cause is in the message, not a `source`: a chain
@@ -118,8 +118,9 @@ pub trait Camera {
     fn truth(&self) -> Option<Truth> {
         None
     }
-    /// Whether taking a frame renders a simulated world (its thread may then yield to
-    /// the real-time one; a real camera's is the start of the real-time path).
+    /// Whether taking a frame renders a simulated world: the camera thread then runs
+    /// below the real-time thread (a nice value), so that the world does not take its
+    /// core. A real camera's thread is the start of the real-time path and stays as it is.
     fn simulated(&self) -> bool {
         false
     }

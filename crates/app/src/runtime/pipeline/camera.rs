@@ -1,9 +1,8 @@
-//! The camera thread: takes frames from a [`Camera`] (and the [`Inputs`] seen with each, from
-//! the same source) into recycled buffers and hands
-//! them to the real-time thread as the clock says (`Clock::hand_over`): live, the channel
-//! keeps only the newest frame (an old one is dropped and counted); in lock-step every
-//! frame is delivered. The gaps in the source's sequence numbers are counted too: frames
-//! the camera itself dropped.
+//! The camera thread: takes frames from a [`Camera`], and the [`Inputs`] seen with each from
+//! the same source, into recycled buffers and hands them to the real-time thread as the
+//! clock says (`Clock::hand_over`): live, the channel keeps only the newest frame (an old
+//! one is dropped and counted); in lock-step every frame is delivered. The gaps in the
+//! source's sequence numbers are counted too: frames the camera itself dropped.
 
 use std::time::Duration;
 
