@@ -411,15 +411,30 @@ impl Beat {
         Beat { period, next: None }
     }
 
-    /// Waits until the next frame is due.
-    pub fn wait(&mut self) {
+    /// Waits until the next frame is due; says how many frame periods went by wholly
+    /// before it, unseen (the machine stalled the camera's thread): the world lived
+    /// through them as a vehicle does while its camera drops frames, so that it keeps the
+    /// pace of what drives it in real time (a script on the microcontroller, a person).
+    /// At most [`Beat::MOST_MISSED`] are said; the beat then starts anew.
+    pub fn wait(&mut self) -> u32 {
         let now = Instant::now();
-        let due = self.next.map_or(now, |due| due.max(now));
-        thread::sleep(due - now);
-        // Behind by more than a frame (the machine stalled): start the beat anew rather
-        // than render frames in a burst.
-        self.next = Some((due + self.period).max(Instant::now()));
+        let due = self.next.unwrap_or(now);
+        if due > now {
+            thread::sleep(due - now);
+        }
+        let late = Instant::now().saturating_duration_since(due);
+        let missed =
+            (late.as_nanos() / self.period.as_nanos().max(1)).min(Beat::MOST_MISSED.into());
+        self.next = Some(match missed == u128::from(Beat::MOST_MISSED) {
+            true => Instant::now() + self.period,
+            false => due + self.period * (missed as u32 + 1),
+        });
+        missed as u32
     }
+
+    /// Frame periods a stall may skip at once (ten seconds at 70 Hz): beyond, the world
+    /// waits for the machine, as it did for every stall before.
+    pub const MOST_MISSED: u32 = 700;
 }
 
 /// The simulated camera: renders the world, moved by the commands of two frames before
@@ -487,7 +502,10 @@ impl Camera for SimSource {
             }
             Pacing::LockStep => {}
             Pacing::RealTime(beat) => {
-                beat.wait();
+                for _ in 0..beat.wait() {
+                    // Lived through, never delivered (the camera's thread stalled).
+                    self.world.advance_frame();
+                }
                 loop {
                     match self.commands.try_recv() {
                         Ok(command) => self.apply(command),

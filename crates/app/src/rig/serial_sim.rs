@@ -47,7 +47,7 @@ impl<F: FnMut(&InputState) + Send> SerialSim<F> {
 
 impl<F: FnMut(&InputState) + Send> Camera for SerialSim<F> {
     fn capture(&mut self, frame: &mut Frame) -> Result<Capture, CameraError> {
-        self.beat.wait();
+        let missed = self.beat.wait();
         let status = self.inputs.status();
         let applied = match (self.inputs.state(), status) {
             (LinkState::Lost(_), Some(s)) if s.mode == Mode::PassThrough => {
@@ -58,6 +58,11 @@ impl<F: FnMut(&InputState) + Send> Camera for SerialSim<F> {
         };
         // The simulated world fails at nothing it is given or asked.
         let _ = self.world.send(&applied.into());
+        for _ in 0..missed {
+            // Lived through at the outputs last applied, never delivered (the camera's
+            // thread stalled): the world keeps the pace of the board's script.
+            self.world.advance_frame();
+        }
         self.world.capture(frame)?;
         if let Ok(pilot) = self.world.poll() {
             (self.operator)(&pilot);

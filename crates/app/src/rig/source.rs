@@ -199,7 +199,8 @@ impl FrameFiles {
         let Some(file) = self.files.get(self.taken) else {
             return Ok(Capture::Ended);
         };
-        self.beat.wait();
+        // Every file is shown, however late: a stall delays the frames, it drops none.
+        let _ = self.beat.wait();
         let image = crate::files::frames::load_gray(file)?;
         if image.dimensions() != (self.width, self.height) {
             bail!(
