@@ -412,10 +412,10 @@ impl Beat {
     }
 
     /// Waits until the next frame is due; says how many frame periods went by wholly
-    /// before it, unseen (the machine stalled the camera's thread): the world lived
-    /// through them as a vehicle does while its camera drops frames, so that it keeps the
-    /// pace of what drives it in real time (a script on the microcontroller, a person).
-    /// At most [`Beat::MOST_MISSED`] are said; the beat then starts anew.
+    /// before it, unseen (the machine stalled the camera's thread). A world driven by
+    /// something that keeps the wall clock's time (the board's scripted RC) lives through
+    /// them, as a vehicle does while its camera drops frames. At most
+    /// [`Beat::MOST_MISSED`] are said; the beat then starts anew.
     pub fn wait(&mut self) -> u32 {
         let now = Instant::now();
         let due = self.next.unwrap_or(now);
@@ -502,10 +502,9 @@ impl Camera for SimSource {
             }
             Pacing::LockStep => {}
             Pacing::RealTime(beat) => {
-                for _ in 0..beat.wait() {
-                    // Lived through, never delivered (the camera's thread stalled).
-                    self.world.advance_frame();
-                }
+                // The pilot and the controller both live in the world's time: through a
+                // stall of this thread the world waits, rather than drop the frames.
+                let _ = beat.wait();
                 loop {
                     match self.commands.try_recv() {
                         Ok(command) => self.apply(command),
