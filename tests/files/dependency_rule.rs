@@ -84,6 +84,7 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
         "groundtrack-tracker",
         "groundtrack-registry",
         "groundtrack-control",
+        "groundtrack-localize",
     ] {
         let deps = reachable(&g, krate);
         for f in forbidden {
@@ -106,6 +107,16 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
     assert_eq!(
         ours(&reachable(&g, "groundtrack-registry")),
         ["groundtrack-tracker"]
+    );
+    // One frame's step: the algorithms together, still free of the hardware.
+    assert_eq!(
+        ours(&reachable(&g, "groundtrack-localize")),
+        [
+            "groundtrack-control",
+            "groundtrack-geometry",
+            "groundtrack-registry",
+            "groundtrack-tracker"
+        ]
     );
     // The hardware's side: none of the algorithm crates, the link's protocol for the serial
     // port.
@@ -134,7 +145,9 @@ fn algorithm_crates_stay_free_of_hardware_ui_logging_and_simulator() {
     assert!(!link.contains("serialport"));
     // Only the app depends on everything.
     let app = reachable(&g, "groundtrack");
-    for k in ["tracker", "registry", "control", "vehicle", "sim"] {
+    for k in [
+        "tracker", "registry", "control", "localize", "vehicle", "sim",
+    ] {
         assert!(app.contains(&format!("groundtrack-{k}")));
     }
 }
@@ -216,12 +229,15 @@ fn references(module: &[String], is_mod_file: bool, text: &str) -> Vec<Vec<Strin
 fn modules_depend_one_way() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // Each crate with the fewest references between its modules the scan must see (that it
-    // sees none would say the scan is broken): the link has two modules, one way.
+    // sees none would say the scan is broken): the link's two modules and the localize
+    // crate's frame step and localizer, one way each.
     let mut srcs = vec![(root.join("crates/app/src"), 3)];
     for krate in ["tracker", "registry", "control", "vehicle", "sim"] {
         srcs.push((root.join("crates").join(krate).join("src"), 3));
     }
-    srcs.push((root.join("crates/link/src"), 1));
+    for krate in ["localize", "link"] {
+        srcs.push((root.join("crates").join(krate).join("src"), 1));
+    }
     for (src, least) in srcs {
         let edges = edges_of(&src);
         assert!(

@@ -25,4 +25,3 @@ pub mod runtime;
 pub mod stats;
 pub mod ui;
 pub mod vehicle_terms;
-pub mod world_frame;

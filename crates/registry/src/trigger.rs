@@ -40,8 +40,9 @@ impl SearchTrigger {
         }
     }
 
-    /// Forgets which image was searched last (a new leg: the end's image is searched
-    /// again on the way back).
+    /// Forgets which image was searched last (a new leg: the last one searched on the leg
+    /// before is searched again on the way back; the end's own image, 10 mm beyond where
+    /// a leg stops, is reached on neither).
     pub fn new_leg(&mut self) {
         self.searched = None;
         self.approach = None;

@@ -15,7 +15,7 @@ use crate::record::{FrameRecord, SearchRecord};
 use crate::report::trace::{SearchFacts, Stage, Trace};
 use crate::runtime::pipeline::Monitor;
 use crate::stats::{Histogram, MeanMax, MeanP99Max, Stats};
-use crate::world_frame::to_world;
+use groundtrack_localize::to_world;
 
 /// An accepted correction that moves the estimate this much farther from the truth is a
 /// false acceptance (ARCHITECTURE.md, report JSON).

@@ -27,7 +27,7 @@ use crate::clock::Pace;
 use crate::files::output_file::{self, Overwrite, Pending, Unfinished};
 use crate::record::FrameRecord;
 use crate::relative_search::RelativeSearch;
-use crate::world_frame::to_world;
+use groundtrack_localize::to_world;
 
 /// How often a chunk is ended and written out.
 const FLUSH_EVERY: Duration = Duration::from_secs(1);

@@ -18,7 +18,6 @@
 
 mod camera;
 mod drive;
-mod localizer;
 mod realtime;
 mod stall_watch;
 mod watching;
@@ -45,8 +44,8 @@ use crate::runtime::watch::{Controls, Watch};
 
 pub use camera::{CameraStats, Captured};
 pub use drive::{Command, DriveStats, LiveCounts};
-pub use localizer::{Collected, Localizer};
-pub use realtime::{Answer, Collection, Realtime};
+pub use groundtrack_localize::{Collected, Collection, Localizer};
+pub use realtime::{Answer, Realtime, gray};
 pub use stall_watch::{StallWatch, Stalls};
 
 /// Frame records the monitor may fall behind by before records are dropped (counted).

@@ -1,6 +1,7 @@
-//! The real-time thread's work on each frame, apart from its channels: the relative
-//! search, the buttons into the mode machine, registration while recording or the absolute
-//! search's request while repeating, control, and the frame's record (and log). The
+//! The real-time thread's work on each frame, apart from its channels: the frame step
+//! (the localize crate's: the relative search, the buttons, registration or the absolute
+//! search's request, control), the command, the path file, the frame's record (and log)
+//! and the window. The
 //! pipeline's `realtime` thread calls it frame by frame; `benches/frame_path.rs` calls it
 //! directly, to measure frame-in → command-out.
 
@@ -9,22 +10,22 @@ use std::num::NonZeroU32;
 use std::sync::Arc;
 use std::thread;
 
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Result, anyhow};
 use crossbeam_channel::{Sender, bounded};
-use groundtrack_control::{Controller, Correction, Event, Mode, Observation, StopReason, Tracking};
+use groundtrack_control::{Mode, StopReason};
+use groundtrack_localize::{Collected, Collection, FrameStep, Localizer, Searching, Seen, Stepped};
 use groundtrack_registry::{GroundImage, TaughtPath};
-use groundtrack_tracker::ImagePose;
-use groundtrack_vehicle::DriveCommand;
-use groundtrack_vehicle::Truth;
+use groundtrack_tracker::{GrayImage, ImagePose};
+use groundtrack_vehicle::{DriveCommand, Frame, Truth};
 
 use super::watching::Watching;
-use super::{Captured, Collected, End, Job, LiveCounts, Localizer, Setup, join, spawn};
+use super::{Captured, End, Job, LiveCounts, Setup, join, spawn};
 use crate::files::mcap_log::LogSink;
 use crate::files::path_store::PathOutput;
+use crate::priority::{SEARCH_NICE, lower_current_thread};
 use crate::record::{Found, FrameRecord, SearchRecord};
 use crate::runtime::watch::JobKind;
 use crate::vehicle_terms;
-use crate::world_frame::to_world;
 
 /// Registered images the path writer may fall behind by (51 m of path) before the
 /// real-time thread waits for the disk.
@@ -32,10 +33,7 @@ const PATH_QUEUE: usize = 1024;
 
 /// The state the real-time thread keeps from frame to frame.
 pub struct Realtime {
-    localizer: Localizer,
-    controller: Controller,
-    /// The camera's scale, for the estimate in the controller's world frame.
-    mm_per_px: f64,
+    step: FrameStep,
     writer: Option<PathSaver>,
     log: Option<LogSink>,
     frame_limit: u64,
@@ -43,23 +41,10 @@ pub struct Realtime {
     /// The truth at the frames searched and not yet collected (simulation), oldest
     /// first, for their records.
     searched_truth: VecDeque<(u64, Truth)>,
-    /// Whether the job (recording or repeating) has begun.
-    began: bool,
     stopped: Option<StopReason>,
     /// Who watches, if anyone.
     watching: Option<Watching>,
     live: Arc<LiveCounts>,
-}
-
-/// How a frame takes an absolute search's result.
-#[derive(Debug)]
-#[allow(clippy::large_enum_variant)] // by value: the real-time path must not allocate
-pub enum Collection {
-    /// Whatever has finished by now (live).
-    Ready,
-    /// This one, found before the frame came in, or none (lock-step; replaying a live
-    /// log, the one the log collected on the frame).
-    Given(Option<Collected>),
 }
 
 /// What one frame gave.
@@ -86,7 +71,6 @@ impl Realtime {
             live,
             ..
         } = setup;
-        let mm_per_px = job.params().mm_per_px;
         let watching = watch.map(|w| {
             let kind = match &job {
                 Job::Teach { .. } => JobKind::Teach,
@@ -95,60 +79,51 @@ impl Realtime {
             let p = job.params();
             Watching::new(w, kind, p.width, p.height, p.mm_per_px)
         });
-        let (localizer, controller, writer) = match job {
+        let (width, height) = (job.params().width, job.params().height);
+        let flat_field = gray(&flat_field)?;
+        let localizer = |path| {
+            Localizer::new(
+                path,
+                &flat_field,
+                relative.tracker_config(width, height),
+                Searching {
+                    config: search,
+                    threads: search_threads,
+                    thread_start: Box::new(|_| {
+                        lower_current_thread(SEARCH_NICE);
+                    }),
+                },
+            )
+        };
+        let (step, writer) = match job {
             Job::Teach { params, save } => {
-                let localizer = Localizer::new(
-                    TaughtPath::new(params),
-                    &flat_field,
-                    relative,
-                    search,
-                    search_threads,
-                )?;
+                let step = FrameStep::teach(localizer(TaughtPath::new(params))?, control);
                 let writer = match save {
                     Some(writer) => Some(PathSaver::start(writer)?),
                     None => None,
                 };
-                (localizer, Controller::teach(mm_per_px, control), writer)
+                (step, writer)
             }
             Job::Repeat { path, legs, from } => {
-                if path.len() < 2 {
-                    bail!("the path to repeat holds {} registered images", path.len());
-                }
-                let way_points: Vec<_> = path
-                    .poses()
-                    .iter()
-                    .map(|p| to_world(p, mm_per_px))
-                    .collect();
                 let at = match from {
                     End::Start => path.start(),
                     End::Goal => path.goal(),
                 };
-                let mut localizer =
-                    Localizer::new(path, &flat_field, relative, search, search_threads)?;
-                if let Some(at) = at {
-                    // Standing at that end: the estimate begins there.
-                    localizer.restart(at);
-                }
+                // Standing at that end: the estimate begins there.
+                let step = FrameStep::repeat(localizer(path)?, legs, at, control)?;
                 if let Some(log) = &log {
-                    log.path(localizer.path().poses())?;
+                    log.path(step.localizer().path().poses())?;
                 }
-                (
-                    localizer,
-                    Controller::repeat(way_points, legs, mm_per_px, control),
-                    None,
-                )
+                (step, None)
             }
         };
         Ok(Realtime {
-            localizer,
-            controller,
-            mm_per_px,
+            step,
             writer,
             log,
             frame_limit,
             frames: 0,
             searched_truth: VecDeque::with_capacity(4),
-            began: false,
             stopped: None,
             watching,
             live,
@@ -157,39 +132,39 @@ impl Realtime {
 
     /// The mode after the last frame.
     pub fn mode(&self) -> Mode {
-        self.controller.mode()
+        self.step.mode()
     }
 
     /// Legs a repeat drives.
     pub fn legs(&self) -> NonZeroU32 {
-        self.controller.legs()
+        self.step.legs()
     }
 
     /// Legs to repeat from the next PLAY.
     pub fn set_legs(&mut self, legs: NonZeroU32) {
-        self.controller.set_legs(legs);
+        self.step.set_legs(legs);
     }
 
     /// Lock-step: waits for the search asked for on the last frame (due now).
     pub fn due(&mut self) -> Option<Collected> {
-        self.localizer.collect(true)
+        self.step.localizer_mut().collect(true)
     }
 
     /// Replaying a live log: waits for the search asked for on the last frame, and holds
     /// its result for the frame the log collected it on.
     pub fn hold_due(&mut self) {
-        self.localizer.hold_finished();
+        self.step.localizer_mut().hold_finished();
     }
 
     /// Replaying a live log: the held result of the search of frame `searched`.
     pub fn held(&mut self, searched: u64) -> Option<Collected> {
-        self.localizer.collect_held(searched)
+        self.step.localizer_mut().collect_held(searched)
     }
 
     /// Results late by `late` frames: the oldest held result, if frame `seq` is that
     /// many frames or more after the frame it searched.
     pub fn held_since(&mut self, seq: u64, late: u64) -> Option<Collected> {
-        self.localizer.collect_late(seq, late)
+        self.step.localizer_mut().collect_late(seq, late)
     }
 
     /// One frame, taking a search's result as `collection` says; `command` is called with
@@ -207,69 +182,49 @@ impl Realtime {
                 self.frame_limit
             ));
         }
-        let localizer = &mut self.localizer;
-        let controller = &mut self.controller;
-        let collected = match collection {
-            Collection::Ready => localizer.collect(false),
-            Collection::Given(given) => given,
-        };
         let Captured {
             frame,
             inputs,
             truth,
         } = captured;
-        let (step, relative_ms) = localizer.track(frame)?;
-        let before = controller.mode();
-        let here = |l: &Localizer| to_world(&l.pose(), self.mm_per_px);
-        let event = controller.buttons(vehicle_terms::buttons(inputs.buttons), &here(localizer));
-        let mode = controller.mode();
-        if let Some(Ok(Event::Play { .. })) = event {
-            localizer.new_leg();
-        }
-        let registered = match mode {
-            Mode::Recording => localizer.register(frame)?,
-            _ => None,
-        };
-        if let (Some(i), Some(w)) = (registered, &self.writer) {
-            let image = GroundImage {
-                pose: localizer.path().poses()[i],
-                pixels: *localizer.path().pixels(i),
-            };
-            w.send(PathMessage::Image(Box::new(image)))?;
-        }
-        let requested = match mode {
-            Mode::Repeating { .. } => localizer.request_search(frame.seq, frame)?,
-            _ => None,
-        };
-        let result = collected
-            .as_ref()
-            .and_then(|c| c.outcome.result.as_ref().ok().copied());
-        let decision = controller.step(&Observation {
-            estimate: here(localizer),
-            tracking: match step.lost {
-                Some(_) => Tracking::Lost,
-                None => Tracking::Locked,
-            },
-            correction: match collected.as_ref().is_some_and(|c| c.applied) {
-                true => Correction::Applied,
-                false => Correction::None,
-            },
+        let seen = Seen {
+            seq: frame.seq,
+            image: gray(frame)?,
+            buttons: vehicle_terms::buttons(inputs.buttons),
             link: vehicle_terms::link(inputs.link),
-        });
-        if decision.leg_done {
-            // Standing at the end: the next leg starts from fresh reference pixels
-            // (they cost nothing standing; decision 0007).
-            localizer.restart(localizer.pose());
-        }
+        };
+        let Stepped {
+            collected,
+            step,
+            relative_ms,
+            mode,
+            registered,
+            requested,
+            decision,
+            goal,
+            estimate,
+            job_done,
+        } = self.step.frame(&seen, collection)?;
         if let Some(reason) = decision.stopped {
             tracing::warn!("frame {}: the vehicle stopped: {reason}", frame.seq);
             self.stopped = decision.stopped;
         }
         command(decision.drive.map(vehicle_terms::command))?;
+        let path = self.step.localizer().path();
+        if let (Some(i), Some(w)) = (registered, &self.writer) {
+            let image = GroundImage {
+                pose: path.poses()[i],
+                pixels: *path.pixels(i),
+            };
+            w.send(PathMessage::Image(Box::new(image)))?;
+        }
         if let (Some(_), Some(w)) = (requested, &mut self.watching) {
             // After the command: the copy is not on the way to it.
             w.searching(frame);
         }
+        let result = collected
+            .as_ref()
+            .and_then(|c| c.outcome.result.as_ref().ok().copied());
         let search = collected.map(|c| {
             let truth = truth_searched(&mut self.searched_truth, c.outcome.frame_seq);
             search_record(c, truth)
@@ -282,7 +237,7 @@ impl Realtime {
             timestamp_ns: frame.timestamp_ns,
             inputs: *inputs,
             mode,
-            estimate: localizer.pose(),
+            estimate,
             truth: *truth,
             relative_ms,
             lost: step.lost.is_some(),
@@ -297,25 +252,20 @@ impl Realtime {
         if let Some(log) = &self.log {
             log.frame(&record, frame)?;
         }
+        let localizer = self.step.localizer();
         if let Some(w) = &mut self.watching {
             w.searched(&record, result, localizer);
-            w.offer(&record, frame, localizer, controller.legs(), &self.live);
+            w.offer(&record, frame, localizer, self.step.legs(), &self.live);
         }
-        let busy = |m: Mode| matches!(m, Mode::Recording | Mode::Repeating { .. });
-        self.began |= busy(mode);
-        if before == Mode::Recording && mode == Mode::Idle {
-            localizer.set_goal();
-            if let (Some(goal), Some(w)) = (localizer.path().goal(), &self.writer) {
+        if let Some(goal) = goal {
+            if let Some(w) = &self.writer {
                 w.send(PathMessage::Goal(goal))?;
             }
             if let Some(log) = &self.log {
                 log.path(localizer.path().poses())?;
             }
         }
-        Ok(Answer {
-            record,
-            job_done: self.began && !busy(mode),
-        })
+        Ok(Answer { record, job_done })
     }
 
     /// After the last frame: the path (as recorded, or as repeated), the searches
@@ -324,9 +274,20 @@ impl Realtime {
         if let Some(w) = self.writer {
             w.finish()?;
         }
-        let superseded = self.localizer.superseded();
-        Ok((self.localizer.into_path(), superseded, self.stopped))
+        let localizer = self.step.into_localizer();
+        let superseded = localizer.superseded();
+        Ok((localizer.into_path(), superseded, self.stopped))
     }
+}
+
+/// A view of a camera frame for the tracker and the registry.
+pub fn gray(frame: &Frame) -> Result<GrayImage<'_>> {
+    Ok(GrayImage::new(
+        frame.width,
+        frame.height,
+        frame.stride as usize,
+        &frame.data,
+    )?)
 }
 
 /// The truth at frame `searched`, kept in `kept` since it was searched; those before it are

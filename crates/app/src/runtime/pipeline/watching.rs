@@ -10,7 +10,9 @@ use groundtrack_control::Mode;
 use groundtrack_registry::SearchResult;
 use groundtrack_vehicle::Frame;
 
-use super::{Localizer, drive::LiveCounts};
+use groundtrack_localize::Localizer;
+
+use super::drive::LiveCounts;
 use crate::record::FrameRecord;
 use crate::runtime::watch::{JobKind, SearchView, Watch, copy_frame, copy_patch};
 

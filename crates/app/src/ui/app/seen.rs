@@ -6,7 +6,7 @@ use groundtrack_control::{Mode, Pose2};
 use groundtrack_tracker::ImagePose;
 
 use crate::runtime::watch::Snapshot;
-use crate::world_frame::to_world;
+use groundtrack_localize::to_world;
 
 /// Points a series keeps before its older half is thinned out (every other one dropped).
 const SERIES_MAX: usize = 20_000;

@@ -9,7 +9,7 @@ use groundtrack_registry::{PATCH_SIDE, Verdict};
 use groundtrack_vehicle::Frame;
 
 use super::{Seen, Series, WorldView};
-use crate::world_frame::to_world;
+use groundtrack_localize::to_world;
 
 /// The groups' colours: the paper's Fig. 1 draws one red, one blue.
 const GROUP_COLOURS: [Color32; 2] = [

@@ -6,16 +6,24 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use anyhow::{Result, anyhow};
 use groundtrack_registry::{
     Corrections, Geometry, GroundImage, HalfImage, PathParams, Registrar, SearchConfig,
     SearchOutcome, SearchRequest, SearchTrigger, Searcher, TaughtPath, Verdict,
 };
-use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker};
-use groundtrack_vehicle::Frame;
+use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
 
-use crate::priority::{SEARCH_NICE, lower_current_thread};
-use crate::relative_search::RelativeSearch;
+use crate::LocalizeError;
+
+/// How the absolute search runs: its parameters, its threads, and what each thread does
+/// first (the app lowers their priority below the real-time thread's).
+pub struct Searching {
+    /// The search's parameters.
+    pub config: SearchConfig,
+    /// Threads of its own.
+    pub threads: usize,
+    /// Called on each of them as it starts, with its index.
+    pub thread_start: Box<dyn Fn(usize) + Send + Sync>,
+}
 
 /// A search asked for and not yet collected.
 #[derive(Clone, Copy, Debug)]
@@ -59,37 +67,37 @@ pub struct Localizer {
 
 impl Localizer {
     /// A localizer for `path` (empty to record one) whose camera's flat field is
-    /// `flat_field`, tracking with the `relative` search; the absolute search runs on
-    /// `search_threads` threads of its own.
+    /// `flat_field`, tracking with `tracker` (made for the path's frame size); the
+    /// absolute search runs on `searching.threads` threads of its own.
     pub fn new(
         path: TaughtPath,
-        flat_field: &Frame,
-        relative: RelativeSearch,
-        search: SearchConfig,
-        search_threads: usize,
-    ) -> Result<Localizer> {
+        flat_field: &GrayImage,
+        tracker: TrackerConfig,
+        searching: Searching,
+    ) -> Result<Localizer, LocalizeError> {
         let PathParams {
             width,
             height,
             mm_per_px,
             ..
         } = *path.params();
-        let mut tracker = Tracker::new(relative.tracker_config(width, height))?;
-        let geometry = Geometry::new(width, height)
-            .ok_or_else(|| anyhow!("a {width}x{height} camera is too small"))?;
+        let mut tracker = Tracker::new(tracker)?;
+        let geometry =
+            Geometry::new(width, height).ok_or(LocalizeError::TooSmall { width, height })?;
         let mut half = HalfImage::new(geometry);
-        let ff = gray(flat_field)?;
-        tracker.set_flat_field(&ff)?;
-        half.set_flat_field(&ff)?;
+        tracker.set_flat_field(flat_field)?;
+        half.set_flat_field(flat_field)?;
         let registrar = Registrar::new(path.params());
         Ok(Localizer {
             tracker,
             half,
             path,
             registrar,
-            searcher: Searcher::with_thread_start(search, search_threads, |_| {
-                lower_current_thread(SEARCH_NICE);
-            })?,
+            searcher: Searcher::with_thread_start(
+                searching.config,
+                searching.threads,
+                searching.thread_start,
+            )?,
             spare: Vec::with_capacity(4),
             pending: None,
             trigger: SearchTrigger::new(mm_per_px),
@@ -99,16 +107,16 @@ impl Localizer {
         })
     }
 
-    /// The relative search on `frame`, and how long it took (ms). Frames dropped since the
-    /// last one (a gap in the sequence numbers, live) lengthen the motion predicted.
-    pub fn track(&mut self, frame: &Frame) -> Result<(Step, f64)> {
+    /// The relative search on frame `seq`, and how long it took (ms). Frames dropped since
+    /// the last one (a gap in the sequence numbers, live) lengthen the motion predicted.
+    pub fn track(&mut self, seq: u64, frame: &GrayImage) -> Result<(Step, f64), LocalizeError> {
         let started = Instant::now();
         let elapsed = match self.last_seq {
-            Some(last) if frame.seq > last => u32::try_from(frame.seq - last).unwrap_or(u32::MAX),
+            Some(last) if seq > last => u32::try_from(seq - last).unwrap_or(u32::MAX),
             _ => 1,
         };
-        self.last_seq = Some(frame.seq);
-        let step = self.tracker.process_after(&gray(frame)?, elapsed)?;
+        self.last_seq = Some(seq);
+        let step = self.tracker.process_after(frame, elapsed)?;
         Ok((step, started.elapsed().as_secs_f64() * 1000.0))
     }
 
@@ -142,12 +150,12 @@ impl Localizer {
 
     /// While recording: registers `frame` at the current estimate when 5 cm have passed
     /// since the last; returns the new image's index.
-    pub fn register(&mut self, frame: &Frame) -> Result<Option<usize>> {
+    pub fn register(&mut self, frame: &GrayImage) -> Result<Option<usize>, LocalizeError> {
         let pose = self.tracker.pose();
         if !self.registrar.due(&pose) {
             return Ok(None);
         }
-        self.half.load(&gray(frame)?)?;
+        self.half.load(frame)?;
         self.path.push(&GroundImage {
             pose,
             pixels: self.half.patch(),
@@ -167,7 +175,11 @@ impl Localizer {
 
     /// While repeating: asks for a search of `frame` when the trigger says a registered
     /// image is reached ([`SearchTrigger`]); returns its index. Never waits.
-    pub fn request_search(&mut self, seq: u64, frame: &Frame) -> Result<Option<usize>> {
+    pub fn request_search(
+        &mut self,
+        seq: u64,
+        frame: &GrayImage,
+    ) -> Result<Option<usize>, LocalizeError> {
         let estimate = self.tracker.pose();
         let Some(i) = self.trigger.due(&self.path, &estimate) else {
             return Ok(None);
@@ -175,7 +187,7 @@ impl Localizer {
         // A frame a search handed back, loaded anew; a copy of ours only while the first
         // searches are out.
         let mut image = self.spare.pop().unwrap_or_else(|| self.half.clone());
-        image.load(&gray(frame)?)?;
+        image.load(frame)?;
         let replaced = self.searcher.request(SearchRequest {
             frame_seq: seq,
             image_index: i,
@@ -280,14 +292,4 @@ impl Localizer {
     pub fn superseded(&self) -> u64 {
         self.searcher.superseded()
     }
-}
-
-/// A view of a camera frame for the tracker and the registry.
-pub fn gray(frame: &Frame) -> Result<GrayImage<'_>> {
-    Ok(GrayImage::new(
-        frame.width,
-        frame.height,
-        frame.stride as usize,
-        &frame.data,
-    )?)
 }
