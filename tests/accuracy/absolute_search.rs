@@ -158,8 +158,9 @@ fn find_known_errors(floor: &Floor, name: &str, rng: &mut Pcg64) -> (f64, f64) {
         };
         let result = search(camera.look(floor, truth_cam), &query, &config).unwrap();
         assert_eq!(result.verdict, Verdict::Accepted, "{name} {result:?}");
-        let mm = (result.t_px.0 - ex).hypot(result.t_px.1 - ey) * MM_PER_PX;
-        let deg = (result.theta_rad - et).to_degrees().abs();
+        let found = result.offset.unwrap();
+        let mm = (found.t_px.x - ex).hypot(found.t_px.y - ey) * MM_PER_PX;
+        let deg = (found.theta_rad - et).to_degrees().abs();
         worst_mm = worst_mm.max(mm);
         worst_deg = worst_deg.max(deg);
         sum_mm += mm;
@@ -201,7 +202,7 @@ fn a_changed_floor_is_rejected() {
         trials += 1;
         if result.verdict != Verdict::Accepted {
             rejected += 1;
-        } else if result.t_px.0.hypot(result.t_px.1) * MM_PER_PX > 2.0 {
+        } else if result.offset.unwrap().t_px.length() * MM_PER_PX > 2.0 {
             wrong += 1;
         }
     }

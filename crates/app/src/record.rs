@@ -3,7 +3,7 @@
 //! MCAP log and replay read them, without any of them depending on another.
 
 use groundtrack_control::{Decision, Mode};
-use groundtrack_registry::Verdict;
+use groundtrack_registry::{PoseOffset, Verdict};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{InputState, Truth};
 
@@ -12,10 +12,9 @@ use groundtrack_vehicle::{InputState, Truth};
 pub struct Found {
     /// Accepted, or why not.
     pub verdict: Verdict,
-    /// The pose error found, full-resolution pixels and radians.
-    pub t_px: (f64, f64),
-    /// See `t_px`.
-    pub theta_rad: f64,
+    /// The pose error at the best match; `None` when the registered image had no texture
+    /// to look for.
+    pub offset: Option<PoseOffset>,
 }
 
 /// One absolute search as it was collected.

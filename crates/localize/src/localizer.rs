@@ -272,13 +272,13 @@ impl Localizer {
         };
         if let Ok(result) = &collected.outcome.result
             && result.verdict == Verdict::Accepted
+            && let Some(offset) = &result.offset
         {
             let (now, then_corrected) = self.corrections.apply(
                 searched,
                 &then,
                 &self.tracker.pose(),
-                result.t_px,
-                result.theta_rad,
+                offset,
                 self.last_seq.unwrap_or(0),
             );
             self.tracker.set_pose(now);

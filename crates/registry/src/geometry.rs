@@ -2,6 +2,8 @@
 //! half-resolution image, and the coordinates that tie its pixels to the full-resolution
 //! frame, whose centre `c = (W/2, H/2)` the poses turn about (the `track` convention).
 
+use glam::DVec2;
+
 /// Side of a registered ground image, half-resolution pixels.
 pub const PATCH_SIDE: usize = 44;
 /// Pixels of a registered ground image.
@@ -34,8 +36,8 @@ impl Geometry {
     }
 
     /// The full-resolution frame's centre, about which poses turn.
-    pub fn centre(&self) -> (f64, f64) {
-        (f64::from(self.width) / 2.0, f64::from(self.height) / 2.0)
+    pub fn centre(&self) -> DVec2 {
+        DVec2::new(f64::from(self.width) / 2.0, f64::from(self.height) / 2.0)
     }
 
     /// Top-left half-resolution pixel of the registered square.
@@ -48,18 +50,18 @@ impl Geometry {
     /// Where pixel `(a, b)` of the registered square lies, as a full-resolution offset
     /// from the frame's centre. Half-resolution pixel `X` averages full-resolution pixels
     /// `2X` and `2X + 1`, so its centre is at `2X + 0.5`.
-    pub fn patch_offset(&self, a: usize, b: usize) -> (f64, f64) {
+    pub fn patch_offset(&self, a: usize, b: usize) -> DVec2 {
         let (x0, y0) = self.patch_origin();
-        let (cx, cy) = self.centre();
-        (
-            2.0 * (f64::from(x0) + a as f64) + 0.5 - cx,
-            2.0 * (f64::from(y0) + b as f64) + 0.5 - cy,
+        let centre = self.centre();
+        DVec2::new(
+            2.0 * (f64::from(x0) + a as f64) + 0.5 - centre.x,
+            2.0 * (f64::from(y0) + b as f64) + 0.5 - centre.y,
         )
     }
 
     /// A full-resolution position in half-resolution pixel coordinates.
-    pub fn to_half(p: (f64, f64)) -> (f64, f64) {
-        ((p.0 - 0.5) / 2.0, (p.1 - 0.5) / 2.0)
+    pub fn to_half(p: DVec2) -> DVec2 {
+        (p - 0.5) / 2.0
     }
 }
 
@@ -74,12 +76,14 @@ mod tests {
         assert_eq!(g.half_size(), (256, 240));
         assert_eq!(g.patch_origin(), (106, 98));
         // The square's centre is the frame's centre, to half a full-resolution pixel.
-        let (a, b) = g.patch_offset(0, 0);
-        let (c, d) = g.patch_offset(PATCH_SIDE - 1, PATCH_SIDE - 1);
-        assert_eq!(((a + c) / 2.0, (b + d) / 2.0), (-0.5, -0.5));
+        let first = g.patch_offset(0, 0);
+        let last = g.patch_offset(PATCH_SIDE - 1, PATCH_SIDE - 1);
+        assert_eq!((first + last) / 2.0, DVec2::splat(-0.5));
         // A half-resolution pixel maps back onto itself.
-        let (cx, cy) = g.centre();
-        assert_eq!(Geometry::to_half((a + cx, b + cy)), (106.0, 98.0));
+        assert_eq!(
+            Geometry::to_half(first + g.centre()),
+            DVec2::new(106.0, 98.0)
+        );
         assert!(Geometry::new(200, 480).is_none());
     }
 }

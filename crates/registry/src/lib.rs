@@ -26,7 +26,7 @@ mod search;
 mod searcher;
 mod trigger;
 
-pub use correction::{Corrections, Rigid, corrected};
+pub use correction::{Corrections, PoseOffset, Rigid, corrected};
 pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 pub use half::{HALF_PAD, HalfImage};
 pub use index::SpatialIndex;

@@ -3,11 +3,12 @@
 //! rotation steps of atan(1/128); the four 22 × 22 quadrants' own minima must agree before
 //! the whole image's minimum, refined below a pixel and a step, is taken as the pose error.
 
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 use groundtrack_tracker::kernels::{self, Grid, Kernel, KernelError, ROW_READ};
 use groundtrack_tracker::{ImagePose, PaddedImage};
 use rayon::prelude::*;
 
+use crate::correction::PoseOffset;
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
 
@@ -84,11 +85,9 @@ pub enum Verdict {
 pub struct SearchResult {
     /// Accepted or why not.
     pub verdict: Verdict,
-    /// The pose error T: the true position is the estimate's plus this (full-resolution
-    /// pixels, frame-0 axes).
-    pub t_px: (f64, f64),
-    /// The heading error Δθ: the true heading is the estimate's plus this.
-    pub theta_rad: f64,
+    /// The pose error (T, Δθ) at the best match; `None` when the registered image has no
+    /// texture to look for, and nothing was searched.
+    pub offset: Option<PoseOffset>,
     /// The whole image's minimum.
     pub whole: Minimum,
     /// Each quadrant's own minimum over the whole search (top-left, top-right,
@@ -136,8 +135,7 @@ pub fn search_with(
     let geometry = frame.geometry();
     let mut result = SearchResult {
         verdict: Verdict::NoTexture,
-        t_px: (0.0, 0.0),
-        theta_rad: 0.0,
+        offset: None,
         whole: Minimum::default(),
         quadrants: [Minimum::default(); 4],
         placed: [Minimum::default(); 4],
@@ -187,20 +185,24 @@ pub fn search_with(
     // minimum can be a few steps off in rotation; the refinement may move that far.
     let theta0 = f64::from(whole.k) * config.step_rad;
     let model = Model::at_step(&geometry, query, config, whole.k);
-    let t0 = model.translation_for_shift((f64::from(whole.i), f64::from(whole.j)));
-    (result.t_px, result.theta_rad) = (t0, theta0);
-    if let Some((t, theta)) = refine(frame.padded(), &geometry, query, t0, theta0) {
-        let moved_px = (t.0 - t0.0).hypot(t.1 - t0.1);
-        if moved_px <= 4.0 && (theta - theta0).abs() <= 8.0 * config.step_rad {
-            (result.t_px, result.theta_rad, result.refined) = (t, theta, true);
+    let t0 = model.translation_for_shift(DVec2::new(f64::from(whole.i), f64::from(whole.j)));
+    let mut found = PoseOffset {
+        t_px: t0,
+        theta_rad: theta0,
+    };
+    if let Some(refined) = refine(frame.padded(), &geometry, query, found) {
+        let moved_px = (refined.t_px.x - t0.x).hypot(refined.t_px.y - t0.y);
+        if moved_px <= 4.0 && (refined.theta_rad - theta0).abs() <= 8.0 * config.step_rad {
+            (found, result.refined) = (refined, true);
         }
     }
+    result.offset = Some(found);
     // Beyond the range: the error is likely larger than the search reaches.
     let turn_limit = f64::from(config.steps) * config.step_rad;
     let at_edge = whole.i.abs() == config.range_px
         || whole.j.abs() == config.range_px
         || if result.refined {
-            result.theta_rad.abs() > turn_limit
+            found.theta_rad.abs() > turn_limit
         } else {
             whole.k.abs() == config.steps
         };
@@ -309,29 +311,30 @@ impl Quadrants {
 /// hypothesised pose error (T, Δθ): pixel `o` (offset from the centre when registered)
 /// is at `c + R(θ_r − θ')·o + R(−θ')·(t_r − t_est − T)` with `θ' = θ_est + Δθ`.
 struct Model {
-    centre: (f64, f64),
+    centre: DVec2,
     /// R(θ_r − θ') as (cos, sin).
-    turn: (f64, f64),
+    turn: DVec2,
     /// R(−θ')·(t_r − t_est − T).
-    shift: (f64, f64),
+    shift: DVec2,
     /// θ'.
     heading: f64,
     geometry: Geometry,
 }
 
 impl Model {
-    fn new(geometry: &Geometry, query: &Query, t: (f64, f64), theta: f64) -> Model {
-        let heading = query.estimate.theta_rad + theta;
+    fn new(geometry: &Geometry, query: &Query, offset: &PoseOffset) -> Model {
+        let t = offset.t_px;
+        let heading = query.estimate.theta_rad + offset.theta_rad;
         let (s, c) = (query.registered.theta_rad - heading).sin_cos();
         let (dx, dy) = (
-            query.registered.x_px - query.estimate.x_px - t.0,
-            query.registered.y_px - query.estimate.y_px - t.1,
+            query.registered.x_px - query.estimate.x_px - t.x,
+            query.registered.y_px - query.estimate.y_px - t.y,
         );
         let (hs, hc) = (-heading).sin_cos();
         Model {
             centre: geometry.centre(),
-            turn: (c, s),
-            shift: (hc * dx - hs * dy, hs * dx + hc * dy),
+            turn: DVec2::new(c, s),
+            shift: DVec2::new(hc * dx - hs * dy, hs * dx + hc * dy),
             heading,
             geometry: *geometry,
         }
@@ -339,25 +342,29 @@ impl Model {
 
     /// The model of rotation step `k` and no translation error, as the SAD search tries.
     fn at_step(geometry: &Geometry, query: &Query, config: &SearchConfig, k: i32) -> Model {
-        Model::new(geometry, query, (0.0, 0.0), f64::from(k) * config.step_rad)
+        let offset = PoseOffset {
+            t_px: DVec2::ZERO,
+            theta_rad: f64::from(k) * config.step_rad,
+        };
+        Model::new(geometry, query, &offset)
     }
 
     /// Full-resolution position of registered pixel `(a, b)`.
-    fn position(&self, a: usize, b: usize) -> (f64, f64) {
-        let (ox, oy) = self.geometry.patch_offset(a, b);
-        let (c, s) = self.turn;
-        (
-            self.centre.0 + c * ox - s * oy + self.shift.0,
-            self.centre.1 + s * ox + c * oy + self.shift.1,
+    fn position(&self, a: usize, b: usize) -> DVec2 {
+        let o = self.geometry.patch_offset(a, b);
+        let DVec2 { x: c, y: s } = self.turn;
+        DVec2::new(
+            self.centre.x + c * o.x - s * o.y + self.shift.x,
+            self.centre.y + s * o.x + c * o.y + self.shift.y,
         )
     }
 
     /// The pose error T that moves the image by `shift` half-resolution pixels:
     /// `−R(θ')·(2·shift)`.
-    fn translation_for_shift(&self, shift: (f64, f64)) -> (f64, f64) {
+    fn translation_for_shift(&self, shift: DVec2) -> DVec2 {
         let (s, c) = self.heading.sin_cos();
-        let (x, y) = (2.0 * shift.0, 2.0 * shift.1);
-        (-(c * x - s * y), -(s * x + c * y))
+        let DVec2 { x, y } = 2.0 * shift;
+        DVec2::new(-(c * x - s * y), -(s * x + c * y))
     }
 }
 
@@ -430,9 +437,9 @@ fn bases(image: &PaddedImage, model: &Model, quadrants: &Quadrants, range: i32) 
         quadrants.pixels[q]
             .iter()
             .map(|&(a, b)| {
-                let (hx, hy) = Geometry::to_half(model.position(a, b));
-                let bx = (hx.round() as i64 - i64::from(range) + pad).clamp(0, max_bx);
-                let by = (hy.round() as i64 - i64::from(range) + pad).clamp(0, max_by);
+                let half = Geometry::to_half(model.position(a, b)).round();
+                let bx = (half.x as i64 - i64::from(range) + pad).clamp(0, max_bx);
+                let by = (half.y as i64 - i64::from(range) + pad).clamp(0, max_by);
                 (by as usize * stride + bx as usize) as u32
             })
             .collect()
@@ -558,28 +565,28 @@ fn refine(
     image: &PaddedImage,
     geometry: &Geometry,
     query: &Query,
-    mut t: (f64, f64),
-    mut theta: f64,
-) -> Option<((f64, f64), f64)> {
+    start: PoseOffset,
+) -> Option<PoseOffset> {
     let centre = geometry.centre();
     let mut start_loss = None;
     let mut converged = false;
+    let mut at = start;
     for _ in 0..=REFINE_ITERATIONS {
-        let model = Model::new(geometry, query, t, theta);
+        let model = Model::new(geometry, query, &at);
         let (hs, hc) = (-model.heading).sin_cos();
         let mut h = DMat3::ZERO;
         let mut g = DVec3::ZERO;
         let mut loss = 0.0;
         for (n, &reference) in query.reference.iter().enumerate() {
             let p = model.position(n % PATCH_SIDE, n / PATCH_SIDE);
-            let rel = (p.0 - centre.0, p.1 - centre.1);
-            let (hx, hy) = Geometry::to_half(p);
-            let (v, gx, gy) = image.sample_with_gradient(hx as f32, hy as f32);
+            let rel = p - centre;
+            let half = Geometry::to_half(p);
+            let (v, gx, gy) = image.sample_with_gradient(half.x as f32, half.y as f32);
             let r = f64::from(v) - f64::from(reference);
             let (gx, gy) = (f64::from(gx) / 2.0, f64::from(gy) / 2.0);
             // ∂p/∂T = −R(−θ'); ∂p/∂Δθ = −J·(p − c) = (rel.y, −rel.x).
             let jt = (-(gx * hc + gy * hs), -(-gx * hs + gy * hc));
-            let j = DVec3::new(jt.0, jt.1, gx * rel.1 - gy * rel.0);
+            let j = DVec3::new(jt.0, jt.1, gx * rel.y - gy * rel.x);
             let (w, l) = if r.abs() <= HUBER_DN {
                 (1.0, 0.5 * r * r)
             } else {
@@ -591,17 +598,17 @@ fn refine(
         }
         let first_loss = *start_loss.get_or_insert(loss);
         if converged {
-            return (loss <= first_loss).then_some((t, theta));
+            return (loss <= first_loss).then_some(at);
         }
         if h.determinant().abs() < 1e-9 {
             return None;
         }
         let d = h.inverse() * g;
-        t = (t.0 - d.x, t.1 - d.y);
-        theta -= d.z;
+        at.t_px -= d.truncate();
+        at.theta_rad -= d.z;
         // One more pass measures the cost where it ended.
         converged = d.x.abs().max(d.y.abs()) < 2e-3 && d.z.abs() < 2e-5;
-        if !(t.0.is_finite() && t.1.is_finite() && theta.is_finite()) {
+        if !(at.t_px.is_finite() && at.theta_rad.is_finite()) {
             return None;
         }
     }
@@ -718,11 +725,12 @@ mod tests {
         // (A smooth floor hardly tells one rotation step from the next: the integer
         // minimum's rotation may be off by a few, the refined one is not.)
         assert_eq!((active.whole.i, active.whole.j), (6, 3));
+        let offset = active.offset.unwrap();
         assert!(
-            (active.t_px.0 + 12.0).abs() < 0.05 && (active.t_px.1 + 6.0).abs() < 0.05,
+            offset.t_px.distance(DVec2::new(-12.0, -6.0)) < 0.05,
             "{active:?}"
         );
-        assert!(active.theta_rad.abs() < 1e-3);
+        assert!(offset.theta_rad.abs() < 1e-3);
         // Another frame altogether: the quadrants disagree.
         let other = half_of(&frame(2));
         assert_eq!(

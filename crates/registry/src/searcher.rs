@@ -226,7 +226,7 @@ mod tests {
             let outcome = searcher.wait_result().unwrap();
             let result = outcome.result.unwrap();
             assert_eq!(result.verdict, Verdict::Accepted);
-            assert!(result.t_px.0.hypot(result.t_px.1) < 0.1, "{result:?}");
+            assert!(result.offset.unwrap().t_px.length() < 0.1, "{result:?}");
             assert!(outcome.frame.is_some());
             seen.push(outcome.frame_seq);
         }

@@ -7,6 +7,8 @@
 //! search starts from. A minimum that is not distinct — a second one as good elsewhere, as
 //! along wood grain or stripes — is no answer.
 
+use glam::DVec2;
+
 use crate::image::PaddedImage;
 use crate::kernels::{self, Grid, KernelError, ROW_READ};
 
@@ -56,7 +58,7 @@ impl Acquisition {
     /// pixels) that takes the kept frame's content to `image`'s, if one stands out; `None`
     /// when nothing was kept, the frames are too small, the minimum lies at the edge of the
     /// range (the motion is beyond it) or another minimum is nearly as good.
-    pub fn find(&mut self, image: &PaddedImage) -> Result<Option<(f64, f64)>, KernelError> {
+    pub fn find(&mut self, image: &PaddedImage) -> Result<Option<DVec2>, KernelError> {
         if !std::mem::take(&mut self.armed) {
             return Ok(None);
         }
@@ -119,7 +121,7 @@ fn translation(
     refs: &mut Vec<u8>,
     bases: &mut Vec<u32>,
     sad: &mut Vec<u32>,
-) -> Result<Option<(f64, f64)>, KernelError> {
+) -> Result<Option<DVec2>, KernelError> {
     if !before.is_searchable() || (before.width, before.height) != (after.width, after.height) {
         return Ok(None);
     }
@@ -180,7 +182,7 @@ fn translation(
     let dx = bi as f64 - RANGE as f64 + vertex(at(bi - 1, bj), at(bi, bj), at(bi + 1, bj));
     let dy = bj as f64 - RANGE as f64 + vertex(at(bi, bj - 1), at(bi, bj), at(bi, bj + 1));
     let block = BLOCK as f64;
-    Ok(Some((dx * block, dy * block)))
+    Ok(Some(DVec2::new(dx * block, dy * block)))
 }
 
 #[cfg(test)]
@@ -222,7 +224,7 @@ mod tests {
     }
 
     /// What an acquisition between `a` and `b` (both 256 × 240) finds.
-    fn found(a: &[u8], b: &[u8]) -> Option<(f64, f64)> {
+    fn found(a: &[u8], b: &[u8]) -> Option<DVec2> {
         let mut acquisition = Acquisition::default();
         acquisition.remember(&padded(256, 240, a));
         acquisition.find(&padded(256, 240, b)).unwrap()
@@ -232,7 +234,7 @@ mod tests {
     fn a_shift_within_the_range_is_found_to_a_pixel_or_two() {
         let before = texture(256, 240, (0, 0));
         for shift in [(0, 0), (13, -5), (-37, 2), (30, 21), (-3, -36)] {
-            let (x, y) = found(&before, &texture(256, 240, shift)).unwrap();
+            let DVec2 { x, y } = found(&before, &texture(256, 240, shift)).unwrap();
             let err = (x - f64::from(shift.0)).hypot(y - f64::from(shift.1));
             assert!(err < 2.0, "{shift:?}: found ({x:.1}, {y:.1})");
         }

@@ -2,6 +2,8 @@
 //! Q9.7 coordinates and illuminance, selection by column maximum and minimum, the SAD
 //! search, the rigid update and the wrap-around with reselection.
 
+use glam::DVec2;
+
 use crate::area::{Area, nearest_pixel};
 use crate::config::TrackerConfig;
 use crate::fixed::Fixed;
@@ -99,7 +101,7 @@ enum Along {
 pub(crate) struct Group {
     pub area: Area,
     /// Rotation centre O: the area's centre.
-    pub centre: (f64, f64),
+    pub centre: DVec2,
     fixed: Fixed,
     count: usize,
     /// Coordinates, Q9.7 (or the frame's fixed format).
@@ -117,7 +119,7 @@ pub(crate) struct Group {
     is_max: Vec<bool>,
     bases: Vec<u32>,
     /// Scratch: each pixel's offset from the centre during a search.
-    offsets: Vec<(f64, f64)>,
+    offsets: Vec<DVec2>,
     /// Where the pixels are, so that one selected anew lands apart from the others.
     occupancy: Occupancy,
     /// Scratch: the pixels that wrapped in a frame, where they landed, and whether in x.
@@ -138,7 +140,7 @@ impl Group {
         let n = config.pixels_per_group;
         Group {
             area,
-            centre: (
+            centre: DVec2::new(
                 f64::from(area.x0) + f64::from(area.w) / 2.0,
                 f64::from(area.y0) + f64::from(area.h) / 2.0,
             ),
@@ -164,8 +166,8 @@ impl Group {
     }
 
     /// The pixel's position as real coordinates.
-    pub fn position(&self, n: usize) -> (f64, f64) {
-        (
+    pub fn position(&self, n: usize) -> DVec2 {
+        DVec2::new(
             f64::from(self.fixed.to_f32(self.tx[n])),
             f64::from(self.fixed.to_f32(self.ty[n])),
         )
@@ -292,7 +294,7 @@ impl Group {
     pub fn search(
         &mut self,
         img: &PaddedImage,
-        prediction: (f64, f64),
+        prediction: DVec2,
         window: &Window,
         step_rad: f64,
     ) -> Result<Found, KernelError> {
@@ -308,20 +310,19 @@ impl Group {
         // Candidate windows stay inside the padded image: 2r + 1 rows of 32-byte reads.
         let max_bx = stride as i32 - kernels::ROW_READ as i32;
         let max_by = rows - 2 * r - 1;
-        let (ox, oy) = self.centre;
+        let DVec2 { x: ox, y: oy } = self.centre;
         self.offsets.clear();
         for m in 0..self.count {
-            let (x, y) = self.position(m);
-            self.offsets.push((x - ox, y - oy));
+            self.offsets.push(self.position(m) - self.centre);
         }
         for (ki, k) in (-window.turns..=window.turns).enumerate() {
             let (s, c) = (window.centre_rad + f64::from(k) * step_rad).sin_cos();
-            for (m, &(dx, dy)) in self.offsets.iter().enumerate() {
+            for (m, &DVec2 { x: dx, y: dy }) in self.offsets.iter().enumerate() {
                 // Addressing rounds (the integer part of the coordinate plus half a pixel);
                 // shifted into the padded buffer and clamped there, truncation floors.
-                let xr = (c * dx - s * dy + ox + prediction.0 + 0.5 + f64::from(pad - r))
+                let xr = (c * dx - s * dy + ox + prediction.x + 0.5 + f64::from(pad - r))
                     .clamp(0.0, f64::from(max_bx));
-                let yr = (s * dx + c * dy + oy + prediction.1 + 0.5 + f64::from(pad - r))
+                let yr = (s * dx + c * dy + oy + prediction.y + 0.5 + f64::from(pad - r))
                     .clamp(0.0, f64::from(max_by));
                 let (bx, by) = (xr as i32, yr as i32);
                 self.bases[m] = (by as usize * stride + bx as usize) as u32;
@@ -361,14 +362,14 @@ impl Group {
     pub fn apply(
         &mut self,
         img: &PaddedImage,
-        origin: (f64, f64),
-        t: (f64, f64),
+        origin: DVec2,
+        t: DVec2,
         theta: f64,
         scale: f64,
-    ) -> ((f64, f64), usize) {
+    ) -> (DVec2, usize) {
         let (s, c) = theta.sin_cos();
         let k = 1.0 + scale;
-        let (ox, oy) = origin;
+        let DVec2 { x: ox, y: oy } = origin;
         let a = self.area;
         let (x0, x1) = (f64::from(a.x0), f64::from(a.x0 + a.w));
         let (y0, y1) = (f64::from(a.y0), f64::from(a.y0 + a.h));
@@ -382,21 +383,20 @@ impl Group {
             .map(|(x, y)| (x - ox).hypot(y - oy))
             .into_iter()
             .fold(0.0, f64::max);
-        let band = t.0.hypot(t.1) + (scale.abs() + k * theta.abs()) * corner + 2.0;
+        let band = t.x.hypot(t.y) + (scale.abs() + k * theta.abs()) * corner + 2.0;
         self.occupancy.clear();
         self.wrapped.clear();
         for n in 0..self.count {
-            let (x, y) = self.position(n);
-            let (dx, dy) = (x - ox, y - oy);
-            let (nx, jumped_x) = wrap(ox + k * (c * dx - s * dy) + t.0, x0, x1);
-            let (ny, jumped_y) = wrap(oy + k * (s * dx + c * dy) + t.1, y0, y1);
+            let DVec2 { x: dx, y: dy } = self.position(n) - origin;
+            let (nx, jumped_x) = wrap(ox + k * (c * dx - s * dy) + t.x, x0, x1);
+            let (ny, jumped_y) = wrap(oy + k * (s * dx + c * dy) + t.y, y0, y1);
             if jumped_x || jumped_y {
                 self.wrapped.push((n, nx, ny, jumped_x));
                 continue;
             }
             self.tx[n] = self.fixed.from_f32(nx as f32);
             self.ty[n] = self.fixed.from_f32(ny as f32);
-            let (qx, qy) = self.position(n);
+            let DVec2 { x: qx, y: qy } = self.position(n);
             if qx - x0 < band || x1 - qx < band || qy - y0 < band || y1 - qy < band {
                 self.occupancy.take(qx, qy);
             }
@@ -410,7 +410,7 @@ impl Group {
             self.reselect_wrapped(img, n, nx, ny, jumped_x);
         }
         let k = kept.max(1) as f64;
-        ((round_x / k, round_y / k), wrapped)
+        (DVec2::new(round_x / k, round_y / k), wrapped)
     }
 }
 

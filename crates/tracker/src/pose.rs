@@ -1,6 +1,8 @@
 //! The integrated pose in image pixels, in the `track` convention (ARCHITECTURE.md): a point
 //! `p_f` of frame f lies at `R(θ)·(p_f − c) + c + (x, y)` in frame 0.
 
+use glam::DVec2;
+
 /// Position (pixels) and rotation (radians) of the current frame in frame 0's image.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImagePose {
@@ -18,11 +20,11 @@ impl ImagePose {
     /// image centre: `p_cur = R(ω)(p_prev − c) + c + v`. The translation is rotated by the
     /// new heading, which composes the two maps exactly (the paper rotates by the old one;
     /// the difference, ω·|v| a frame, adds up along curves).
-    pub fn integrate(&mut self, v: (f64, f64), omega: f64) {
+    pub fn integrate(&mut self, v: DVec2, omega: f64) {
         self.theta_rad -= omega;
         let (s, c) = self.theta_rad.sin_cos();
-        self.x_px -= c * v.0 - s * v.1;
-        self.y_px -= s * v.0 + c * v.1;
+        self.x_px -= c * v.x - s * v.y;
+        self.y_px -= s * v.x + c * v.y;
     }
 }
 
@@ -49,7 +51,7 @@ mod tests {
             p = (co * x - s * y + c.0, s * x + co * y + c.1);
         }
         for &(v, w) in &steps {
-            pose.integrate(v, w);
+            pose.integrate(DVec2::from(v), w);
         }
         let (s, co) = pose.theta_rad.sin_cos();
         let (x, y) = (p_last.0 - c.0, p_last.1 - c.1);

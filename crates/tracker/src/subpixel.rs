@@ -4,27 +4,32 @@
 //! reference pixels' fractional Q9.7 positions into the estimate instead of rounding them
 //! away.
 
+use glam::DVec2;
+
 use crate::group::{Found, Group, Window};
 use crate::image::{LANES, PaddedImage};
 
 /// A group's refined rigid motion about its centre: translation (pixels) and rotation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Motion {
-    pub t: (f64, f64),
+    pub t: DVec2,
     pub theta: f64,
 }
 
+impl Motion {
+    /// Standing.
+    pub const NONE: Motion = Motion {
+        t: DVec2::ZERO,
+        theta: 0.0,
+    };
+}
+
 /// The integer solution: prediction plus the best grid offset.
-pub(crate) fn integer(
-    found: &Found,
-    prediction: (f64, f64),
-    window: &Window,
-    step_rad: f64,
-) -> Motion {
+pub(crate) fn integer(found: &Found, prediction: DVec2, window: &Window, step_rad: f64) -> Motion {
     Motion {
-        t: (
-            prediction.0 + f64::from(found.i as i32 - window.reach),
-            prediction.1 + f64::from(found.j as i32 - window.reach),
+        t: DVec2::new(
+            prediction.x + f64::from(found.i as i32 - window.reach),
+            prediction.y + f64::from(found.j as i32 - window.reach),
         ),
         theta: window.centre_rad + f64::from(found.k as i32 - window.turns) * step_rad,
     }
@@ -61,7 +66,7 @@ pub(crate) fn parabola(group: &Group, found: &Found, start: Motion, step_rad: f6
         0.0
     };
     Motion {
-        t: (start.t.0 + di, start.t.1 + dj),
+        t: start.t + DVec2::new(di, dj),
         theta: start.theta + dk * step_rad,
     }
 }
@@ -108,14 +113,13 @@ const HUBER_DN: f32 = 12.0;
 /// (kept by the caller).
 pub(crate) fn gradient(
     groups: &[Group],
-    centre: (f64, f64),
+    centre: DVec2,
     img: &PaddedImage,
     start: Motion,
     prior: &Prior,
     max_turn_rad: f64,
     pixels: &mut FitPixels,
 ) -> Option<(Motion, f64, f64)> {
-    let (ox, oy) = centre;
     pixels.fill(groups, centre);
     let pixels = &*pixels;
     let mut m = start;
@@ -125,15 +129,15 @@ pub(crate) fn gradient(
         let (s, c) = m.theta.sin_cos();
         let k = (1.0 + scale) as f32;
         let (s, c) = (s as f32, c as f32);
-        let (tx, ty) = ((ox + m.t.0) as f32, (oy + m.t.1) as f32);
+        let (tx, ty) = ((centre.x + m.t.x) as f32, (centre.y + m.t.y) as f32);
         let warp = Warp { c, s, k, tx, ty };
         let Normal { h, mut g, loss } = normal_equations(pixels, img, &warp);
         cost = loss / pixels.count.max(1) as f64;
         // The prior pulls each parameter toward the predicted motion, with a weight that
         // only matters where the texture says little (along wood grain, say).
         let offsets = [
-            m.t.0 - prior.motion.t.0,
-            m.t.1 - prior.motion.t.1,
+            m.t.x - prior.motion.t.x,
+            m.t.y - prior.motion.t.y,
             m.theta - prior.motion.theta,
             scale,
         ];
@@ -153,8 +157,8 @@ pub(crate) fn gradient(
         let damp = (d[0].abs().max(d[1].abs()) / 0.5)
             .max(d[2].abs() / (0.5 * max_turn_rad))
             .max(1.0);
-        m.t.0 -= d[0] / damp;
-        m.t.1 -= d[1] / damp;
+        m.t.x -= d[0] / damp;
+        m.t.y -= d[1] / damp;
         m.theta -= d[2] / damp;
         scale -= d[3] / damp;
         // Converged well below the noise (a few hundredths of a pixel).
@@ -163,8 +167,8 @@ pub(crate) fn gradient(
         }
     }
     // Within a pixel and a rotation step of the start; beyond, the linearization misleads.
-    if (m.t.0 - start.t.0).abs() > 1.0
-        || (m.t.1 - start.t.1).abs() > 1.0
+    if (m.t.x - start.t.x).abs() > 1.0
+        || (m.t.y - start.t.y).abs() > 1.0
         || (m.theta - start.theta).abs() > max_turn_rad
         || scale.abs() > 0.02
     {
@@ -297,7 +301,7 @@ pub(crate) struct FitPixels {
 
 impl FitPixels {
     /// Every pixel of `groups`, as offsets from `centre`.
-    fn fill(&mut self, groups: &[Group], centre: (f64, f64)) {
+    fn fill(&mut self, groups: &[Group], centre: DVec2) {
         self.count = groups.iter().map(Group::len).sum();
         self.lanes.clear();
         self.lanes
@@ -306,11 +310,11 @@ impl FitPixels {
             .iter()
             .flat_map(|g| (0..g.len()).map(move |n| (g, n)));
         for (i, (g, n)) in all.enumerate() {
-            let (x, y) = g.position(n);
+            let d = g.position(n) - centre;
             let lanes = &mut self.lanes[i / LANES];
             let l = i % LANES;
-            lanes.dx[l] = (x - centre.0) as f32;
-            lanes.dy[l] = (y - centre.1) as f32;
+            lanes.dx[l] = d.x as f32;
+            lanes.dy[l] = d.y as f32;
             lanes.reference[l] = f32::from(g.intensity[n]);
             lanes.weight[l] = 1.0;
         }

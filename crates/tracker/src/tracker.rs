@@ -2,6 +2,7 @@
 //! the frame's translation and rotation (method.md §2), integrated into a pose; a quality figure
 //! per frame and a `lost` state when there is nothing trustworthy to track.
 
+use glam::DVec2;
 use thiserror::Error;
 
 use crate::acquire::Acquisition;
@@ -39,7 +40,7 @@ pub enum Lost {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GroupMotion {
     /// Translation of the group's rotation centre, pixels (the paper's v1, v2).
-    pub translation_px: (f64, f64),
+    pub translation_px: DVec2,
     /// The group's own rotation estimate.
     pub rotation_rad: f64,
     /// Best SAD per pixel, DN.
@@ -56,7 +57,7 @@ pub struct Step {
     /// Frames processed before this one.
     pub frame: u64,
     /// The frame's translation at the image centre (`v`), pixels.
-    pub translation_px: (f64, f64),
+    pub translation_px: DVec2,
     /// The frame's rotation (`ω`), radians.
     pub rotation_rad: f64,
     /// The pose after this frame.
@@ -100,13 +101,13 @@ pub enum TrackError {
 }
 
 /// The displacement of point `p` under `q ↦ origin + (1 + scale)·R(θ)(q − origin) + t`.
-fn moved(p: (f64, f64), origin: (f64, f64), m: Motion, scale: f64) -> (f64, f64) {
+fn moved(p: DVec2, origin: DVec2, m: Motion, scale: f64) -> DVec2 {
     let (s, c) = m.theta.sin_cos();
-    let (dx, dy) = (p.0 - origin.0, p.1 - origin.1);
+    let DVec2 { x: dx, y: dy } = p - origin;
     let k = 1.0 + scale;
-    (
-        origin.0 + k * (c * dx - s * dy) + m.t.0 - p.0,
-        origin.1 + k * (s * dx + c * dy) + m.t.1 - p.1,
+    DVec2::new(
+        origin.x + k * (c * dx - s * dy) + m.t.x - p.x,
+        origin.y + k * (s * dx + c * dy) + m.t.y - p.y,
     )
 }
 
@@ -126,13 +127,12 @@ const ACQUIRED_PX: f64 = 3.0;
 const MAX_PREDICTION_PX: f64 = 36.0;
 
 /// A predicted translation, shortened to [`MAX_PREDICTION_PX`] if it is longer.
-fn clamp_prediction((x, y): (f64, f64)) -> (f64, f64) {
-    let length = x.hypot(y);
+fn clamp_prediction(t: DVec2) -> DVec2 {
+    let length = t.x.hypot(t.y);
     if length <= MAX_PREDICTION_PX {
-        (x, y)
+        t
     } else {
-        let k = MAX_PREDICTION_PX / length;
-        (x * k, y * k)
+        t * (MAX_PREDICTION_PX / length)
     }
 }
 
@@ -165,7 +165,7 @@ pub struct Tracker {
     config: TrackerConfig,
     image: PaddedImage,
     groups: [Group; 2],
-    prediction: [(f64, f64); 2],
+    prediction: [DVec2; 2],
     /// The last frame's motion about the image centre.
     last_motion: Motion,
     pose: ImagePose,
@@ -207,11 +207,8 @@ impl Tracker {
                 Group::new(&config, origins[0], fixed),
                 Group::new(&config, origins[1], fixed),
             ],
-            prediction: [(0.0, 0.0); 2],
-            last_motion: Motion {
-                t: (0.0, 0.0),
-                theta: 0.0,
-            },
+            prediction: [DVec2::ZERO; 2],
+            last_motion: Motion::NONE,
             pose: ImagePose::default(),
             tracking: false,
             frames: 0,
@@ -265,18 +262,15 @@ impl Tracker {
         self.tracking = false;
         self.acquisition.disarm();
         self.carried = 0;
-        self.prediction = [(0.0, 0.0); 2];
-        self.last_motion = Motion {
-            t: (0.0, 0.0),
-            theta: 0.0,
-        };
+        self.prediction = [DVec2::ZERO; 2];
+        self.last_motion = Motion::NONE;
     }
 
     /// Each group's reference pixels as `(x, y, illuminance)`, for display and tests.
     pub fn reference_pixels(&self, group: usize) -> Vec<(f64, f64, u8)> {
         let g = &self.groups[group.min(1)];
         (0..g.len())
-            .map(|n| (g.position(n).0, g.position(n).1, g.intensity[n]))
+            .map(|n| (g.position(n).x, g.position(n).y, g.intensity[n]))
             .collect()
     }
 
@@ -286,8 +280,8 @@ impl Tracker {
         let g = &self.groups[group.min(1)];
         out.clear();
         out.extend((0..g.len()).map(|n| {
-            let (x, y) = g.position(n);
-            (x as f32, y as f32)
+            let p = g.position(n);
+            (p.x as f32, p.y as f32)
         }));
     }
 
@@ -356,21 +350,17 @@ impl Tracker {
             return Ok(step);
         }
 
-        let mut prediction = self
-            .prediction
-            .map(|(x, y)| clamp_prediction((x * k, y * k)));
+        let mut prediction = self.prediction.map(|t| clamp_prediction(t * k));
         let mut last_motion = Motion {
-            t: clamp_prediction((self.last_motion.t.0 * k, self.last_motion.t.1 * k)),
+            t: clamp_prediction(self.last_motion.t * k),
             theta: self.last_motion.theta * k,
         };
         if let Some(found) = self.acquisition.find(&self.image)? {
             // The groups were selected on the last frame: nothing says the motion kept
             // from before is still the vehicle's (decision 0014).
-            let kept = (
-                (prediction[0].0 + prediction[1].0) / 2.0,
-                (prediction[0].1 + prediction[1].1) / 2.0,
-            );
-            if (found.0 - kept.0).hypot(found.1 - kept.1) > ACQUIRED_PX {
+            let kept = (prediction[0] + prediction[1]) / 2.0;
+            let off = found - kept;
+            if off.x.hypot(off.y) > ACQUIRED_PX {
                 let found = clamp_prediction(found);
                 prediction = [found; 2];
                 last_motion.t = found;
@@ -380,8 +370,8 @@ impl Tracker {
         if let Some(last) = self.last_levels {
             // The same floor as the last frame's levels were measured on, where it moved to.
             let shift = (
-                last_motion.t.0.round() as i32,
-                last_motion.t.1.round() as i32,
+                last_motion.t.x.round() as i32,
+                last_motion.t.y.round() as i32,
             );
             if let Some(change) = self.levels(shift).and_then(|now| last.change_to(now)) {
                 self.light = self.light.then(change);
@@ -407,10 +397,7 @@ impl Tracker {
                 centre_rad: last_motion.theta,
             });
         let mut joint_motion = None;
-        let mut motions = [Motion {
-            t: (0.0, 0.0),
-            theta: 0.0,
-        }; 2];
+        let mut motions = [Motion::NONE; 2];
         let mut at_edge = false;
         let (step_rad, min_quality) = (self.config.step_rad, self.config.min_quality);
         for (g, group) in self.groups.iter_mut().enumerate() {
@@ -517,16 +504,16 @@ impl Tracker {
                 group.apply(&self.image, origin, motion.t, motion.theta, scale);
             // Report the motion the stored coordinates actually made, so that their Q9.7
             // rounding does not add up over frames.
-            let t = (t_g.0 + rounding.0, t_g.1 + rounding.1);
+            let t = t_g + rounding;
             step.groups[g].translation_px = t;
             step.groups[g].rotation_rad = motion.theta;
             step.groups[g].reselected = reselected;
-            self.prediction[g] = (t.0 / k, t.1 / k);
+            self.prediction[g] = t / k;
         }
         let (v, omega) = self.combine(step.groups[0].translation_px, step.groups[1].translation_px);
         self.pose.integrate(v, omega);
         self.last_motion = Motion {
-            t: (v.0 / k, v.1 / k),
+            t: v / k,
             theta: omega / k,
         };
         self.carried = 0;
@@ -549,15 +536,12 @@ impl Tracker {
         if self.carried.saturating_add(elapsed) > MAX_CARRIED_FRAMES {
             return;
         }
-        if self.last_motion.t == (0.0, 0.0) && self.last_motion.theta == 0.0 {
+        if self.last_motion == Motion::NONE {
             return; // standing, or nothing measured yet
         }
         self.carried += elapsed;
         let k = f64::from(elapsed);
-        let (v, omega) = (
-            (self.last_motion.t.0 * k, self.last_motion.t.1 * k),
-            self.last_motion.theta * k,
-        );
+        let (v, omega) = (self.last_motion.t * k, self.last_motion.theta * k);
         self.pose.integrate(v, omega);
         step.translation_px = v;
         step.rotation_rad = omega;
@@ -573,8 +557,8 @@ impl Tracker {
     }
 
     /// The image centre, about which the frame's motion is expressed.
-    fn centre(&self) -> (f64, f64) {
-        (
+    fn centre(&self) -> DVec2 {
+        DVec2::new(
             f64::from(self.config.width) / 2.0,
             f64::from(self.config.height) / 2.0,
         )
@@ -582,25 +566,21 @@ impl Tracker {
 
     /// The paper's combination of the groups' translations `v1`, `v2` (at their rotation
     /// centres) into the frame's translation at the image centre and its rotation.
-    fn combine(&self, v1: (f64, f64), v2: (f64, f64)) -> ((f64, f64), f64) {
-        let d = self.groups[1].centre.1 - self.groups[0].centre.1;
+    fn combine(&self, v1: DVec2, v2: DVec2) -> (DVec2, f64) {
+        let d = self.groups[1].centre.y - self.groups[0].centre.y;
         // The line from centre 1 to centre 2 turns from (0, D) to (0, D) + v2 − v1.
-        let omega = (v1.0 - v2.0).atan2(d + v2.1 - v1.1);
-        let mid = |a: f64, b: f64| (a + b) / 2.0;
+        let omega = (v1.x - v2.x).atan2(d + v2.y - v1.y);
         // The midpoint of the centres is the image centre, unless the areas are uneven.
         let (c, o) = (
             self.centre(),
-            (
-                mid(self.groups[0].centre.0, self.groups[1].centre.0),
-                mid(self.groups[0].centre.1, self.groups[1].centre.1),
-            ),
+            (self.groups[0].centre + self.groups[1].centre) / 2.0,
         );
-        let v = (mid(v1.0, v2.0), mid(v1.1, v2.1));
+        let v = (v1 + v2) / 2.0;
         let (s, co) = omega.sin_cos();
-        let (dx, dy) = (c.0 - o.0, c.1 - o.1);
+        let DVec2 { x: dx, y: dy } = c - o;
         // Move the translation from the midpoint to the image centre.
         (
-            (v.0 + co * dx - s * dy - dx, v.1 + s * dx + co * dy - dy),
+            DVec2::new(v.x + co * dx - s * dy - dx, v.y + s * dx + co * dy - dy),
             omega,
         )
     }

@@ -215,7 +215,9 @@ impl ReportBuilder {
                 applied: s
                     .applied
                     .then(|| (self.world(&s.before), self.world(&s.after))),
-                found_mm: s.found.map(|f| f.t_px.0.hypot(f.t_px.1) * self.mm_per_px),
+                found_mm: (s.found)
+                    .and_then(|f| f.offset)
+                    .map(|o| o.t_px.x.hypot(o.t_px.y) * self.mm_per_px),
                 distance_m,
                 true_mm,
             };
@@ -228,8 +230,8 @@ impl ReportBuilder {
             return;
         }
         self.accepted += 1;
-        if let Some(f) = s.found {
-            self.found.add(f.t_px.0.hypot(f.t_px.1) * self.mm_per_px);
+        if let Some(o) = s.found.and_then(|f| f.offset) {
+            self.found.add(o.t_px.x.hypot(o.t_px.y) * self.mm_per_px);
         }
         let Some(truth) = s.truth else { return };
         let (Some(&taught), Some(&registered)) = (

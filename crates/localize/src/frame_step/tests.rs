@@ -373,7 +373,10 @@ fn legs_end_standing_at_each_end_and_the_next_starts_afresh() {
     assert_eq!(steps[ends[0]].decision.drive, Some(Drive::Stop));
     // The frame after a leg's end is a new first frame: no motion measured, no quality.
     assert_eq!(steps[ends[0] + 1].step.quality, 0.0);
-    assert_eq!(steps[ends[0] + 1].step.translation_px, (0.0, 0.0));
+    assert_eq!(
+        steps[ends[0] + 1].step.translation_px.to_array(),
+        [0.0, 0.0]
+    );
     // The way back searches the images in reverse, from the one before the last: standing
     // 10 mm short of the last, the vehicle leaves it behind unreached.
     let back: Vec<usize> = steps[ends[0]..]

@@ -52,7 +52,8 @@ pub struct AbsoluteMsg {
     /// `Accepted`, `Disagree`, `OutOfRange`, `NoTexture`; `null` when it could not run.
     pub verdict: Option<String>,
     /// The pose error found: x, y (pixels) and heading (radians); `None` when the search
-    /// could not run (logs before 2026-12-20 wrote zeros).
+    /// could not run or its registered image had no texture to look for (logs before
+    /// 2026-12-20 wrote zeros for the first, before 2026-12-21 for the second).
     pub error: Option<[f64; 3]>,
     /// Whether it was applied.
     pub applied: bool,
@@ -133,7 +134,9 @@ impl AbsoluteMsg {
             searched_seq: s.searched_seq,
             image_index: s.image_index,
             verdict: s.found.map(|f| format!("{:?}", f.verdict)),
-            error: s.found.map(|f| [f.t_px.0, f.t_px.1, f.theta_rad]),
+            error: (s.found)
+                .and_then(|f| f.offset)
+                .map(|o| [o.t_px.x, o.t_px.y, o.theta_rad]),
             applied: s.applied,
             before: pose(&s.before),
             after: pose(&s.after),

@@ -247,8 +247,9 @@ impl<I: Iterator<Item = Result<Message, String>>> OutputsReader<I> {
                 "/search/absolute" => {
                     let mut a: AbsoluteMsg = serde_json::from_slice(data)?;
                     // Logs before 2026-12-20 wrote zeros as the error of a search that
-                    // could not run (no verdict); read as the absent error it is.
-                    if a.verdict.is_none() {
+                    // could not run (no verdict), before 2026-12-21 of one whose image
+                    // had no texture; read as the absent error it is.
+                    if a.verdict.as_deref().is_none_or(|v| v == "NoTexture") {
                         a.error = None;
                     }
                     // A frame's messages are written relative, command, absolute: the

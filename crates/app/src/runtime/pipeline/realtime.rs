@@ -311,8 +311,7 @@ fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
         searched_seq: c.outcome.frame_seq,
         found: c.outcome.result.as_ref().ok().map(|r| Found {
             verdict: r.verdict,
-            t_px: r.t_px,
-            theta_rad: r.theta_rad,
+            offset: r.offset,
         }),
         ms: c.outcome.ms,
         applied: c.applied,

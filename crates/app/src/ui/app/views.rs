@@ -158,16 +158,17 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             let (painter, rect) = image_area(ui, f.width, f.height, 300.0);
             painter.image(searched.id(), rect, uv, Color32::WHITE);
             let registered = seen.path.get(rec.image_index);
-            if let (Some(result), Some(registered)) = (&view.result, registered) {
+            let found = (view.result.as_ref()).and_then(|r| Some((r.verdict, r.offset?)));
+            if let (Some((verdict, offset)), Some(registered)) = (found, registered) {
                 // Where the search found the registered image: its pixel o (from the
                 // centre) at c + R(θr − θ')·o + R(−θ')·(tr − test − T), θ' = θest + Δθ
                 // (the search's model, registry::search).
                 let scale = rect.width() / f.width.max(1) as f32;
-                let heading = rec.before.theta_rad + result.theta_rad;
+                let heading = rec.before.theta_rad + offset.theta_rad;
                 let (ts, tc) = (registered.theta_rad - heading).sin_cos();
                 let (hs, hc) = (-heading).sin_cos();
-                let dx = registered.x_px - rec.before.x_px - result.t_px.0;
-                let dy = registered.y_px - rec.before.y_px - result.t_px.1;
+                let dx = registered.x_px - rec.before.x_px - offset.t_px.x;
+                let dy = registered.y_px - rec.before.y_px - offset.t_px.y;
                 let centre = (
                     f64::from(f.width) / 2.0 + hc * dx - hs * dy,
                     f64::from(f.height) / 2.0 + hs * dx + hc * dy,
@@ -184,7 +185,7 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
                     corner(half, half),
                     corner(-half, half),
                 ];
-                let colour = verdict_colour(Some(result.verdict));
+                let colour = verdict_colour(Some(verdict));
                 painter.add(egui::Shape::closed_line(corners, Stroke::new(2.0, colour)));
             }
         });
