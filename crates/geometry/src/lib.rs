@@ -54,6 +54,13 @@ impl Pose2 {
         Pose2::new(p.x, p.y, self.theta_rad + other.theta_rad)
     }
 
+    /// `self⁻¹`: the outer frame seen from this pose, so that `self ⊕ self⁻¹` is the
+    /// identity.
+    pub fn inverse(&self) -> Pose2 {
+        let p = DVec2::from_angle(-self.theta_rad).rotate(-self.position());
+        Pose2::new(p.x, p.y, -self.theta_rad)
+    }
+
     /// Moves along a constant twist for `dt_s` seconds: body-frame velocity `(vx, vy)` in
     /// m/s and yaw rate `omega` in rad/s, integrated exactly (an arc).
     pub fn advanced(&self, vx: f64, vy: f64, omega: f64, dt_s: f64) -> Pose2 {
@@ -77,5 +84,33 @@ pub fn wrap_angle(angle_rad: f64) -> f64 {
         a - std::f64::consts::TAU
     } else {
         a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: &Pose2, b: &Pose2) -> bool {
+        a.distance(b) < 1e-12 && (a.theta_rad - b.theta_rad).abs() < 1e-12
+    }
+
+    #[test]
+    fn a_pose_composed_with_its_inverse_is_the_identity() {
+        let a = Pose2::new(1.5, -0.25, 0.7);
+        let b = Pose2::new(-0.3, 2.0, -1.2);
+        assert!(close(&a.compose(&a.inverse()), &Pose2::default()));
+        assert!(close(&a.inverse().compose(&a), &Pose2::default()));
+        // (a ⊕ b)⁻¹ = b⁻¹ ⊕ a⁻¹, and a point goes out and back.
+        assert!(close(
+            &a.compose(&b).inverse(),
+            &b.inverse().compose(&a.inverse())
+        ));
+        let p = DVec2::new(0.4, -0.9);
+        assert!(a.inverse_transform_point(a.transform_point(p)).distance(p) < 1e-12);
+        assert_eq!(
+            Pose2::new(1.0, 2.0, 0.0).inverse(),
+            Pose2::new(-1.0, -2.0, 0.0)
+        );
     }
 }

@@ -72,11 +72,11 @@ impl Trace {
         truth: Option<(f64, Pose2)>,
         measured: bool,
     ) {
-        let undo = inverse(&self.corrections.unwrap_or(IDENTITY));
+        let undo = self.corrections.unwrap_or(IDENTITY).inverse();
         self.frames.push(Sample {
             stage,
             estimate,
-            uncorrected: compose(&undo, &estimate),
+            uncorrected: undo.compose(&estimate),
             truth: truth.map(|t| t.1),
             distance_m: truth.map(|t| t.0),
             measured,
@@ -97,8 +97,8 @@ impl Trace {
     pub(crate) fn searched(&mut self, leg: (u32, Direction), search: SearchFacts) {
         if let Some((before, after)) = search.applied {
             // The correction as a rigid motion of the map: after = r ∘ before.
-            let r = compose(&after, &inverse(&before));
-            self.corrections = Some(compose(&r, &self.corrections.unwrap_or(IDENTITY)));
+            let r = after.compose(&before.inverse());
+            self.corrections = Some(r.compose(&self.corrections.unwrap_or(IDENTITY)));
         }
         self.searches.push(Searched {
             leg,
@@ -127,26 +127,6 @@ const IDENTITY: Pose2 = Pose2 {
     y_m: 0.0,
     theta_rad: 0.0,
 };
-
-/// `a ∘ b`: `b` expressed in `a`'s frame, then in the world.
-fn compose(a: &Pose2, b: &Pose2) -> Pose2 {
-    let (s, c) = a.theta_rad.sin_cos();
-    Pose2 {
-        x_m: a.x_m + c * b.x_m - s * b.y_m,
-        y_m: a.y_m + s * b.x_m + c * b.y_m,
-        theta_rad: a.theta_rad + b.theta_rad,
-    }
-}
-
-/// `a⁻¹`, so that `a ∘ a⁻¹` is the identity.
-fn inverse(a: &Pose2) -> Pose2 {
-    let (s, c) = a.theta_rad.sin_cos();
-    Pose2 {
-        x_m: -(c * a.x_m + s * a.y_m),
-        y_m: -(-s * a.x_m + c * a.y_m),
-        theta_rad: -a.theta_rad,
-    }
-}
 
 #[cfg(test)]
 mod tests {
