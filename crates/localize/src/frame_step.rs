@@ -71,8 +71,6 @@ pub struct Stepped {
 pub struct FrameStep {
     localizer: Localizer,
     controller: Controller,
-    /// The camera's scale, for the estimate in the controller's world frame.
-    mm_per_px: f64,
     /// Whether the job (recording or repeating) has begun.
     began: bool,
 }
@@ -81,7 +79,11 @@ impl FrameStep {
     /// Teaching: REC … STOP records the path into `localizer`'s (empty) one.
     pub fn teach(localizer: Localizer, control: ControlParams) -> FrameStep {
         let mm_per_px = localizer.path().params().mm_per_px;
-        FrameStep::with(localizer, Controller::teach(mm_per_px, control))
+        FrameStep {
+            localizer,
+            controller: Controller::teach(mm_per_px, control),
+            began: false,
+        }
     }
 
     /// Repeating `legs` legs of `localizer`'s path from PLAY, the estimate put at `at`
@@ -105,17 +107,11 @@ impl FrameStep {
         if let Some(at) = at {
             localizer.restart(at);
         }
-        let controller = Controller::repeat(way_points, legs, mm_per_px, control);
-        Ok(FrameStep::with(localizer, controller))
-    }
-
-    fn with(localizer: Localizer, controller: Controller) -> FrameStep {
-        FrameStep {
-            mm_per_px: localizer.path().params().mm_per_px,
+        Ok(FrameStep {
             localizer,
-            controller,
+            controller: Controller::repeat(way_points, legs, mm_per_px, control),
             began: false,
-        }
+        })
     }
 
     /// The localizer (the estimate, the path, the searches).
@@ -150,6 +146,8 @@ impl FrameStep {
 
     /// One frame, taking a search's result as `collection` says.
     pub fn frame(&mut self, seen: &Seen, collection: Collection) -> Result<Stepped, LocalizeError> {
+        // The camera's scale, for the estimate in the controller's world frame.
+        let mm_per_px = self.localizer.path().params().mm_per_px;
         let localizer = &mut self.localizer;
         let controller = &mut self.controller;
         let collected = match collection {
@@ -158,7 +156,7 @@ impl FrameStep {
         };
         let (step, relative_ms) = localizer.track(seen.seq, &seen.image)?;
         let before = controller.mode();
-        let here = to_world(&localizer.pose(), self.mm_per_px);
+        let here = to_world(&localizer.pose(), mm_per_px);
         let event = controller.buttons(seen.buttons, &here);
         let mode = controller.mode();
         if let Some(Ok(Event::Play { .. })) = event {
@@ -173,7 +171,7 @@ impl FrameStep {
             _ => None,
         };
         let decision = controller.step(&Observation {
-            estimate: to_world(&localizer.pose(), self.mm_per_px),
+            estimate: to_world(&localizer.pose(), mm_per_px),
             tracking: match step.lost {
                 Some(_) => Tracking::Lost,
                 None => Tracking::Locked,

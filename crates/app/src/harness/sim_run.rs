@@ -425,9 +425,10 @@ impl Beat {
         let late = Instant::now().saturating_duration_since(due);
         let missed =
             (late.as_nanos() / self.period.as_nanos().max(1)).min(Beat::MOST_MISSED.into());
-        self.next = Some(match missed == u128::from(Beat::MOST_MISSED) {
-            true => Instant::now() + self.period,
-            false => due + self.period * (missed as u32 + 1),
+        self.next = Some(if missed == u128::from(Beat::MOST_MISSED) {
+            Instant::now() + self.period
+        } else {
+            due + self.period * (missed as u32 + 1)
         });
         missed as u32
     }

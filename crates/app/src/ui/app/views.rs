@@ -158,7 +158,7 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             let (painter, rect) = image_area(ui, f.width, f.height, 300.0);
             painter.image(searched.id(), rect, uv, Color32::WHITE);
             let registered = seen.path.get(rec.image_index);
-            let found = (view.result.as_ref()).and_then(|r| Some((r.verdict, r.offset?)));
+            let found = (view.result.as_ref()).and_then(|r| r.offset.map(|o| (r.verdict, o)));
             if let (Some((verdict, offset)), Some(registered)) = (found, registered) {
                 // Where the search found the registered image: its pixel o (from the
                 // centre) at c + R(θr − θ')·o + R(−θ')·(tr − test − T), θ' = θest + Δθ
