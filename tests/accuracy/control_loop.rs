@@ -12,7 +12,7 @@ use std::num::NonZeroU32;
 use groundtrack::harness::sim_run::{Throttle, control_params};
 use groundtrack::harness::truth_loop::{Followed, Taught, TruthLoop, follow};
 use groundtrack_control::{ControlParams, Law};
-use groundtrack_sim::{Scenario, SimConfig, VehicleModel, VehicleParams};
+use groundtrack_sim::{Imperfection, Scenario, SimConfig, VehicleModel, VehicleParams};
 
 /// The indoor route taught and driven forward and back by `law` on `vehicle`.
 fn drive(vehicle: VehicleModel, law: &Law) -> Followed {
@@ -115,17 +115,13 @@ fn hunting(f: &Followed) -> (f64, f64) {
 /// alone leaves none).
 #[test]
 fn on_a_straight_path_the_steering_hunts_only_in_the_backlash() {
-    let drive = |model: VehicleModel, backlash: bool| {
+    let drive = |model: VehicleModel, without: &[Imperfection]| {
         let scenario = Scenario::build("straight", 1).unwrap();
-        let mut config = SimConfig {
-            vehicle: VehicleParams::of(model),
+        let vehicle = (without.iter()).fold(VehicleParams::of(model), |v, &i| v.without(i));
+        let config = SimConfig {
+            vehicle,
             ..SimConfig::default()
         };
-        if !backlash {
-            for s in &mut config.vehicle.actuators.servos {
-                s.backlash_deg = 0.0;
-            }
-        }
         let law = ControlParams::default().law;
         let control = control_params(&scenario, &config, &Throttle::of(&config), &law).unwrap();
         let f = follow(TruthLoop {
@@ -144,21 +140,21 @@ fn on_a_straight_path_the_steering_hunts_only_in_the_backlash() {
             .into_iter()
             .fold(0.0, f64::max);
         println!(
-            "vehicle {model}, backlash {backlash}: the steering's strongest oscillation \
+            "vehicle {model} without {without:?}: the steering's strongest oscillation \
              {power:.4} units² at {per_m:.1}/m; deviation at most {max_mm:.3} mm"
         );
         (power, max_mm)
     };
-    assert_eq!(drive(VehicleModel::Ideal, true), (0.0, 0.0));
+    assert_eq!(drive(VehicleModel::Ideal, &[]), (0.0, 0.0));
     for seed in 1..=5 {
         let vehicle = VehicleModel::Imperfect { seed };
         // Measured: 0.03–0.23 units² at 0.8–2.3 cycles/m (an amplitude 2√P of 0.3–1
         // unit, 0.05–0.15°), 0.13–0.29 mm at most.
-        let (hunting, max_mm) = drive(vehicle, true);
+        let (hunting, max_mm) = drive(vehicle, &[]);
         assert!(hunting <= 0.35 && max_mm <= 0.45, "vehicle {seed}");
         // Without the backlash: 0.008–0.035 units², at the band's lower edge (the trim's
         // settling) but for one; 2.3–13 times less.
-        let (still, _) = drive(vehicle, false);
+        let (still, _) = drive(vehicle, &[Imperfection::Backlash]);
         assert!(still <= 0.053, "vehicle {seed}, no backlash: {still:.4}");
         assert!(
             hunting >= 2.0 * still,

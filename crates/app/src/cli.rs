@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use groundtrack_sim::VehicleModel;
+use groundtrack_sim::{Imperfection, VehicleModel};
 
 use crate::files::output_file::Overwrite;
 use crate::relative_search::RelativeSearch;
@@ -72,6 +72,11 @@ pub struct SimArgs {
     /// told).
     #[arg(long, default_value = "1", value_name = "SEED|ideal")]
     pub vehicle: VehicleModel,
+    /// Switch one of the vehicle's imperfections off (repeat for more), to measure what it
+    /// costs: trim, dead-band, backlash, servo-lag, steering-gain, esc, sag, camera-mount or
+    /// frame-latency (docs/vehicle.md).
+    #[arg(long, value_name = "IMPERFECTION")]
+    pub without: Vec<Imperfection>,
     /// Write the report JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,

@@ -171,6 +171,143 @@ impl Actuators {
     }
 }
 
+/// One kind of imperfection of [`Actuators`], to switch off alone and so measure what it
+/// costs (`sim --without`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Imperfection {
+    /// The servos' trim offsets.
+    Trim,
+    /// The servos' dead bands.
+    DeadBand,
+    /// The play between the servos' horns and the wheels.
+    Backlash,
+    /// The servos' first-order response, their top rates and the 20 ms pulses.
+    ServoLag,
+    /// The servos' throw left and right off nominal.
+    SteeringGain,
+    /// The ESC's dead zone, its curve, the slower reverse and the top speed.
+    Esc,
+    /// The battery's sag.
+    Sag,
+    /// The camera off the axles' midpoint.
+    CameraMount,
+    /// The frames' late stamps.
+    FrameLatency,
+}
+
+impl Imperfection {
+    /// Every kind, in docs/vehicle.md's order.
+    pub const ALL: [Imperfection; 9] = [
+        Imperfection::Trim,
+        Imperfection::DeadBand,
+        Imperfection::Backlash,
+        Imperfection::ServoLag,
+        Imperfection::SteeringGain,
+        Imperfection::Esc,
+        Imperfection::Sag,
+        Imperfection::CameraMount,
+        Imperfection::FrameLatency,
+    ];
+
+    /// Its name on the command line and in the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Imperfection::Trim => "trim",
+            Imperfection::DeadBand => "dead-band",
+            Imperfection::Backlash => "backlash",
+            Imperfection::ServoLag => "servo-lag",
+            Imperfection::SteeringGain => "steering-gain",
+            Imperfection::Esc => "esc",
+            Imperfection::Sag => "sag",
+            Imperfection::CameraMount => "camera-mount",
+            Imperfection::FrameLatency => "frame-latency",
+        }
+    }
+}
+
+impl std::str::FromStr for Imperfection {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Imperfection::ALL
+            .into_iter()
+            .find(|i| i.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Imperfection::ALL.map(Imperfection::name).into();
+                format!("'{s}' is not an imperfection (one of {})", names.join(", "))
+            })
+    }
+}
+
+impl Actuators {
+    /// These actuators with `imperfection` as the ideal vehicle has it, the rest as they
+    /// are.
+    pub fn without(self, imperfection: Imperfection) -> Actuators {
+        let ideal = Actuators::IDEAL;
+        let servos = |f: fn(ServoParams) -> ServoParams| self.servos.map(f);
+        match imperfection {
+            Imperfection::Trim => Actuators {
+                servos: servos(|s| ServoParams { trim_deg: 0.0, ..s }),
+                ..self
+            },
+            Imperfection::DeadBand => Actuators {
+                servos: servos(|s| ServoParams {
+                    deadband_units: 0.0,
+                    ..s
+                }),
+                ..self
+            },
+            Imperfection::Backlash => Actuators {
+                servos: servos(|s| ServoParams {
+                    backlash_deg: 0.0,
+                    ..s
+                }),
+                ..self
+            },
+            Imperfection::ServoLag => Actuators {
+                servos: servos(|s| ServoParams {
+                    time_constant_s: ServoParams::IDEAL.time_constant_s,
+                    rate_deg_per_s: ServoParams::IDEAL.rate_deg_per_s,
+                    ..s
+                }),
+                pulse_period_s: ideal.pulse_period_s,
+                pulse_phase_s: ideal.pulse_phase_s,
+                ..self
+            },
+            Imperfection::SteeringGain => Actuators {
+                servos: servos(|s| ServoParams {
+                    gain_left: 1.0,
+                    gain_right: 1.0,
+                    ..s
+                }),
+                ..self
+            },
+            Imperfection::Esc => Actuators {
+                esc: EscParams {
+                    sag_per_min: self.esc.sag_per_min,
+                    ..EscParams::IDEAL
+                },
+                ..self
+            },
+            Imperfection::Sag => Actuators {
+                esc: EscParams {
+                    sag_per_min: 0.0,
+                    ..self.esc
+                },
+                ..self
+            },
+            Imperfection::CameraMount => Actuators {
+                camera_offset_m: ideal.camera_offset_m,
+                ..self
+            },
+            Imperfection::FrameLatency => Actuators {
+                frame_latency_s: ideal.frame_latency_s,
+                ..self
+            },
+        }
+    }
+}
+
 /// A servo and its wheels as they are.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Servo {
@@ -272,6 +409,26 @@ mod tests {
         let mut ideal = Servo::default();
         ideal.step(&ServoParams::IDEAL, 100.0, max, 0.01);
         assert!((ideal.angle_rad().to_degrees() - 1.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn without_all_its_imperfections_a_vehicle_is_the_ideal_one() {
+        let drawn = Actuators::drawn(3);
+        let all = Imperfection::ALL
+            .into_iter()
+            .fold(drawn, Actuators::without);
+        assert_eq!(all, Actuators::IDEAL);
+        // Each switches off something of its own, and names itself.
+        for i in Imperfection::ALL {
+            assert_ne!(drawn.without(i), drawn, "{i:?}");
+            assert_eq!(i.name().parse(), Ok(i));
+        }
+        assert!(
+            "play"
+                .parse::<Imperfection>()
+                .unwrap_err()
+                .contains("backlash")
+        );
     }
 
     #[test]

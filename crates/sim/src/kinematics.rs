@@ -10,7 +10,7 @@
 
 use glam::DVec2;
 
-use crate::actuators::{Actuators, Servo};
+use crate::actuators::{Actuators, Imperfection, Servo};
 use groundtrack_vehicle::Pose2;
 use groundtrack_vehicle::{DriveCommand, SERVO_MAX};
 
@@ -65,6 +65,8 @@ pub struct VehicleParams {
     pub max_steer_deg: f64,
     /// The servos, the ESC and the camera's mount.
     pub actuators: Actuators,
+    /// The model's imperfections switched off ([`VehicleParams::without`]).
+    pub without: Vec<Imperfection>,
 }
 
 /// The ideal vehicle.
@@ -84,6 +86,7 @@ impl VehicleParams {
             length_m: 0.50,
             max_steer_deg: 15.0,
             actuators: Actuators::IDEAL,
+            without: Vec::new(),
         }
     }
 
@@ -97,6 +100,15 @@ impl VehicleParams {
                 ..VehicleParams::ideal()
             },
         }
+    }
+
+    /// This vehicle with `imperfection` switched off.
+    pub fn without(mut self, imperfection: Imperfection) -> VehicleParams {
+        self.actuators = self.actuators.without(imperfection);
+        if !self.without.contains(&imperfection) {
+            self.without.push(imperfection);
+        }
+        self
     }
 
     /// Camera position in the vehicle frame (x forward, y left), metres.

@@ -25,7 +25,7 @@ pub mod stats;
 pub mod texture;
 pub mod world;
 
-pub use actuators::{Actuators, EscParams, ServoParams};
+pub use actuators::{Actuators, EscParams, Imperfection, ServoParams};
 pub use camera::{CameraConfig, CameraRenderer, expected_image_motion};
 pub use floor::{Appearance, Floor, Phase};
 pub use kinematics::{Vehicle, VehicleModel, VehicleParams};

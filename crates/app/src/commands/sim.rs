@@ -103,7 +103,7 @@ pub fn run(args: &SimArgs) -> Result<()> {
 fn sim_config(args: &SimArgs) -> SimConfig {
     SimConfig {
         seed: args.seed,
-        vehicle: VehicleParams::of(args.vehicle),
+        vehicle: (args.without.iter()).fold(VehicleParams::of(args.vehicle), |v, &i| v.without(i)),
         ..SimConfig::default()
     }
 }

@@ -103,6 +103,8 @@ pub struct Repeat {
     pub deviation_forward_mm: Option<MeanMax>,
     /// The same on the legs driven backwards (`None` too when none was).
     pub deviation_reverse_mm: Option<MeanMax>,
+    /// Where the deviation was largest (`None` when the taught truth is unknown).
+    pub deviation_peak: Option<DeviationPeak>,
     /// L as the robot sees it (paper Fig. 12).
     pub measured_deviation_mm: MeanMax,
     /// True heading difference from the taught path.
@@ -112,6 +114,23 @@ pub struct Repeat {
     /// How far each corrected estimate was from the truth, relative to its registered
     /// image.
     pub true_localization_error_mm: Option<MeanMax>,
+}
+
+/// Where the vehicle was farthest from the taught path, and how long it had been driving
+/// on the odometry alone then.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct DeviationPeak {
+    /// The deviation there, mm.
+    pub mm: f64,
+    /// The leg (0: the first repeated).
+    pub leg: u32,
+    /// "forward" or "reverse".
+    pub direction: String,
+    /// How far along the taught path from its start, metres (true).
+    pub along_taught_m: f64,
+    /// Metres driven since the last correction accepted (since the repeat began, when none
+    /// was yet).
+    pub since_correction_m: f64,
 }
 
 /// The absolute search.
@@ -168,6 +187,9 @@ pub struct ReportBuilder {
     deviation: Stats,
     /// The deviation on forward legs and on reverse ones.
     deviation_by_direction: [Stats; 2],
+    peak: Option<DeviationPeak>,
+    /// The true distance driven at the last accepted correction, or when the repeat began.
+    corrected_at_m: Option<f64>,
     measured: Stats,
     heading: Stats,
     found: Stats,
@@ -256,6 +278,9 @@ impl ReportBuilder {
             return;
         }
         self.accepted += 1;
+        if distance_m.is_some() {
+            self.corrected_at_m = distance_m;
+        }
         if let Some(o) = s.found.and_then(|f| f.offset) {
             self.found.add(o.t_px.x.hypot(o.t_px.y) * self.mm_per_px);
         }
@@ -276,6 +301,37 @@ impl ReportBuilder {
         self.true_error.add(after);
         if after - before > FALSE_ACCEPT_MM {
             self.false_accepted += 1;
+        }
+    }
+
+    /// The peak of `off_m` at `truth`, `distance_m` driven, on `leg`.
+    fn peak_at(
+        &self,
+        off_m: f64,
+        leg: u32,
+        direction: Direction,
+        distance_m: f64,
+        truth: &Pose2,
+    ) -> DeviationPeak {
+        let taught = &self.taught_truth;
+        let along_taught_m = nearest_on(taught, truth).map_or(0.0, |(_, on)| {
+            let before: f64 = taught
+                .windows(2)
+                .take(on.segment)
+                .map(|w| w[0].distance(&w[1]))
+                .sum();
+            before + on.along.clamp(0.0, 1.0) * taught[on.segment].distance(&taught[on.segment + 1])
+        });
+        DeviationPeak {
+            mm: off_m * 1000.0,
+            leg,
+            direction: match direction {
+                Direction::Forward => "forward",
+                Direction::Reverse => "reverse",
+            }
+            .to_string(),
+            along_taught_m,
+            since_correction_m: distance_m - self.corrected_at_m.unwrap_or(distance_m),
         }
     }
 
@@ -325,6 +381,7 @@ impl ReportBuilder {
                 deviation_mm: if_known(&self.deviation),
                 deviation_forward_mm: if_driven(&self.deviation_by_direction[0]),
                 deviation_reverse_mm: if_driven(&self.deviation_by_direction[1]),
+                deviation_peak: self.peak.clone().filter(|_| truth_known),
                 measured_deviation_mm: self.measured.mean_max(),
                 heading_deviation_deg: if_known(&self.heading),
                 localization_error_mm: self.found.mean_max(),
@@ -409,14 +466,20 @@ impl Monitor for ReportBuilder {
                 trace.measured(dev.lateral_px * self.mm_per_px);
             }
         }
+        if let (Mode::Repeating { .. }, Some((distance, _))) = (r.mode, truth) {
+            self.corrected_at_m.get_or_insert(distance);
+        }
         if let (true, Some(dev)) = (r.decision.measured, r.decision.deviation) {
             self.measured.add(dev.lateral_px.abs() * self.mm_per_px);
-            if let (Some((_, truth)), false) = (truth, self.taught_truth.is_empty()) {
+            if let (Some((distance, truth)), false) = (truth, self.taught_truth.is_empty()) {
                 let (off_m, heading_rad) = path_offset(&self.taught_truth, &truth);
                 self.deviation.add(off_m * 1000.0);
-                if let Mode::Repeating { direction, .. } = r.mode {
+                if let Mode::Repeating { leg, direction } = r.mode {
                     self.deviation_by_direction[usize::from(direction == Direction::Reverse)]
                         .add(off_m * 1000.0);
+                    if self.peak.as_ref().is_none_or(|p| off_m * 1000.0 > p.mm) {
+                        self.peak = Some(self.peak_at(off_m, leg, direction, distance, &truth));
+                    }
                 }
                 self.heading.add(heading_rad.abs().to_degrees());
             }
@@ -516,6 +579,73 @@ mod tests {
             },
         );
         assert!((x - 1.0).abs() < 1e-12 && y.abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_peak_says_where_it_was_and_how_far_from_the_last_correction() {
+        use groundtrack_control::{Decision, Deviation};
+        use groundtrack_vehicle::Truth;
+        let mut b = ReportBuilder::new(0.4);
+        let at = |x_m: f64, y_m: f64, distance_m: f64| Truth {
+            seq: 0,
+            t_s: 0.0,
+            vehicle: Pose2::default(),
+            camera: Pose2 {
+                x_m,
+                y_m,
+                theta_rad: 0.0,
+            },
+            speed_mps: 0.0,
+            distance_m,
+            scale: 1.0,
+        };
+        // Taught: half a metre along x, an image every 5 cm.
+        for i in 0..=10 {
+            let x_m = f64::from(i) * 0.05;
+            b.record(&FrameRecord {
+                mode: Mode::Recording,
+                truth: Some(at(x_m, 0.0, x_m)),
+                registered: Some(i as usize),
+                ..FrameRecord::blank()
+            });
+        }
+        // Repeated 1, 3 and 2 mm to the side at 0.1, 0.4 and 0.45 m, a correction at 0.2.
+        let leg = Mode::Repeating {
+            leg: 0,
+            direction: Direction::Forward,
+        };
+        let measured = Decision {
+            measured: true,
+            deviation: Some(Deviation {
+                lateral_px: 0.0,
+                heading_deg: 0.0,
+            }),
+            ..Decision::default()
+        };
+        for (x_m, y_m) in [(0.1, 0.001), (0.2, 0.0), (0.4, 0.003), (0.45, 0.002)] {
+            let search = (x_m == 0.2).then(|| SearchRecord {
+                image_index: 4,
+                searched_seq: 0,
+                found: None,
+                ms: 1.0,
+                applied: true,
+                before: ImagePose::default(),
+                after: ImagePose::default(),
+                truth: None,
+            });
+            b.record(&FrameRecord {
+                mode: leg,
+                truth: Some(at(x_m, y_m, 1.0 + x_m)),
+                search,
+                decision: measured,
+                ..FrameRecord::blank()
+            });
+        }
+        let peak = b.report(RunFacts::default()).repeat.deviation_peak.unwrap();
+        assert!((peak.mm - 3.0).abs() < 1e-6, "{peak:?}");
+        assert_eq!((peak.leg, peak.direction.as_str()), (0, "forward"));
+        assert!((peak.along_taught_m - 0.4).abs() < 1e-6, "{peak:?}");
+        assert!((peak.since_correction_m - 0.2).abs() < 1e-9, "{peak:?}");
     }
 
     #[test]

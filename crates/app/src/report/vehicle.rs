@@ -10,6 +10,8 @@ use serde::Serialize;
 pub struct VehicleFacts {
     /// "ideal", or the vehicle seed.
     pub model: String,
+    /// The model's imperfections switched off (`sim --without`).
+    pub without: Vec<&'static str>,
     /// Wheel angle at the neutral pulse, front and rear servo, degrees.
     pub servo_trim_deg: [f64; 2],
     /// The servos' dead bands, servo units.
@@ -53,6 +55,7 @@ impl VehicleFacts {
         let servos = |f: fn(&groundtrack_sim::ServoParams) -> f64| a.servos.each_ref().map(f);
         VehicleFacts {
             model: vehicle.model.to_string(),
+            without: vehicle.without.iter().map(|i| i.name()).collect(),
             servo_trim_deg: servos(|s| s.trim_deg),
             servo_deadband_units: servos(|s| s.deadband_units),
             servo_backlash_deg: servos(|s| s.backlash_deg),
