@@ -14,6 +14,7 @@ pub mod clock;
 pub mod commands;
 pub mod diagnostics;
 pub mod files;
+pub mod frame_view;
 pub mod fuzzing;
 pub mod harness;
 pub mod priority;

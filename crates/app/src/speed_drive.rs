@@ -9,8 +9,10 @@
 
 use anyhow::{Result, bail};
 use groundtrack_control::{ThrottleCurve, ThrottleMap};
-use groundtrack_tracker::{GrayImage, Tracker};
+use groundtrack_tracker::Tracker;
 use groundtrack_vehicle::{DriveCommand, Frame};
+
+use crate::frame_view::gray;
 
 /// The throttles driven, each way.
 pub const THROTTLES: [i8; 4] = [10, 20, 35, 55];
@@ -81,12 +83,7 @@ pub fn speed_drive(
                 ..DriveCommand::STOP
             };
             step(command, &mut frame)?;
-            let view = GrayImage::new(
-                frame.width,
-                frame.height,
-                frame.stride as usize,
-                &frame.data,
-            )?;
+            let view = gray(&frame)?;
             let tracked = tracker.process(&view)?;
             let at = (tracked.pose.x_px, tracked.pose.y_px);
             if let (true, Some(cut), Some(last)) = (k + 1 == stop, cut_at, measured.last()) {

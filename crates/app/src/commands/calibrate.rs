@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use groundtrack_sim::{Scenario, SimWorld, Texture, VehicleModel};
-use groundtrack_tracker::{GrayImage, ImagePose, Tracker};
+use groundtrack_tracker::{ImagePose, Tracker};
 use groundtrack_vehicle::{Buttons, Camera, Capture, Drive, DriveCommand, Frame, Inputs};
 use image::ColorType::L8;
 
@@ -28,6 +28,7 @@ use crate::bounds;
 use crate::cli::{CalibrateArgs, CalibrateCommand};
 use crate::files::config::{CameraSetup, CameraSource, RunConfig, SerialSetup};
 use crate::files::output_file::{self, Named, Overwrite};
+use crate::frame_view::gray;
 use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::rig::mcu::{Mcu, McuDrive};
@@ -244,12 +245,7 @@ pub fn scale_drive(
     let mut lost = 0;
     for k in 0..frame_limit {
         let buttons = next(&mut frame)?;
-        let view = GrayImage::new(
-            frame.width,
-            frame.height,
-            frame.stride as usize,
-            &frame.data,
-        )?;
+        let view = gray(&frame)?;
         let step = tracker.process(&view)?;
         let Some((rec_frame, from)) = start else {
             if buttons.rec {
@@ -274,12 +270,7 @@ pub fn scale_drive(
 pub fn tracker_with(camera: &CameraSetup, ff: &Frame) -> Result<Tracker> {
     let mut tracker =
         Tracker::new(RelativeSearch::Ours.tracker_config(camera.width, camera.height))?;
-    tracker.set_flat_field(&GrayImage::new(
-        ff.width,
-        ff.height,
-        ff.stride as usize,
-        &ff.data,
-    )?)?;
+    tracker.set_flat_field(&gray(&ff)?)?;
     Ok(tracker)
 }
 

@@ -8,9 +8,10 @@ use groundtrack_control::{ThrottleCurve, ThrottleMap};
 use groundtrack_sim::{
     EscParams, Floor, Route, Scenario, Segment, SimConfig, SimWorld, expected_image_motion,
 };
-use groundtrack_tracker::{GrayImage, Step, Tracker, TrackerConfig};
+use groundtrack_tracker::{Step, Tracker, TrackerConfig};
 use groundtrack_vehicle::{Camera, Drive, DriveCommand, Frame, Pose2};
 
+use crate::frame_view::gray;
 use crate::speed_drive::{SpeedDrive, THROTTLES, speed_drive};
 
 /// How the vehicle is driven: throttle and steering as functions of the distance so far.
@@ -63,7 +64,7 @@ pub fn tracker_for(world: &SimWorld) -> Result<Tracker> {
     let camera = &world.config().camera;
     let mut tracker = Tracker::new(TrackerConfig::for_frame(camera.width, camera.height))?;
     let ff = camera.flat_field(200.0);
-    let view = GrayImage::new(ff.width, ff.height, ff.stride as usize, &ff.data)?;
+    let view = gray(&ff)?;
     tracker.set_flat_field(&view)?;
     Ok(tracker)
 }
@@ -141,12 +142,7 @@ pub fn drive(
         let origin = *first.get_or_insert(camera);
         out.truth
             .push(expected_image_motion(&origin, &camera, mm_per_px));
-        let img = GrayImage::new(
-            frame.width,
-            frame.height,
-            frame.stride as usize,
-            &frame.data,
-        )?;
+        let img = gray(&frame)?;
         let step = tracker.process(&img)?;
         if step.lost.is_some() {
             out.lost_frames += 1;

@@ -45,7 +45,7 @@ use crate::runtime::watch::{Controls, Watch};
 pub use camera::{CameraStats, Captured};
 pub use drive::{Command, DriveStats, LiveCounts};
 pub use groundtrack_localize::{Collected, Collection, Localizer};
-pub use realtime::{Answer, Realtime, gray};
+pub use realtime::{Answer, Realtime};
 pub use stall_watch::{StallWatch, Stalls};
 
 /// Frame records the monitor may fall behind by before records are dropped (counted).

@@ -15,14 +15,15 @@ use crossbeam_channel::{Sender, bounded};
 use groundtrack_control::{Mode, StopReason};
 use groundtrack_localize::{Collected, Collection, FrameStep, Localizer, Searching, Seen, Stepped};
 use groundtrack_registry::{GroundImage, TaughtPath};
-use groundtrack_tracker::{GrayImage, ImagePose};
-use groundtrack_vehicle::{DriveCommand, Frame, Truth};
+use groundtrack_tracker::ImagePose;
+use groundtrack_vehicle::{DriveCommand, Truth};
 
 use super::watching::Watching;
 use super::{Captured, End, Job, LiveCounts, Setup, join, spawn};
 use crate::clock::Clock;
 use crate::files::mcap_log::LogSink;
 use crate::files::path_store::PathOutput;
+use crate::frame_view::gray;
 use crate::priority::{SEARCH_NICE, lower_current_thread};
 use crate::record::{Found, FrameRecord, SearchRecord};
 use crate::runtime::watch::JobKind;
@@ -281,16 +282,6 @@ impl Realtime {
         let superseded = localizer.superseded();
         Ok((localizer.into_path(), superseded, self.stopped))
     }
-}
-
-/// A view of a camera frame for the tracker and the registry.
-pub fn gray(frame: &Frame) -> Result<GrayImage<'_>> {
-    Ok(GrayImage::new(
-        frame.width,
-        frame.height,
-        frame.stride as usize,
-        &frame.data,
-    )?)
 }
 
 /// The truth at frame `searched`, kept in `kept` since it was searched; those before it are
