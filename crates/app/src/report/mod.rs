@@ -131,6 +131,11 @@ pub struct DeviationPeak {
     /// Metres driven since the last correction accepted (since the repeat began, when none
     /// was yet).
     pub since_correction_m: f64,
+    /// Metres driven between that correction and the one before it: the stretch on the
+    /// odometry alone it ended.
+    pub gap_before_correction_m: f64,
+    /// How far that correction moved the estimate, mm.
+    pub correction_mm: f64,
 }
 
 /// The absolute search.
@@ -190,6 +195,9 @@ pub struct ReportBuilder {
     peak: Option<DeviationPeak>,
     /// The true distance driven at the last accepted correction, or when the repeat began.
     corrected_at_m: Option<f64>,
+    /// The metres between that correction and the one before it, and how far it moved the
+    /// estimate (mm).
+    last_correction: (f64, f64),
     measured: Stats,
     heading: Stats,
     found: Stats,
@@ -278,8 +286,11 @@ impl ReportBuilder {
             return;
         }
         self.accepted += 1;
-        if distance_m.is_some() {
-            self.corrected_at_m = distance_m;
+        if let Some(at_m) = distance_m {
+            let gap_m = self.corrected_at_m.map_or(0.0, |before| at_m - before);
+            let moved_mm = self.world(&s.before).distance(&self.world(&s.after)) * 1000.0;
+            self.last_correction = (gap_m, moved_mm);
+            self.corrected_at_m = Some(at_m);
         }
         if let Some(o) = s.found.and_then(|f| f.offset) {
             self.found.add(o.t_px.x.hypot(o.t_px.y) * self.mm_per_px);
@@ -332,6 +343,8 @@ impl ReportBuilder {
             .to_string(),
             along_taught_m,
             since_correction_m: distance_m - self.corrected_at_m.unwrap_or(distance_m),
+            gap_before_correction_m: self.last_correction.0,
+            correction_mm: self.last_correction.1,
         }
     }
 
@@ -609,7 +622,8 @@ mod tests {
                 ..FrameRecord::blank()
             });
         }
-        // Repeated 1, 3 and 2 mm to the side at 0.1, 0.4 and 0.45 m, a correction at 0.2.
+        // Repeated 1, 3 and 2 mm to the side at 0.1, 0.4 and 0.45 m, a correction of 1 mm
+        // at 0.2.
         let leg = Mode::Repeating {
             leg: 0,
             direction: Direction::Forward,
@@ -630,7 +644,10 @@ mod tests {
                 ms: 1.0,
                 applied: true,
                 before: ImagePose::default(),
-                after: ImagePose::default(),
+                after: ImagePose {
+                    y_px: 2.5,
+                    ..ImagePose::default()
+                },
                 truth: None,
             });
             b.record(&FrameRecord {
@@ -646,6 +663,12 @@ mod tests {
         assert_eq!((peak.leg, peak.direction.as_str()), (0, "forward"));
         assert!((peak.along_taught_m - 0.4).abs() < 1e-6, "{peak:?}");
         assert!((peak.since_correction_m - 0.2).abs() < 1e-9, "{peak:?}");
+        // The repeat began at 1.1 m driven, the correction came at 1.2.
+        assert!(
+            (peak.gap_before_correction_m - 0.1).abs() < 1e-9,
+            "{peak:?}"
+        );
+        assert!((peak.correction_mm - 1.0).abs() < 1e-9, "{peak:?}");
     }
 
     #[test]
