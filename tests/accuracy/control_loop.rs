@@ -16,9 +16,15 @@ use groundtrack_sim::{Imperfection, Scenario, SimConfig, VehicleModel, VehiclePa
 
 /// The indoor route taught and driven forward and back by `law` on `vehicle`.
 fn drive(vehicle: VehicleModel, law: &Law) -> Followed {
+    drive_vehicle(VehicleParams::of(vehicle), law)
+}
+
+/// The same on a vehicle with some of its imperfections switched off.
+fn drive_vehicle(vehicle: VehicleParams, law: &Law) -> Followed {
+    let model = vehicle.model;
     let scenario = Scenario::build("indoor", 1).unwrap();
     let config = SimConfig {
-        vehicle: VehicleParams::of(vehicle),
+        vehicle,
         ..SimConfig::default()
     };
     let control = control_params(&scenario, &config, &Throttle::of(&config), law).unwrap();
@@ -32,7 +38,7 @@ fn drive(vehicle: VehicleModel, law: &Law) -> Followed {
     })
     .unwrap();
     println!(
-        "vehicle {vehicle}, {} law: forward {:.2} / {:.2} mm, {:.3}°; reverse {:.2} / {:.2} mm, \
+        "vehicle {model}, {} law: forward {:.2} / {:.2} mm, {:.3}°; reverse {:.2} / {:.2} mm, \
          {:.3}°; stopped {:.1?} mm short of the ends; steering power at the images' {:.1}/m \
          {:.4} units²",
         law.name(),
@@ -80,17 +86,19 @@ fn the_curve_law_follows_closer_and_smoother_on_five_imperfect_vehicles() {
         }
         for way in 0..2 {
             let (o, p) = (ours.deviation_mm[way], paper.deviation_mm[way]);
-            // Measured: 0.05–0.23 mean, 0.18–0.58 max mm, 0.03–0.06° (issue 31's ceilings
-            // 0.5 mm, 2.0 mm, 0.1°), the paper's law 5.4–25 times the mean.
-            assert!(o.mean <= 0.35 && o.max <= 0.9, "vehicle {seed}: {o:?}");
+            // Measured: 0.04–0.06 mean, 0.16–0.24 max mm, 0.03–0.06° (issue 31's ceilings
+            // 0.5 mm, 2.0 mm, 0.1°), the paper's law 16–25 times the mean. (With the
+            // camera's slide on the path's own turn steered off a second time, 0.05–0.23
+            // and 0.18–0.58 mm.)
+            assert!(o.mean <= 0.09 && o.max <= 0.36, "vehicle {seed}: {o:?}");
             assert!(
-                o.mean * 3.5 <= p.mean,
+                o.mean * 10.0 <= p.mean,
                 "vehicle {seed}: {o:?} against {p:?}"
             );
             assert!(ours.heading_deg[way].mean <= 0.09, "{:?}", ours.heading_deg);
         }
         // No tooth every 5 cm: the steering's power at the images' spatial frequency at
-        // most a tenth of the paper's law's (issue 31); measured a 29th to a 40th.
+        // most a tenth of the paper's law's (issue 31); measured a 30th to a 41st.
         let (o, p) = (
             ours.steering_power_at_images(),
             paper.steering_power_at_images(),
@@ -159,6 +167,41 @@ fn on_a_straight_path_the_steering_hunts_only_in_the_backlash() {
         assert!(
             hunting >= 2.0 * still,
             "vehicle {seed}: {hunting:.4} against {still:.4}"
+        );
+    }
+}
+
+/// What each imperfection costs the curve law: each switched off in turn on the five
+/// vehicles (`--ignored`, 67 s; docs/measured.md has the table). Measured: the servos'
+/// backlash is what limits it — off, the worst max falls from 0.16–0.24 to 0.09–0.19 mm
+/// (the ideal vehicle 0.09) — and switching any other off moves the max by no more than
+/// the runs differ anyway (−0.06 to +0.09 mm).
+#[test]
+#[ignore = "a table for docs/measured.md, 67 s: run with --ignored"]
+fn what_each_imperfection_costs_the_curve_law() {
+    let curve = ControlParams::default().law;
+    let worst = |f: &Followed| f.deviation_mm.iter().map(|d| d.max).fold(0.0, f64::max);
+    for seed in 1..=5 {
+        let all = drive_vehicle(VehicleParams::of(VehicleModel::Imperfect { seed }), &curve);
+        let mut row = format!("vehicle {seed}: all {:.2}", worst(&all));
+        let mut gains = Vec::new();
+        for i in Imperfection::ALL {
+            let without = VehicleParams::of(VehicleModel::Imperfect { seed }).without(i);
+            let f = drive_vehicle(without, &curve);
+            row += &format!(", {} {:.2}", i.name(), worst(&f));
+            gains.push((worst(&all) - worst(&f), i));
+        }
+        println!("{row} (max mm, either way)");
+        let (most, which) = gains
+            .iter()
+            .copied()
+            .fold((f64::MIN, Imperfection::Trim), |a, b| {
+                if b.0 > a.0 { b } else { a }
+            });
+        // On vehicles 2 and 5 the backlash is one of several within the runs' spread.
+        assert!(
+            which == Imperfection::Backlash || most <= 0.1,
+            "vehicle {seed}: {which:?} costs {most:.2} mm"
         );
     }
 }

@@ -6,9 +6,11 @@
 //! With the body slip angle β (same-phase steering) and the path curvature the motion
 //! asks for, `ω/v` (opposite phase), the offset `e` and heading error `ψ` of the camera,
 //! mounted `d` ahead of the axles' midpoint, change per metre driven (σ = ±1 forward or
-//! backwards) as `e' = σ(ψ + β + d·ω/v)` and `ψ' = σ(ω/v − κ)`. The law asks for
-//! `ω/v = κ − σ·k_ψ·ψ` and `β = −ψ − σ·k_e·e − d·ω/v`, so that both decay by `k` per
-//! metre, whichever way and however fast the vehicle drives; then
+//! backwards) as `e' = σ(ψ + β + d·(ω/v − κ))` and `ψ' = σ(ω/v − κ)`: the heading error is
+//! against the heading as taught, which already holds the camera's slide on the path's own
+//! turn `d·κ` (it was mounted as far ahead then). The law asks for `ω/v = κ − σ·k_ψ·ψ` and
+//! `β = −ψ − σ·k_e·e − d·(ω/v − κ)`, so that both decay by `k` per metre, whichever way
+//! and however fast the vehicle drives; then
 //! `tan φf,r = tan β ± (ω/v)·L/(2 cos β)`. A constant steering offset (a servo's trim, a
 //! wheel's toe) would leave a constant `e` and `ψ`; two integrators, per metre driven,
 //! estimate it from them and take it off the wheel angles.
@@ -106,8 +108,12 @@ pub fn steer_on_curve(
     // Far off, the wheels' reach bounds what is asked of them.
     let reach = p.max_steer_deg.to_radians();
     let turn = on.curvature_per_m - sigma * p.k_heading_per_m * psi;
+    // The camera ahead of the axles' midpoint slides sideways as the body turns, but the
+    // taught heading already holds the slide of the path's own turn (the camera was as far
+    // ahead when it was taught): only the turn asked beyond the path's moves it off.
     let beta =
-        (-psi - sigma * p.k_lateral_per_m * e - p.camera_ahead_m * turn).clamp(-reach, reach);
+        (-psi - sigma * p.k_lateral_per_m * e - p.camera_ahead_m * (turn - on.curvature_per_m))
+            .clamp(-reach, reach);
     let half = (turn * p.wheelbase_m / (2.0 * beta.cos())).clamp(-reach.tan(), reach.tan());
     let tb = beta.tan();
     let front = (tb + half).atan() - trim.same_phase_rad - trim.opposite_phase_rad / 2.0;
@@ -239,6 +245,32 @@ mod tests {
             100.0,
         );
         assert!(far.0 == -100.0 && far.1.abs() <= 100.0, "{far:?}");
+    }
+
+    #[test]
+    fn a_camera_ahead_slides_only_with_the_turn_beyond_the_paths() {
+        let ahead = FollowParams {
+            camera_ahead_m: 0.014,
+            ..no_trim()
+        };
+        let steer = |on: &OnCurve, p: &FollowParams| {
+            steer_on_curve(on, 0.01, Direction::Forward, &mut Trim::default(), p, 100.0)
+        };
+        // On a taught arc the heading as taught holds the camera's slide: the same steering
+        // as a camera over the midpoint (pure opposite phase).
+        let arc = on(0.0, 0.0, 1.0 / 1.2);
+        assert_eq!(steer(&arc, &ahead), steer(&arc, &no_trim()));
+        // Turned 1° left, the turn back swings the camera right by d·k_ψ·ψ: the sideways
+        // part asks for that much less to the right.
+        let turned = on(0.0, 1.0, 1.0 / 1.2);
+        let (f, r) = steer(&turned, &ahead);
+        let (f0, r0) = steer(&turned, &no_trim());
+        let units = |rad: f64| rad.to_degrees() / 15.0 * 100.0;
+        let slide = units(0.014 * 20.0 * 1f64.to_radians());
+        assert!(
+            ((f + r) / 2.0 - (f0 + r0) / 2.0 - slide).abs() < 0.01 * slide,
+            "{f} {r}"
+        );
     }
 
     #[test]
