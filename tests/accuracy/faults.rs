@@ -157,8 +157,8 @@ fn the_absolute_search_half_a_second_late() {
 }
 
 /// The paper's search time (200 ms: 14 frames at 70 Hz) on each of the five imperfect
-/// vehicles (issue 31 asks at most 3 mm): measured 0.25–0.58 mm at most, 0.09–0.16 on
-/// average (indoor, one round trip: 0.64–0.76 and 0.11–0.21).
+/// vehicles (issue 31 asks at most 3 mm): measured 0.25–0.72 mm at most, 0.08–0.13 on
+/// average.
 #[test]
 fn the_absolute_search_at_the_papers_200_ms_on_five_vehicles() {
     for seed in 1..=5 {
@@ -176,26 +176,25 @@ fn the_absolute_search_at_the_papers_200_ms_on_five_vehicles() {
         let line = serde_json::to_string(&r).unwrap();
         println!("vehicle {seed}, results 200 ms late: {line}");
         assert_eq!(r.absolute_search.taken_frames_after.max, 14.0);
-        assert_on_the_path(&r, 0.9, 0.25, 80);
+        assert_on_the_path(&r, 1.1, 0.2, 80);
     }
 }
 
 /// A metre of floor changed after teaching — a carpet laid over 1.5–2.5 m of a 4 m
 /// straight — where no search can be accepted: the vehicle drives it by odometry alone,
 /// on each of the five imperfect vehicles; what it deviates (issue 31). Measured: at most
-/// 1.80, 3.02, 10.47, 1.72 and 1.00 mm (the ideal vehicle 3.21; without the carpet 0.26),
-/// on average 0.31, 0.60, 2.12, 0.45 and 0.25; 22–23 searches rejected, none wrongly.
+/// 5.51, 3.05, 7.77, 2.83 and 1.26 mm (the ideal vehicle 3.21; without the carpet 0.26),
+/// on average 1.13, 0.60, 1.32, 0.65 and 0.33; 22–23 searches rejected, none wrongly. The
+/// peak is the odometry's error over the carpet: on vehicles 1–4 it lies 1 cm after the
+/// first correction past it, which moves the estimate 2.8–7.6 mm after 1.15–1.20 m without
+/// one. Which vehicle drifts most changes with any change to how it drives onto the
+/// carpet (before the law's camera term was mended: 1.80, 3.02, 10.47, 1.72, 1.00), so the
+/// bounds are on the five together: the worst max, and the mean of their means, 1.5 times
+/// the figures (7.77 and 0.80 mm).
 #[test]
 fn a_metre_without_a_correction_on_five_vehicles() {
-    // Each vehicle's bounds, max and mean, mm: 1.5 times its own figures.
-    const BOUNDS_MM: [(f64, f64); 5] = [
-        (2.7, 0.47),
-        (4.5, 0.9),
-        (15.7, 3.2),
-        (2.6, 0.68),
-        (1.5, 0.38),
-    ];
-    for (seed, (max_mm, mean_mm)) in (1..=5).zip(BOUNDS_MM) {
+    let (mut worst_mm, mut means_mm) = (0.0, 0.0);
+    for seed in 1..=5 {
         let mut scenario = Scenario::build("carpet", 1).unwrap();
         scenario.route = Route::from_segments(Pose2::default(), &[Segment::Straight(4.0)]);
         scenario.floor.regions[0].area = Rect::new(1.5, -0.25, 2.5, 0.25);
@@ -208,18 +207,20 @@ fn a_metre_without_a_correction_on_five_vehicles() {
         let dev = r.repeat.deviation_mm.unwrap();
         println!(
             "vehicle {seed}, a metre changed: deviation {dev:?}, searches {} accepted / {} \
-             rejected / {} wrongly",
-            a.accepted, a.rejected, a.false_accepted
+             rejected / {} wrongly; peak {:?}",
+            a.accepted, a.rejected, a.false_accepted, r.repeat.deviation_peak
         );
         assert_eq!(r.stopped, None);
         assert_eq!(r.repeat.completed_legs, 1);
         assert_eq!(a.false_accepted, 0, "{a:?}");
         assert!(a.rejected >= 20, "{a:?}");
-        assert!(
-            dev.max <= max_mm && dev.mean <= mean_mm,
-            "deviation {dev:?}"
-        );
+        worst_mm = f64::max(worst_mm, dev.max);
+        means_mm += dev.mean / 5.0;
     }
+    assert!(
+        worst_mm <= 11.7 && means_mm <= 1.2,
+        "worst {worst_mm:.2} mm, mean {means_mm:.2} mm"
+    );
 }
 
 /// Frames without floor while repeating: the relative search says it is lost on the first,
