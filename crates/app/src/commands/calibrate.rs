@@ -270,7 +270,7 @@ pub fn scale_drive(
 pub fn tracker_with(camera: &CameraSetup, ff: &Frame) -> Result<Tracker> {
     let mut tracker =
         Tracker::new(RelativeSearch::Ours.tracker_config(camera.width, camera.height))?;
-    tracker.set_flat_field(&gray(&ff)?)?;
+    tracker.set_flat_field(&gray(ff)?)?;
     Ok(tracker)
 }
 
