@@ -125,7 +125,7 @@ pub struct DeviationPeak {
     /// The leg (0: the first repeated).
     pub leg: u32,
     /// "forward" or "reverse".
-    pub direction: String,
+    pub direction: &'static str,
     /// How far along the taught path from its start, metres (true).
     pub along_taught_m: f64,
     /// Metres driven since the last correction accepted (since the repeat began, when none
@@ -192,6 +192,7 @@ pub struct ReportBuilder {
     deviation: Stats,
     /// The deviation on forward legs and on reverse ones.
     deviation_by_direction: [Stats; 2],
+    /// The largest deviation while repeating, so far.
     peak: Option<DeviationPeak>,
     /// The true distance driven at the last accepted correction, or when the repeat began.
     corrected_at_m: Option<f64>,
@@ -339,8 +340,7 @@ impl ReportBuilder {
             direction: match direction {
                 Direction::Forward => "forward",
                 Direction::Reverse => "reverse",
-            }
-            .to_string(),
+            },
             along_taught_m,
             since_correction_m: distance_m - self.corrected_at_m.unwrap_or(distance_m),
             gap_before_correction_m: self.last_correction.0,
@@ -660,7 +660,7 @@ mod tests {
         }
         let peak = b.report(RunFacts::default()).repeat.deviation_peak.unwrap();
         assert!((peak.mm - 3.0).abs() < 1e-6, "{peak:?}");
-        assert_eq!((peak.leg, peak.direction.as_str()), (0, "forward"));
+        assert_eq!((peak.leg, peak.direction), (0, "forward"));
         assert!((peak.along_taught_m - 0.4).abs() < 1e-6, "{peak:?}");
         assert!((peak.since_correction_m - 0.2).abs() < 1e-9, "{peak:?}");
         // The repeat began at 1.1 m driven, the correction came at 1.2.
