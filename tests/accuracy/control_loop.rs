@@ -87,7 +87,7 @@ fn the_curve_law_follows_closer_and_smoother_on_five_imperfect_vehicles() {
         for way in 0..2 {
             let (o, p) = (ours.deviation_mm[way], paper.deviation_mm[way]);
             // Measured: 0.04–0.06 mean, 0.16–0.24 max mm, 0.03–0.06° (issue 31's ceilings
-            // 0.5 mm, 2.0 mm, 0.1°), the paper's law 16–25 times the mean. (With the
+            // 0.5 mm, 2.0 mm, 0.1°), the paper's law 16–32 times the mean. (With the
             // camera's slide on the path's own turn steered off a second time, 0.05–0.23
             // and 0.18–0.58 mm.)
             assert!(o.mean <= 0.09 && o.max <= 0.36, "vehicle {seed}: {o:?}");
