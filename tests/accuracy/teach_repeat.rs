@@ -32,7 +32,7 @@ fn outdoor_after_a_brightness_change_and_leaves() {
     // Measured with the curve law on vehicle 1 (the forward leg of `sim --scenario outdoor
     // --trips 1`, whose two legs also gave 8831 searches accepted, 751 rejected over leaves
     // and dirt, none wrongly): deviation 0.07 mean, 2.35 max mm, the peak where the
-    // odometry erred by 2.1 mm in the 10 cm after a rejected search (issue 5's ceilings:
+    // odometry erred by 2.1 mm in the 10 cm since the correction before (issue 5's ceilings:
     // 15 / 3 mm). The search counts' bounds are still those of one leg of the paper's law on
     // the ideal vehicle (4433 accepted, 358 rejected).
     let dev = r.repeat.deviation_mm.unwrap();
