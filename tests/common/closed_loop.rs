@@ -28,22 +28,23 @@ pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
 }
 
 /// The bounds every indoor run must meet: just above what one and 10.5 round trips measure
-/// on vehicle 1 with the curve law (deviation 0.12 mean, 0.46–0.52 max mm; heading
-/// 0.04–0.05°; correction found 0.14 mm mean; true error after it 0.03 mm), inside issue
+/// on vehicle 1 with the curve law (deviation 0.06–0.07 mean, 0.32–0.35 max mm; heading
+/// 0.04°; correction found 0.12–0.14 mm mean; true error after it 0.03 mm), inside issue
 /// 31's ceilings (0.5 / 2.0 mm, 0.1°) and the paper's 4.4 / 20.3 mm, 0.69°, 0.63 mm.
-/// (The paper's law on the ideal vehicle measured 1.41–1.42 / 3.39–3.44 mm, 0.26°.)
+/// (The paper's law on the ideal vehicle measured 1.41–1.42 / 3.39–3.44 mm, 0.26°; the
+/// curve law before its camera term was mended 0.12 / 0.46–0.52 mm.)
 pub fn assert_indoor(r: &Report) {
     let rp = &r.repeat;
     assert_eq!(r.stopped, None);
     assert_eq!(rp.completed_legs, rp.legs);
     assert_eq!(rp.gate_collisions, 0, "a pole was touched");
     let dev = rp.deviation_mm.unwrap();
-    assert!(dev.max <= 0.78, "deviation max {:.2} mm", dev.max);
-    assert!(dev.mean <= 0.18, "deviation mean {:.2} mm", dev.mean);
+    assert!(dev.max <= 0.53, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 0.11, "deviation mean {:.2} mm", dev.mean);
     let heading = rp.heading_deviation_deg.unwrap();
     assert!(heading.mean <= 0.07, "heading mean {:.3}°", heading.mean);
     assert!(
-        rp.localization_error_mm.mean <= 0.28,
+        rp.localization_error_mm.mean <= 0.21,
         "correction found, mean {:.2} mm",
         rp.localization_error_mm.mean
     );
