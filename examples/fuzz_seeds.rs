@@ -59,7 +59,7 @@ fn main() -> Result<()> {
             legs: 1,
             search_threads: 1,
             relative: RelativeSearch::Ours,
-            quadrant_rule: true,
+            quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
             taught_here,
             source: "fuzz seed".into(),
             pace,

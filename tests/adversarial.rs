@@ -368,7 +368,7 @@ fn frameless_log(file: &Path, path: Option<Vec<u8>>, jobs: u32) {
         legs: 1,
         search_threads: 1,
         relative: RelativeSearch::Ours,
-        quadrant_rule: true,
+        quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         taught_here: path.is_none(),
         source: "test".into(),
         pace: Pace::LockStep,

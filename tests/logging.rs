@@ -34,7 +34,7 @@ fn info() -> RunInfo {
         legs: 1,
         search_threads: 2,
         relative: RelativeSearch::Ours,
-        quadrant_rule: true,
+        quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         taught_here: true,
         source: "test".into(),
         pace: Pace::LockStep,

@@ -1,12 +1,15 @@
 //! The absolute search on frames from the simulated camera (realistic defaults: noise,
 //! LED fall-off with its flat field, distortion): a known pose error up to ±20 mm and ±6°
 //! is found to within 0.3 mm and 0.25° (0.3° in the next day's duller light); a changed
-//! floor is rejected by the four-quadrant rule and never accepted as a wrong correction.
-//! Run in release.
+//! floor is rejected by the quadrant rule and never accepted as a wrong correction; leaves
+//! fallen since teaching cost fewer searches when three quadrants may do. Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
-use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, Verdict, search};
+use groundtrack_registry::{
+    Geometry, HalfImage, QuadrantRule, Query, SearchConfig, Verdict, search,
+};
+use groundtrack_sim::floor::{Overlay, OverlayKind, When};
 use groundtrack_sim::{
     Appearance, CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
 };
@@ -209,4 +212,96 @@ fn a_changed_floor_is_rejected() {
     println!("changed floor: {rejected} of {trials} rejected, {wrong} accepted wrongly");
     assert!(f64::from(rejected) >= 0.99 * f64::from(trials));
     assert_eq!(wrong, 0);
+}
+
+/// Leaves (40 per m², the outdoor scenario's 12 made denser) and dirt over each floor
+/// since teaching, duller light, the estimate up to 5 mm off on each axis: the paper's rule
+/// rejects every search whose four quadrants do not all agree; three-nearby (the default)
+/// takes those whose other three agree near the estimate, each as exactly, none wrongly.
+#[test]
+fn leaves_since_teaching_cost_fewer_searches_with_three_quadrants() {
+    let mut camera = Camera::new();
+    let mut rng = Pcg64::seed_from_u64(6);
+    let four = SearchConfig {
+        quadrant_rule: QuadrantRule::AllFour,
+        ..SearchConfig::default()
+    };
+    let three = SearchConfig::default();
+    let (mut trials, mut rejected_four, mut rejected_three, mut wrong) = (0u32, 0u32, 0u32, 0);
+    let mut worst_mm = 0.0f64;
+    for material in Material::ALL {
+        let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
+        floor.overlays = [(OverlayKind::Leaves, 40.0), (OverlayKind::Dirt, 150.0)]
+            .into_iter()
+            .enumerate()
+            .map(|(k, (kind, per_m2))| Overlay {
+                kind,
+                area: None,
+                per_m2,
+                when: When::RepeatOnly,
+                seed: 3 + k as u64,
+            })
+            .collect();
+        floor.repeat_look = Appearance {
+            gain: 0.85,
+            offset: 6.0,
+        };
+        let (mut by_four, mut by_three) = (0u32, 0u32);
+        for _ in 0..80 {
+            let at = somewhere(&mut rng);
+            let reference = camera.taught(&floor, at).patch();
+            let now = near(&mut rng, &at, 7.0, 3.0);
+            let truth = image_pose(&at, &now);
+            let (ex, ey) = (
+                rng.random_range(-5.0..=5.0) / MM_PER_PX,
+                rng.random_range(-5.0..=5.0) / MM_PER_PX,
+            );
+            let query = Query {
+                reference: &reference,
+                registered: ImagePose::default(),
+                estimate: ImagePose {
+                    x_px: truth.x_px - ex,
+                    y_px: truth.y_px - ey,
+                    theta_rad: truth.theta_rad,
+                },
+            };
+            let image = camera.look(&floor, now);
+            trials += 1;
+            let r = search(image, &query, &four).unwrap();
+            by_four += u32::from(r.verdict != Verdict::Accepted);
+            let r = search(image, &query, &three).unwrap();
+            if r.verdict != Verdict::Accepted {
+                by_three += 1;
+                continue;
+            }
+            let found = r.offset.unwrap();
+            let mm = (found.t_px.x - ex).hypot(found.t_px.y - ey) * MM_PER_PX;
+            if mm > 2.0 {
+                wrong += 1;
+            } else if r.left_out.is_some() {
+                worst_mm = worst_mm.max(mm);
+            }
+        }
+        println!(
+            "{:8}: rejected {by_four} of 80 by all four, {by_three} by three-nearby",
+            material.name()
+        );
+        (rejected_four, rejected_three) = (rejected_four + by_four, rejected_three + by_three);
+    }
+    println!(
+        "{rejected_four} of {trials} rejected by all four, {rejected_three} by three-nearby \
+         ({wrong} accepted wrongly); the worst correction from three quadrants {worst_mm:.2} mm"
+    );
+    assert_eq!(wrong, 0);
+    assert!(
+        rejected_four >= 5 * trials / 100,
+        "the floor changed too little to tell"
+    );
+    // Measured: 96 of 560 rejected by all four, 42 by three-nearby; the worst correction
+    // from three quadrants 0.72 mm (one quadrant's fewer pixels, the leaf's edge in them).
+    assert!(
+        f64::from(rejected_three) <= 0.65 * f64::from(rejected_four),
+        "{rejected_three} rejected by three-nearby, {rejected_four} by all four"
+    );
+    assert!(worst_mm <= 1.1, "{worst_mm:.2} mm");
 }

@@ -119,7 +119,7 @@ fn a_log_whose_metadata_is_out_of_range_is_refused_naming_the_key() {
         legs: 1,
         search_threads: 1,
         relative: RelativeSearch::Ours,
-        quadrant_rule: true,
+        quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         taught_here: true,
         source: "test".into(),
         pace: Pace::LockStep,

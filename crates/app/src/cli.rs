@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use groundtrack_registry::QuadrantRule;
 use groundtrack_sim::{Imperfection, VehicleModel};
 
 use crate::files::output_file::Overwrite;
@@ -127,6 +128,12 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 0, value_name = "MS",
           value_parser = clap::value_parser!(u32).range(0..=2000))]
     pub search_late_ms: u32,
+    /// Which quadrants of an absolute search must agree: three-nearby (all four, or three
+    /// near the estimate when the floor changed under the fourth), all-four (the paper's)
+    /// or off (to show what the rule prevents).
+    #[arg(long, default_value = "three-nearby", value_name = "RULE",
+          value_parser = |s: &str| s.parse::<QuadrantRule>())]
+    pub quadrant_rule: QuadrantRule,
     /// The repeat's cruise speed, m/s (the paper's 0.26; the pilot teaches at that).
     #[arg(long, default_value_t = 0.26, value_name = "M/S", value_parser = cruise_mps)]
     pub cruise_mps: f64,

@@ -15,6 +15,9 @@ pub struct Found {
     /// The pose error at the best match; `None` when the registered image had no texture
     /// to look for.
     pub offset: Option<PoseOffset>,
+    /// The quadrant left out, when three were taken without it (0 top-left … 3
+    /// bottom-right).
+    pub left_out: Option<usize>,
 }
 
 /// One absolute search as it was collected.

@@ -35,6 +35,9 @@ pub use path::{
     check_pose,
 };
 pub use path_file::{Damage, Loaded, PathFileError, PathFileErrorKind, PathWriter};
-pub use search::{Minimum, Query, SearchConfig, SearchResult, Verdict, search, search_with};
+pub use search::{
+    Minimum, QuadrantRule, Query, SearchConfig, SearchResult, THREE_WITHIN_PX, Verdict, search,
+    search_with,
+};
 pub use searcher::{SearchOutcome, SearchRequest, Searcher};
 pub use trigger::{SEARCH_RADIUS_MM, SearchTrigger};

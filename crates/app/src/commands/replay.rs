@@ -17,7 +17,7 @@ use std::time::Duration;
 use anyhow::{Context, Result, anyhow, bail};
 use crossbeam_channel::{Receiver, bounded};
 use groundtrack_control::{ControlParams, FollowParams, Law};
-use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
+use groundtrack_registry::{PathParams, QuadrantRule, SearchConfig, TaughtPath, path_file};
 use groundtrack_vehicle::{
     Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError, InputState,
     Inputs,
@@ -335,6 +335,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         scenario: config.source.clone(),
         legs: config.legs.get(),
         images: if taught.is_empty() { images } else { 0 },
+        quadrant_rule: config.search.quadrant_rule.name(),
         stopped: stopped.map(|r| r.to_string()),
         ..totals.facts()
     });
@@ -465,8 +466,15 @@ impl ReplayConfig {
             let what = format!("its {TAUGHT_PATH} attachment");
             Some(path_store::usable(loaded, &what, &params)?)
         };
+        // Logs written before the rule could leave a covered quadrant out said whether the
+        // four had to agree.
+        let quadrant_rule = match head.info.get("quadrant_rule").map(String::as_str) {
+            Some("true") => QuadrantRule::AllFour,
+            Some("false") => QuadrantRule::Off,
+            _ => head.get("quadrant_rule")?,
+        };
         let search = SearchConfig {
-            quadrant_rule: head.get("quadrant_rule")?,
+            quadrant_rule,
             ..SearchConfig::default()
         };
         // Logs written before the key existed ran ours.

@@ -159,6 +159,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
             _ => ("vehicle".into(), "the floor under the camera", 0, 0),
         };
         let report = ended.monitor.report(RunFacts {
+            quadrant_rule: SearchConfig::default().quadrant_rule.name(),
             scenario,
             texture: texture.into(),
             seed,

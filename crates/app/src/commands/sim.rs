@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, FromArgMatches};
-use groundtrack_registry::{PathParams, TaughtPath};
+use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_sim::{
     POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, VehicleParams, expected_image_motion,
 };
@@ -191,6 +191,10 @@ fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Resul
         teacher,
         law: args.law.law(),
         cruise_mps: args.cruise_mps,
+        search: SearchConfig {
+            quadrant_rule: args.quadrant_rule,
+            ..SearchConfig::default()
+        },
         results: Results::no_sooner_than(
             Duration::from_millis(args.search_late_ms.into()),
             Duration::from_secs_f64(config.camera.frame_period_s()),
@@ -302,9 +306,10 @@ fn print_table(r: &Report) {
         mm(rp.true_localization_error_mm, |v| v.mean)
     );
     outln!(
-        "searches accepted / rejected   {:>5} / {} ({} wrongly accepted)",
+        "searches accepted / rejected   {:>5} / {} ({} of three quadrants, {} wrongly)",
         a.accepted,
         a.rejected,
+        a.accepted_three,
         a.false_accepted
     );
     outln!(

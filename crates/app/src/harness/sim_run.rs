@@ -353,6 +353,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         images: if taught_here { 0 } else { images },
         gate_collisions: world.pole_contacts(),
         log_images_dropped: log.as_ref().map(LogSink::images_dropped),
+        quadrant_rule: search.quadrant_rule.name(),
         stopped,
         ..totals.facts()
     });

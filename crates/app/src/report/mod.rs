@@ -143,8 +143,12 @@ pub struct DeviationPeak {
 pub struct AbsoluteSearch {
     /// Asked for.
     pub attempted: u64,
+    /// Which quadrants had to agree (`search.quadrant_rule`'s names).
+    pub quadrant_rule: &'static str,
     /// Accepted and applied.
     pub accepted: u64,
+    /// Of those, accepted from three quadrants, the fourth left out.
+    pub accepted_three: u64,
     /// Rejected (quadrants disagreed, out of range, no texture, failed).
     pub rejected: u64,
     /// Replaced by a newer request before they ran.
@@ -205,6 +209,7 @@ pub struct ReportBuilder {
     true_error: Stats,
     attempted: u64,
     accepted: u64,
+    accepted_three: u64,
     rejected: u64,
     false_accepted: u64,
     search_ms: Histogram,
@@ -287,6 +292,9 @@ impl ReportBuilder {
             return;
         }
         self.accepted += 1;
+        if s.found.is_some_and(|f| f.left_out.is_some()) {
+            self.accepted_three += 1;
+        }
         if let Some(at_m) = distance_m {
             let gap_m = self.corrected_at_m.map_or(0.0, |before| at_m - before);
             let moved_mm = self.world(&s.before).distance(&self.world(&s.after)) * 1000.0;
@@ -402,7 +410,9 @@ impl ReportBuilder {
             },
             absolute_search: AbsoluteSearch {
                 attempted: self.attempted,
+                quadrant_rule: run.quadrant_rule,
                 accepted: self.accepted,
+                accepted_three: self.accepted_three,
                 rejected: self.rejected,
                 skipped: run.searches_skipped,
                 false_accepted: self.false_accepted,
@@ -521,6 +531,8 @@ pub struct RunFacts {
     pub gate_collisions: u32,
     /// Searches replaced before they ran.
     pub searches_skipped: u64,
+    /// The absolute search's quadrant rule, by name.
+    pub quadrant_rule: &'static str,
     /// Deadline misses.
     pub deadline_misses: u64,
     /// Deadline misses during machine stalls.

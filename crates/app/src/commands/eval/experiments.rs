@@ -8,7 +8,7 @@ use std::num::NonZeroU32;
 
 use anyhow::{Context, Result};
 use groundtrack_control::{ControlParams, Law};
-use groundtrack_registry::SearchConfig;
+use groundtrack_registry::{QuadrantRule, SearchConfig};
 use groundtrack_sim::{
     Floor, Material, Scenario, SimConfig, SimWorld, VehicleModel, VehicleParams,
 };
@@ -174,19 +174,11 @@ pub fn teach_and_repeat(scenario: Scenario, legs: u32, search: SearchConfig) -> 
     })
 }
 
-/// Whether the absolute search's four-quadrant rule (method.md §4) is on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum QuadrantRule {
-    /// A match is accepted only when the four quadrants agree.
-    On,
-    /// Every match is accepted.
-    Off,
-}
-
-/// The carpet test: the path taught on wood, a carpet tile laid across it, repeated once.
+/// The carpet test: the path taught on wood, a carpet tile laid across it, repeated once
+/// with the quadrant rule `rule` (method.md §4).
 pub fn carpet(rule: QuadrantRule) -> Result<Closed> {
     let search = SearchConfig {
-        quadrant_rule: rule == QuadrantRule::On,
+        quadrant_rule: rule,
         ..SearchConfig::default()
     };
     teach_and_repeat(Scenario::build("carpet", 1)?, 1, search)

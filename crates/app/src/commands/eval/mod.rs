@@ -16,13 +16,14 @@ use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::{Context, Result, bail};
 use groundtrack_control::ControlParams;
+use groundtrack_registry::{QuadrantRule, SearchConfig};
 use groundtrack_sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::EvalArgs;
 use crate::files::output_file::{self, Named, Overwrite, Staged};
 use crate::stats::Stats;
-use experiments::{Closed, Drive, Following, Plan, QuadrantRule, SPEEDS_MPS, Steering};
+use experiments::{Closed, Drive, Following, Plan, SPEEDS_MPS, Steering};
 use figures::{BLUE, RED};
 
 /// Everything the experiments measured.
@@ -184,8 +185,7 @@ impl Step {
     fn name(&self, plan: Plan) -> String {
         match self {
             Step::Drives => format!("the fundamental test, {} m on each floor", plan.drive_m()),
-            Step::Carpet(QuadrantRule::On) => "the carpet test, rule on".into(),
-            Step::Carpet(QuadrantRule::Off) => "the carpet test, rule off".into(),
+            Step::Carpet(rule) => format!("the carpet test, quadrant rule {}", rule.name()),
             Step::Indoor => format!("indoor, {} legs", plan.indoor_legs()),
             Step::Outdoor => {
                 let (periods, legs) = plan.outdoor();
@@ -233,7 +233,7 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
     let started = Instant::now();
     let steps = [
         Step::Drives,
-        Step::Carpet(QuadrantRule::On),
+        Step::Carpet(SearchConfig::default().quadrant_rule),
         Step::Carpet(QuadrantRule::Off),
         Step::Indoor,
         Step::Outdoor,

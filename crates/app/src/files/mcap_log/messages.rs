@@ -55,6 +55,10 @@ pub struct AbsoluteMsg {
     /// could not run or its registered image had no texture to look for (logs before
     /// 2026-12-20 wrote zeros for the first, before 2026-12-21 for the second).
     pub error: Option<[f64; 3]>,
+    /// The quadrant left out (0 top-left … 3 bottom-right) when three were taken without
+    /// it; absent in logs before 2026-12-21.
+    #[serde(default)]
+    pub left_out: Option<usize>,
     /// Whether it was applied.
     pub applied: bool,
     /// The estimate at the searched frame, before and after the correction.
@@ -137,6 +141,7 @@ impl AbsoluteMsg {
             error: (s.found)
                 .and_then(|f| f.offset)
                 .map(|o| [o.t_px.x, o.t_px.y, o.theta_rad]),
+            left_out: s.found.and_then(|f| f.left_out),
             applied: s.applied,
             before: pose(&s.before),
             after: pose(&s.after),
@@ -287,6 +292,7 @@ const ABSOLUTE_SCHEMA: &str = r#"{
     "image_index": {"type": "integer"},
     "verdict": {"type": ["string", "null"]},
     "error": {"type": ["array", "null"], "items": {"type": "number"}},
+    "left_out": {"type": ["integer", "null"]},
     "applied": {"type": "boolean"},
     "before": {"type": "array", "items": {"type": "number"}},
     "after": {"type": "array", "items": {"type": "number"}},

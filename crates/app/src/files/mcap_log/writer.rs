@@ -16,6 +16,7 @@ use foxglove::schemas::{
     Timestamp, Vector3,
 };
 use groundtrack_control::{ControlParams, Law, Mode};
+use groundtrack_registry::QuadrantRule;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
@@ -49,8 +50,8 @@ pub struct RunInfo {
     pub search_threads: usize,
     /// The relative search's method.
     pub relative: RelativeSearch,
-    /// Whether the four-quadrant rule was on.
-    pub quadrant_rule: bool,
+    /// Which quadrants had to agree.
+    pub quadrant_rule: QuadrantRule,
     /// Whether the path was taught in this run (else it is attached as `path.gtpath`).
     pub taught_here: bool,
     /// Free text: scenario, seed, texture.
@@ -74,7 +75,7 @@ impl RunInfo {
         m.insert("legs".into(), self.legs.to_string());
         m.insert("search_threads".into(), self.search_threads.to_string());
         m.insert("relative_search".into(), self.relative.to_string());
-        m.insert("quadrant_rule".into(), self.quadrant_rule.to_string());
+        m.insert("quadrant_rule".into(), self.quadrant_rule.name().into());
         m.insert("taught_here".into(), self.taught_here.to_string());
         m.insert("source".into(), self.source.clone());
         let pace = match self.pace {

@@ -190,12 +190,16 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             }
         });
     });
-    let verdict = match rec.found.map(|f| f.verdict) {
-        Some(Verdict::Accepted) => "accepted",
-        Some(Verdict::Disagree) => "rejected: the quadrants disagree",
-        Some(Verdict::OutOfRange) => "rejected: the minimum is at the edge of the range",
-        Some(Verdict::NoTexture) => "rejected: the registered image shows no texture",
-        None => "could not run",
+    let verdict = match rec.found.map(|f| (f.verdict, f.left_out)) {
+        Some((Verdict::Accepted, None)) => "accepted".into(),
+        Some((Verdict::Accepted, Some(q))) => {
+            format!(
+                "accepted from three quadrants, the {} left out",
+                QUADRANT_NAMES[q]
+            )
+        }
+        Some((verdict, _)) => rejection(verdict).into(),
+        None => "could not run".into(),
     };
     ui.colored_label(verdict_colour(rec.found.map(|f| f.verdict)), verdict);
     if let Some(result) = &view.result {
@@ -205,8 +209,8 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             ui.strong("at the whole's rotation");
             ui.strong("SAD");
             ui.end_row();
-            let names = ["top left", "top right", "bottom left", "bottom right"];
-            for ((name, q), p) in names.iter().zip(&result.quadrants).zip(&result.placed) {
+            let quadrants = QUADRANT_NAMES.iter().zip(&result.quadrants);
+            for ((name, q), p) in quadrants.zip(&result.placed) {
                 ui.label(*name);
                 ui.label(format!("{:+}, {:+}, {:+}", q.i, q.j, q.k));
                 ui.label(format!("{:+}, {:+}", p.i, p.j));
@@ -229,6 +233,19 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
         },
         rec.ms
     ));
+}
+
+/// The quadrants' names, in the search's order.
+const QUADRANT_NAMES: [&str; 4] = ["top left", "top right", "bottom left", "bottom right"];
+
+/// Why a search that ran was not accepted.
+fn rejection(verdict: Verdict) -> &'static str {
+    match verdict {
+        Verdict::Accepted => "accepted",
+        Verdict::Disagree => "rejected: the quadrants disagree",
+        Verdict::OutOfRange => "rejected: the minimum is at the edge of the range",
+        Verdict::NoTexture => "rejected: the registered image shows no texture",
+    }
 }
 
 fn verdict_colour(verdict: Option<Verdict>) -> Color32 {

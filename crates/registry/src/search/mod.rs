@@ -1,7 +1,13 @@
 //! The absolute search (method.md §4): a registered ground image looked for in the current
 //! half-resolution image around where the pose estimate expects it, ±32 pixels and ±15
 //! rotation steps of atan(1/128); the four 22 × 22 quadrants' own minima must agree before
-//! the whole image's minimum, refined below a pixel and a step, is taken as the pose error.
+//! the whole image's minimum, refined below a pixel and a step, is taken as the pose error;
+//! or, by default, three of them near the estimate when the fourth disagrees
+//! ([`three_of_four`]).
+
+mod three_of_four;
+
+pub use three_of_four::THREE_WITHIN_PX;
 
 use glam::{DMat3, DVec2, DVec3};
 use groundtrack_tracker::kernels::{self, Grid, Kernel, KernelError, ROW_READ};
@@ -29,9 +35,8 @@ pub struct SearchConfig {
     /// compared; a 22 × 22 quadrant of a smooth floor barely sees a turn, its best
     /// rotation wanders by ten steps and more on a perfect match).
     pub agree_steps: Option<i32>,
-    /// Whether the four quadrants must agree at all (the four-quadrant rule; off only to
-    /// show what it prevents).
-    pub quadrant_rule: bool,
+    /// Which quadrants must agree.
+    pub quadrant_rule: QuadrantRule,
     /// Below this mean absolute deviation (DN, of the evened levels: a frame's spread is
     /// brought to 24 DN, scaled by 4 at most) the registered image shows no texture and is
     /// not searched.
@@ -46,9 +51,55 @@ impl Default for SearchConfig {
             step_rad: (1.0f64 / 128.0).atan(),
             agree_px: 2,
             agree_steps: None,
-            quadrant_rule: true,
+            quadrant_rule: QuadrantRule::ThreeNearby,
             min_texture_dn: 3.0,
         }
+    }
+}
+
+/// Which of the four quadrants' minima must agree before a search is accepted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuadrantRule {
+    /// None need to (only to show what the rule prevents).
+    Off,
+    /// All four, as the paper's rule.
+    AllFour,
+    /// All four, or three when the fourth disagrees (the floor changed under it since
+    /// teaching: a leaf) and the three put the image within [`THREE_WITHIN_PX`] of where
+    /// the estimate expects it. The pose is then the three's.
+    ThreeNearby,
+}
+
+impl QuadrantRule {
+    /// Every rule, as named in the config and the log.
+    pub const ALL: [QuadrantRule; 3] = [
+        QuadrantRule::Off,
+        QuadrantRule::AllFour,
+        QuadrantRule::ThreeNearby,
+    ];
+
+    /// Its name in the config (`search.quadrant_rule`) and the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            QuadrantRule::Off => "off",
+            QuadrantRule::AllFour => "all-four",
+            QuadrantRule::ThreeNearby => "three-nearby",
+        }
+    }
+}
+
+impl std::str::FromStr for QuadrantRule {
+    type Err = String;
+
+    /// The rule of that name; the error lists the names.
+    fn from_str(name: &str) -> Result<QuadrantRule, String> {
+        QuadrantRule::ALL
+            .into_iter()
+            .find(|r| r.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = QuadrantRule::ALL.iter().map(|r| r.name()).collect();
+                format!("no quadrant rule '{name}' (one of {})", names.join(", "))
+            })
     }
 }
 
@@ -96,6 +147,9 @@ pub struct SearchResult {
     /// Each quadrant's minimum at the whole image's rotation: what the agreement rule
     /// compares.
     pub placed: [Minimum; 4],
+    /// The quadrant left out (top-left 0 … bottom-right 3), when the other three were
+    /// taken without it ([`QuadrantRule::ThreeNearby`]).
+    pub left_out: Option<usize>,
     /// The whole image's best SAD per pixel, DN.
     pub sad_per_px: f32,
     /// How distinct the minimum is: 1 − best SAD / mean SAD over the search.
@@ -139,6 +193,7 @@ pub fn search_with(
         whole: Minimum::default(),
         quadrants: [Minimum::default(); 4],
         placed: [Minimum::default(); 4],
+        left_out: None,
         sad_per_px: 0.0,
         distinctness: 0.0,
         refined: false,
@@ -150,7 +205,7 @@ pub fn search_with(
     // surfaces[k][q][j·n + i]
     let surfaces = all_surfaces(kernel, frame.padded(), &geometry, query, config, &quadrants)?;
 
-    let (whole, best_q, mean_sad) = minima(&surfaces, config);
+    let (mut whole, best_q, mean_sad, quadrant_means) = minima(&surfaces, config);
     result.whole = whole;
     result.quadrants = best_q;
     result.sad_per_px = whole.sad as f32 / PATCH_PIXELS as f32;
@@ -169,17 +224,32 @@ pub fn search_with(
             .unwrap_or((0, &0));
         minimum_at(idx, whole.k, sad, config)
     });
-    let spread = |minima: &[Minimum; 4], f: fn(&Minimum) -> i32| {
-        let values = minima.iter().map(f);
-        values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
-    };
     result.placed = placed;
-    let agree = !config.quadrant_rule
-        || spread(&placed, |m| m.i) <= config.agree_px
-            && spread(&placed, |m| m.j) <= config.agree_px
-            && config
-                .agree_steps
-                .is_none_or(|s| spread(&best_q, |m| m.k) <= s);
+    let all_four = spread(&placed, |m| m.i) <= config.agree_px
+        && spread(&placed, |m| m.j) <= config.agree_px
+        && config
+            .agree_steps
+            .is_none_or(|s| spread(&best_q, |m| m.k) <= s);
+    let agree = match config.quadrant_rule {
+        QuadrantRule::Off => true,
+        QuadrantRule::AllFour => all_four,
+        QuadrantRule::ThreeNearby if all_four => true,
+        QuadrantRule::ThreeNearby => match three_of_four::three_agree(&surfaces, config) {
+            Some((quadrant, three)) => {
+                // The pose and the measures are the three's from here on.
+                let three_mean: f64 = (0..4)
+                    .filter(|&q| q != quadrant)
+                    .map(|q| quadrant_means[q])
+                    .sum();
+                result.left_out = Some(quadrant);
+                result.sad_per_px = three.sad as f32 / (PATCH_PIXELS - PATCH_PIXELS / 4) as f32;
+                result.distinctness = (1.0 - f64::from(three.sad) / three_mean.max(1.0)) as f32;
+                whole = three;
+                true
+            }
+            None => false,
+        },
+    };
     // The integer minimum as a pose error, then refined on the image itself. A quadrant
     // of wood grain barely sees a turn, and on smooth floors even the whole image's
     // minimum can be a few steps off in rotation; the refinement may move that far.
@@ -190,13 +260,14 @@ pub fn search_with(
         t_px: t0,
         theta_rad: theta0,
     };
-    if let Some(refined) = refine(frame.padded(), &geometry, query, found) {
+    if let Some(refined) = refine(frame.padded(), &geometry, query, found, result.left_out) {
         let moved_px = (refined.t_px.x - t0.x).hypot(refined.t_px.y - t0.y);
         if moved_px <= 4.0 && (refined.theta_rad - theta0).abs() <= 8.0 * config.step_rad {
             (found, result.refined) = (refined, true);
         }
     }
     result.offset = Some(found);
+    result.whole = whole;
     // Beyond the range: the error is likely larger than the search reaches.
     let turn_limit = f64::from(config.steps) * config.step_rad;
     let at_edge = whole.i.abs() == config.range_px
@@ -216,6 +287,12 @@ pub fn search_with(
     Ok(result)
 }
 
+/// How far apart the minima lie along one axis (`f` picks it).
+fn spread(minima: &[Minimum; 4], f: fn(&Minimum) -> i32) -> i32 {
+    let values = minima.iter().map(f);
+    values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
+}
+
 /// The minimum at index `idx` of a surface of rotation step `k`.
 fn minimum_at(idx: usize, k: i32, sad: u32, config: &SearchConfig) -> Minimum {
     let n = (2 * config.range_px + 1) as usize;
@@ -227,51 +304,53 @@ fn minimum_at(idx: usize, k: i32, sad: u32, config: &SearchConfig) -> Minimum {
     }
 }
 
-/// The whole image's minimum (the sum of the quadrants), each quadrant's own minimum, and
-/// the mean of the whole image's SAD over the search.
-fn minima(surfaces: &[Surfaces], config: &SearchConfig) -> (Minimum, [Minimum; 4], f64) {
+/// The whole image's minimum (the sum of the quadrants), each quadrant's own minimum, the
+/// mean of the whole image's SAD over the search, and each quadrant's mean.
+fn minima(surfaces: &[Surfaces], config: &SearchConfig) -> (Minimum, [Minimum; 4], f64, [f64; 4]) {
     // (sad, index, step) of the whole image and of each quadrant, and the sum, per rotation
     // on the pool; then in order, so that ties go to the first as in one scan.
     type Best = (u32, usize, i32);
-    let per_rotation: Vec<(Best, [Best; 4], u64)> = surfaces
+    let per_rotation: Vec<(Best, [Best; 4], [u64; 4])> = surfaces
         .par_iter()
         .enumerate()
         .map(|(index, per_q)| {
             let k = index as i32 - config.steps;
             let mut whole = (u32::MAX, 0, k);
             let mut quadrants = [(u32::MAX, 0, k); 4];
-            let mut sum = 0u64;
+            let mut sums = [0u64; 4];
             for idx in 0..per_q[0].len() {
                 let mut total = 0u32;
                 for (q, surface) in per_q.iter().enumerate() {
                     total += surface[idx];
+                    sums[q] += u64::from(surface[idx]);
                     if surface[idx] < quadrants[q].0 {
                         quadrants[q] = (surface[idx], idx, k);
                     }
                 }
-                sum += u64::from(total);
                 if total < whole.0 {
                     whole = (total, idx, k);
                 }
             }
-            (whole, quadrants, sum)
+            (whole, quadrants, sums)
         })
         .collect();
     let first = |a: Best, b: Best| if b.0 < a.0 { b } else { a };
-    let start = ((u32::MAX, 0, 0), [(u32::MAX, 0, 0); 4], 0u64);
-    let (whole, quadrants, sum) = per_rotation.into_iter().fold(start, |acc, r| {
+    let start = ((u32::MAX, 0, 0), [(u32::MAX, 0, 0); 4], [0u64; 4]);
+    let (whole, quadrants, sums) = per_rotation.into_iter().fold(start, |acc, r| {
         (
             first(acc.0, r.0),
             std::array::from_fn(|q| first(acc.1[q], r.1[q])),
-            acc.2 + r.2,
+            std::array::from_fn(|q| acc.2[q] + r.2[q]),
         )
     });
-    let count = surfaces.iter().map(|s| s[0].len()).sum::<usize>().max(1);
+    let count = surfaces.iter().map(|s| s[0].len()).sum::<usize>().max(1) as f64;
     let as_minimum = |(sad, idx, k): Best| minimum_at(idx, k, sad, config);
+    let means = sums.map(|s| s as f64 / count);
     (
         as_minimum(whole),
         quadrants.map(as_minimum),
-        sum as f64 / count as f64,
+        means.iter().sum(),
+        means,
     )
 }
 
@@ -283,6 +362,11 @@ fn texture_dn(reference: &[u8]) -> f32 {
         .map(|&v| (f32::from(v) - mean).abs())
         .sum::<f32>()
         / reference.len() as f32
+}
+
+/// The quadrant of the registered image's pixel `(a, b)`: 0 top-left … 3 bottom-right.
+fn quadrant_of(a: usize, b: usize) -> usize {
+    (b / QUADRANT_SIDE) * 2 + a / QUADRANT_SIDE
 }
 
 /// The registered image's pixels sorted into the four quadrants.
@@ -298,7 +382,7 @@ impl Quadrants {
         let mut refs: [Vec<u8>; 4] = Default::default();
         for b in 0..PATCH_SIDE {
             for a in 0..PATCH_SIDE {
-                let q = (b / QUADRANT_SIDE) * 2 + a / QUADRANT_SIDE;
+                let q = quadrant_of(a, b);
                 pixels[q].push((a, b));
                 refs[q].push(reference[b * PATCH_SIDE + a]);
             }
@@ -559,13 +643,15 @@ const REFINE_ITERATIONS: usize = 20;
 const HUBER_DN: f64 = 15.0;
 
 /// Refines the pose error (T, Δθ) from the integer minimum by Gauss–Newton on the
-/// Catmull–Rom-interpolated half-resolution frame, over all 1936 pixels. `None` when the
-/// normal equations are singular, it does not converge, or it ends worse than it began.
+/// Catmull–Rom-interpolated half-resolution frame, over all 1936 pixels but those of the
+/// quadrant `left_out`. `None` when the normal equations are singular, it does not
+/// converge, or it ends worse than it began.
 fn refine(
     image: &PaddedImage,
     geometry: &Geometry,
     query: &Query,
     start: PoseOffset,
+    left_out: Option<usize>,
 ) -> Option<PoseOffset> {
     let centre = geometry.centre();
     let mut start_loss = None;
@@ -578,7 +664,11 @@ fn refine(
         let mut g = DVec3::ZERO;
         let mut loss = 0.0;
         for (n, &reference) in query.reference.iter().enumerate() {
-            let p = model.position(n % PATCH_SIDE, n / PATCH_SIDE);
+            let (a, b) = (n % PATCH_SIDE, n / PATCH_SIDE);
+            if left_out == Some(quadrant_of(a, b)) {
+                continue;
+            }
+            let p = model.position(a, b);
             let rel = p - centre;
             let half = Geometry::to_half(p);
             let (v, gx, gy) = image.sample_with_gradient(half.x as f32, half.y as f32);
@@ -697,21 +787,26 @@ mod tests {
         }
     }
 
+    /// `data` with the scene moved `dx` px right and `dy` down (the camera moved by
+    /// −(dx, dy) in frame-0 axes).
+    fn moved(data: &[u8], dx: usize, dy: usize) -> Vec<u8> {
+        let mut moved = vec![0u8; 512 * 480];
+        for y in dy..480 {
+            for x in dx..512 {
+                moved[y * 512 + x] = data[(y - dy) * 512 + x - dx];
+            }
+        }
+        moved
+    }
+
     /// The registered image taken from a frame, looked for in the frame shifted by a whole
     /// number of full-resolution pixel pairs: found exactly, by every kernel alike.
     #[test]
     fn finds_a_shift_and_every_kernel_agrees() {
         let data = frame(1);
         let reference = half_of(&data).patch();
-        // The scene moves 12 px right and 6 px down in the image (6 and 3 half pixels):
-        // the camera moved by −(12, 6) in frame-0 axes.
-        let mut moved = vec![0u8; 512 * 480];
-        for y in 6..480 {
-            for x in 12..512 {
-                moved[y * 512 + x] = data[(y - 6) * 512 + x - 12];
-            }
-        }
-        let half = half_of(&moved);
+        // The scene moves 12 px right and 6 px down in the image (6 and 3 half pixels).
+        let half = half_of(&moved(&data, 12, 6));
         let query = Query {
             reference: &reference,
             registered: ImagePose::default(),
@@ -746,6 +841,69 @@ mod tests {
         assert_eq!(
             search(&half, &query, &config).unwrap().verdict,
             Verdict::NoTexture
+        );
+    }
+
+    /// A flat "leaf" over the top-left quadrant of where the registered image now lies:
+    /// the paper's rule rejects the search; three-nearby takes it from the other three,
+    /// exactly, as long as they put the image near the estimate.
+    #[test]
+    fn three_quadrants_are_taken_near_the_estimate_when_the_fourth_is_covered() {
+        let data = frame(1);
+        let reference = half_of(&data).patch();
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose::default(),
+            estimate: ImagePose::default(),
+        };
+        // The registered square covers full-resolution x 212..300, y 196..284 of frame 0;
+        // moved by (dx, dy), its top-left quadrant lies at x 212+dx..256+dx.
+        let leaf = |dx: usize, dy: usize| {
+            let mut frame = moved(&data, dx, dy);
+            for y in 196 + dy..240 + dy {
+                frame[y * 512 + 212 + dx..y * 512 + 256 + dx].fill(90);
+            }
+            half_of(&frame)
+        };
+        let four = SearchConfig {
+            quadrant_rule: QuadrantRule::AllFour,
+            ..SearchConfig::default()
+        };
+        let three = SearchConfig::default();
+        let near = leaf(12, 6);
+        assert_eq!(
+            search(&near, &query, &four).unwrap().verdict,
+            Verdict::Disagree
+        );
+        let found = search(&near, &query, &three).unwrap();
+        assert_eq!(found.verdict, Verdict::Accepted, "{found:?}");
+        assert_eq!(found.left_out, Some(0));
+        assert_eq!((found.whole.i, found.whole.j), (6, 3));
+        let offset = found.offset.unwrap();
+        assert!(
+            offset.t_px.distance(DVec2::new(-12.0, -6.0)) < 0.05,
+            "{found:?}"
+        );
+        assert_eq!(
+            found,
+            search_with(Kernel::Scalar, &near, &query, &three).unwrap()
+        );
+        // 20 half pixels from the estimate: beyond THREE_WITHIN_PX, the three are not
+        // taken (all four would be, uncovered).
+        let far = leaf(40, 6);
+        let refused = search(&far, &query, &three).unwrap();
+        assert_eq!(refused.verdict, Verdict::Disagree, "{refused:?}");
+        assert_eq!(refused.left_out, None);
+        let uncovered = half_of(&moved(&data, 40, 6));
+        assert_eq!(
+            search(&uncovered, &query, &three).unwrap().verdict,
+            Verdict::Accepted
+        );
+        // Another frame altogether: no three agree either.
+        let other = half_of(&frame(2));
+        assert_eq!(
+            search(&other, &query, &three).unwrap().verdict,
+            Verdict::Disagree
         );
     }
 }
