@@ -159,7 +159,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
             _ => ("vehicle".into(), "the floor under the camera", 0, 0),
         };
         let report = ended.monitor.report(RunFacts {
-            quadrant_rule: SearchConfig::default().quadrant_rule.name(),
+            quadrant_rule: config.quadrant_rule.name(),
             scenario,
             texture: texture.into(),
             seed,
@@ -190,7 +190,10 @@ fn start_log(
     selected: Option<&path_store::Entry>,
 ) -> Result<(LogSink, Logger)> {
     let cam = &config.camera;
-    let search = SearchConfig::default();
+    let search = SearchConfig {
+        quadrant_rule: config.quadrant_rule,
+        ..SearchConfig::default()
+    };
     let info = RunInfo {
         width: cam.width,
         height: cam.height,
@@ -427,7 +430,10 @@ impl Session<'_> {
             clock: Clock::live(),
             flat_field: self.flat_field.clone(),
             relative: RelativeSearch::Ours,
-            search: SearchConfig::default(),
+            search: SearchConfig {
+                quadrant_rule: self.config.quadrant_rule,
+                ..SearchConfig::default()
+            },
             search_threads: SEARCH_THREADS,
             frame_period: cam.frame_period(),
             frame_limit,

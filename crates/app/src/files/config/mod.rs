@@ -15,6 +15,7 @@ use anyhow::{Result, anyhow, bail};
 use groundtrack_control::{
     ControlParams, FollowParams, Law, SpeedProfile, ThrottleCurve, ThrottleMap,
 };
+use groundtrack_registry::{QuadrantRule, SearchConfig};
 use groundtrack_sim::{CameraConfig, Scenario, SimConfig, VehicleModel, VehicleParams};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
@@ -164,6 +165,8 @@ pub struct RunConfig {
     pub priority: Option<u8>,
     /// Each absolute search's result is taken no sooner than this after its frame.
     pub search_late: Duration,
+    /// Which quadrants of an absolute search must agree.
+    pub quadrant_rule: QuadrantRule,
 }
 
 impl RunConfig {
@@ -367,6 +370,12 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         },
     };
     let late_ms = within("search.late_ms", raw.search.late_ms, SEARCH_LATE_MS)?;
+    let quadrant_rule = match &raw.search.quadrant_rule {
+        None => SearchConfig::default().quadrant_rule,
+        Some(name) => name
+            .parse()
+            .map_err(|e| anyhow::anyhow!("{}: search.quadrant_rule: {e}", file.display()))?,
+    };
     let priority = match checked(file, "realtime.priority", raw.realtime.priority, PRIORITY)? {
         0 => None,
         p => Some(p),
@@ -383,6 +392,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         control,
         priority,
         search_late: Duration::from_secs_f64(late_ms / 1000.0),
+        quadrant_rule,
     })
 }
 
@@ -487,6 +497,11 @@ mod tests {
             (
                 "[search]\nlate_ms = -1.0",
                 "search.late_ms: expected 0 to 2000 ms, found -1",
+            ),
+            (
+                "[search]\nquadrant_rule = \"three\"",
+                "search.quadrant_rule: no quadrant rule 'three' (one of off, all-four, \
+                 three-nearby)",
             ),
             (
                 "[realtime]\npriority = 120",

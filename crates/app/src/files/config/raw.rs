@@ -265,6 +265,8 @@ impl Default for RawThrottle {
 #[serde(deny_unknown_fields, default)]
 pub struct RawSearch {
     pub late_ms: f64,
+    /// A `groundtrack_registry::QuadrantRule`'s name (absent: the default).
+    pub quadrant_rule: Option<String>,
 }
 
 /// `[realtime]`.
