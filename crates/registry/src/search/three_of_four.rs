@@ -39,8 +39,12 @@ fn without(surfaces: &[Surfaces], left_out: usize, config: &SearchConfig) -> Opt
     let kept = || (0..4).filter(move |&q| q != left_out);
     let mut best = (u32::MAX, 0usize, 0usize);
     for (index, per_q) in surfaces.iter().enumerate() {
-        for idx in 0..per_q[0].len() {
-            let total: u32 = kept().map(|q| per_q[q][idx]).sum();
+        let mut three = kept().map(|q| &per_q[q]);
+        let (Some(a), Some(b), Some(c)) = (three.next(), three.next(), three.next()) else {
+            continue;
+        };
+        for (idx, ((x, y), z)) in a.iter().zip(b).zip(c).enumerate() {
+            let total = x + y + z;
             if total < best.0 {
                 best = (total, idx, index);
             }

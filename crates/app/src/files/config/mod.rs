@@ -15,7 +15,7 @@ use anyhow::{Result, anyhow, bail};
 use groundtrack_control::{
     ControlParams, FollowParams, Law, SpeedProfile, ThrottleCurve, ThrottleMap,
 };
-use groundtrack_registry::{QuadrantRule, SearchConfig};
+use groundtrack_registry::QuadrantRule;
 use groundtrack_sim::{CameraConfig, Scenario, SimConfig, VehicleModel, VehicleParams};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
@@ -370,12 +370,8 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         },
     };
     let late_ms = within("search.late_ms", raw.search.late_ms, SEARCH_LATE_MS)?;
-    let quadrant_rule = match &raw.search.quadrant_rule {
-        None => SearchConfig::default().quadrant_rule,
-        Some(name) => name
-            .parse()
-            .map_err(|e| anyhow::anyhow!("{}: search.quadrant_rule: {e}", file.display()))?,
-    };
+    let quadrant_rule: QuadrantRule = (raw.search.quadrant_rule.parse())
+        .map_err(|e| anyhow::anyhow!("{}: search.quadrant_rule: {e}", file.display()))?;
     let priority = match checked(file, "realtime.priority", raw.realtime.priority, PRIORITY)? {
         0 => None,
         p => Some(p),

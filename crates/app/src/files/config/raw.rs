@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use groundtrack_control::{ControlParams, FollowParams, SpeedProfile, ThrottleCurve, ThrottleMap};
+use groundtrack_registry::SearchConfig;
 use serde::{Deserialize, Serialize};
 
 /// The whole file.
@@ -261,12 +262,21 @@ impl Default for RawThrottle {
 }
 
 /// `[search]`.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RawSearch {
     pub late_ms: f64,
-    /// A `groundtrack_registry::QuadrantRule`'s name (absent: the default).
-    pub quadrant_rule: Option<String>,
+    /// A `groundtrack_registry::QuadrantRule`'s name.
+    pub quadrant_rule: String,
+}
+
+impl Default for RawSearch {
+    fn default() -> Self {
+        RawSearch {
+            late_ms: 0.0,
+            quadrant_rule: SearchConfig::default().quadrant_rule.name().into(),
+        }
+    }
 }
 
 /// `[realtime]`.
