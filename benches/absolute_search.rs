@@ -1,21 +1,36 @@
 //! The absolute search of one registered image over the full range (±32 half-resolution
 //! pixels, 31 rotations) on simulator frames (wood grain, realistic camera), on a rayon
-//! pool of two threads (this machine's cores) and of one. Budget: median ≤ 10 ms on two
-//! cores; goal ≤ 5 ms, inside the frame that asked for it (paper: 196 ms mean).
+//! pool of two threads (this machine's cores) and of one; and once with a flat "leaf" over
+//! one quadrant, where the four disagree and three are taken (`three_of_four_2_threads`).
+//! Budget: median ≤ 10 ms on two cores; goal ≤ 5 ms, inside the frame that asked for it
+//! (paper: 196 ms mean).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, search};
+use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, Verdict, search};
 use groundtrack_sim::{
     CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
 };
 use groundtrack_tracker::{GrayImage, ImagePose};
 use groundtrack_vehicle::{Frame, Pose2};
 
-/// The half-resolution image of the floor seen from `camera`.
-fn look(renderer: &mut CameraRenderer, floor: &Floor, camera: Pose2, seq: u64) -> HalfImage {
+/// The half-resolution image of the floor seen from `camera`, `cover` (x0, y0, x1, y1,
+/// full-resolution pixels) painted flat.
+fn look(
+    renderer: &mut CameraRenderer,
+    floor: &Floor,
+    camera: Pose2,
+    seq: u64,
+    cover: Option<[usize; 4]>,
+) -> HalfImage {
     let config = renderer.config().clone();
     let mut frame = Frame::new(config.width, config.height);
     renderer.render(floor, Phase::Repeat, &[camera], 1.0, seq, &mut frame);
+    if let Some([x0, y0, x1, y1]) = cover {
+        for y in y0..y1 {
+            let row = y * frame.stride as usize;
+            frame.data[row + x0..row + x1].fill(90);
+        }
+    }
     let geometry = Geometry::new(config.width, config.height).expect("geometry");
     let mut half = HalfImage::new(geometry);
     let ff = config.flat_field(200.0);
@@ -41,14 +56,16 @@ fn absolute_search(c: &mut Criterion) {
         y_m: 0.4,
         theta_rad: 0.5,
     };
-    let reference = look(&mut renderer, &floor, registered_at, 1).patch();
+    let reference = look(&mut renderer, &floor, registered_at, 1, None).patch();
     // 8 mm and 2° from the registered place, the estimate off by 5 mm and 1.5°.
     let now = Pose2 {
         x_m: 0.406,
         y_m: 0.395,
         theta_rad: 0.5 + 2f64.to_radians(),
     };
-    let frame = look(&mut renderer, &floor, now, 2);
+    let frame = look(&mut renderer, &floor, now, 2, None);
+    // Over the registered image's top-left quadrant, where it now lies.
+    let leaf = look(&mut renderer, &floor, now, 2, Some([190, 180, 245, 230]));
     let (x, y, theta) = expected_image_motion(&registered_at, &now, 0.390625);
     let query = Query {
         reference: &reference,
@@ -70,6 +87,18 @@ fn absolute_search(c: &mut Criterion) {
             b.iter(|| pool.install(|| search(&frame, &query, &config).expect("search")))
         });
     }
+    let three = search(&leaf, &query, &config).expect("search");
+    assert!(
+        three.verdict == Verdict::Accepted && three.left_out.is_some(),
+        "the leaf must make the search one of three quadrants: {three:?}"
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("pool");
+    group.bench_function("three_of_four_2_threads", |b| {
+        b.iter(|| pool.install(|| search(&leaf, &query, &config).expect("search")))
+    });
     group.finish();
 }
 

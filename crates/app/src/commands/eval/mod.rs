@@ -383,7 +383,7 @@ fn draw_figures(
             figures::found(indoor, "Position error of localization found by the absolute search"),
         ),
         (
-            "The carpet test: the true deviation across the tile with the four-quadrant rule on and off".into(),
+            "The carpet test: the true deviation across the tile with the quadrant rule on (three-nearby) and off".into(),
             figures::true_deviation(
                 &[("rule on", RED, &e.carpet_on.trace), ("rule off", BLUE, &e.carpet_off.trace)],
                 "Carpet tile over the path (x 5.0 to 5.5 m)",
