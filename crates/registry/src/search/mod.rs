@@ -139,7 +139,7 @@ pub struct SearchResult {
     /// The pose error (T, Δθ) at the best match; `None` when the registered image has no
     /// texture to look for, and nothing was searched.
     pub offset: Option<PoseOffset>,
-    /// The whole image's minimum.
+    /// The whole image's minimum (the three quadrants' sum's, when one was left out).
     pub whole: Minimum,
     /// Each quadrant's own minimum over the whole search (top-left, top-right,
     /// bottom-left, bottom-right).
@@ -205,7 +205,7 @@ pub fn search_with(
     // surfaces[k][q][j·n + i]
     let surfaces = all_surfaces(kernel, frame.padded(), &geometry, query, config, &quadrants)?;
 
-    let (mut whole, best_q, mean_sad, quadrant_means) = minima(&surfaces, config);
+    let (mut whole, best_q, mean_sad) = minima(&surfaces, config);
     result.whole = whole;
     result.quadrants = best_q;
     result.sad_per_px = whole.sad as f32 / PATCH_PIXELS as f32;
@@ -235,12 +235,8 @@ pub fn search_with(
         QuadrantRule::AllFour => all_four,
         QuadrantRule::ThreeNearby if all_four => true,
         QuadrantRule::ThreeNearby => match three_of_four::three_agree(&surfaces, config) {
-            Some((quadrant, three)) => {
+            Some((quadrant, three, three_mean)) => {
                 // The pose and the measures are the three's from here on.
-                let three_mean: f64 = (0..4)
-                    .filter(|&q| q != quadrant)
-                    .map(|q| quadrant_means[q])
-                    .sum();
                 result.left_out = Some(quadrant);
                 result.sad_per_px = three.sad as f32 / (PATCH_PIXELS - PATCH_PIXELS / 4) as f32;
                 result.distinctness = (1.0 - f64::from(three.sad) / three_mean.max(1.0)) as f32;
@@ -304,53 +300,51 @@ fn minimum_at(idx: usize, k: i32, sad: u32, config: &SearchConfig) -> Minimum {
     }
 }
 
-/// The whole image's minimum (the sum of the quadrants), each quadrant's own minimum, the
-/// mean of the whole image's SAD over the search, and each quadrant's mean.
-fn minima(surfaces: &[Surfaces], config: &SearchConfig) -> (Minimum, [Minimum; 4], f64, [f64; 4]) {
+/// The whole image's minimum (the sum of the quadrants), each quadrant's own minimum, and
+/// the mean of the whole image's SAD over the search.
+fn minima(surfaces: &[Surfaces], config: &SearchConfig) -> (Minimum, [Minimum; 4], f64) {
     // (sad, index, step) of the whole image and of each quadrant, and the sum, per rotation
     // on the pool; then in order, so that ties go to the first as in one scan.
     type Best = (u32, usize, i32);
-    let per_rotation: Vec<(Best, [Best; 4], [u64; 4])> = surfaces
+    let per_rotation: Vec<(Best, [Best; 4], u64)> = surfaces
         .par_iter()
         .enumerate()
         .map(|(index, per_q)| {
             let k = index as i32 - config.steps;
             let mut whole = (u32::MAX, 0, k);
             let mut quadrants = [(u32::MAX, 0, k); 4];
-            let mut sums = [0u64; 4];
+            let mut sum = 0u64;
             for idx in 0..per_q[0].len() {
                 let mut total = 0u32;
                 for (q, surface) in per_q.iter().enumerate() {
                     total += surface[idx];
-                    sums[q] += u64::from(surface[idx]);
                     if surface[idx] < quadrants[q].0 {
                         quadrants[q] = (surface[idx], idx, k);
                     }
                 }
+                sum += u64::from(total);
                 if total < whole.0 {
                     whole = (total, idx, k);
                 }
             }
-            (whole, quadrants, sums)
+            (whole, quadrants, sum)
         })
         .collect();
     let first = |a: Best, b: Best| if b.0 < a.0 { b } else { a };
-    let start = ((u32::MAX, 0, 0), [(u32::MAX, 0, 0); 4], [0u64; 4]);
-    let (whole, quadrants, sums) = per_rotation.into_iter().fold(start, |acc, r| {
+    let start = ((u32::MAX, 0, 0), [(u32::MAX, 0, 0); 4], 0u64);
+    let (whole, quadrants, sum) = per_rotation.into_iter().fold(start, |acc, r| {
         (
             first(acc.0, r.0),
             std::array::from_fn(|q| first(acc.1[q], r.1[q])),
-            std::array::from_fn(|q| acc.2[q] + r.2[q]),
+            acc.2 + r.2,
         )
     });
-    let count = surfaces.iter().map(|s| s[0].len()).sum::<usize>().max(1) as f64;
+    let count = surfaces.iter().map(|s| s[0].len()).sum::<usize>().max(1);
     let as_minimum = |(sad, idx, k): Best| minimum_at(idx, k, sad, config);
-    let means = sums.map(|s| s as f64 / count);
     (
         as_minimum(whole),
         quadrants.map(as_minimum),
-        means.iter().sum(),
-        means,
+        sum as f64 / count as f64,
     )
 }
 

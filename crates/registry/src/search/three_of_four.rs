@@ -14,37 +14,46 @@ use super::{Minimum, SearchConfig, Surfaces, minimum_at, spread};
 /// the odometry's drift between two registered images over a changed floor).
 pub const THREE_WITHIN_PX: i32 = 8;
 
-/// The quadrant left out and the other three's minimum, if exactly one quadrant can be
-/// left out so that the other three agree (within `agree_px`, with one another and with
-/// the minimum of their sum, at its rotation) within [`THREE_WITHIN_PX`].
+/// The quadrant left out, the other three's minimum and the mean of their sum over the
+/// search, if exactly one quadrant can be left out so that the other three agree (within
+/// `agree_px`, with one another and with the minimum of their sum, at its rotation) within
+/// [`THREE_WITHIN_PX`].
 pub(super) fn three_agree(
     surfaces: &[Surfaces],
     config: &SearchConfig,
-) -> Option<(usize, Minimum)> {
+) -> Option<(usize, Minimum, f64)> {
     let mut found = None;
     for left_out in 0..4 {
         if let Some(three) = without(surfaces, left_out, config) {
             if found.is_some() {
                 return None; // two ways to read it: neither is sure
             }
-            found = Some((left_out, three));
+            found = Some((left_out, three.0, three.1));
         }
     }
     found
 }
 
-/// The minimum of the sum of the quadrants other than `left_out`, if their own minima at
-/// its rotation agree with one another and with it, and it lies near the estimate.
-fn without(surfaces: &[Surfaces], left_out: usize, config: &SearchConfig) -> Option<Minimum> {
+/// The minimum of the sum of the quadrants other than `left_out` and the sum's mean, if
+/// their own minima at its rotation agree with one another and with it, and it lies near
+/// the estimate.
+fn without(
+    surfaces: &[Surfaces],
+    left_out: usize,
+    config: &SearchConfig,
+) -> Option<(Minimum, f64)> {
     let kept = || (0..4).filter(move |&q| q != left_out);
     let mut best = (u32::MAX, 0usize, 0usize);
+    let (mut sum_all, mut count) = (0u64, 0usize);
     for (index, per_q) in surfaces.iter().enumerate() {
         let mut three = kept().map(|q| &per_q[q]);
         let (Some(a), Some(b), Some(c)) = (three.next(), three.next(), three.next()) else {
             continue;
         };
+        count += a.len();
         for (idx, ((x, y), z)) in a.iter().zip(b).zip(c).enumerate() {
             let total = x + y + z;
+            sum_all += u64::from(total);
             if total < best.0 {
                 best = (total, idx, index);
             }
@@ -66,5 +75,5 @@ fn without(surfaces: &[Surfaces], left_out: usize, config: &SearchConfig) -> Opt
     }
     let agree =
         spread(&minima, |m| m.i) <= config.agree_px && spread(&minima, |m| m.j) <= config.agree_px;
-    agree.then_some(sum)
+    agree.then_some((sum, sum_all as f64 / count.max(1) as f64))
 }
