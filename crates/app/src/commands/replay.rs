@@ -466,8 +466,8 @@ impl ReplayConfig {
             let what = format!("its {TAUGHT_PATH} attachment");
             Some(path_store::usable(loaded, &what, &params)?)
         };
-        // Logs written before the rule could leave a covered quadrant out said whether the
-        // four had to agree.
+        // Logs written before the rule could leave a quadrant out said whether the four had
+        // to agree.
         let quadrant_rule = match head.info.get("quadrant_rule").map(String::as_str) {
             Some("true") => QuadrantRule::AllFour,
             Some("false") => QuadrantRule::Off,

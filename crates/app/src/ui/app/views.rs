@@ -192,12 +192,10 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
     });
     let verdict = match rec.found.map(|f| (f.verdict, f.left_out)) {
         Some((Verdict::Accepted, None)) => "accepted".into(),
-        Some((Verdict::Accepted, Some(q))) => {
-            format!(
-                "accepted from three quadrants, the {} left out",
-                QUADRANT_NAMES[q]
-            )
-        }
+        Some((Verdict::Accepted, Some(q))) => format!(
+            "accepted from three quadrants, the {} left out",
+            QUADRANT_NAMES.get(q).unwrap_or(&"fourth")
+        ),
         Some((verdict, _)) => rejection(verdict).into(),
         None => "could not run".into(),
     };
