@@ -49,9 +49,10 @@ pub const TAUGHT_PATH: &str = "path.gtpath";
 
 /// Records the logger may fall behind by: two minutes at 70 frames a second.
 const RECORD_QUEUE: usize = 8192;
-/// Image buffers: about a second of frames at 70 Hz (3.4 MB at 224×216), as long as an SD
-/// card's write or a slow host can hold the logger up. (A quarter of a second dropped one
-/// image in a fresh-clone CI's `run` under the run_log test's load.)
+/// Image buffers: about a second of frames at 70 Hz (3.1 MB at 224×216, 15.7 MB at
+/// 512×480), as long as an SD card's write or a slow host can hold the logger up. (A
+/// quarter of a second dropped one image in a fresh-clone CI's `run` under the run_log
+/// test's load.)
 const IMAGE_BUFFERS: usize = 64;
 
 /// What the real-time thread hands the logger.
