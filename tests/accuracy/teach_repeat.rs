@@ -29,17 +29,16 @@ fn outdoor_after_a_brightness_change_and_leaves() {
     let r = run("outdoor", 1, SearchConfig::default());
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 1);
-    // Measured with the curve law on vehicle 1 (the forward leg of `sim --scenario outdoor
-    // --trips 1`, whose two legs also gave 8831 searches accepted, 751 rejected over leaves
-    // and dirt, none wrongly): deviation 0.07 mean, 2.35 max mm, the peak where the
-    // odometry erred by 2.1 mm in the 10 cm since the correction before (issue 5's ceilings:
-    // 15 / 3 mm). The search counts' bounds are still those of one leg of the paper's law on
-    // the ideal vehicle (4433 accepted, 358 rejected).
+    // Measured on 2026-12-21 with the curve law on vehicle 1 and three-nearby (one leg,
+    // 227 s here): deviation 0.08 mean, 2.39 max mm, the peak where the odometry erred by
+    // 2.1 mm in the 10 cm since the correction before (issue 5's ceilings: 15 / 3 mm);
+    // searches 4677 accepted (263 of them from three quadrants), 114 rejected over leaves
+    // and dirt, none wrongly (the paper's all-four rule: about 375 rejected a leg).
     let dev = r.repeat.deviation_mm.unwrap();
     assert!(dev.max <= 3.5, "deviation max {:.2} mm", dev.max);
     assert!(dev.mean <= 0.11, "deviation mean {:.2} mm", dev.mean);
     let a = &r.absolute_search;
-    assert!(a.accepted >= 4200 && a.rejected <= 540, "{a:?}");
+    assert!(a.rejected <= 171 && a.accepted_three >= 175, "{a:?}");
     assert_eq!(a.false_accepted, 0);
 }
 
