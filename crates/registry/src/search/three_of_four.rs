@@ -3,10 +3,9 @@
 //! image close to where the estimate expects it. A floor that is not the same place lets
 //! three of four agree by chance anywhere in the search (1 search in 1500 on the changed
 //! floors of the accuracy test, run ten times its length by hand); near the estimate,
-//! about 15 times less often. On the
-//! next day's leaves the changed quadrant could not be told by its own surface: its best
-//! match was 0.7–4 times the three's and its surface as distinct as theirs (1 − best / mean
-//! 0.23–0.81), as a leaf has edges and a midrib.
+//! about 15 times less often. On the next day's leaves the changed quadrant could not be
+//! told by its own surface: its best match was 0.7–4 times the three's and its surface as
+//! distinct as theirs (1 − best / mean 0.23–0.81), as a leaf has edges and a midrib.
 
 use super::{Minimum, SearchConfig, Surfaces, minimum_at, spread};
 
