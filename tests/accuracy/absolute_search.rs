@@ -217,7 +217,7 @@ fn a_changed_floor_is_rejected() {
 /// Leaves (40 per m², the outdoor scenario's 12 made denser) and dirt over each floor
 /// since teaching, duller light, the estimate up to 5 mm off on each axis: the paper's rule
 /// rejects every search whose four quadrants do not all agree; three-nearby (the default)
-/// takes those whose other three agree near the estimate, each as exactly, none wrongly.
+/// takes those whose other three agree near the estimate, each within 1.1 mm, none wrongly.
 #[test]
 fn leaves_since_teaching_cost_fewer_searches_with_three_quadrants() {
     let mut camera = Camera::new();
