@@ -60,6 +60,7 @@ fn main() -> Result<()> {
             search_threads: 1,
             relative: RelativeSearch::Ours,
             quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
+            heading: groundtrack_registry::HeadingFrom::Filtered,
             taught_here,
             source: "fuzz seed".into(),
             pace,

@@ -369,6 +369,7 @@ fn frameless_log(file: &Path, path: Option<Vec<u8>>, jobs: u32) {
         search_threads: 1,
         relative: RelativeSearch::Ours,
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
+        heading: groundtrack_registry::HeadingFrom::Filtered,
         taught_here: path.is_none(),
         source: "test".into(),
         pace: Pace::LockStep,

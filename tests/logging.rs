@@ -35,6 +35,7 @@ fn info() -> RunInfo {
         search_threads: 2,
         relative: RelativeSearch::Ours,
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
+        heading: groundtrack_registry::HeadingFrom::Filtered,
         taught_here: true,
         source: "test".into(),
         pace: Pace::LockStep,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use groundtrack_registry::QuadrantRule;
+use groundtrack_registry::{HeadingFrom, QuadrantRule};
 use groundtrack_sim::{Imperfection, VehicleModel};
 
 use crate::files::output_file::Overwrite;
@@ -134,6 +134,12 @@ pub struct SimArgs {
     #[arg(long, default_value = "three-nearby", value_name = "RULE",
           value_parser = |s: &str| s.parse::<QuadrantRule>())]
     pub quadrant_rule: QuadrantRule,
+    /// How the estimate takes an accepted search's turn: filtered (weighed against the
+    /// relative search's heading, which drifts far less over 5 cm) or search (whole, as the
+    /// paper's eq. 5).
+    #[arg(long, default_value = "filtered", value_name = "WAY",
+          value_parser = |s: &str| s.parse::<HeadingFrom>())]
+    pub heading: HeadingFrom,
     /// The repeat's cruise speed, m/s (the paper's 0.26; the pilot teaches at that).
     #[arg(long, default_value_t = 0.26, value_name = "M/S", value_parser = cruise_mps)]
     pub cruise_mps: f64,

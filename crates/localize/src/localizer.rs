@@ -1,14 +1,16 @@
 //! Where the vehicle is: the relative search on every frame, a ground image registered
 //! every 5 cm while recording, and while repeating an absolute search asked for near each
 //! registered image, on the searcher's pool, its result applied with eq. 5 on the frame
-//! where it is collected.
+//! where it is collected, its turn weighed against the relative search's heading
+//! ([`HeadingFilter`]).
 
 use std::collections::VecDeque;
 use std::time::Instant;
 
 use groundtrack_registry::{
-    Corrections, Geometry, GroundImage, HalfImage, PathParams, Registrar, SearchConfig,
-    SearchOutcome, SearchRequest, SearchTrigger, Searcher, TaughtPath, Verdict,
+    Corrections, Geometry, GroundImage, HalfImage, HeadingFilter, PathParams, PoseOffset,
+    Registrar, SearchConfig, SearchOutcome, SearchRequest, SearchTrigger, Searcher, TaughtPath,
+    Verdict,
 };
 use groundtrack_tracker::{GrayImage, ImagePose, Step, Tracker, TrackerConfig};
 
@@ -63,6 +65,10 @@ pub struct Localizer {
     held: VecDeque<SearchOutcome>,
     /// The corrections applied lately, for results of earlier frames to take back.
     corrections: Corrections,
+    /// How much of a search's turn the estimate takes.
+    heading: HeadingFilter,
+    /// Millimetres per full-resolution pixel, for the distance tracked.
+    mm_per_px: f64,
 }
 
 impl Localizer {
@@ -88,6 +94,7 @@ impl Localizer {
         tracker.set_flat_field(flat_field)?;
         half.set_flat_field(flat_field)?;
         let registrar = Registrar::new(path.params());
+        let heading = HeadingFilter::new(searching.config.heading);
         Ok(Localizer {
             tracker,
             half,
@@ -104,6 +111,8 @@ impl Localizer {
             last_seq: None,
             held: VecDeque::new(),
             corrections: Corrections::new(),
+            heading,
+            mm_per_px,
         })
     }
 
@@ -116,7 +125,12 @@ impl Localizer {
             _ => 1,
         };
         self.last_seq = Some(seq);
+        let before = self.tracker.pose();
         let step = self.tracker.process_after(frame, elapsed)?;
+        let moved_px = (step.pose.x_px - before.x_px).hypot(step.pose.y_px - before.y_px);
+        let lost = if step.lost.is_some() { elapsed } else { 0 };
+        self.heading
+            .tracked(moved_px * self.mm_per_px / 1000.0, lost);
         Ok((step, started.elapsed().as_secs_f64() * 1000.0))
     }
 
@@ -135,6 +149,7 @@ impl Localizer {
     pub fn restart(&mut self, pose: ImagePose) {
         self.tracker.restart(pose);
         self.corrections.clear();
+        self.heading.restart();
         self.new_leg();
     }
 
@@ -273,13 +288,17 @@ impl Localizer {
         };
         if let Ok(result) = &collected.outcome.result
             && result.verdict == Verdict::Accepted
-            && let Some(offset) = &result.offset
+            && let Some(found) = &result.offset
         {
+            let offset = PoseOffset {
+                theta_rad: (self.heading).take(found.theta_rad, result.left_out.is_some()),
+                ..*found
+            };
             let (now, then_corrected) = self.corrections.apply(
                 searched,
                 &then,
                 &self.tracker.pose(),
-                offset,
+                &offset,
                 self.last_seq.unwrap_or(0),
             );
             self.tracker.set_pose(now);

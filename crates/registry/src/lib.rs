@@ -13,12 +13,14 @@
 //! with the tracker's SAD kernels; the four quadrants' minima must agree before the
 //! correction (refined by Gauss–Newton below a pixel and a step) is accepted, and
 //! [`corrected`] applies it with the motion made meanwhile (eq. 5); [`Corrections`] does
-//! so for results that arrive late, after newer ones. The [`Searcher`] runs
+//! so for results that arrive late, after newer ones; a [`HeadingFilter`] says how much
+//! of its turn to take. The [`Searcher`] runs
 //! searches on a rayon pool of its own, one at a time, the newest request first.
 
 mod correction;
 mod geometry;
 mod half;
+mod heading;
 mod index;
 mod path;
 pub mod path_file;
@@ -29,6 +31,7 @@ mod trigger;
 pub use correction::{Corrections, PoseOffset, Rigid, corrected};
 pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 pub use half::{HALF_PAD, HalfImage};
+pub use heading::{HeadingFilter, HeadingFrom};
 pub use index::SpatialIndex;
 pub use path::{
     FRAME_SIDE_PX, GroundImage, MM_PER_PX, POSE_LIMIT_PX, PathParams, Registrar, TaughtPath,

@@ -17,7 +17,9 @@ use std::time::Duration;
 use anyhow::{Context, Result, anyhow, bail};
 use crossbeam_channel::{Receiver, bounded};
 use groundtrack_control::{ControlParams, FollowParams, Law};
-use groundtrack_registry::{PathParams, QuadrantRule, SearchConfig, TaughtPath, path_file};
+use groundtrack_registry::{
+    HeadingFrom, PathParams, QuadrantRule, SearchConfig, TaughtPath, path_file,
+};
 use groundtrack_vehicle::{
     Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError, InputState,
     Inputs,
@@ -336,6 +338,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         legs: config.legs.get(),
         images: if taught.is_empty() { images } else { 0 },
         quadrant_rule: config.search.quadrant_rule.name(),
+        heading: config.search.heading.name(),
         stopped: stopped.map(|r| r.to_string()),
         ..totals.facts()
     });
@@ -473,8 +476,14 @@ impl ReplayConfig {
             Some("false") => QuadrantRule::Off,
             _ => head.get("quadrant_rule")?,
         };
+        // Logs written before the filter took every turn whole.
+        let heading = match head.info.contains_key("heading") {
+            true => head.get("heading")?,
+            false => HeadingFrom::Search,
+        };
         let search = SearchConfig {
             quadrant_rule,
+            heading,
             ..SearchConfig::default()
         };
         // Logs written before the key existed ran ours.

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use groundtrack_control::Mode;
-use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
+use groundtrack_registry::{PathParams, TaughtPath, path_file};
 use groundtrack_vehicle::{
     Buttons, Camera, CameraError, Capture, Drive, Frame, InputError, InputState, Inputs, Truth,
 };
@@ -160,6 +160,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
         };
         let report = ended.monitor.report(RunFacts {
             quadrant_rule: config.quadrant_rule.name(),
+            heading: config.heading.name(),
             scenario,
             texture: texture.into(),
             seed,
@@ -190,10 +191,7 @@ fn start_log(
     selected: Option<&path_store::Entry>,
 ) -> Result<(LogSink, Logger)> {
     let cam = &config.camera;
-    let search = SearchConfig {
-        quadrant_rule: config.quadrant_rule,
-        ..SearchConfig::default()
-    };
+    let search = config.search();
     let info = RunInfo {
         width: cam.width,
         height: cam.height,
@@ -203,6 +201,7 @@ fn start_log(
         search_threads: SEARCH_THREADS,
         relative: RelativeSearch::Ours,
         quadrant_rule: search.quadrant_rule,
+        heading: search.heading,
         taught_here: selected.is_none(),
         source: format!("run {}", config.file.display()),
         pace: Pace::Live,
@@ -430,10 +429,7 @@ impl Session<'_> {
             clock: Clock::live(),
             flat_field: self.flat_field.clone(),
             relative: RelativeSearch::Ours,
-            search: SearchConfig {
-                quadrant_rule: self.config.quadrant_rule,
-                ..SearchConfig::default()
-            },
+            search: self.config.search(),
             search_threads: SEARCH_THREADS,
             frame_period: cam.frame_period(),
             frame_limit,

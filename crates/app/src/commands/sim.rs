@@ -193,6 +193,7 @@ fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Resul
         cruise_mps: args.cruise_mps,
         search: SearchConfig {
             quadrant_rule: args.quadrant_rule,
+            heading: args.heading,
             ..SearchConfig::default()
         },
         results: Results::no_sooner_than(

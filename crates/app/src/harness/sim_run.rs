@@ -354,6 +354,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         gate_collisions: world.pole_contacts(),
         log_images_dropped: log.as_ref().map(LogSink::images_dropped),
         quadrant_rule: search.quadrant_rule.name(),
+        heading: search.heading.name(),
         stopped,
         ..totals.facts()
     });
@@ -390,6 +391,7 @@ pub fn simulate_logged(
         search_threads: run.search_threads,
         relative: run.relative,
         quadrant_rule: run.search.quadrant_rule,
+        heading: run.search.heading,
         taught_here: run.path.is_none(),
         source: format!(
             "sim {} seed {} texture {}",

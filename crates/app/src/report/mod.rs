@@ -145,6 +145,8 @@ pub struct AbsoluteSearch {
     pub attempted: u64,
     /// Which quadrants had to agree (`search.quadrant_rule`'s names).
     pub quadrant_rule: &'static str,
+    /// How an accepted search's turn was taken (`search.heading`'s names).
+    pub heading: &'static str,
     /// Accepted and applied.
     pub accepted: u64,
     /// Of those, accepted from three quadrants, the fourth left out.
@@ -411,6 +413,7 @@ impl ReportBuilder {
             absolute_search: AbsoluteSearch {
                 attempted: self.attempted,
                 quadrant_rule: run.quadrant_rule,
+                heading: run.heading,
                 accepted: self.accepted,
                 accepted_three: self.accepted_three,
                 rejected: self.rejected,
@@ -533,6 +536,8 @@ pub struct RunFacts {
     pub searches_skipped: u64,
     /// The absolute search's quadrant rule, by name.
     pub quadrant_rule: &'static str,
+    /// How an accepted search's turn was taken, by name.
+    pub heading: &'static str,
     /// Deadline misses.
     pub deadline_misses: u64,
     /// Deadline misses during machine stalls.

@@ -2,13 +2,14 @@
 //! person teaches 0.3 m, then the step repeats it, its commands moving the camera. Each
 //! test checks one rule of the sequence against the camera's true position: registration
 //! every 5 cm and the goal at STOP, a search at each registered image and eq. 5 applied to
-//! what it finds (on the next frame and ten frames late), the legs' ends and the fresh
+//! what it finds (on the next frame and ten frames late), a search's turn far from the
+//! odometry's left out, the legs' ends and the fresh
 //! start at each, and the failsafes' order as the frame's inputs reach them.
 
 use std::num::NonZeroU32;
 
 use groundtrack_control::{Buttons, ControlParams, Drive, Link, Mode, StopReason};
-use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
+use groundtrack_registry::{GroundImage, HeadingFrom, PathParams, SearchConfig, TaughtPath};
 use groundtrack_tracker::{GrayImage, ImagePose, TrackerConfig};
 
 use super::*;
@@ -100,13 +101,21 @@ fn off(a: &ImagePose, b: &ImagePose) -> f64 {
 }
 
 fn localizer(path: TaughtPath) -> Localizer {
+    localizer_taking(path, SearchConfig::default().heading)
+}
+
+/// [`localizer`] taking the searches' turns `heading`.
+fn localizer_taking(path: TaughtPath, heading: HeadingFrom) -> Localizer {
     let flat = vec![128u8; (W * H) as usize];
     Localizer::new(
         path,
         &GrayImage::new(W, H, W as usize, &flat).unwrap(),
         TrackerConfig::for_frame(W, H),
         Searching {
-            config: SearchConfig::default(),
+            config: SearchConfig {
+                heading,
+                ..SearchConfig::default()
+            },
             threads: 1,
             thread_start: Box::new(|_| {}),
         },
@@ -232,7 +241,11 @@ fn taught() -> TaughtPath {
 /// A repeat of `legs` legs from the start, the estimate put `offset` px beside the camera.
 /// Not yet begun: PLAY is the caller's.
 fn repeat(legs: u32, offset: (f64, f64)) -> Run {
-    let path = taught();
+    repeat_on(taught(), legs, offset, SearchConfig::default().heading)
+}
+
+/// [`repeat`] of `path`, the searches' turns taken `heading`.
+fn repeat_on(path: TaughtPath, legs: u32, offset: (f64, f64), heading: HeadingFrom) -> Run {
     let start = path.start().unwrap();
     let at = ImagePose {
         x_px: start.x_px + offset.0,
@@ -240,7 +253,12 @@ fn repeat(legs: u32, offset: (f64, f64)) -> Run {
         ..start
     };
     let legs = NonZeroU32::new(legs).unwrap();
-    let step = FrameStep::repeat(localizer(path), legs, Some(at), ControlParams::default());
+    let step = FrameStep::repeat(
+        localizer_taking(path, heading),
+        legs,
+        Some(at),
+        ControlParams::default(),
+    );
     Run::new(step.unwrap(), Camera::at_start())
 }
 
@@ -314,6 +332,45 @@ fn a_repeat_searches_each_registered_image_once_and_eq_5_corrects_the_estimate()
         .map(|s| lateral(s).abs())
         .fold(0.0, f64::max);
     assert!(worst < 0.17, "{worst:.3} px off after the first correction");
+}
+
+#[test]
+fn a_search_that_turns_far_from_the_odometry_turns_the_estimate_only_the_papers_way() {
+    // Image 3 registered as if turned 2° (a search over leaves that moved since teaching
+    // errs so, now and then): its search finds the estimate 2° off where the relative
+    // search has it within a hundredth.
+    let honest = taught();
+    let mut path = TaughtPath::new(honest.params().clone());
+    for (i, pose) in honest.poses().iter().enumerate() {
+        let turned = ImagePose {
+            theta_rad: pose.theta_rad + if i == 3 { 2f64.to_radians() } else { 0.0 },
+            ..*pose
+        };
+        path.push(&GroundImage {
+            pose: turned,
+            pixels: *honest.pixels(i),
+        });
+    }
+    path.set_goal(honest.goal().unwrap());
+    let worst_heading = |heading| {
+        let mut run = repeat_on(path.clone(), 1, (0.0, 0.0), heading);
+        let mut steps = vec![run.frame(PLAY, Link::Up)];
+        steps.extend(run.until_done(2000));
+        let third = (steps.iter().filter_map(|s| s.collected.as_ref()))
+            .find(|c| c.outcome.image_index == 3)
+            .map(|c| c.applied);
+        assert_eq!(third, Some(true), "{heading:?}");
+        (steps
+            .iter()
+            .map(|s| s.estimate.theta_rad.to_degrees().abs()))
+        .fold(0.0, f64::max)
+    };
+    // The paper's eq. 5 takes the turn whole (2.02° measured); the filter leaves it out
+    // (beyond 3 σ), the estimate's heading at most the odometry's 0.018° off.
+    let whole = worst_heading(HeadingFrom::Search);
+    assert!((1.9..2.1).contains(&whole), "{whole:.3}°");
+    let filtered = worst_heading(HeadingFrom::Filtered);
+    assert!(filtered < 0.027, "{filtered:.4}°");
 }
 
 #[test]

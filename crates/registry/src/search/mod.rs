@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use crate::correction::PoseOffset;
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
+use crate::heading::HeadingFrom;
 
 /// Parameters of the absolute search. The defaults are method.md §4's.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,6 +38,9 @@ pub struct SearchConfig {
     pub agree_steps: Option<i32>,
     /// Which quadrants must agree.
     pub quadrant_rule: QuadrantRule,
+    /// How the estimate takes an accepted search's turn (not the search's own concern: the
+    /// localizer's, which takes its config from here).
+    pub heading: HeadingFrom,
     /// Below this mean absolute deviation (DN, of the evened levels: a frame's spread is
     /// brought to 24 DN, scaled by 4 at most) the registered image shows no texture and is
     /// not searched.
@@ -52,6 +56,7 @@ impl Default for SearchConfig {
             agree_px: 2,
             agree_steps: None,
             quadrant_rule: QuadrantRule::ThreeNearby,
+            heading: HeadingFrom::Filtered,
             min_texture_dn: 3.0,
         }
     }

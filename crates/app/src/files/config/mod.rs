@@ -15,7 +15,7 @@ use anyhow::{Result, anyhow, bail};
 use groundtrack_control::{
     ControlParams, FollowParams, Law, SpeedProfile, ThrottleCurve, ThrottleMap,
 };
-use groundtrack_registry::QuadrantRule;
+use groundtrack_registry::{HeadingFrom, QuadrantRule, SearchConfig};
 use groundtrack_sim::{CameraConfig, Scenario, SimConfig, VehicleModel, VehicleParams};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
@@ -167,9 +167,20 @@ pub struct RunConfig {
     pub search_late: Duration,
     /// Which quadrants of an absolute search must agree.
     pub quadrant_rule: QuadrantRule,
+    /// How the estimate takes an accepted search's turn.
+    pub heading: HeadingFrom,
 }
 
 impl RunConfig {
+    /// The absolute search's parameters this config asks for.
+    pub fn search(&self) -> SearchConfig {
+        SearchConfig {
+            quadrant_rule: self.quadrant_rule,
+            heading: self.heading,
+            ..SearchConfig::default()
+        }
+    }
+
     /// Reads and checks `file`.
     pub fn load(file: &Path) -> Result<RunConfig> {
         let text = input_file::read_text(file, MAX_BYTES, "config")?;
@@ -372,6 +383,8 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
     let late_ms = within("search.late_ms", raw.search.late_ms, SEARCH_LATE_MS)?;
     let quadrant_rule: QuadrantRule = (raw.search.quadrant_rule.parse())
         .map_err(|e| anyhow::anyhow!("{}: search.quadrant_rule: {e}", file.display()))?;
+    let heading: HeadingFrom = (raw.search.heading.parse())
+        .map_err(|e| anyhow::anyhow!("{}: search.heading: {e}", file.display()))?;
     let priority = match checked(file, "realtime.priority", raw.realtime.priority, PRIORITY)? {
         0 => None,
         p => Some(p),
@@ -389,6 +402,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         priority,
         search_late: Duration::from_secs_f64(late_ms / 1000.0),
         quadrant_rule,
+        heading,
     })
 }
 
@@ -498,6 +512,10 @@ mod tests {
                 "[search]\nquadrant_rule = \"three\"",
                 "search.quadrant_rule: no quadrant rule 'three' (one of off, all-four, \
                  three-nearby)",
+            ),
+            (
+                "[search]\nheading = \"kalman\"",
+                "search.heading: no heading 'kalman' (one of search, filtered)",
             ),
             (
                 "[realtime]\npriority = 120",

@@ -268,6 +268,8 @@ pub struct RawSearch {
     pub late_ms: f64,
     /// A `groundtrack_registry::QuadrantRule`'s name.
     pub quadrant_rule: String,
+    /// A `groundtrack_registry::HeadingFrom`'s name.
+    pub heading: String,
 }
 
 impl Default for RawSearch {
@@ -275,6 +277,7 @@ impl Default for RawSearch {
         RawSearch {
             late_ms: 0.0,
             quadrant_rule: SearchConfig::default().quadrant_rule.name().into(),
+            heading: SearchConfig::default().heading.name().into(),
         }
     }
 }

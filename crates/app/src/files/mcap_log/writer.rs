@@ -16,7 +16,7 @@ use foxglove::schemas::{
     Timestamp, Vector3,
 };
 use groundtrack_control::{ControlParams, Law, Mode};
-use groundtrack_registry::QuadrantRule;
+use groundtrack_registry::{HeadingFrom, QuadrantRule};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
@@ -52,6 +52,8 @@ pub struct RunInfo {
     pub relative: RelativeSearch,
     /// Which quadrants had to agree.
     pub quadrant_rule: QuadrantRule,
+    /// How an accepted search's turn was taken.
+    pub heading: HeadingFrom,
     /// Whether the path was taught in this run (else it is attached as `path.gtpath`).
     pub taught_here: bool,
     /// Free text: scenario, seed, texture.
@@ -76,6 +78,7 @@ impl RunInfo {
         m.insert("search_threads".into(), self.search_threads.to_string());
         m.insert("relative_search".into(), self.relative.to_string());
         m.insert("quadrant_rule".into(), self.quadrant_rule.name().into());
+        m.insert("heading".into(), self.heading.name().into());
         m.insert("taught_here".into(), self.taught_here.to_string());
         m.insert("source".into(), self.source.clone());
         let pace = match self.pace {

@@ -1,0 +1,186 @@
+//! How much of an accepted search's turn the estimate takes (beyond the paper; method.md
+//! §4, decision 0034).
+//!
+//! The paper's eq. 5 takes the search's Δθ whole. But over the 5 cm between two searches
+//! the relative search's heading drifts by 0.015° rms, while one search's heading errs by
+//! 0.065° rms with four quadrants, more with three, and over leaves that came since
+//! teaching now and then by 1–2.6° (outdoors the next day, vehicle 2: 9 of 9384 accepted
+//! searches beyond 1°). Taken whole, such a turn is wrong until the next search 5 cm on:
+//! the vehicle steers after it and the estimate drifts sideways at its angle (2.6° over
+//! 5 cm is 2.3 mm). So the heading is a one-dimensional Kalman filter: its variance grows
+//! with the distance tracked (more for a frame the relative search lost), an accepted
+//! search's turn is taken in the proportion of that variance to the sum of it and the
+//! search's, and a turn beyond three standard deviations of their sum is not taken at all
+//! (the search's position still is). The variance starts wide at every start: the vehicle
+//! is put down by hand.
+
+/// How an accepted search's turn Δθ is taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeadingFrom {
+    /// Whole, as the paper's eq. 5.
+    Search,
+    /// Weighed against the relative search's heading ([`HeadingFilter`]).
+    Filtered,
+}
+
+impl HeadingFrom {
+    /// Every way, as named in the config and the log.
+    pub const ALL: [HeadingFrom; 2] = [HeadingFrom::Search, HeadingFrom::Filtered];
+
+    /// Its name in the config (`search.heading`) and the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            HeadingFrom::Search => "search",
+            HeadingFrom::Filtered => "filtered",
+        }
+    }
+}
+
+impl std::str::FromStr for HeadingFrom {
+    type Err = String;
+
+    /// The way of that name; the error lists the names.
+    fn from_str(name: &str) -> Result<HeadingFrom, String> {
+        HeadingFrom::ALL
+            .into_iter()
+            .find(|h| h.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = HeadingFrom::ALL.iter().map(|h| h.name()).collect();
+                format!("no heading '{name}' (one of {})", names.join(", "))
+            })
+    }
+}
+
+/// Degrees squared to radians squared.
+const DEG2: f64 = (std::f64::consts::PI / 180.0) * (std::f64::consts::PI / 180.0);
+/// The relative search's heading drift, variance per metre tracked: 0.015° rms over 5 cm,
+/// measured outdoors the next day (the wider of the floors measured).
+const DRIFT_PER_M: f64 = 0.0045 * DEG2;
+/// ... and per frame it lost (carried on at the last motion): a turn that was not measured.
+const LOST_FRAME: f64 = 0.2 * 0.2 * DEG2;
+/// A search's heading error with four quadrants: 0.065° rms outdoors the next day, its
+/// outliers left out.
+const FOUR_QUADRANTS: f64 = 0.065 * 0.065 * DEG2;
+/// ... with three (a quadrant's worth of texture less, over a floor that changed): 0.25°.
+const THREE_QUADRANTS: f64 = 0.25 * 0.25 * DEG2;
+/// At a start: the vehicle put down by hand within a few degrees.
+const AT_START: f64 = 3.0 * 3.0 * DEG2;
+/// A turn farther than this many standard deviations from the estimate's is not taken.
+const GATE_SIGMAS: f64 = 3.0;
+
+/// The estimate's heading variance, and how an accepted search's turn is taken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeadingFilter {
+    from: HeadingFrom,
+    variance_rad2: f64,
+}
+
+impl HeadingFilter {
+    /// A filter at a start.
+    pub fn new(from: HeadingFrom) -> HeadingFilter {
+        HeadingFilter {
+            from,
+            variance_rad2: AT_START,
+        }
+    }
+
+    /// The vehicle put down at a start again.
+    pub fn restart(&mut self) {
+        self.variance_rad2 = AT_START;
+    }
+
+    /// The relative search tracked `metres` more, `lost` frames of them carried on
+    /// unmeasured.
+    pub fn tracked(&mut self, metres: f64, lost: u32) {
+        self.variance_rad2 += DRIFT_PER_M * metres.abs() + LOST_FRAME * f64::from(lost);
+    }
+
+    /// The turn to apply of an accepted search's `theta_rad` (from three quadrants when
+    /// `three`), the variance updated.
+    pub fn take(&mut self, theta_rad: f64, three: bool) -> f64 {
+        match self.from {
+            HeadingFrom::Search => theta_rad,
+            HeadingFrom::Filtered => {
+                let search = if three {
+                    THREE_QUADRANTS
+                } else {
+                    FOUR_QUADRANTS
+                };
+                let both = self.variance_rad2 + search;
+                if theta_rad * theta_rad > GATE_SIGMAS * GATE_SIGMAS * both {
+                    return 0.0;
+                }
+                let gain = self.variance_rad2 / both;
+                self.variance_rad2 *= 1.0 - gain;
+                gain * theta_rad
+            }
+        }
+    }
+
+    /// The heading's standard deviation now, degrees.
+    pub fn sigma_deg(&self) -> f64 {
+        self.variance_rad2.sqrt().to_degrees()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_papers_way_takes_every_turn_whole() {
+        let mut h = HeadingFilter::new(HeadingFrom::Search);
+        for theta in [0.001, -0.05, 0.3] {
+            assert_eq!(h.take(theta, false), theta);
+        }
+    }
+
+    #[test]
+    fn at_a_start_the_first_search_sets_the_heading() {
+        let mut h = HeadingFilter::new(HeadingFrom::Filtered);
+        // Put down 2° off: the first search takes 99.9 % of it.
+        let turn = 2f64.to_radians();
+        let taken = h.take(turn, false);
+        assert!((taken / turn - 1.0).abs() < 1e-3, "{taken}");
+        assert!(h.sigma_deg() < 0.07, "{}", h.sigma_deg());
+        h.restart();
+        assert!((h.sigma_deg() - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn every_5_cm_it_takes_a_fifth_of_a_turn_and_none_of_an_outlier() {
+        let mut h = HeadingFilter::new(HeadingFrom::Filtered);
+        h.take(0.0, false);
+        // Searches 5 cm apart: the gain settles at P/(P + R) ≈ 0.2 (method.md §4).
+        let mut gain = 0.0;
+        for _ in 0..200 {
+            h.tracked(0.05, 0);
+            let small = 0.01f64.to_radians();
+            gain = h.take(small, false) / small;
+        }
+        assert!((0.18..0.22).contains(&gain), "{gain}");
+        // The heading is known to 0.03°: a 2.6° turn is not taken, a 0.1° one is in part.
+        assert!(h.sigma_deg() < 0.035, "{}", h.sigma_deg());
+        h.tracked(0.05, 0);
+        assert_eq!(h.take(2.6f64.to_radians(), false), 0.0);
+        let tenth = 0.1f64.to_radians();
+        assert!(h.take(tenth, false) > 0.1 * tenth);
+        // Three quadrants count less; a metre of lost frames lets a turn in again.
+        h.tracked(0.05, 0);
+        let three = h.take(tenth, true) / tenth;
+        assert!(three < gain / 3.0, "{three}");
+        h.tracked(0.05, 70);
+        assert!(h.take(2.6f64.to_radians(), false) > 0.0);
+    }
+
+    #[test]
+    fn the_names_are_the_configs() {
+        for h in HeadingFrom::ALL {
+            assert_eq!(h.name().parse::<HeadingFrom>(), Ok(h));
+        }
+        assert_eq!(
+            "kalman".parse::<HeadingFrom>(),
+            Err("no heading 'kalman' (one of search, filtered)".into())
+        );
+    }
+}
