@@ -29,16 +29,18 @@ fn outdoor_after_a_brightness_change_and_leaves() {
     let r = run("outdoor", 1, SearchConfig::default());
     assert_eq!(r.stopped, None);
     assert_eq!(r.repeat.completed_legs, 1);
-    // Measured on 2026-12-21 with the curve law on vehicle 1 and three-nearby (one leg,
-    // 227 s here): deviation 0.08 mean, 2.39 max mm, the peak where the odometry erred by
-    // 2.1 mm in the 10 cm since the correction before (issue 5's ceilings: 15 / 3 mm);
-    // searches 4677 accepted (263 of them from three quadrants), 114 rejected over leaves
-    // and dirt, none wrongly (the paper's all-four rule: about 375 rejected a leg).
+    // Measured on 2026-12-21 with the curve law on vehicle 1, three-nearby and the heading
+    // filter (one leg, 324 s here beside another run): deviation 0.04 mean, 0.38 max mm
+    // (issue 31's ceilings outdoors: 0.3 / 1.5 mm; taking each search's turn whole, as
+    // eq. 5, 0.08 / 2.39); searches 4679 accepted (262 of them from three quadrants), 112
+    // rejected over leaves and dirt, none wrongly (the paper's all-four rule: about 375
+    // rejected a leg).
     let dev = r.repeat.deviation_mm.unwrap();
-    assert!(dev.max <= 3.5, "deviation max {:.2} mm", dev.max);
-    assert!(dev.mean <= 0.11, "deviation mean {:.2} mm", dev.mean);
+    assert!(dev.max <= 0.57, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 0.062, "deviation mean {:.3} mm", dev.mean);
     let a = &r.absolute_search;
-    assert!(a.rejected <= 171 && a.accepted_three >= 175, "{a:?}");
+    assert_eq!(a.heading, "filtered");
+    assert!(a.rejected <= 168 && a.accepted_three >= 175, "{a:?}");
     assert_eq!(a.false_accepted, 0);
 }
 
