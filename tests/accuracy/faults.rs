@@ -157,8 +157,9 @@ fn the_absolute_search_half_a_second_late() {
 }
 
 /// The paper's search time (200 ms: 14 frames at 70 Hz) on each of the five imperfect
-/// vehicles (issue 31 asks at most 3 mm): measured 0.25–0.72 mm at most, 0.08–0.13 on
-/// average.
+/// vehicles (issue 31 asks at most 3 mm): measured 0.21–0.44 mm at most, 0.05–0.14 on
+/// average either way (taking each search's turn whole, before the heading filter:
+/// 0.25–0.72 and 0.08–0.13).
 #[test]
 fn the_absolute_search_at_the_papers_200_ms_on_five_vehicles() {
     for seed in 1..=5 {
@@ -176,21 +177,21 @@ fn the_absolute_search_at_the_papers_200_ms_on_five_vehicles() {
         let line = serde_json::to_string(&r).unwrap();
         println!("vehicle {seed}, results 200 ms late: {line}");
         assert_eq!(r.absolute_search.taken_frames_after.max, 14.0);
-        assert_on_the_path(&r, 1.1, 0.2, 80);
+        assert_on_the_path(&r, 0.66, 0.2, 80);
     }
 }
 
 /// A metre of floor changed after teaching — a carpet laid over 1.5–2.5 m of a 4 m
 /// straight — where no search can be accepted: the vehicle drives it by odometry alone,
 /// on each of the five imperfect vehicles; what it deviates (issue 31). Measured: at most
-/// 5.51, 3.05, 7.77, 2.83 and 1.26 mm (the ideal vehicle 3.21; without the carpet 0.26),
-/// on average 1.13, 0.60, 1.32, 0.65 and 0.33; 22–23 searches rejected, none wrongly. The
-/// peak is the odometry's error over the carpet: on vehicles 1–4 it lies 1 cm after the
-/// first correction past it, which moves the estimate 2.8–7.6 mm after 1.15–1.20 m without
-/// one. Which vehicle drifts most changes with any change to how it drives onto the
-/// carpet (before the law's camera term was mended: 1.80, 3.02, 10.47, 1.72, 1.00), so the
-/// bounds are on the five together: the worst max, and the mean of their means, 1.5 times
-/// the figures (7.77 and 0.80 mm).
+/// 0.51, 0.53, 1.07, 1.01 and 0.75 mm, on average 0.10, 0.14, 0.12, 0.14 and 0.18; 21–22
+/// searches rejected, none wrongly. On vehicles 1, 3 and 4 the peak lies 1 cm after the
+/// first correction past the carpet, which moves the estimate 0.4–1.0 mm after 1.10–1.15 m
+/// without one. Taking each search's turn whole (before the heading filter) it was 5.51,
+/// 3.05, 7.77, 2.83 and 1.26 mm (where the filter made the difference was not looked at
+/// frame by frame). Which vehicle drifts most changes with any change to how it
+/// drives onto the carpet, so the bounds are on the five together: the worst max, and the
+/// mean of their means, 1.5 times the figures (1.07 and 0.14 mm).
 #[test]
 fn a_metre_without_a_correction_on_five_vehicles() {
     let (mut worst_mm, mut means_mm) = (0.0, 0.0);
@@ -218,7 +219,7 @@ fn a_metre_without_a_correction_on_five_vehicles() {
         means_mm += dev.mean / 5.0;
     }
     assert!(
-        worst_mm <= 11.7 && means_mm <= 1.2,
+        worst_mm <= 1.6 && means_mm <= 0.21,
         "worst {worst_mm:.2} mm, mean {means_mm:.2} mm"
     );
 }
