@@ -117,8 +117,9 @@ impl HeadingFilter {
         }
     }
 
-    /// The heading's standard deviation now, degrees.
-    pub fn sigma_deg(&self) -> f64 {
+    /// The heading's standard deviation now, degrees (for the tests).
+    #[cfg(test)]
+    fn sigma_deg(&self) -> f64 {
         self.variance_rad2.sqrt().to_degrees()
     }
 }
