@@ -41,13 +41,7 @@ impl std::str::FromStr for HeadingFrom {
 
     /// The way of that name; the error lists the names.
     fn from_str(name: &str) -> Result<HeadingFrom, String> {
-        HeadingFrom::ALL
-            .into_iter()
-            .find(|h| h.name() == name)
-            .ok_or_else(|| {
-                let names: Vec<&str> = HeadingFrom::ALL.iter().map(|h| h.name()).collect();
-                format!("no heading '{name}' (one of {})", names.join(", "))
-            })
+        crate::named::parse(&HeadingFrom::ALL, HeadingFrom::name, name, "heading")
     }
 }
 

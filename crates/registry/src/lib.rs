@@ -22,6 +22,7 @@ mod geometry;
 mod half;
 mod heading;
 mod index;
+mod named;
 mod path;
 pub mod path_file;
 mod search;

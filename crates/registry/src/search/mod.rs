@@ -98,13 +98,12 @@ impl std::str::FromStr for QuadrantRule {
 
     /// The rule of that name; the error lists the names.
     fn from_str(name: &str) -> Result<QuadrantRule, String> {
-        QuadrantRule::ALL
-            .into_iter()
-            .find(|r| r.name() == name)
-            .ok_or_else(|| {
-                let names: Vec<&str> = QuadrantRule::ALL.iter().map(|r| r.name()).collect();
-                format!("no quadrant rule '{name}' (one of {})", names.join(", "))
-            })
+        crate::named::parse(
+            &QuadrantRule::ALL,
+            QuadrantRule::name,
+            name,
+            "quadrant rule",
+        )
     }
 }
 
