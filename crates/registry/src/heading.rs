@@ -11,8 +11,10 @@
 //! with the distance tracked (more for a frame the relative search lost), an accepted
 //! search's turn is taken in the proportion of that variance to the sum of it and the
 //! search's, and a turn beyond three standard deviations of their sum is not taken at all
-//! (the search's position still is). The variance starts wide at every start: the vehicle
-//! is put down by hand.
+//! (the search's position still is). The variance starts wide on every leg: on the first
+//! the vehicle was put down by hand; on the others, standing where the last one ended, it
+//! could be kept, but is not (the first search of a leg takes its turn whole: the largest
+//! heading error after a search on vehicle 2's run outdoors, 0.34°, is one).
 
 /// How an accepted search's turn Δθ is taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,7 +80,7 @@ impl HeadingFilter {
         }
     }
 
-    /// The vehicle put down at a start again.
+    /// A leg starts.
     pub fn restart(&mut self) {
         self.variance_rad2 = AT_START;
     }
