@@ -27,20 +27,21 @@ pub fn run(scenario: &str, legs: u32, search: SearchConfig) -> Report {
     r
 }
 
-/// The bounds every indoor run must meet: just above what one and 10.5 round trips measure
-/// on vehicle 1 with the curve law (deviation 0.06–0.07 mean, 0.32–0.35 max mm; heading
-/// 0.04°; correction found 0.12–0.14 mm mean; true error after it 0.03 mm), inside issue
-/// 31's ceilings (0.5 / 2.0 mm, 0.1°) and the paper's 4.4 / 20.3 mm, 0.69°, 0.63 mm.
-/// (The paper's law on the ideal vehicle measured 1.41–1.42 / 3.39–3.44 mm, 0.26°; the
-/// curve law before its camera term was mended 0.12 / 0.46–0.52 mm.)
+/// The bounds every indoor run must meet: just above what two and 10.5 round trips measure
+/// on vehicle 1 with the curve law and the heading filter (deviation 0.05 mean, 0.24 max
+/// mm; heading 0.05°; correction found 0.11–0.13 mm mean; true error after it 0.03 mm),
+/// inside issue 31's ceilings (0.5 / 2.0 mm, 0.1°) and the paper's 4.4 / 20.3 mm, 0.69°,
+/// 0.63 mm. (Taking each search's turn whole: 0.06–0.07 / 0.32–0.35 mm, 0.04°; the paper's
+/// law on the ideal vehicle 1.41–1.42 / 3.39–3.44 mm, 0.26°; the curve law before its
+/// camera term was mended 0.12 / 0.46–0.52 mm.)
 pub fn assert_indoor(r: &Report) {
     let rp = &r.repeat;
     assert_eq!(r.stopped, None);
     assert_eq!(rp.completed_legs, rp.legs);
     assert_eq!(rp.gate_collisions, 0, "a pole was touched");
     let dev = rp.deviation_mm.unwrap();
-    assert!(dev.max <= 0.53, "deviation max {:.2} mm", dev.max);
-    assert!(dev.mean <= 0.11, "deviation mean {:.2} mm", dev.mean);
+    assert!(dev.max <= 0.36, "deviation max {:.2} mm", dev.max);
+    assert!(dev.mean <= 0.08, "deviation mean {:.3} mm", dev.mean);
     let heading = rp.heading_deviation_deg.unwrap();
     assert!(heading.mean <= 0.07, "heading mean {:.3}°", heading.mean);
     assert!(
