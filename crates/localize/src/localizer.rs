@@ -291,7 +291,7 @@ impl Localizer {
             && let Some(found) = &result.offset
         {
             let offset = PoseOffset {
-                theta_rad: (self.heading).take(found.theta_rad, result.left_out.is_some()),
+                theta_rad: self.heading.take(found.theta_rad, result.left_out),
                 ..*found
             };
             let (now, then_corrected) = self.corrections.apply(

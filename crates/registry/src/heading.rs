@@ -50,14 +50,15 @@ impl std::str::FromStr for HeadingFrom {
 /// Degrees squared to radians squared.
 const DEG2: f64 = (std::f64::consts::PI / 180.0) * (std::f64::consts::PI / 180.0);
 /// The relative search's heading drift, variance per metre tracked: 0.015° rms over 5 cm,
-/// measured outdoors the next day (the wider of the floors measured).
+/// measured outdoors the next day.
 const DRIFT_PER_M: f64 = 0.0045 * DEG2;
 /// ... and per frame it lost (carried on at the last motion): a turn that was not measured.
 const LOST_FRAME: f64 = 0.2 * 0.2 * DEG2;
-/// A search's heading error with four quadrants: 0.065° rms outdoors the next day, its
-/// outliers left out.
+/// A search's heading error with four quadrants outdoors the next day: 0.059° rms without
+/// the turns beyond 0.3°, 0.073° with them.
 const FOUR_QUADRANTS: f64 = 0.065 * 0.065 * DEG2;
-/// ... with three (a quadrant's worth of texture less, over a floor that changed): 0.25°.
+/// ... with three (a quadrant's worth of texture less, over a floor that changed): 0.085°
+/// median, 0.43° at the 90th percentile.
 const THREE_QUADRANTS: f64 = 0.25 * 0.25 * DEG2;
 /// At a start: the vehicle put down by hand within a few degrees.
 const AT_START: f64 = 3.0 * 3.0 * DEG2;
@@ -91,16 +92,15 @@ impl HeadingFilter {
         self.variance_rad2 += DRIFT_PER_M * metres.abs() + LOST_FRAME * f64::from(lost);
     }
 
-    /// The turn to apply of an accepted search's `theta_rad` (from three quadrants when
-    /// `three`), the variance updated.
-    pub fn take(&mut self, theta_rad: f64, three: bool) -> f64 {
+    /// The turn to apply of an accepted search's `theta_rad` (from three quadrants when one
+    /// was `left_out`), the variance updated.
+    pub fn take(&mut self, theta_rad: f64, left_out: Option<usize>) -> f64 {
         match self.from {
             HeadingFrom::Search => theta_rad,
             HeadingFrom::Filtered => {
-                let search = if three {
-                    THREE_QUADRANTS
-                } else {
-                    FOUR_QUADRANTS
+                let search = match left_out {
+                    Some(_) => THREE_QUADRANTS,
+                    None => FOUR_QUADRANTS,
                 };
                 let both = self.variance_rad2 + search;
                 if theta_rad * theta_rad > GATE_SIGMAS * GATE_SIGMAS * both {
@@ -128,7 +128,7 @@ mod tests {
     fn the_papers_way_takes_every_turn_whole() {
         let mut h = HeadingFilter::new(HeadingFrom::Search);
         for theta in [0.001, -0.05, 0.3] {
-            assert_eq!(h.take(theta, false), theta);
+            assert_eq!(h.take(theta, None), theta);
         }
     }
 
@@ -137,7 +137,7 @@ mod tests {
         let mut h = HeadingFilter::new(HeadingFrom::Filtered);
         // Put down 2° off: the first search takes 99.9 % of it.
         let turn = 2f64.to_radians();
-        let taken = h.take(turn, false);
+        let taken = h.take(turn, None);
         assert!((taken / turn - 1.0).abs() < 1e-3, "{taken}");
         assert!(h.sigma_deg() < 0.07, "{}", h.sigma_deg());
         h.restart();
@@ -147,27 +147,27 @@ mod tests {
     #[test]
     fn every_5_cm_it_takes_a_fifth_of_a_turn_and_none_of_an_outlier() {
         let mut h = HeadingFilter::new(HeadingFrom::Filtered);
-        h.take(0.0, false);
+        h.take(0.0, None);
         // Searches 5 cm apart: the gain settles at P/(P + R) ≈ 0.2 (method.md §4).
         let mut gain = 0.0;
         for _ in 0..200 {
             h.tracked(0.05, 0);
             let small = 0.01f64.to_radians();
-            gain = h.take(small, false) / small;
+            gain = h.take(small, None) / small;
         }
         assert!((0.18..0.22).contains(&gain), "{gain}");
         // The heading is known to 0.03°: a 2.6° turn is not taken, a 0.1° one is in part.
         assert!(h.sigma_deg() < 0.035, "{}", h.sigma_deg());
         h.tracked(0.05, 0);
-        assert_eq!(h.take(2.6f64.to_radians(), false), 0.0);
+        assert_eq!(h.take(2.6f64.to_radians(), None), 0.0);
         let tenth = 0.1f64.to_radians();
-        assert!(h.take(tenth, false) > 0.1 * tenth);
+        assert!(h.take(tenth, None) > 0.1 * tenth);
         // Three quadrants count less; a metre of lost frames lets a turn in again.
         h.tracked(0.05, 0);
-        let three = h.take(tenth, true) / tenth;
+        let three = h.take(tenth, Some(0)) / tenth;
         assert!(three < gain / 3.0, "{three}");
         h.tracked(0.05, 70);
-        assert!(h.take(2.6f64.to_radians(), false) > 0.0);
+        assert!(h.take(2.6f64.to_radians(), None) > 0.0);
     }
 
     #[test]
