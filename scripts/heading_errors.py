@@ -91,6 +91,8 @@ def main():
     if drift:
         rms = math.sqrt(sum(d * d for d in drift) / len(drift))
         print(percentiles(drift, "change between two searches") + f", rms {rms:.4f}°")
+    beyond = sum(1 for s in known if abs(after[s["seq"]]) > 1.0)
+    print(f"beyond 1° after a search: {beyond} of {len(known)}")
     worst = sorted(known, key=lambda s: -abs(after[s["seq"]]))[:5]
     for s in worst:
         turned = math.degrees(s["after"][2] - s["before"][2])

@@ -21,8 +21,9 @@ use groundtrack_vehicle::Pose2;
 
 /// The run's timing is this virtual machine's as much as ours: once in a CI run (on
 /// 2026-12-22) one of 783 frames was 0.2 ms late outside the stalls the watch counts, with
-/// 124 of them in the 12 s run (2–62 in seven runs alone since, none late). So a run wrong
-/// only in its time runs again, up to three times; every other check fails at once.
+/// 124 of them in the 12 s run (eight runs alone since, none late; 2–62 stalls in the four
+/// that printed them). So a run wrong only in its time runs again, up to three times;
+/// every other check fails at once.
 #[test]
 fn a_stalled_window_never_delays_a_command() {
     let mut late = String::new();
