@@ -1,6 +1,7 @@
 //! The command line: every subcommand is listed here, including those that
 //! later issues implement (they answer "not implemented yet" with exit 2 for now).
 
+use std::num::NonZeroU32;
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
@@ -64,6 +65,17 @@ pub struct SimArgs {
     /// Round trips to repeat (a half trip ends at the goal: 10.5 is 21 legs).
     #[arg(long, default_value_t = 2.0)]
     pub trips: f64,
+    /// Outdoors: repeat this many days after teaching (1, the next day: leaves and dirt;
+    /// later, more of them moved, spots scuffed, other light; docs/floors.md).
+    #[arg(long, default_value_t = NonZeroU32::MIN, value_name = "N",
+          value_parser = parse_day)]
+    pub day: NonZeroU32,
+    /// Outdoors: wet patches along the path (darker, flatter, the LEDs glinting in them).
+    #[arg(long)]
+    pub wet: bool,
+    /// Outdoors: a thin cover of sand over a stretch of each straight.
+    #[arg(long)]
+    pub sand: bool,
     /// Seed of the simulated world.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -150,6 +162,17 @@ fn cruise_mps(text: &str) -> Result<f64, String> {
     let v: f64 = text.parse().map_err(|e| format!("{e}"))?;
     crate::bounds::CRUISE_MPS.check(v)
 }
+
+/// Days after teaching, 1 to [`MAX_DAY`].
+fn parse_day(text: &str) -> Result<NonZeroU32, String> {
+    match text.parse::<u32>() {
+        Ok(day @ 1..=MAX_DAY) => Ok(NonZeroU32::MIN.saturating_add(day - 1)),
+        _ => Err(format!("expected a day from 1 to {MAX_DAY}")),
+    }
+}
+
+/// The latest day `sim --day` simulates.
+pub const MAX_DAY: u32 = 365;
 
 /// A steering law, as `sim --law` names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -18,7 +18,7 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
-use crate::floor::{Appearance, Blob, Floor, Phase, Region};
+use crate::floor::{Appearance, Blob, Finish, Floor, Phase, Region};
 use crate::render_simd::{
     Exposure, Kernel, RowJob, Wrap, accumulate_row, expose_row, to_fixed_8, with_kernel,
 };
@@ -203,6 +203,8 @@ pub struct CameraRenderer {
     config: CameraConfig,
     /// Gain × illumination per pixel.
     gain_map: Vec<f32>,
+    /// The LEDs' reflections in a glossy surface, DN per pixel ([`glint_map`]).
+    glints: Vec<f32>,
     /// Standard-normal samples, drawn once (an array: a masked index needs no bounds check).
     normals: Box<[f32; NORMALS]>,
     regions: Vec<Region>,
@@ -328,9 +330,11 @@ impl CameraRenderer {
         let normals = Box::new(std::array::from_fn(|_| {
             rng.sample::<f32, _>(StandardNormal)
         }));
+        let glints = glint_map(config.width as usize, config.height as usize);
         CameraRenderer {
             config,
             gain_map,
+            glints,
             normals,
             regions: Vec::new(),
             blobs: Vec::new(),
@@ -415,7 +419,7 @@ impl CameraRenderer {
         };
         floor.blobs_near(
             mid.position(),
-            reach_mm / 1000.0 + 0.04,
+            reach_mm / 1000.0,
             phase,
             &mut self.blobs,
         );
@@ -429,6 +433,7 @@ impl CameraRenderer {
             source,
             look: floor.look(phase),
             blobs: &self.blobs,
+            glints: &self.glints,
             placement: Placement {
                 origin_mm,
                 mm_per_px,
@@ -515,6 +520,7 @@ struct FrameJob<'a> {
     source: Source<'a>,
     look: Appearance,
     blobs: &'a [Blob],
+    glints: &'a [f32],
     placement: Placement,
     light: Light<'a>,
     kernel: Kernel,
@@ -563,7 +569,8 @@ impl FrameJob<'_> {
             }
         }
         for blob in self.blobs {
-            paint_blob(g, rows.clone(), self.maps, &self.placement, blob, radiance);
+            let glints = (blob.finish == Finish::Glossy).then_some(self.glints);
+            paint_blob(g, rows.clone(), self.maps, &self.placement, blob, glints, radiance);
         }
         self.expose(rows.start, radiance, out, &mut scratch.noise_row);
     }
@@ -603,6 +610,31 @@ impl FrameJob<'_> {
             );
         }
     }
+}
+
+/// The camera's LEDs as a glossy (wet) floor reflects them: four spots that stay where they
+/// are in the image as the camera moves, 150 DN at their centre, 10 pixels in standard
+/// deviation, a quarter of the frame's width and height from its centre.
+fn glint_map(width: usize, height: usize) -> Vec<f32> {
+    const PEAK_DN: f32 = 150.0;
+    const SIGMA_PX: f32 = 10.0;
+    let (cx, cy) = (width as f32 / 2.0, height as f32 / 2.0);
+    let spots = [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+        .map(|(sx, sy)| (cx + sx * width as f32 / 4.0, cy + sy * height as f32 / 4.0));
+    let mut map = Vec::with_capacity(width * height);
+    for v in 0..height {
+        for u in 0..width {
+            let glint: f32 = spots
+                .iter()
+                .map(|&(x, y)| {
+                    let d2 = (u as f32 - x).powi(2) + (v as f32 - y).powi(2);
+                    PEAK_DN * (-d2 / (2.0 * SIGMA_PX * SIGMA_PX)).exp()
+                })
+                .sum();
+            map.push(glint);
+        }
+    }
+    map
 }
 
 /// Frame size and distortion coefficient, shared by the sampling loops.
@@ -760,6 +792,7 @@ fn paint_blob(
     maps: &[SubMap],
     placement: &Placement,
     blob: &Blob,
+    glints: Option<&[f32]>,
     radiance: &mut [f32],
 ) {
     let Placement {
@@ -803,7 +836,11 @@ fn paint_blob(
                     } else {
                         1.0
                     };
-                    shade += (rib * (1.0 - 0.2 * rho2)) as f32;
+                    let edge = match blob.finish {
+                        Finish::Rounded => 1.0 - 0.2 * rho2,
+                        Finish::Flat | Finish::Glossy => 1.0,
+                    };
+                    shade += (rib * edge) as f32;
                 }
             }
             if cover > 0.0 {
@@ -811,6 +848,9 @@ fn paint_blob(
                 let value = blob.value * shade / cover;
                 let alpha = blob.opacity * cover * inv_n;
                 radiance[i] += alpha * (value - radiance[i]);
+                if let Some(glints) = glints {
+                    radiance[i] += cover * inv_n * glints[v * g.width + u];
+                }
             }
         }
     }

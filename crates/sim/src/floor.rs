@@ -1,6 +1,7 @@
 //! The simulated floor: a base texture, rectangular regions laid over it (a carpet tile, a
-//! stretch of asphalt), scattered objects (leaves, dirt), and an appearance (brightness)
-//! that can differ between teaching and repeating.
+//! stretch of asphalt), scattered objects (leaves, dirt, scuffs, sand grains), large
+//! patches (a wet patch, a film of sand), and an appearance (brightness) that can differ
+//! between teaching and repeating. [`crate::floor_change`] makes the changes of days.
 
 use glam::DVec2;
 
@@ -102,6 +103,23 @@ pub enum OverlayKind {
     Leaves,
     /// Dirt and crumbs: small dark specks 2–10 mm across.
     Dirt,
+    /// Scuffs: worn spots 30–80 mm across, lighter and smoother than the floor around.
+    Scuffs,
+    /// Sand grains: light specks 0.8–2.4 mm across.
+    Grains,
+}
+
+impl OverlayKind {
+    /// The largest semi-axis of its objects, metres: how far beyond a frame's edge an
+    /// object's centre may lie and still show.
+    pub const fn reach_m(self) -> f64 {
+        match self {
+            OverlayKind::Leaves => 0.035,
+            OverlayKind::Dirt => 0.005,
+            OverlayKind::Scuffs => 0.04,
+            OverlayKind::Grains => 0.0012,
+        }
+    }
 }
 
 /// Objects scattered at random (deterministically from `seed`) over an area.
@@ -117,6 +135,31 @@ pub struct Overlay {
     pub when: When,
     /// Seed of their placement.
     pub seed: u64,
+    /// The share of them that is there (1: all): each object is kept or not by a draw of
+    /// its own, the same whatever the share, so a smaller share keeps a subset of a
+    /// larger one's (the leaves still there days later).
+    pub keep: f64,
+}
+
+/// A large patch laid on the floor (a wet patch, a film of sand), present in some phases.
+#[derive(Clone, Debug)]
+pub struct Patch {
+    /// Its shape, level and finish.
+    pub blob: Blob,
+    /// When it is there.
+    pub when: When,
+}
+
+/// How an object's surface looks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Finish {
+    /// Rounded: a little darker towards its edge (a leaf, a speck).
+    Rounded,
+    /// Flat: one level over the whole object (a scuff, a film of sand).
+    Flat,
+    /// Flat and glossy: the camera's LEDs show in it as glints that move with the camera
+    /// (a wet patch).
+    Glossy,
 }
 
 /// One scattered object: an ellipse on the floor.
@@ -136,6 +179,8 @@ pub struct Blob {
     pub opacity: f32,
     /// Whether it has a darker midrib along its major axis (a leaf).
     pub midrib: bool,
+    /// Its surface.
+    pub finish: Finish,
 }
 
 /// The floor's brightness in one phase: `texel × gain + offset`.
@@ -168,6 +213,8 @@ pub struct Floor {
     pub regions: Vec<Region>,
     /// Scattered objects.
     pub overlays: Vec<Overlay>,
+    /// Large patches, over the scattered objects.
+    pub patches: Vec<Patch>,
     /// Brightness while teaching.
     pub teach_look: Appearance,
     /// Brightness while repeating.
@@ -181,6 +228,7 @@ impl Floor {
             textures: vec![texture],
             regions: Vec::new(),
             overlays: Vec::new(),
+            patches: Vec::new(),
             teach_look: Appearance::default(),
             repeat_look: Appearance::default(),
         }
@@ -228,10 +276,12 @@ impl Floor {
         single
     }
 
-    /// The overlay objects (active in `phase`) whose centre lies within `r` of `c`, into `out`.
+    /// The objects (active in `phase`) that may show within `r` of `c`, into `out`: the
+    /// scattered ones whose centre lies within `r` and their size, then the patches.
     pub fn blobs_near(&self, c: DVec2, r: f64, phase: Phase, out: &mut Vec<Blob>) {
         out.clear();
         for overlay in self.overlays.iter().filter(|o| o.when.active(phase)) {
+            let r = r + overlay.kind.reach_m();
             let lo = ((c - r) / OVERLAY_CELL_M).floor();
             let hi = ((c + r) / OVERLAY_CELL_M).floor();
             for cy in lo.y as i64..=hi.y as i64 {
@@ -244,6 +294,12 @@ impl Floor {
                 }
             }
         }
+        let patches = self.patches.iter().filter(|p| p.when.active(phase));
+        out.extend(
+            patches
+                .filter(|p| p.blob.center.distance(c) <= r + p.blob.semi_major_m)
+                .map(|p| p.blob),
+        );
     }
 }
 
@@ -263,7 +319,11 @@ fn cell_blobs(overlay: &Overlay, cx: i64, cy: i64, mut emit: impl FnMut(Blob)) {
         p *= mean / f64::from(count);
         cdf += p;
     }
+    // Whether each object is kept: draws of their own, so that the objects' shapes do
+    // not depend on the share kept.
+    let mut kept = Hash(h.0 ^ 0x5DEE_CE66_D1CE_4E5B);
     for _ in 0..count {
+        let keep = kept.unit() < overlay.keep;
         let center = DVec2::new(
             (cx as f64 + h.unit()) * OVERLAY_CELL_M,
             (cy as f64 + h.unit()) * OVERLAY_CELL_M,
@@ -282,6 +342,7 @@ fn cell_blobs(overlay: &Overlay, cx: i64, cy: i64, mut emit: impl FnMut(Blob)) {
                     value: (50.0 + 170.0 * h.unit()) as f32,
                     opacity: 1.0,
                     midrib: true,
+                    finish: Finish::Rounded,
                 }
             }
             OverlayKind::Dirt => {
@@ -294,18 +355,48 @@ fn cell_blobs(overlay: &Overlay, cx: i64, cy: i64, mut emit: impl FnMut(Blob)) {
                     value: (20.0 + 50.0 * h.unit()) as f32,
                     opacity: (0.5 + 0.5 * h.unit()) as f32,
                     midrib: false,
+                    finish: Finish::Rounded,
+                }
+            }
+            OverlayKind::Scuffs => {
+                let major = 0.015 + 0.025 * h.unit();
+                Blob {
+                    center,
+                    semi_major_m: major,
+                    semi_minor_m: major * (0.3 + 0.4 * h.unit()),
+                    angle_rad: h.unit() * std::f64::consts::TAU,
+                    value: (150.0 + 40.0 * h.unit()) as f32,
+                    opacity: (0.35 + 0.2 * h.unit()) as f32,
+                    midrib: false,
+                    finish: Finish::Flat,
+                }
+            }
+            OverlayKind::Grains => {
+                let major = 0.0004 + 0.0008 * h.unit();
+                Blob {
+                    center,
+                    semi_major_m: major,
+                    semi_minor_m: major * (0.6 + 0.4 * h.unit()),
+                    angle_rad: h.unit() * std::f64::consts::TAU,
+                    value: (150.0 + 70.0 * h.unit()) as f32,
+                    opacity: (0.6 + 0.3 * h.unit()) as f32,
+                    midrib: false,
+                    finish: Finish::Rounded,
                 }
             }
         };
-        emit(blob);
+        if keep {
+            emit(blob);
+        }
     }
 }
 
 /// A tiny counter hash (SplitMix64) for placing overlay objects without storing them.
-struct Hash(u64);
+pub(crate) struct Hash(pub(crate) u64);
 
 impl Hash {
-    fn unit(&mut self) -> f64 {
+    /// The next draw, uniform in 0..1.
+    pub(crate) fn unit(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -6,6 +6,7 @@
 //!
 //! - [`procedural`] and [`texture`]: floor textures, made or loaded from PNG;
 //! - [`floor`]: regions, scattered leaves and dirt, and changes between teach and repeat;
+//!   [`floor_change`]: the floor days later, wet, or under sand;
 //! - [`camera`]: the camera model and its renderer;
 //! - [`kinematics`]: the four-wheel-steering vehicle, and [`actuators`]: its servos, ESC and
 //!   camera mount, ideal or imperfect;
@@ -15,6 +16,7 @@
 pub mod actuators;
 pub mod camera;
 pub mod floor;
+pub mod floor_change;
 pub mod kinematics;
 pub mod pilot;
 pub mod procedural;
@@ -28,6 +30,7 @@ pub mod world;
 pub use actuators::{Actuators, EscParams, Imperfection, ServoParams};
 pub use camera::{CameraConfig, CameraRenderer, expected_image_motion};
 pub use floor::{Appearance, Floor, Phase};
+pub use floor_change::{ChangeFacts, Cover, FloorChange, Weather};
 pub use kinematics::{Vehicle, VehicleModel, VehicleParams};
 pub use pilot::{Pilot, PilotConfig, PilotStage};
 pub use procedural::Material;
@@ -51,4 +54,7 @@ pub enum SimError {
     /// The scenario name is not one of [`SCENARIOS`].
     #[error("unknown scenario '{0}' (expected one of: straight, indoor, outdoor, carpet)")]
     UnknownScenario(String),
+    /// A change of the floor asked of a scenario whose floor does not change.
+    #[error("scenario '{0}': only the outdoor scenario's floor changes from day to day")]
+    Unchanging(String),
 }

@@ -4,7 +4,8 @@
 use glam::DVec2;
 
 use crate::SimError;
-use crate::floor::{Appearance, Floor, Overlay, OverlayKind, Rect, Region, When};
+use crate::floor::{Appearance, Floor, Rect, Region, When};
+use crate::floor_change::{ChangeFacts, FloorChange};
 use crate::procedural::{Material, TILE_TEXELS};
 use crate::route::{Route, Segment};
 use crate::texture::Texture;
@@ -36,6 +37,9 @@ pub struct Scenario {
     pub route_textures: usize,
     /// Centres of the gate poles, each [`POLE_RADIUS_M`] in radius.
     pub poles: Vec<DVec2>,
+    /// How the floor changed since teaching, if the scenario's floor changes by days
+    /// ([`FloorChange`]; the outdoor one's).
+    pub change: Option<ChangeFacts>,
 }
 
 impl Scenario {
@@ -58,6 +62,7 @@ impl Scenario {
                 floor: Floor::uniform(tex(Material::WoodGrain, 0)?),
                 route_textures: 1,
                 poles: Vec::new(),
+                change: None,
             }),
             "carpet" => {
                 let mut floor = Floor::uniform(tex(Material::WoodGrain, 0)?);
@@ -73,6 +78,7 @@ impl Scenario {
                     floor,
                     route_textures: 1,
                     poles: Vec::new(),
+                    change: None,
                 })
             }
             "indoor" => indoor(tex(Material::WoodGrain, 0)?),
@@ -99,6 +105,18 @@ impl Scenario {
             .map(|(k, &m)| m.generate(seed.wrapping_add(k as u64), TILE_TEXELS))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(outdoor(textures, seed, periods.clamp(1, OUTDOOR_PERIODS)))
+    }
+
+    /// Lays `change` over the repeat's floor (the outdoor scenario's alone: its repeat is
+    /// the next day, leaves and all), objects placed from `seed`; what it laid, for the
+    /// report.
+    pub fn change_floor(&mut self, change: &FloorChange, seed: u64) -> Result<ChangeFacts, SimError> {
+        if self.change.is_none() {
+            return Err(SimError::Unchanging(self.name.clone()));
+        }
+        let facts = change.apply(&mut self.floor, &self.route, seed);
+        self.change = Some(facts.clone());
+        Ok(facts)
     }
 
     /// Replaces the textures along the route with `textures`, in order; a single texture
@@ -174,6 +192,7 @@ fn indoor(wood: Texture) -> Result<Scenario, SimError> {
         floor: Floor::uniform(wood),
         route_textures: 1,
         poles,
+        change: None,
     })
 }
 
@@ -217,37 +236,22 @@ fn outdoor(textures: Vec<Texture>, seed: u64, periods: usize) -> Scenario {
         })
         .collect();
     let route_textures = textures.len();
-    let floor = Floor {
+    let mut floor = Floor {
         textures,
         regions,
-        // The next day: duller light, leaves and dirt blown across the path.
-        overlays: vec![
-            Overlay {
-                kind: OverlayKind::Leaves,
-                area: None,
-                per_m2: 12.0,
-                when: When::RepeatOnly,
-                seed,
-            },
-            Overlay {
-                kind: OverlayKind::Dirt,
-                area: None,
-                per_m2: 150.0,
-                when: When::RepeatOnly,
-                seed: seed ^ 1,
-            },
-        ],
+        overlays: Vec::new(),
+        patches: Vec::new(),
         teach_look: Appearance::default(),
-        repeat_look: Appearance {
-            gain: 0.85,
-            offset: 6.0,
-        },
+        repeat_look: Appearance::default(),
     };
+    // The next day: duller light, leaves and dirt blown across the path.
+    let change = FloorChange::default().apply(&mut floor, &route, seed);
     Scenario {
         name: "outdoor".into(),
         route,
         floor,
         route_textures,
         poles: Vec::new(),
+        change: Some(change),
     }
 }

@@ -381,6 +381,7 @@ fn frames_are_the_same_bytes_however_the_work_is_split() {
             per_m2,
             when: When::Always,
             seed,
+            keep: 1.0,
         });
     }
     floor.teach_look.gain = 0.9;

@@ -10,7 +10,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, FromArgMatches};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
 use groundtrack_sim::{
-    POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, VehicleParams, expected_image_motion,
+    Cover, FloorChange, POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, VehicleParams,
+    Weather, expected_image_motion,
 };
 use groundtrack_vehicle::{Camera, Frame, Truth};
 use image::ColorType::L8;
@@ -347,6 +348,16 @@ pub fn build_scenario(args: &SimArgs, budget: &mut Budget) -> Result<Scenario> {
     let mut scenario = Scenario::build(&args.scenario, args.seed)?;
     if !textures.is_empty() {
         scenario.replace_textures(textures);
+    }
+    let change = FloorChange {
+        day: args.day,
+        weather: if args.wet { Weather::Wet } else { Weather::Dry },
+        cover: if args.sand { Cover::Sand } else { Cover::Bare },
+    };
+    if change != FloorChange::default() {
+        scenario
+            .change_floor(&change, args.seed)
+            .context("--day, --wet and --sand")?;
     }
     Ok(scenario)
 }

@@ -56,6 +56,7 @@ pub fn straight_on(floor: Floor) -> Scenario {
         floor,
         route_textures: 1,
         poles: Vec::new(),
+        change: None,
     }
 }
 

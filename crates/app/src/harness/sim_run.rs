@@ -260,6 +260,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     let vehicle = VehicleFacts::of(&config.vehicle, &control.throttle);
     let camera = config.camera.clone();
     let (name, seed) = (scenario.name.clone(), config.seed);
+    let floor_change = scenario.change.clone();
     let frames_per_leg =
         (scenario.route.length_m() / SLOWEST_MPS * camera.frame_rate_hz) as u64 + 1000;
     let period = Duration::from_secs_f64(camera.frame_period_s());
@@ -349,6 +350,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         texture,
         seed,
         vehicle: Some(vehicle),
+        floor_change,
         legs: legs.get(),
         images: if taught_here { 0 } else { images },
         gate_collisions: world.pole_contacts(),

@@ -8,7 +8,7 @@ pub mod vehicle;
 use groundtrack_control::{Direction, Mode, Pose2, nearest_on};
 use groundtrack_geometry::wrap_angle;
 use groundtrack_registry::IMAGE_BYTES;
-use groundtrack_sim::expected_image_motion;
+use groundtrack_sim::{ChangeFacts, expected_image_motion};
 use groundtrack_tracker::ImagePose;
 use serde::Serialize;
 
@@ -34,6 +34,9 @@ pub struct Report {
     pub seed: u64,
     /// The simulated vehicle (`null` for a real one).
     pub vehicle: Option<VehicleFacts>,
+    /// How the simulated floor changed since teaching (`null` where it does not change by
+    /// days: every scenario but outdoor, and a real floor).
+    pub floor_change: Option<FloorChangeFacts>,
     /// Frames processed.
     pub frames: u64,
     /// Simulated (or logged) seconds.
@@ -71,6 +74,51 @@ pub struct Report {
     pub log_images_dropped: Option<u64>,
     /// Why the vehicle stopped on its own, if it did.
     pub stopped: Option<String>,
+}
+
+/// The simulated floor's change since teaching (`groundtrack_sim::floor_change`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FloorChangeFacts {
+    /// Days since teaching (1: the next day).
+    pub day: u32,
+    /// Leaves per square metre (mean), and the share of the next day's still there.
+    pub leaves_per_m2: f64,
+    /// See `leaves_per_m2`.
+    pub day_1_leaves_left: f64,
+    /// Dirt specks per square metre (mean).
+    pub dirt_per_m2: f64,
+    /// Scuffed spots per square metre.
+    pub scuffs_per_m2: f64,
+    /// The light: the floor's levels × this gain, plus `light_offset` DN.
+    pub light_gain: f32,
+    /// See `light_gain`.
+    pub light_offset: f32,
+    /// Wet patches along the path, and the share of its length they cover.
+    pub wet_patches: usize,
+    /// See `wet_patches`.
+    pub wet_share: f64,
+    /// Stretches of sand, and their total length, metres.
+    pub sand_stretches: usize,
+    /// See `sand_stretches`.
+    pub sand_m: f64,
+}
+
+impl From<&ChangeFacts> for FloorChangeFacts {
+    fn from(c: &ChangeFacts) -> Self {
+        FloorChangeFacts {
+            day: c.day,
+            leaves_per_m2: c.leaves_per_m2,
+            day_1_leaves_left: c.day_1_leaves_left,
+            dirt_per_m2: c.dirt_per_m2,
+            scuffs_per_m2: c.scuffs_per_m2,
+            light_gain: c.look.0,
+            light_offset: c.look.1,
+            wet_patches: c.wet_patches,
+            wet_share: c.wet_share,
+            sand_stretches: c.sand_stretches,
+            sand_m: c.sand_m,
+        }
+    }
 }
 
 /// Teaching.
@@ -392,6 +440,7 @@ impl ReportBuilder {
             texture: run.texture,
             seed: run.seed,
             vehicle: run.vehicle,
+            floor_change: run.floor_change.as_ref().map(FloorChangeFacts::from),
             frames: self.frames,
             sim_seconds,
             wall_seconds: run.wall_seconds,
@@ -524,6 +573,8 @@ pub struct RunFacts {
     pub seed: u64,
     /// The simulated vehicle.
     pub vehicle: Option<VehicleFacts>,
+    /// How the simulated floor changed since teaching.
+    pub floor_change: Option<ChangeFacts>,
     /// Wall-clock seconds.
     pub wall_seconds: f64,
     /// Legs asked for.
