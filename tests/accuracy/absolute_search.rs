@@ -240,6 +240,7 @@ fn leaves_since_teaching_cost_fewer_searches_with_three_quadrants() {
                 per_m2,
                 when: When::RepeatOnly,
                 seed: 3 + k as u64,
+                keep: 1.0,
             })
             .collect();
         floor.repeat_look = Appearance {

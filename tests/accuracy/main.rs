@@ -17,6 +17,7 @@ mod calibration;
 mod control_loop;
 mod faults;
 mod flicker;
+mod floor_days;
 mod golden;
 mod lost_tracking;
 mod odometry;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use groundtrack_registry::{HeadingFrom, QuadrantRule};
+use groundtrack_registry::{ExperienceMode, HeadingFrom, QuadrantRule};
 use groundtrack_sim::{Imperfection, VehicleModel};
 
 use crate::files::output_file::Overwrite;
@@ -65,15 +65,17 @@ pub struct SimArgs {
     /// Round trips to repeat (a half trip ends at the goal: 10.5 is 21 legs).
     #[arg(long, default_value_t = 2.0)]
     pub trips: f64,
-    /// Outdoors: repeat this many days after teaching (1, the next day: leaves and dirt;
-    /// later, more of them moved, spots scuffed, other light; docs/floors.md).
-    #[arg(long, default_value_t = NonZeroU32::MIN, value_name = "N",
-          value_parser = parse_day)]
-    pub day: NonZeroU32,
-    /// Outdoors: wet patches along the path (darker, flatter, the LEDs glinting in them).
+    /// Repeat this many days after teaching: 1, the next day, leaves and dirt on the
+    /// floor and duller light (the outdoor scenario's repeat without it); later, some of
+    /// them moved, more come, spots scuffed, other light (docs/floors.md).
+    #[arg(long, value_name = "N", value_parser = parse_day)]
+    pub day: Option<NonZeroU32>,
+    /// Wet patches along the path (darker, flatter, the LEDs glinting in them); the next
+    /// day unless --day says otherwise.
     #[arg(long)]
     pub wet: bool,
-    /// Outdoors: a thin cover of sand over a stretch of each straight.
+    /// A thin cover of sand over 4 m of each 30.4 m; the next day unless --day says
+    /// otherwise.
     #[arg(long)]
     pub sand: bool,
     /// Seed of the simulated world.
@@ -152,6 +154,12 @@ pub struct SimArgs {
     #[arg(long, default_value = "filtered", value_name = "WAY",
           value_parser = |s: &str| s.parse::<HeadingFrom>())]
     pub heading: HeadingFrom,
+    /// Whether the path learns from the repeat: learn (try the ground as earlier repeats
+    /// found it first, and keep how it looks now; appended to --path's file) or off (the
+    /// taught images alone, as the paper).
+    #[arg(long, default_value = "learn", value_name = "MODE",
+          value_parser = |s: &str| s.parse::<ExperienceMode>())]
+    pub experiences: ExperienceMode,
     /// The repeat's cruise speed, m/s (the paper's 0.26; the pilot teaches at that).
     #[arg(long, default_value_t = 0.26, value_name = "M/S", value_parser = cruise_mps)]
     pub cruise_mps: f64,

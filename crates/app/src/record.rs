@@ -3,7 +3,7 @@
 //! MCAP log and replay read them, without any of them depending on another.
 
 use groundtrack_control::{Decision, Mode};
-use groundtrack_registry::{PoseOffset, Verdict};
+use groundtrack_registry::{PoseOffset, Source, Verdict};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{InputState, Truth};
 
@@ -33,6 +33,12 @@ pub struct SearchRecord {
     pub ms: f64,
     /// Whether it was applied.
     pub applied: bool,
+    /// What the result is of: the image as taught, or one of its experiences.
+    pub source: Source,
+    /// How many candidates (experiences, then the image as taught) were tried.
+    pub tries: usize,
+    /// Whether the frame searched was kept as another experience of the image.
+    pub kept: bool,
     /// The estimate at the searched frame, before and after the correction.
     pub before: ImagePose,
     /// See `before`.

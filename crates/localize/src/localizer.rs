@@ -7,6 +7,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
+use groundtrack_registry::experience::{self, Candidate, Experience, ExperienceMode, Source};
 use groundtrack_registry::{
     Corrections, Geometry, GroundImage, HalfImage, HeadingFilter, PathParams, PoseOffset,
     Registrar, SearchConfig, SearchOutcome, SearchRequest, SearchTrigger, Searcher, TaughtPath,
@@ -44,7 +45,13 @@ pub struct Collected {
     pub corrected_then: ImagePose,
     /// Whether it was applied.
     pub applied: bool,
+    /// Whether the frame searched was kept as an experience of the image.
+    pub kept: bool,
 }
+
+/// A search accepted with a turn within this many standard deviations of the heading
+/// filter's may teach an experience ([`experience::clear_margin`]).
+const LEARN_WITHIN_SIGMAS: f64 = 2.0;
 
 /// The relative and absolute search, registration and the taught path.
 pub struct Localizer {
@@ -69,6 +76,8 @@ pub struct Localizer {
     heading: HeadingFilter,
     /// Millimetres per full-resolution pixel, for the distance tracked.
     mm_per_px: f64,
+    /// Whether the path learns from this repeat.
+    experiences: ExperienceMode,
 }
 
 impl Localizer {
@@ -95,6 +104,11 @@ impl Localizer {
         half.set_flat_field(flat_field)?;
         let registrar = Registrar::new(path.params());
         let heading = HeadingFilter::new(searching.config.heading);
+        let experiences = searching.config.experiences;
+        let mut path = path;
+        if experiences == ExperienceMode::Learn {
+            path.experiences_mut().begin_session();
+        }
         Ok(Localizer {
             tracker,
             half,
@@ -113,6 +127,7 @@ impl Localizer {
             corrections: Corrections::new(),
             heading,
             mm_per_px,
+            experiences,
         })
     }
 
@@ -203,11 +218,22 @@ impl Localizer {
         // searches are out.
         let mut image = self.spare.pop().unwrap_or_else(|| self.half.clone());
         image.load(frame)?;
+        let taught = Candidate {
+            reference: *self.path.pixels(i),
+            pose: self.path.poses()[i],
+            source: Source::Taught,
+        };
+        let candidates = match self.experiences {
+            ExperienceMode::Off => [Some(taught), None, None, None],
+            ExperienceMode::Learn => {
+                let level_now = experience::level(&image.patch());
+                experience::candidates(self.path.experiences(), taught, i, level_now)
+            }
+        };
         let replaced = self.searcher.request(SearchRequest {
             frame_seq: seq,
             image_index: i,
-            reference: *self.path.pixels(i),
-            registered: self.path.poses()[i],
+            candidates,
             estimate,
             frame: image,
         });
@@ -284,12 +310,19 @@ impl Localizer {
         let mut collected = Collected {
             corrected_then: then,
             applied: false,
+            kept: false,
             outcome,
         };
         if let Ok(result) = &collected.outcome.result
             && result.verdict == Verdict::Accepted
             && let Some(found) = &result.offset
         {
+            let clear = experience::clear_margin(
+                result,
+                self.mm_per_px,
+                self.heading
+                    .within(found.theta_rad, result.left_out, LEARN_WITHIN_SIGMAS),
+            );
             let offset = PoseOffset {
                 theta_rad: self.heading.take(found.theta_rad, result.left_out),
                 ..*found
@@ -304,6 +337,14 @@ impl Localizer {
             self.tracker.set_pose(now);
             collected.corrected_then = then_corrected;
             collected.applied = true;
+            if clear && self.experiences == ExperienceMode::Learn {
+                collected.kept = self.path.experiences_mut().keep(Experience {
+                    image: collected.outcome.image_index as u32,
+                    session: 0,
+                    pose: then_corrected,
+                    pixels: collected.outcome.seen,
+                });
+            }
         }
         collected
     }

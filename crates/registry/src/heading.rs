@@ -65,6 +65,14 @@ const AT_START: f64 = 3.0 * 3.0 * DEG2;
 /// A turn farther than this many standard deviations from the estimate's is not taken.
 const GATE_SIGMAS: f64 = 3.0;
 
+/// A search's heading variance, from three quadrants when one was `left_out`.
+fn search_variance(left_out: Option<usize>) -> f64 {
+    match left_out {
+        Some(_) => THREE_QUADRANTS,
+        None => FOUR_QUADRANTS,
+    }
+}
+
 /// The estimate's heading variance, and how an accepted search's turn is taken.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeadingFilter {
@@ -98,19 +106,23 @@ impl HeadingFilter {
         match self.from {
             HeadingFrom::Search => theta_rad,
             HeadingFrom::Filtered => {
-                let search = match left_out {
-                    Some(_) => THREE_QUADRANTS,
-                    None => FOUR_QUADRANTS,
-                };
-                let both = self.variance_rad2 + search;
-                if theta_rad * theta_rad > GATE_SIGMAS * GATE_SIGMAS * both {
+                if !self.within(theta_rad, left_out, GATE_SIGMAS) {
                     return 0.0;
                 }
+                let both = self.variance_rad2 + search_variance(left_out);
                 let gain = self.variance_rad2 / both;
                 self.variance_rad2 *= 1.0 - gain;
                 gain * theta_rad
             }
         }
+    }
+
+    /// Whether a search's turn `theta_rad` (from three quadrants when one was `left_out`)
+    /// lies within `sigmas` standard deviations of the estimate's heading and the
+    /// search's together.
+    pub fn within(&self, theta_rad: f64, left_out: Option<usize>, sigmas: f64) -> bool {
+        let both = self.variance_rad2 + search_variance(left_out);
+        theta_rad * theta_rad <= sigmas * sigmas * both
     }
 
     /// The heading's standard deviation now, degrees (for the tests).

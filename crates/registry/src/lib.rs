@@ -15,9 +15,12 @@
 //! [`corrected`] applies it with the motion made meanwhile (eq. 5); [`Corrections`] does
 //! so for results that arrive late, after newer ones; a [`HeadingFilter`] says how much
 //! of its turn to take. The [`Searcher`] runs
-//! searches on a rayon pool of its own, one at a time, the newest request first.
+//! searches on a rayon pool of its own, one at a time, the newest request first; a search
+//! tries a registered image's [`experience`]s (how the ground there looked on later
+//! repeats) before the image as taught.
 
 mod correction;
+pub mod experience;
 mod geometry;
 mod half;
 mod heading;
@@ -30,6 +33,7 @@ mod searcher;
 mod trigger;
 
 pub use correction::{Corrections, PoseOffset, Rigid, corrected};
+pub use experience::{Candidate, Experience, ExperienceMode, Experiences, Source};
 pub use geometry::{Geometry, IMAGE_BYTES, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 pub use half::{HALF_PAD, HalfImage};
 pub use heading::{HeadingFilter, HeadingFrom};

@@ -4,6 +4,7 @@
 
 use groundtrack_tracker::ImagePose;
 
+use crate::experience::Experiences;
 use crate::geometry::PATCH_PIXELS;
 use crate::index::SpatialIndex;
 
@@ -117,6 +118,7 @@ pub struct TaughtPath {
     pixels: Vec<u8>,
     goal: Option<ImagePose>,
     index: SpatialIndex,
+    experiences: Experiences,
 }
 
 impl TaughtPath {
@@ -131,6 +133,7 @@ impl TaughtPath {
             pixels: Vec::new(),
             goal: None,
             index: SpatialIndex::new(cell),
+            experiences: Experiences::default(),
         }
     }
 
@@ -151,6 +154,17 @@ impl TaughtPath {
         self.index.insert(id, image.pose.x_px, image.pose.y_px);
         self.poses.push(image.pose);
         self.pixels.extend_from_slice(&image.pixels);
+        self.experiences.grow_to(self.poses.len());
+    }
+
+    /// How the ground at its images looked on later repeats.
+    pub fn experiences(&self) -> &Experiences {
+        &self.experiences
+    }
+
+    /// See [`TaughtPath::experiences`].
+    pub fn experiences_mut(&mut self) -> &mut Experiences {
+        &mut self.experiences
     }
 
     /// Sets where the teaching ended (STOP).

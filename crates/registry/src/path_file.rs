@@ -9,10 +9,18 @@
 //! record   u8 kind  u32 payload length  payload  u32 CRC-32 of kind, length and payload
 //!          kind 1 image: x_px, y_px, theta_rad (f64) and 44 × 44 illuminances (1960 bytes)
 //!          kind 2 goal:  x_px, y_px, theta_rad (f64), where STOP was pressed
+//!          kind 3 named: u8 name length, the name, then the body of that name's kind:
+//!            "experience": u32 image, u32 session, x_px, y_px, theta_rad (f64), 44 × 44
+//!            illuminances (1979 bytes in all), appended after the goal while repeating
 //! ```
 //!
 //! Loading checks every record and stops at the first bad one, keeping every good record
-//! before it and saying where the damage starts.
+//! before it and saying where the damage starts. Damage after the goal costs experiences
+//! only: the path is still whole ([`Loaded::whole`]), and appending to it cuts the damage
+//! off first. A named kind this build does not know refuses the file, by its name: it
+//! was written by a newer build, whose records this one must neither use nor cut off. (The
+//! builds before named records, path format 1 too, stop at the first experience as at a
+//! record after the goal and refuse the path as damaged.)
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -22,6 +30,7 @@ use std::path::{Path, PathBuf};
 use groundtrack_tracker::ImagePose;
 use thiserror::Error;
 
+use crate::experience::Experience;
 use crate::geometry::{IMAGE_BYTES, PATCH_PIXELS};
 use crate::path::{GroundImage, PathParams, TaughtPath, check_pose};
 
@@ -30,6 +39,13 @@ const MAGIC: &[u8; 8] = b"GTPATH\r\n";
 pub const VERSION: u16 = 1;
 const KIND_IMAGE: u8 = 1;
 const KIND_GOAL: u8 = 2;
+const KIND_NAMED: u8 = 3;
+/// The named kinds this build reads.
+const EXPERIENCE: &str = "experience";
+/// An experience's body after its name: image, session, pose and pixels.
+const EXPERIENCE_BODY: usize = 4 + 4 + 24 + PATCH_PIXELS;
+/// The most a named record's payload may hold (a newer kind's included).
+const MAX_NAMED: usize = 1 << 16;
 /// Kind, length and CRC around each record's payload.
 const FRAMING: usize = 1 + 4 + 4;
 
@@ -64,6 +80,17 @@ pub enum PathFileErrorKind {
     /// The header is cut short, fails its check or lacks a parameter.
     #[error("bad header: {0}")]
     Header(String),
+    /// A record of a kind a newer build writes.
+    #[error(
+        "record at byte {offset} is a '{name}', a kind this build does not read (it reads \
+         image, goal and experience records): a newer groundtrack wrote it"
+    )]
+    NewerKind {
+        /// The kind's name, as the record gives it (lossy UTF-8, at most 64 characters).
+        name: String,
+        /// Where the record starts.
+        offset: u64,
+    },
 }
 
 /// Where a damaged file stops being readable.
@@ -82,9 +109,17 @@ pub struct Loaded {
     pub path: TaughtPath,
     /// The first bad record, if the file is damaged.
     pub damage: Option<Damage>,
+    /// Where the good records end: the file's length, or the damage's offset.
+    pub good_bytes: u64,
 }
 
 impl Loaded {
+    /// Whether the path is all there: sound, or damaged only after its goal (where
+    /// experiences are appended: a crash while appending one loses that one).
+    pub fn whole(&self) -> bool {
+        self.damage.is_none() || self.path.has_goal()
+    }
+
     /// The damage as a one-line message naming the file, if any.
     pub fn damage_message(&self, file: &Path) -> Option<String> {
         self.damage.as_ref().map(|d| {
@@ -161,6 +196,40 @@ impl PathWriter {
     /// Appends one registered image.
     pub fn append(&mut self, image: &GroundImage) -> Result<(), PathFileError> {
         self.write_record(KIND_IMAGE, &[&pose_bytes(&image.pose), &image.pixels])
+    }
+
+    /// Opens the path file `file`, whose good records end at `good_bytes` (see
+    /// [`Loaded::good_bytes`]), to append experiences: anything after the good records (a
+    /// record cut short by a crash) is cut off first.
+    pub fn append_to(file: &Path, good_bytes: u64) -> Result<PathWriter, PathFileError> {
+        let fail = |e: std::io::Error| error(file, PathFileErrorKind::Io(e));
+        let mut opened = File::options().write(true).open(file).map_err(fail)?;
+        if opened.metadata().map_err(fail)?.len() > good_bytes {
+            opened.set_len(good_bytes).map_err(fail)?;
+        }
+        std::io::Seek::seek(&mut opened, std::io::SeekFrom::Start(good_bytes)).map_err(fail)?;
+        Ok(PathWriter {
+            file: file.to_path_buf(),
+            out: BufWriter::new(opened),
+            sync: true,
+            record: Vec::with_capacity(EXPERIENCE_BODY + 16 + FRAMING),
+        })
+    }
+
+    /// Appends an experience (after the goal, while repeating).
+    pub fn append_experience(&mut self, e: &Experience) -> Result<(), PathFileError> {
+        let name = [EXPERIENCE.len() as u8];
+        self.write_record(
+            KIND_NAMED,
+            &[
+                &name,
+                EXPERIENCE.as_bytes(),
+                &e.image.to_le_bytes(),
+                &e.session.to_le_bytes(),
+                &pose_bytes(&e.pose),
+                &e.pixels,
+            ],
+        )
     }
 
     /// Appends the goal (where STOP was pressed) and flushes; gives back the file, all
@@ -241,40 +310,16 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
     // The pose of the record before (image or goal), for the path's own sense.
     let mut last: Option<(u8, ImagePose)> = None;
     while at < bytes.len() {
-        match parse_record(&bytes[at..]) {
-            Ok((kind, payload)) => {
-                let sensible = check_record_pose(kind, payload)
-                    .and_then(|()| check_step(last.as_ref(), kind, payload, &params));
-                if let Err(what) = sensible {
-                    damage = Some(Damage {
-                        offset: at as u64,
-                        what,
-                    });
-                    break;
-                }
-                match (kind, payload.len()) {
-                    (KIND_IMAGE, IMAGE_BYTES) => {
-                        let mut pixels = [0u8; PATCH_PIXELS];
-                        pixels.copy_from_slice(&payload[24..]);
-                        path.push(&GroundImage {
-                            pose: read_pose(payload),
-                            pixels,
-                        });
-                    }
-                    (KIND_GOAL, 24) => path.set_goal(read_pose(payload)),
-                    (kind, len) => {
-                        damage = Some(Damage {
-                            offset: at as u64,
-                            what: format!(
-                                "record of kind {kind} and {len} bytes is not one this build writes"
-                            ),
-                        });
-                        break;
-                    }
-                }
-                last = Some((kind, read_pose(payload)));
-                at += FRAMING + payload.len();
+        let record = parse_record(&bytes[at..]).and_then(|(kind, payload)| {
+            if kind == KIND_NAMED {
+                return Ok((kind, payload));
             }
+            check_record_pose(kind, payload)
+                .and_then(|()| check_step(last.as_ref(), kind, payload, &params))
+                .map(|()| (kind, payload))
+        });
+        let (kind, payload) = match record {
+            Ok(record) => record,
             Err(what) => {
                 damage = Some(Damage {
                     offset: at as u64,
@@ -282,9 +327,105 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
                 });
                 break;
             }
+        };
+        let read = match (kind, payload.len()) {
+            (KIND_IMAGE, IMAGE_BYTES) => {
+                let mut pixels = [0u8; PATCH_PIXELS];
+                pixels.copy_from_slice(&payload[24..]);
+                path.push(&GroundImage {
+                    pose: read_pose(payload),
+                    pixels,
+                });
+                last = Some((kind, read_pose(payload)));
+                Ok(())
+            }
+            (KIND_GOAL, 24) => {
+                path.set_goal(read_pose(payload));
+                last = Some((kind, read_pose(payload)));
+                Ok(())
+            }
+            (KIND_NAMED, _) => match named(payload) {
+                Ok((EXPERIENCE, body)) => read_experience(body, &mut path),
+                Ok((name, _)) => {
+                    return Err(PathFileErrorKind::NewerKind {
+                        name: name.chars().take(64).collect(),
+                        offset: at as u64,
+                    });
+                }
+                Err(what) => Err(what),
+            },
+            (kind, len) => Err(format!(
+                "record of kind {kind} and {len} bytes is not one this build writes"
+            )),
+        };
+        if let Err(what) = read {
+            damage = Some(Damage {
+                offset: at as u64,
+                what,
+            });
+            break;
         }
+        at += FRAMING + payload.len();
     }
-    Ok(Loaded { path, damage })
+    let good_bytes = damage.as_ref().map_or(bytes.len() as u64, |d| d.offset);
+    Ok(Loaded {
+        path,
+        damage,
+        good_bytes,
+    })
+}
+
+/// A named record's name and body.
+fn named(payload: &[u8]) -> Result<(&str, &[u8]), String> {
+    let (&len, rest) = payload.split_first().ok_or("a named record without a name")?;
+    let len = usize::from(len);
+    if rest.len() < len {
+        return Err(format!("a name of {len} bytes in {} bytes", rest.len()));
+    }
+    let name = std::str::from_utf8(&rest[..len]).map_err(|_| "a name that is not text")?;
+    Ok((name, &rest[len..]))
+}
+
+/// An experience's body, checked against `path` (it must follow the goal and be of one of
+/// its images, near it) and added to it.
+fn read_experience(body: &[u8], path: &mut TaughtPath) -> Result<(), String> {
+    if body.len() != EXPERIENCE_BODY {
+        return Err(format!(
+            "an experience of {} bytes, not {EXPERIENCE_BODY}",
+            body.len()
+        ));
+    }
+    if !path.has_goal() {
+        return Err("an experience before the goal (the path was not all taught)".into());
+    }
+    let image = u32_at(body, 0);
+    let session = u32_at(body, 4);
+    let pose = read_pose(&body[8..]);
+    check_pose(&pose)?;
+    let Some(registered) = path.poses().get(image as usize) else {
+        return Err(format!(
+            "an experience of image {image}, of a path of {} images",
+            path.len()
+        ));
+    };
+    let off_px = (pose.x_px - registered.x_px).hypot(pose.y_px - registered.y_px);
+    let limit_px = MAX_STEP_INTERVALS * path.params().interval_px();
+    if off_px > limit_px {
+        return Err(format!(
+            "an experience {:.0} mm from its image {image}, more than {MAX_STEP_INTERVALS} \
+             registration intervals",
+            off_px * path.params().mm_per_px
+        ));
+    }
+    let mut pixels = [0u8; PATCH_PIXELS];
+    pixels.copy_from_slice(&body[32..]);
+    path.experiences_mut().add(Experience {
+        image,
+        session,
+        pose,
+        pixels,
+    });
+    Ok(())
 }
 
 fn error(file: &Path, kind: PathFileErrorKind) -> PathFileError {
@@ -366,7 +507,12 @@ fn parse_record(bytes: &[u8]) -> Result<(u8, &[u8]), String> {
         return Err(format!("cut short ({} bytes left)", bytes.len()));
     }
     let len = u32_at(bytes, 1) as usize;
-    if len > IMAGE_BYTES {
+    let most = if bytes[0] == KIND_NAMED {
+        MAX_NAMED
+    } else {
+        IMAGE_BYTES
+    };
+    if len > most {
         return Err(format!("length {len} is more than any record's"));
     }
     if bytes.len() < FRAMING + len {
@@ -697,6 +843,132 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(missing.starts_with("/nonexistent/x.path: "), "{missing}");
+        let _ = std::fs::remove_file(&file);
+    }
+
+    fn experience(image: u32, session: u32, images: &[GroundImage]) -> Experience {
+        Experience {
+            image,
+            session,
+            pose: ImagePose {
+                y_px: images[image as usize].pose.y_px + 2.0,
+                ..images[image as usize].pose
+            },
+            pixels: std::array::from_fn(|k| (k * 3 + session as usize) as u8),
+        }
+    }
+
+    #[test]
+    fn experiences_follow_the_goal_and_the_newest_are_kept() {
+        let file = temp("experiences");
+        let images = write(&file, 6, true);
+        let taught_bytes = std::fs::metadata(&file).unwrap().len();
+        // Four sessions of image 2 (one more than it keeps), one of image 5.
+        let mut w = PathWriter::append_to(&file, taught_bytes).unwrap();
+        w.set_sync(false);
+        for session in 1..=4 {
+            w.append_experience(&experience(2, session, &images)).unwrap();
+        }
+        w.append_experience(&experience(5, 1, &images)).unwrap();
+        drop(w);
+        let size = std::fs::metadata(&file).unwrap().len();
+        let record = (1 + EXPERIENCE.len() + EXPERIENCE_BODY + FRAMING) as u64;
+        assert_eq!((record, size - taught_bytes), (1988, 5 * record));
+        let loaded = load(&file).unwrap();
+        assert!(loaded.damage.is_none());
+        let path = loaded.path;
+        assert_eq!(path.len(), 6);
+        let mut sessions: Vec<u32> = path.experiences().of(2).map(|e| e.session).collect();
+        sessions.sort();
+        assert_eq!(sessions, [2, 3, 4], "the newest three");
+        assert_eq!(path.experiences().count(5), 1);
+        assert_eq!(path.experiences().total(), 4);
+        let e = path.experiences().of(5).next().unwrap();
+        assert_eq!(e, &experience(5, 1, &images));
+        // The next repeat keeps its experiences as session 5.
+        assert_eq!(path.experiences().session(), 5);
+        let _ = std::fs::remove_file(&file);
+    }
+
+    #[test]
+    fn a_crash_while_appending_loses_that_experience_only_and_the_next_repeat_cuts_it_off() {
+        let file = temp("crash");
+        let images = write(&file, 4, true);
+        let taught_bytes = std::fs::metadata(&file).unwrap().len();
+        let mut w = PathWriter::append_to(&file, taught_bytes).unwrap();
+        w.append_experience(&experience(1, 1, &images)).unwrap();
+        w.append_experience(&experience(2, 1, &images)).unwrap();
+        drop(w);
+        // Killed 700 bytes into the second.
+        let whole = std::fs::metadata(&file).unwrap().len();
+        let cut = whole - 1988 + 700;
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&file)
+            .unwrap()
+            .set_len(cut)
+            .unwrap();
+        let loaded = load(&file).unwrap();
+        assert!(loaded.whole(), "{:?}", loaded.damage);
+        assert_eq!(loaded.path.experiences().total(), 1);
+        assert_eq!(loaded.good_bytes, whole - 1988);
+        assert!(loaded.damage.as_ref().unwrap().what.contains("cut short"));
+        // The next repeat appends after the good records: the file is sound again.
+        let mut w = PathWriter::append_to(&file, loaded.good_bytes).unwrap();
+        w.append_experience(&experience(3, 2, &images)).unwrap();
+        drop(w);
+        let again = load(&file).unwrap();
+        assert!(again.damage.is_none(), "{:?}", again.damage);
+        assert_eq!(again.path.experiences().total(), 2);
+        // Damage before the goal still refuses the path: it is not all there.
+        let bytes = std::fs::read(&file).unwrap();
+        let mut early = bytes.clone();
+        early[header_bytes(&PathParams::new(512, 480, 0.390625)).len() + 50] ^= 1;
+        assert!(!parse(&early).unwrap().whole());
+        let _ = std::fs::remove_file(&file);
+    }
+
+    #[test]
+    fn a_kind_of_a_newer_build_refuses_the_file_by_its_name() {
+        let file = temp("newer");
+        let images = write(&file, 3, true);
+        let taught_bytes = std::fs::metadata(&file).unwrap().len();
+        let mut w = PathWriter::append_to(&file, taught_bytes).unwrap();
+        w.append_experience(&experience(0, 1, &images)).unwrap();
+        let name = b"landmark";
+        w.write_record(KIND_NAMED, &[&[name.len() as u8], name, &[0; 40]])
+            .unwrap();
+        drop(w);
+        let message = load(&file).unwrap_err().to_string();
+        let at = taught_bytes + 1988;
+        assert!(
+            message.ends_with(&format!(
+                "record at byte {at} is a 'landmark', a kind this build does not read (it \
+                 reads image, goal and experience records): a newer groundtrack wrote it"
+            )),
+            "{message}"
+        );
+        // An experience of an image the path does not have, or far from its image, is
+        // damage (the path itself whole).
+        for (bad, expected) in [
+            (experience(0, 1, &images), "of image 7, of a path of 3 images"),
+            (experience(1, 1, &images), "mm from its image 1"),
+        ] {
+            let mut bad = bad;
+            if expected.contains("image 7") {
+                bad.image = 7;
+            } else {
+                bad.pose.x_px += 1000.0;
+            }
+            write(&file, 3, true);
+            let mut w = PathWriter::append_to(&file, taught_bytes).unwrap();
+            w.append_experience(&bad).unwrap();
+            drop(w);
+            let loaded = load(&file).unwrap();
+            let what = &loaded.damage.as_ref().unwrap().what;
+            assert!(what.contains(expected), "{what}");
+            assert!(loaded.whole());
+        }
         let _ = std::fs::remove_file(&file);
     }
 }

@@ -12,26 +12,52 @@ use std::time::Instant;
 use groundtrack_tracker::ImagePose;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
+use crate::experience::{Candidate, MAX_CANDIDATES, Source};
 use crate::geometry::PATCH_PIXELS;
 use crate::half::HalfImage;
-use crate::search::{Query, SearchConfig, SearchResult, search};
+use crate::search::{Query, SearchConfig, SearchResult, Verdict, search};
 
-/// One search to run: the frame (half resolution, already corrected), the registered
-/// image and the estimate when the frame was taken.
+/// One search to run: the frame (half resolution, already corrected), what to look for
+/// in it (a registered image's experiences and the image as taught, in order: the first
+/// accepted is the result) and the estimate when the frame was taken.
 #[derive(Clone, Debug)]
 pub struct SearchRequest {
     /// Sequence number of the frame searched.
     pub frame_seq: u64,
     /// Which registered image.
     pub image_index: usize,
-    /// Its illuminances.
-    pub reference: [u8; PATCH_PIXELS],
-    /// The pose it was registered at.
-    pub registered: ImagePose,
+    /// What to look for, in the order to try; the first `None` ends the list.
+    pub candidates: [Option<Candidate>; MAX_CANDIDATES],
     /// The estimate when the frame was taken (P_SEARCH).
     pub estimate: ImagePose,
     /// The frame.
     pub frame: HalfImage,
+}
+
+impl SearchRequest {
+    /// A request for the registered image `image_index` as taught alone.
+    pub fn taught(
+        frame_seq: u64,
+        image_index: usize,
+        reference: [u8; PATCH_PIXELS],
+        registered: ImagePose,
+        estimate: ImagePose,
+        frame: HalfImage,
+    ) -> SearchRequest {
+        let mut candidates: [Option<Candidate>; MAX_CANDIDATES] = Default::default();
+        candidates[0] = Some(Candidate {
+            reference,
+            pose: registered,
+            source: Source::Taught,
+        });
+        SearchRequest {
+            frame_seq,
+            image_index,
+            candidates,
+            estimate,
+            frame,
+        }
+    }
 }
 
 /// A finished search.
@@ -43,9 +69,17 @@ pub struct SearchOutcome {
     pub image_index: usize,
     /// The estimate when the frame was taken (P_SEARCH), for eq. 5.
     pub estimate: ImagePose,
-    /// The result, or why the search could not run.
+    /// The result (the first candidate accepted, else the last one tried), or why the
+    /// search could not run.
     pub result: Result<SearchResult, String>,
-    /// How long it took, milliseconds.
+    /// Which candidate the result is of.
+    pub source: Source,
+    /// How many candidates were tried.
+    pub tries: usize,
+    /// The searched frame's centre, as a registered image would hold it (to keep as an
+    /// experience).
+    pub seen: [u8; PATCH_PIXELS],
+    /// How long it took, all tries, milliseconds.
     pub ms: f64,
     /// The frame searched, handed back for reuse (`None` once taken).
     pub frame: Option<HalfImage>,
@@ -160,19 +194,33 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
             }
         };
         let started = Instant::now();
-        let query = Query {
-            reference: &request.reference,
-            registered: request.registered,
-            estimate: request.estimate,
-        };
-        let result = pool
-            .install(|| search(&request.frame, &query, config))
-            .map_err(|e| e.to_string());
+        let mut result = Err("nothing to search for".to_string());
+        let (mut source, mut tries) = (Source::Taught, 0);
+        for candidate in request.candidates.iter().map_while(Option::as_ref) {
+            let query = Query {
+                reference: &candidate.reference,
+                registered: candidate.pose,
+                estimate: request.estimate,
+            };
+            result = pool
+                .install(|| search(&request.frame, &query, config))
+                .map_err(|e| e.to_string());
+            (source, tries) = (candidate.source, tries + 1);
+            if result
+                .as_ref()
+                .is_ok_and(|r| r.verdict == Verdict::Accepted)
+            {
+                break;
+            }
+        }
         let outcome = SearchOutcome {
             frame_seq: request.frame_seq,
             image_index: request.image_index,
             estimate: request.estimate,
             result,
+            source,
+            tries,
+            seen: request.frame.patch(),
             ms: started.elapsed().as_secs_f64() * 1000.0,
             frame: Some(request.frame),
         };
@@ -185,7 +233,6 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
 mod tests {
     use super::*;
     use crate::geometry::Geometry;
-    use crate::search::Verdict;
     use groundtrack_tracker::GrayImage;
 
     #[test]
@@ -210,14 +257,14 @@ mod tests {
         let requests = 6u64;
         let mut handed_back = 0;
         for seq in 0..requests {
-            let replaced = searcher.request(SearchRequest {
-                frame_seq: seq,
-                image_index: seq as usize,
-                reference: frame.patch(),
-                registered: ImagePose::default(),
-                estimate: ImagePose::default(),
-                frame: frame.clone(),
-            });
+            let replaced = searcher.request(SearchRequest::taught(
+                seq,
+                seq as usize,
+                frame.patch(),
+                ImagePose::default(),
+                ImagePose::default(),
+                frame.clone(),
+            ));
             handed_back += u64::from(replaced.is_some());
         }
         let mut seen = Vec::new();

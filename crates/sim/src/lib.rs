@@ -54,7 +54,4 @@ pub enum SimError {
     /// The scenario name is not one of [`SCENARIOS`].
     #[error("unknown scenario '{0}' (expected one of: straight, indoor, outdoor, carpet)")]
     UnknownScenario(String),
-    /// A change of the floor asked of a scenario whose floor does not change.
-    #[error("scenario '{0}': only the outdoor scenario's floor changes from day to day")]
-    Unchanging(String),
 }

@@ -37,8 +37,8 @@ pub struct Scenario {
     pub route_textures: usize,
     /// Centres of the gate poles, each [`POLE_RADIUS_M`] in radius.
     pub poles: Vec<DVec2>,
-    /// How the floor changed since teaching, if the scenario's floor changes by days
-    /// ([`FloorChange`]; the outdoor one's).
+    /// How the floor changed since teaching, if it was changed by days ([`FloorChange`]:
+    /// the outdoor scenario's is, to day 1).
     pub change: Option<ChangeFacts>,
 }
 
@@ -107,16 +107,13 @@ impl Scenario {
         Ok(outdoor(textures, seed, periods.clamp(1, OUTDOOR_PERIODS)))
     }
 
-    /// Lays `change` over the repeat's floor (the outdoor scenario's alone: its repeat is
-    /// the next day, leaves and all), objects placed from `seed`; what it laid, for the
-    /// report.
-    pub fn change_floor(&mut self, change: &FloorChange, seed: u64) -> Result<ChangeFacts, SimError> {
-        if self.change.is_none() {
-            return Err(SimError::Unchanging(self.name.clone()));
-        }
+    /// Lays `change` over the repeat's floor in place of any change there (the outdoor
+    /// scenario's repeat is day 1 already; the others' floors are unchanged until
+    /// changed), objects placed from `seed`; what it laid, for the report.
+    pub fn change_floor(&mut self, change: &FloorChange, seed: u64) -> ChangeFacts {
         let facts = change.apply(&mut self.floor, &self.route, seed);
         self.change = Some(facts.clone());
-        Ok(facts)
+        facts
     }
 
     /// Replaces the textures along the route with `textures`, in order; a single texture

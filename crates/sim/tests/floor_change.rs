@@ -33,12 +33,12 @@ fn each_day_half_the_leaves_stay_and_new_ones_come() {
     let mut scenario = Scenario::outdoor(1, 1).unwrap();
     let at = scenario.route.at(15.0).position();
     let next_day = leaves(&scenario, at);
-    let facts = scenario.change_floor(&day(1), 1).unwrap();
+    let facts = scenario.change_floor(&day(1), 1);
     assert_eq!(leaves(&scenario, at), next_day, "day 1 is the scenario's own");
     assert_eq!((facts.day, facts.leaves_per_m2), (1, 12.0));
     let mut before = next_day;
     for n in 2..=5 {
-        let facts = scenario.change_floor(&day(n), 1).unwrap();
+        let facts = scenario.change_floor(&day(n), 1);
         let now = leaves(&scenario, at);
         let stayed = now.iter().filter(|b| contains(&before, b)).count();
         let share = stayed as f64 / before.len() as f64;
@@ -53,10 +53,6 @@ fn each_day_half_the_leaves_stay_and_new_ones_come() {
         assert!(facts.scuffs_per_m2 > 0.0);
         before = now;
     }
-    // Only the outdoor floor changes by days.
-    let mut indoor = Scenario::build("straight", 1).unwrap();
-    let message = indoor.change_floor(&day(2), 1).unwrap_err().to_string();
-    assert!(message.starts_with("scenario 'straight': only the outdoor"), "{message}");
 }
 
 /// Mean and standard deviation of the frame's central 160 × 160 pixels (clear of the
@@ -90,7 +86,7 @@ fn a_wet_patch_is_darker_and_flatter_and_the_leds_glint_in_it() {
         weather: Weather::Wet,
         ..FloorChange::default()
     };
-    let facts = scenario.change_floor(&wet_change, 1).unwrap();
+    let facts = scenario.change_floor(&wet_change, 1);
     assert_eq!(facts.wet_patches, 4, "one each 8 m of 30.4 m");
     assert!((0.1..0.3).contains(&facts.wet_share), "{}", facts.wet_share);
     scenario.floor.overlays.clear();
@@ -115,7 +111,7 @@ fn sand_leaves_the_floor_showing_through_a_lighter_film() {
         cover: Cover::Sand,
         ..FloorChange::default()
     };
-    let facts = scenario.change_floor(&sand_change, 1).unwrap();
+    let facts = scenario.change_floor(&sand_change, 1);
     assert_eq!((facts.sand_stretches, facts.sand_m), (1, 4.0));
     scenario.floor.repeat_look = scenario.floor.teach_look;
     let sand = frame_at(&scenario, pose, Phase::Repeat);

@@ -18,7 +18,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use crossbeam_channel::{Receiver, bounded};
 use groundtrack_control::{ControlParams, FollowParams, Law};
 use groundtrack_registry::{
-    HeadingFrom, PathParams, QuadrantRule, SearchConfig, TaughtPath, path_file,
+    ExperienceMode, HeadingFrom, PathParams, QuadrantRule, SearchConfig, TaughtPath, path_file,
 };
 use groundtrack_vehicle::{
     Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError, InputState,
@@ -304,7 +304,14 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
                         .with_context(|| format!("{name}: no {TAUGHT_PATH} attachment"))?,
                 };
                 images = path.len();
-                Job::Repeat { path, legs, from }
+                // A replay learns in memory only, as the run did: the log's file is
+                // the path as the run began.
+                Job::Repeat {
+                    path,
+                    legs,
+                    from,
+                    learn: None,
+                }
             }
         };
         let what = match job.kind {
@@ -339,6 +346,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         images: if taught.is_empty() { images } else { 0 },
         quadrant_rule: config.search.quadrant_rule.name(),
         heading: config.search.heading.name(),
+        experiences: config.search.experiences.name(),
         stopped: stopped.map(|r| r.to_string()),
         ..totals.facts()
     });
@@ -481,9 +489,15 @@ impl ReplayConfig {
             true => head.get("heading")?,
             false => HeadingFrom::Search,
         };
+        // Logs written before experiences searched the taught images alone.
+        let experiences = match head.info.contains_key("experiences") {
+            true => head.get("experiences")?,
+            false => ExperienceMode::Off,
+        };
         let search = SearchConfig {
             quadrant_rule,
             heading,
+            experiences,
             ..SearchConfig::default()
         };
         // Logs written before the key existed ran ours.

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use groundtrack_control::Mode;
-use groundtrack_registry::{PathParams, TaughtPath, path_file};
+use groundtrack_registry::{ExperienceMode, PathParams, TaughtPath, path_file};
 use groundtrack_vehicle::{
     Buttons, Camera, CameraError, Capture, Drive, Frame, InputError, InputState, Inputs, Truth,
 };
@@ -161,6 +161,7 @@ fn serve(args: &RunArgs, config: RunConfig, watch: Option<Watch>) -> Result<()> 
         let report = ended.monitor.report(RunFacts {
             quadrant_rule: config.quadrant_rule.name(),
             heading: config.heading.name(),
+            experiences: config.experiences.name(),
             scenario,
             texture: texture.into(),
             seed,
@@ -202,6 +203,7 @@ fn start_log(
         relative: RelativeSearch::Ours,
         quadrant_rule: search.quadrant_rule,
         heading: search.heading,
+        experiences: search.experiences,
         taught_here: selected.is_none(),
         source: format!("run {}", config.file.display()),
         pace: Pace::Live,
@@ -339,17 +341,22 @@ impl Session<'_> {
                         say!("PLAY: no path to repeat yet; REC teaches one");
                         continue;
                     };
-                    let path = path_store::load_for(&entry.file, &params, &mut Budget::default())?;
-                    repeated_images = path.len();
+                    let kept = path_store::load_for(&entry.file, &params, &mut Budget::default())?;
+                    repeated_images = kept.path.len();
+                    let learn = match self.config.experiences {
+                        ExperienceMode::Learn => Some(kept.learner()?),
+                        ExperienceMode::Off => None,
+                    };
                     say!("PLAY: repeating {} from its {}", entry.name, at.name());
                     // The window's repeat count, if it has chosen one.
                     let legs = controls
                         .and_then(Controls::legs)
                         .unwrap_or(self.config.legs);
                     let job = Job::Repeat {
-                        path,
+                        path: kept.path,
                         legs,
                         from: at,
+                        learn,
                     };
                     (job, entry.name.clone())
                 }

@@ -3,12 +3,13 @@
 //! the virtual pilot's drive, optionally writing what the camera sees (`--dump-frames`).
 
 use std::io::{BufWriter, Write};
+use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, FromArgMatches};
-use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
+use groundtrack_registry::{ExperienceMode, PathParams, SearchConfig, TaughtPath};
 use groundtrack_sim::{
     Cover, FloorChange, POLE_RADIUS_M, PilotStage, Scenario, SimConfig, SimWorld, VehicleParams,
     Weather, expected_image_motion,
@@ -19,6 +20,7 @@ use image::ColorType::L8;
 use crate::cli::{SimArgs, WindowArgs};
 use crate::clock::Clock;
 use crate::files::input_file::Budget;
+use crate::files::path_store::ExperienceOutput;
 use crate::files::output_file::{self, Named, Overwrite, Staged, Unfinished};
 use crate::harness::sim_run::{SimRun, Teacher, simulate, simulate_logged};
 use crate::report::Report;
@@ -66,9 +68,17 @@ pub fn run(args: &SimArgs) -> Result<()> {
         }
         None => None,
     };
+    let (path, learn) = match path {
+        Some(kept) if args.experiences == ExperienceMode::Learn && !args.drive_only => {
+            let learn = kept.learner()?;
+            (Some(kept.path), Some(learn))
+        }
+        Some(kept) => (Some(kept.path), None),
+        None => (None, None),
+    };
     let scenario = build_scenario(args, &mut budget)?;
     if !args.drive_only {
-        return repeat(scenario, path, args);
+        return repeat(scenario, path, learn, args);
     }
     if args.every == 0 {
         bail!("--every must be at least 1");
@@ -146,7 +156,12 @@ fn dump_files(dir: &Path) -> [PathBuf; 2] {
 
 /// Teaches the scenario (or takes `--path`) and repeats it; prints our figures beside the
 /// paper's and writes the report.
-fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Result<()> {
+fn repeat(
+    scenario: Scenario,
+    path: Option<TaughtPath>,
+    learn: Option<ExperienceOutput>,
+    args: &SimArgs,
+) -> Result<()> {
     let legs = bounds::legs_of(args.trips).map_err(|e| anyhow!("--trips: {e}"))?;
     let config = sim_config(args);
     let name = scenario.name.clone();
@@ -185,6 +200,7 @@ fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Resul
     let run = SimRun {
         legs,
         path,
+        learn,
         save_path: args.save_path.clone(),
         overwrite: overwrite(args),
         texture,
@@ -195,6 +211,7 @@ fn repeat(scenario: Scenario, path: Option<TaughtPath>, args: &SimArgs) -> Resul
         search: SearchConfig {
             quadrant_rule: args.quadrant_rule,
             heading: args.heading,
+            experiences: args.experiences,
             ..SearchConfig::default()
         },
         results: Results::no_sooner_than(
@@ -349,15 +366,13 @@ pub fn build_scenario(args: &SimArgs, budget: &mut Budget) -> Result<Scenario> {
     if !textures.is_empty() {
         scenario.replace_textures(textures);
     }
-    let change = FloorChange {
-        day: args.day,
-        weather: if args.wet { Weather::Wet } else { Weather::Dry },
-        cover: if args.sand { Cover::Sand } else { Cover::Bare },
-    };
-    if change != FloorChange::default() {
-        scenario
-            .change_floor(&change, args.seed)
-            .context("--day, --wet and --sand")?;
+    if args.day.is_some() || args.wet || args.sand {
+        let change = FloorChange {
+            day: args.day.unwrap_or(NonZeroU32::MIN),
+            weather: if args.wet { Weather::Wet } else { Weather::Dry },
+            cover: if args.sand { Cover::Sand } else { Cover::Bare },
+        };
+        scenario.change_floor(&change, args.seed);
     }
     Ok(scenario)
 }

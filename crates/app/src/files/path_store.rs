@@ -10,7 +10,7 @@ use std::time::SystemTime;
 
 use anyhow::{Context, Result, bail};
 use groundtrack_registry::path_file::{self, Loaded};
-use groundtrack_registry::{GroundImage, PathParams, PathWriter, TaughtPath};
+use groundtrack_registry::{Experience, GroundImage, PathParams, PathWriter, TaughtPath};
 use groundtrack_tracker::ImagePose;
 
 use crate::files::input_file::Budget;
@@ -195,20 +195,73 @@ impl PathOutput {
     }
 }
 
-/// The path in `file`, refused when damaged, too short to repeat, or taught with another
-/// camera than `params` says; its memory (the file's bytes, then its images: twice its
-/// size) taken from `budget` before it is read.
-pub fn load_for(file: &Path, params: &PathParams, budget: &mut Budget) -> Result<TaughtPath> {
+/// A path read from its file to repeat.
+#[derive(Debug)]
+pub struct Repeatable {
+    /// The path, with its experiences.
+    pub path: TaughtPath,
+    /// Its file.
+    pub file: PathBuf,
+    /// Where the file's good records end.
+    pub good_bytes: u64,
+}
+
+impl Repeatable {
+    /// The file opened to append the experiences this repeat keeps.
+    pub fn learner(&self) -> Result<ExperienceOutput> {
+        ExperienceOutput::open(&self.file, self.good_bytes)
+    }
+}
+
+/// A path file being repeated and learnt from: each experience kept is appended to it,
+/// synced, after its good records.
+#[derive(Debug)]
+pub struct ExperienceOutput {
+    writer: PathWriter,
+    /// "path FILE", for messages.
+    name: String,
+}
+
+impl ExperienceOutput {
+    /// Opens `file`, whose good records end at `good_bytes`, to append to.
+    pub fn open(file: &Path, good_bytes: u64) -> Result<ExperienceOutput> {
+        let name = format!("path {}", file.display());
+        let writer = PathWriter::append_to(file, good_bytes)
+            .with_context(|| format!("{name}: opening it to learn"))?;
+        Ok(ExperienceOutput { writer, name })
+    }
+
+    /// Appends one experience.
+    pub fn append(&mut self, experience: &Experience) -> Result<()> {
+        let name = &self.name;
+        (self.writer.append_experience(experience))
+            .with_context(|| format!("{name}: appending an experience"))
+    }
+}
+
+/// The path in `file`, refused when damaged before its goal, too short to repeat, or
+/// taught with another camera than `params` says; its memory (the file's bytes, then its
+/// images: twice its size) taken from `budget` before it is read.
+pub fn load_for(file: &Path, params: &PathParams, budget: &mut Budget) -> Result<Repeatable> {
     let len = std::fs::metadata(file).map_or(0, |m| m.len());
     budget.take(&format!("path {}", file.display()), 2 * len)?;
     let loaded = path_file::load(file)?;
-    usable(loaded, &file.display().to_string(), params)
+    let good_bytes = loaded.good_bytes;
+    Ok(Repeatable {
+        path: usable(loaded, &file.display().to_string(), params)?,
+        file: file.to_owned(),
+        good_bytes,
+    })
 }
 
 /// The path `loaded` from `what` (a file, an attachment), refused as [`load_for`] says.
+/// Damage after the goal costs only experiences: said on stderr, and the path repeated.
 pub fn usable(loaded: Loaded, what: &str, params: &PathParams) -> Result<TaughtPath> {
     if let Some(message) = loaded.damage_message(Path::new(what)) {
-        bail!("{message} (not repeating a damaged path)");
+        if !loaded.whole() {
+            bail!("{message} (not repeating a damaged path)");
+        }
+        eprintln!("{message} (after the goal: the path is whole; learning cuts it off)");
     }
     let p = loaded.path.params();
     if (p.width, p.height) != (params.width, params.height)

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, bounded};
 use groundtrack_control::{ControlParams, FollowParams, Law, SpeedProfile, ThrottleMap};
-use groundtrack_registry::{PathParams, SearchConfig, TaughtPath, path_file};
+use groundtrack_registry::{ExperienceMode, PathParams, SearchConfig, TaughtPath, path_file};
 use groundtrack_sim::{Phase, Scenario, SimConfig, SimWorld, VehicleModel};
 use groundtrack_vehicle::{
     Buttons, Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError,
@@ -28,14 +28,14 @@ use groundtrack_vehicle::{
 use crate::clock::{Clock, Pace};
 use crate::files::mcap_log::{self, FLAT_FIELD, LogSink, LogStats, RunInfo, TAUGHT_PATH};
 use crate::files::output_file::Overwrite;
-use crate::files::path_store::PathOutput;
+use crate::files::path_store::{ExperienceOutput, PathOutput};
 use crate::harness::faults::{FaultState, Faults};
 use crate::harness::open_loop;
 use crate::priority::Priority;
 use crate::relative_search::RelativeSearch;
 use crate::report::trace::Trace;
 use crate::report::vehicle::VehicleFacts;
-use crate::report::{Report, ReportBuilder, RunFacts};
+use crate::report::{Report, ReportBuilder, RunFacts, Taught};
 use crate::runtime::pipeline::{self, End, Job, Results, Setup};
 use crate::runtime::watch::{Controls, Watch};
 use crate::stats::Histogram;
@@ -59,8 +59,14 @@ pub struct SimRun {
     pub legs: NonZeroU32,
     /// A path taught before (skip teaching), or `None` to teach one.
     pub path: Option<TaughtPath>,
-    /// Keep the taught path in this file.
+    /// What the run that taught `path` knew of its truth ([`SimOutcome::taught`]), for
+    /// the deviation from it.
+    pub taught: Option<Taught>,
+    /// Keep the taught path in this file (and, learning, the experiences kept).
     pub save_path: Option<PathBuf>,
+    /// Where to append the experiences kept while repeating `path`, if anywhere (its
+    /// file).
+    pub learn: Option<ExperienceOutput>,
     /// Whether the taught path and the log may replace files that are there.
     pub overwrite: Overwrite,
     /// The relative search's method.
@@ -153,7 +159,9 @@ impl SimRun {
             config,
             legs: NonZeroU32::MIN,
             path: None,
+            taught: None,
             save_path: None,
+            learn: None,
             overwrite: Overwrite::Refuse,
             relative: RelativeSearch::Ours,
             search: SearchConfig::default(),
@@ -179,6 +187,8 @@ pub struct SimOutcome {
     pub path: TaughtPath,
     /// The run's course, when [`SimRun::course`] kept it.
     pub trace: Option<Trace>,
+    /// What the simulator knew of the path taught (from the run that taught it).
+    pub taught: Option<Taught>,
 }
 
 /// The control's parameters for `run`.
@@ -238,7 +248,9 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         config,
         legs,
         path,
+        taught,
         save_path,
+        learn,
         overwrite,
         relative,
         search,
@@ -291,6 +303,9 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         Course::Forgotten => ReportBuilder::new(camera.mm_per_px),
         Course::Kept => ReportBuilder::new(camera.mm_per_px).with_trace(),
     };
+    if let (Some(taught), Some(_)) = (taught, &path) {
+        monitor = monitor.repeating(taught);
+    }
     let mut totals = Totals::default();
 
     let (path, taught_here) = match path {
@@ -319,6 +334,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         }
     };
     let images = path.len();
+    let experiences_before = path.experiences().total();
 
     let from = match teacher {
         Teacher::Pilot => {
@@ -337,7 +353,22 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
     if teacher == Teacher::Pilot {
         source.press_play = PLAY_HOLD_FRAMES;
     }
-    let repeat = Job::Repeat { path, legs, from };
+    // Learning, the experiences go to the file the path came from or was taught into.
+    let learn = match (learn, &save_path, search.experiences) {
+        (_, _, ExperienceMode::Off) => None,
+        (Some(out), _, ExperienceMode::Learn) => Some(out),
+        (None, Some(file), ExperienceMode::Learn) if taught_here => {
+            let len = std::fs::metadata(file).map_or(0, |m| m.len());
+            Some(ExperienceOutput::open(file, len)?)
+        }
+        (None, _, ExperienceMode::Learn) => None,
+    };
+    let repeat = Job::Repeat {
+        path,
+        legs,
+        from,
+        learn,
+    };
     let done = pipeline::run(setup(repeat, 1), source, drive, monitor).context("repeating")?;
     // As driven: a window may have chosen the count at PLAY.
     let legs = done.legs;
@@ -357,6 +388,8 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         log_images_dropped: log.as_ref().map(LogSink::images_dropped),
         quadrant_rule: search.quadrant_rule.name(),
         heading: search.heading.name(),
+        experiences: search.experiences.name(),
+        experiences_before,
         stopped,
         ..totals.facts()
     });
@@ -364,6 +397,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         report,
         path: done.path,
         trace: monitor.take_trace(),
+        taught: monitor.taught(),
     })
 }
 
@@ -394,6 +428,7 @@ pub fn simulate_logged(
         relative: run.relative,
         quadrant_rule: run.search.quadrant_rule,
         heading: run.search.heading,
+        experiences: run.search.experiences,
         taught_here: run.path.is_none(),
         source: format!(
             "sim {} seed {} texture {}",

@@ -7,7 +7,7 @@ pub mod vehicle;
 
 use groundtrack_control::{Direction, Mode, Pose2, nearest_on};
 use groundtrack_geometry::wrap_angle;
-use groundtrack_registry::IMAGE_BYTES;
+use groundtrack_registry::{IMAGE_BYTES, Source};
 use groundtrack_sim::{ChangeFacts, expected_image_motion};
 use groundtrack_tracker::ImagePose;
 use serde::Serialize;
@@ -199,6 +199,16 @@ pub struct AbsoluteSearch {
     pub accepted: u64,
     /// Of those, accepted from three quadrants, the fourth left out.
     pub accepted_three: u64,
+    /// Whether the path learnt (`search.experiences`'s names).
+    pub experiences: &'static str,
+    /// Of the accepted, accepted against an experience (not the image as taught).
+    pub accepted_experience: u64,
+    /// Experiences kept in this run (appended to the path's file, when it has one).
+    pub experiences_kept: u64,
+    /// Experiences the path held when the repeat began.
+    pub experiences_before: usize,
+    /// Candidates tried per search (experiences, then the image as taught).
+    pub tries: MeanMax,
     /// Rejected (quadrants disagreed, out of range, no texture, failed).
     pub rejected: u64,
     /// Replaced by a newer request before they ran.
@@ -260,6 +270,9 @@ pub struct ReportBuilder {
     attempted: u64,
     accepted: u64,
     accepted_three: u64,
+    accepted_experience: u64,
+    experiences_kept: u64,
+    tries: Stats,
     rejected: u64,
     false_accepted: u64,
     search_ms: Histogram,
@@ -282,6 +295,28 @@ impl ReportBuilder {
     /// The run's course, when it was kept.
     pub fn take_trace(&mut self) -> Option<Trace> {
         self.trace.take().map(|t| *t)
+    }
+
+    /// What the simulator knew of the path taught (none for a real one).
+    pub fn taught(&self) -> Option<Taught> {
+        Some(Taught {
+            origin: self.origin?,
+            truth: self.taught_truth.clone(),
+            estimate: self.taught_estimate.clone(),
+        })
+        .filter(|t| !t.truth.is_empty())
+    }
+
+    /// The builder of a repeat of a path taught in another run of the same simulated world,
+    /// `taught` what that run knew of it: the deviation from it is measured as when
+    /// teaching and repeating in one run.
+    pub fn repeating(self, taught: Taught) -> ReportBuilder {
+        ReportBuilder {
+            origin: Some(taught.origin),
+            taught_truth: taught.truth,
+            taught_estimate: taught.estimate,
+            ..self
+        }
     }
 
     /// A builder for a camera of `mm_per_px`.
@@ -337,9 +372,14 @@ impl ReportBuilder {
                 trace.searched((leg, direction), facts);
             }
         }
+        self.tries.add(s.tries as f64);
+        self.experiences_kept += u64::from(s.kept);
         if !s.applied {
             self.rejected += 1;
             return;
+        }
+        if matches!(s.source, Source::Experience { .. }) {
+            self.accepted_experience += 1;
         }
         self.accepted += 1;
         if s.found.is_some_and(|f| f.left_out.is_some()) {
@@ -465,6 +505,11 @@ impl ReportBuilder {
                 heading: run.heading,
                 accepted: self.accepted,
                 accepted_three: self.accepted_three,
+                experiences: run.experiences,
+                accepted_experience: self.accepted_experience,
+                experiences_kept: self.experiences_kept,
+                experiences_before: run.experiences_before,
+                tries: self.tries.mean_max(),
                 rejected: self.rejected,
                 skipped: run.searches_skipped,
                 false_accepted: self.false_accepted,
@@ -562,6 +607,18 @@ impl Monitor for ReportBuilder {
     }
 }
 
+/// The truth of a path taught in simulation: where its images truly were and where the
+/// estimate had them, in the frame of the first frame's camera (`origin`, world).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Taught {
+    /// The camera's true pose on the first frame.
+    pub origin: Pose2,
+    /// Each registered image's true pose.
+    pub truth: Vec<Pose2>,
+    /// ... and its estimated pose.
+    pub estimate: Vec<Pose2>,
+}
+
 /// What the report needs from outside the frame records.
 #[derive(Clone, Debug, Default)]
 pub struct RunFacts {
@@ -589,6 +646,10 @@ pub struct RunFacts {
     pub quadrant_rule: &'static str,
     /// How an accepted search's turn was taken, by name.
     pub heading: &'static str,
+    /// Whether the path learnt, by name.
+    pub experiences: &'static str,
+    /// Experiences the path held when the repeat began.
+    pub experiences_before: usize,
     /// Deadline misses.
     pub deadline_misses: u64,
     /// Deadline misses during machine stalls.

@@ -9,7 +9,7 @@
 use std::num::NonZeroU32;
 
 use groundtrack_control::{Buttons, ControlParams, Drive, Link, Mode, StopReason};
-use groundtrack_registry::{GroundImage, HeadingFrom, PathParams, SearchConfig, TaughtPath};
+use groundtrack_registry::{GroundImage, HeadingFrom, PathParams, SearchConfig, Source, TaughtPath};
 use groundtrack_tracker::{GrayImage, ImagePose, TrackerConfig};
 
 use super::*;
@@ -481,4 +481,68 @@ fn the_link_and_the_tracking_stop_the_vehicle_the_link_first() {
     }
     let lost = run.frame_of(&blank, Buttons::default(), Link::Up);
     assert_eq!(lost.decision.stopped, Some(StopReason::TrackingLost));
+}
+
+#[test]
+fn an_image_found_clearly_is_kept_and_tried_first_the_next_time() {
+    let mut run = repeat(2, (0.0, 0.0));
+    run.frame(PLAY, Link::Up);
+    let steps = run.until_done(4000);
+    let end = (steps.iter()).position(|s| s.decision.leg_done).unwrap();
+    let legs: [Vec<&Collected>; 2] = [&steps[..=end], &steps[end + 1..]]
+        .map(|leg| leg.iter().filter_map(|s| s.collected.as_ref()).collect());
+    // The first leg: the taught images alone, each found clearly kept.
+    assert!(legs[0].len() >= 6, "{} searches", legs[0].len());
+    for c in &legs[0] {
+        assert_eq!((c.outcome.source, c.outcome.tries), (Source::Taught, 1));
+        assert!(c.applied && c.kept, "image {}", c.outcome.image_index);
+    }
+    // The way back: each image's experience tried first and found; none kept again (one an
+    // image a repeat).
+    for c in &legs[1] {
+        assert_eq!(c.outcome.source, Source::Experience { session: 1 });
+        assert!(c.applied && !c.kept, "image {}", c.outcome.image_index);
+    }
+    let path = run.step.into_localizer().into_path();
+    assert_eq!(path.experiences().total(), legs[0].len());
+    assert_eq!(path.experiences().fresh().count(), legs[0].len());
+}
+
+#[test]
+fn a_search_that_moves_the_estimate_far_from_the_odometry_teaches_nothing() {
+    // Image 3 registered 3 mm beside where its pixels were taken: a floor that only looks
+    // alike there. Its search is accepted (nothing in the images says it is wrong) and
+    // moves the estimate 3 mm; kept, it would teach every later repeat the wrong place.
+    let honest = taught();
+    let aside_px = 3.0 / honest.params().mm_per_px;
+    let mut path = TaughtPath::new(honest.params().clone());
+    for (i, pose) in honest.poses().iter().enumerate() {
+        let moved = ImagePose {
+            y_px: pose.y_px + if i == 3 { aside_px } else { 0.0 },
+            ..*pose
+        };
+        path.push(&GroundImage {
+            pose: moved,
+            pixels: *honest.pixels(i),
+        });
+    }
+    path.set_goal(honest.goal().unwrap());
+    let mut run = repeat_on(path, 1, (0.0, 0.0), HeadingFrom::Filtered);
+    run.frame(PLAY, Link::Up);
+    let steps = run.until_done(2000);
+    let collected: Vec<&Collected> = steps.iter().filter_map(|s| s.collected.as_ref()).collect();
+    let wrong = collected.iter().find(|c| c.outcome.image_index == 3).unwrap();
+    let moved_px = off(&wrong.outcome.estimate, &wrong.corrected_then);
+    assert!(wrong.applied && moved_px > 0.9 * aside_px, "moved {moved_px:.1} px");
+    assert!(!wrong.kept);
+    // The others, found where the odometry has them, are kept; image 4's search (the
+    // estimate put back 3 mm by it) is not.
+    let kept: Vec<usize> = (collected.iter())
+        .filter(|c| c.kept)
+        .map(|c| c.outcome.image_index)
+        .collect();
+    assert!(!kept.contains(&3) && !kept.contains(&4), "{kept:?}");
+    assert!(kept.len() + 2 >= collected.len(), "{kept:?} of {}", collected.len());
+    let path = run.step.into_localizer().into_path();
+    assert_eq!(path.experiences().count(3), 0);
 }

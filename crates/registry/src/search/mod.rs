@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use crate::correction::PoseOffset;
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
+use crate::experience::ExperienceMode;
 use crate::heading::HeadingFrom;
 
 /// Parameters of the absolute search. The defaults are method.md §4's.
@@ -41,6 +42,9 @@ pub struct SearchConfig {
     /// How the estimate takes an accepted search's turn (not the search's own concern: the
     /// localizer's, which takes its config from here).
     pub heading: HeadingFrom,
+    /// Whether the path learns from its repeats (the localizer's concern too: carried
+    /// here as `heading` is).
+    pub experiences: ExperienceMode,
     /// Below this mean absolute deviation (DN, of the evened levels: a frame's spread is
     /// brought to 24 DN, scaled by 4 at most) the registered image shows no texture and is
     /// not searched.
@@ -57,6 +61,7 @@ impl Default for SearchConfig {
             agree_steps: None,
             quadrant_rule: QuadrantRule::ThreeNearby,
             heading: HeadingFrom::Filtered,
+            experiences: ExperienceMode::Learn,
             min_texture_dn: 3.0,
         }
     }

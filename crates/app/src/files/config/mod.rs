@@ -15,7 +15,7 @@ use anyhow::{Result, anyhow, bail};
 use groundtrack_control::{
     ControlParams, FollowParams, Law, SpeedProfile, ThrottleCurve, ThrottleMap,
 };
-use groundtrack_registry::{HeadingFrom, QuadrantRule, SearchConfig};
+use groundtrack_registry::{ExperienceMode, HeadingFrom, QuadrantRule, SearchConfig};
 use groundtrack_sim::{CameraConfig, Scenario, SimConfig, VehicleModel, VehicleParams};
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
@@ -169,6 +169,8 @@ pub struct RunConfig {
     pub quadrant_rule: QuadrantRule,
     /// How the estimate takes an accepted search's turn.
     pub heading: HeadingFrom,
+    /// Whether the path learns from its repeats.
+    pub experiences: ExperienceMode,
 }
 
 impl RunConfig {
@@ -177,6 +179,7 @@ impl RunConfig {
         SearchConfig {
             quadrant_rule: self.quadrant_rule,
             heading: self.heading,
+            experiences: self.experiences,
             ..SearchConfig::default()
         }
     }
@@ -385,6 +388,8 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         .map_err(|e| anyhow::anyhow!("{}: search.quadrant_rule: {e}", file.display()))?;
     let heading: HeadingFrom = (raw.search.heading.parse())
         .map_err(|e| anyhow::anyhow!("{}: search.heading: {e}", file.display()))?;
+    let experiences: ExperienceMode = (raw.search.experiences.parse())
+        .map_err(|e| anyhow::anyhow!("{}: search.experiences: {e}", file.display()))?;
     let priority = match checked(file, "realtime.priority", raw.realtime.priority, PRIORITY)? {
         0 => None,
         p => Some(p),
@@ -403,6 +408,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         search_late: Duration::from_secs_f64(late_ms / 1000.0),
         quadrant_rule,
         heading,
+        experiences,
     })
 }
 

@@ -270,6 +270,8 @@ pub struct RawSearch {
     pub quadrant_rule: String,
     /// A `groundtrack_registry::HeadingFrom`'s name.
     pub heading: String,
+    /// A `groundtrack_registry::ExperienceMode`'s name.
+    pub experiences: String,
 }
 
 impl Default for RawSearch {
@@ -278,6 +280,7 @@ impl Default for RawSearch {
             late_ms: 0.0,
             quadrant_rule: SearchConfig::default().quadrant_rule.name().into(),
             heading: SearchConfig::default().heading.name().into(),
+            experiences: SearchConfig::default().experiences.name().into(),
         }
     }
 }

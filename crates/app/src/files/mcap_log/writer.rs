@@ -16,7 +16,7 @@ use foxglove::schemas::{
     Timestamp, Vector3,
 };
 use groundtrack_control::{ControlParams, Law, Mode};
-use groundtrack_registry::{HeadingFrom, QuadrantRule};
+use groundtrack_registry::{ExperienceMode, HeadingFrom, QuadrantRule};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
@@ -54,6 +54,8 @@ pub struct RunInfo {
     pub quadrant_rule: QuadrantRule,
     /// How an accepted search's turn was taken.
     pub heading: HeadingFrom,
+    /// Whether the path learnt from the repeat.
+    pub experiences: ExperienceMode,
     /// Whether the path was taught in this run (else it is attached as `path.gtpath`).
     pub taught_here: bool,
     /// Free text: scenario, seed, texture.
@@ -79,6 +81,7 @@ impl RunInfo {
         m.insert("relative_search".into(), self.relative.to_string());
         m.insert("quadrant_rule".into(), self.quadrant_rule.name().into());
         m.insert("heading".into(), self.heading.name().into());
+        m.insert("experiences".into(), self.experiences.name().into());
         m.insert("taught_here".into(), self.taught_here.to_string());
         m.insert("source".into(), self.source.clone());
         let pace = match self.pace {

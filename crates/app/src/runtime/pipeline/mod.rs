@@ -32,6 +32,8 @@ use anyhow::{Context, Result, anyhow};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use groundtrack_control::{ControlParams, Mode, StopReason};
 use groundtrack_registry::{PathParams, SearchConfig, TaughtPath};
+
+use crate::files::path_store::ExperienceOutput;
 use groundtrack_vehicle::{Buttons, Camera, Drive, DriveCommand, Frame, Inputs};
 
 use crate::clock::Clock;
@@ -70,6 +72,8 @@ pub enum Job {
         legs: NonZeroU32,
         /// Where the vehicle stands when the job begins.
         from: End,
+        /// Where to append the experiences kept (the path's file), if anywhere.
+        learn: Option<ExperienceOutput>,
     },
 }
 
@@ -377,7 +381,9 @@ fn frames(setup: Setup, channels: &Channels) -> Result<RealtimeRun> {
     let watch = setup.watch.clone();
     let job = match &setup.job {
         Job::Teach { .. } => "teaching: waiting for REC".to_owned(),
-        Job::Repeat { path, legs, from } => format!(
+        Job::Repeat {
+            path, legs, from, ..
+        } => format!(
             "repeating {legs} legs of a path of {} images, from its {}: waiting for PLAY",
             path.len(),
             from.name()

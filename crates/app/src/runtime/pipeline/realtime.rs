@@ -14,7 +14,7 @@ use anyhow::{Result, anyhow};
 use crossbeam_channel::{Sender, bounded};
 use groundtrack_control::{Mode, StopReason};
 use groundtrack_localize::{Collected, Collection, FrameStep, Localizer, Searching, Seen, Stepped};
-use groundtrack_registry::{GroundImage, TaughtPath};
+use groundtrack_registry::{Experience, GroundImage, TaughtPath};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{DriveCommand, Truth};
 
@@ -22,7 +22,7 @@ use super::watching::Watching;
 use super::{Captured, End, Job, LiveCounts, Setup, join, spawn};
 use crate::clock::Clock;
 use crate::files::mcap_log::LogSink;
-use crate::files::path_store::PathOutput;
+use crate::files::path_store::{ExperienceOutput, PathOutput};
 use crate::frame_view::gray;
 use crate::priority::{SEARCH_NICE, lower_current_thread};
 use crate::record::{Found, FrameRecord, SearchRecord};
@@ -101,12 +101,17 @@ impl Realtime {
             Job::Teach { params, save } => {
                 let step = FrameStep::teach(localizer(TaughtPath::new(params))?, control);
                 let writer = match save {
-                    Some(writer) => Some(PathSaver::start(writer)?),
+                    Some(writer) => Some(PathSaver::start(PathFile::Taught(writer))?),
                     None => None,
                 };
                 (step, writer)
             }
-            Job::Repeat { path, legs, from } => {
+            Job::Repeat {
+                path,
+                legs,
+                from,
+                learn,
+            } => {
                 let at = match from {
                     End::Start => path.start(),
                     End::Goal => path.goal(),
@@ -116,7 +121,11 @@ impl Realtime {
                 if let Some(log) = &log {
                     log.path(step.localizer().path().poses())?;
                 }
-                (step, None)
+                let writer = match learn {
+                    Some(out) => Some(PathSaver::start(PathFile::Learning(out))?),
+                    None => None,
+                };
+                (step, writer)
             }
         };
         Ok(Realtime {
@@ -222,6 +231,13 @@ impl Realtime {
             };
             w.send(PathMessage::Image(Box::new(image)))?;
         }
+        if let (Some(c), Some(w)) = (&collected, &self.writer)
+            && c.kept
+            && let Some(e) = (path.experiences().of(c.outcome.image_index))
+                .find(|e| e.session == path.experiences().session())
+        {
+            w.send(PathMessage::Experience(Box::new(e.clone())))?;
+        }
         if let (Some(_), Some(w)) = (requested, &mut self.watching) {
             // After the command: the copy is not on the way to it.
             w.searching(frame);
@@ -310,6 +326,9 @@ fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
         }),
         ms: c.outcome.ms,
         applied: c.applied,
+        source: c.outcome.source,
+        tries: c.outcome.tries,
+        kept: c.kept,
         before: c.outcome.estimate,
         after: c.corrected_then,
         truth,
@@ -320,23 +339,41 @@ fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
 enum PathMessage {
     Image(Box<GroundImage>),
     Goal(ImagePose),
+    Experience(Box<Experience>),
 }
 
-/// The path-writer thread: appends each registered image to the path file (synced, so a
-/// crash keeps what was taught) off the real-time path.
+/// The path file the path-writer thread writes.
+enum PathFile {
+    /// A path being taught.
+    Taught(PathOutput),
+    /// A path being repeated, learning.
+    Learning(ExperienceOutput),
+}
+
+/// The path-writer thread: appends each registered image, or each experience kept, to the
+/// path file (synced, so a crash keeps what was taught or learnt) off the real-time path.
 struct PathSaver {
     tx: Sender<PathMessage>,
     handle: thread::JoinHandle<Result<()>>,
 }
 
 impl PathSaver {
-    fn start(mut writer: PathOutput) -> Result<PathSaver> {
+    fn start(mut file: PathFile) -> Result<PathSaver> {
         let (tx, rx) = bounded::<PathMessage>(PATH_QUEUE);
         let handle = spawn("path-writer", move || {
+            // Each job sends its own messages only: teaching images and the goal,
+            // repeating experiences.
             for message in rx {
-                match message {
-                    PathMessage::Image(image) => writer.append(&image)?,
-                    PathMessage::Goal(goal) => return writer.finish(&goal),
+                match (message, &mut file) {
+                    (PathMessage::Image(image), PathFile::Taught(w)) => w.append(&image)?,
+                    (PathMessage::Experience(e), PathFile::Learning(w)) => w.append(&e)?,
+                    (PathMessage::Goal(goal), _) => {
+                        return match file {
+                            PathFile::Taught(w) => w.finish(&goal),
+                            PathFile::Learning(_) => Ok(()),
+                        };
+                    }
+                    _ => {}
                 }
             }
             Ok(())

@@ -1,0 +1,272 @@
+//! Experiences: what the ground at a registered image looked like on later repeats
+//! (beyond the paper; decision 0035, method.md §4).
+//!
+//! A floor outdoors changes from day to day: leaves move, dirt shifts, spots get scuffed.
+//! A registered image taught on the first day matches worse every day. So, while
+//! repeating, an absolute search accepted with a clear margin ([`clear_margin`]) keeps the
+//! ground as the searched frame shows it, at the corrected pose, as another experience of
+//! that image; the next search there tries the experiences first, most likely to match
+//! first ([`Candidates`]), and stops at the first accepted. At most
+//! [`MAX_PER_IMAGE`] are kept per image, the newest; the path file keeps every one
+//! appended and its reader keeps the newest.
+//!
+//! No poisoning: a search that was wrong must not teach. A wrong acceptance would move the
+//! estimate by more than the odometry drifts between two searches, or turn it by more than
+//! its heading's spread; an experience is kept only when all four quadrants agree within a
+//! pixel, the correction is within [`CONSISTENT_MM`] and the turn within two standard
+//! deviations of the heading filter's.
+
+use groundtrack_tracker::ImagePose;
+
+use crate::geometry::PATCH_PIXELS;
+use crate::search::SearchResult;
+
+/// Experiences kept per registered image.
+pub const MAX_PER_IMAGE: usize = 3;
+
+/// Candidates one search tries at most: the experiences, then the taught image.
+pub const MAX_CANDIDATES: usize = MAX_PER_IMAGE + 1;
+
+/// An accepted correction this far (mm) from the odometry's estimate is not clear enough
+/// to learn from: between two searches 5 cm apart the odometry drifts by hundredths of a
+/// millimetre, a metre without any correction by 0.5–1.1 mm (measured outdoors).
+pub const CONSISTENT_MM: f64 = 1.5;
+
+/// The quadrants' placed minima must lie within this many half-resolution pixels of one
+/// another on each axis (the rule accepts 2).
+pub const TIGHT_PX: i32 = 1;
+
+/// Whether the path learns from its repeats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExperienceMode {
+    /// The taught images alone, as the paper.
+    Off,
+    /// Try the experiences first, and keep new ones.
+    Learn,
+}
+
+impl ExperienceMode {
+    /// Every mode, as named in the config and the log.
+    pub const ALL: [ExperienceMode; 2] = [ExperienceMode::Off, ExperienceMode::Learn];
+
+    /// Its name in the config (`search.experiences`) and the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            ExperienceMode::Off => "off",
+            ExperienceMode::Learn => "learn",
+        }
+    }
+}
+
+impl std::str::FromStr for ExperienceMode {
+    type Err = String;
+
+    /// The mode of that name; the error lists the names.
+    fn from_str(name: &str) -> Result<ExperienceMode, String> {
+        crate::named::parse(&ExperienceMode::ALL, ExperienceMode::name, name, "experiences")
+    }
+}
+
+/// What the ground at one registered image looked like on one repeat.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Experience {
+    /// The registered image it is of.
+    pub image: u32,
+    /// The repeat that kept it: 1 for the first repeat with learning, and so on.
+    pub session: u32,
+    /// The estimate, corrected, of the frame it was taken from.
+    pub pose: ImagePose,
+    /// The 44 × 44 illuminances at the frame's centre.
+    pub pixels: [u8; PATCH_PIXELS],
+}
+
+impl Experience {
+    /// The mean illuminance.
+    pub fn level(&self) -> f32 {
+        level(&self.pixels)
+    }
+}
+
+/// The mean of `pixels`.
+pub fn level(pixels: &[u8; PATCH_PIXELS]) -> f32 {
+    pixels.iter().map(|&v| u32::from(v)).sum::<u32>() as f32 / PATCH_PIXELS as f32
+}
+
+/// Whether an accepted search is clear enough to learn from: four quadrants within
+/// [`TIGHT_PX`], a correction within [`CONSISTENT_MM`] (`mm_per_px` the full-resolution
+/// pixel's), and `turn_consistent` (the heading filter's word).
+pub fn clear_margin(result: &SearchResult, mm_per_px: f64, turn_consistent: bool) -> bool {
+    let Some(offset) = result.offset else {
+        return false;
+    };
+    let spread = |f: fn(&crate::search::Minimum) -> i32| {
+        let values = result.placed.iter().map(f);
+        values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
+    };
+    result.left_out.is_none()
+        && spread(|m| m.i) <= TIGHT_PX
+        && spread(|m| m.j) <= TIGHT_PX
+        && offset.t_px.length() * mm_per_px <= CONSISTENT_MM
+        && turn_consistent
+}
+
+/// The experiences of every registered image: at most [`MAX_PER_IMAGE`] each, in a pool
+/// with room for one new one per image and repeat (a repeat keeps at most one an image),
+/// so that keeping one while repeating never allocates.
+#[derive(Clone, Debug, Default)]
+pub struct Experiences {
+    pool: Vec<Experience>,
+    /// Per image, the pool's indices of its experiences.
+    slots: Vec<[Option<u32>; MAX_PER_IMAGE]>,
+    /// The pool's indices kept since [`Experiences::begin_session`], oldest first.
+    fresh: Vec<u32>,
+    /// The session being kept, one after the newest loaded.
+    session: u32,
+}
+
+impl Experiences {
+    /// Makes room for `images` images.
+    pub fn grow_to(&mut self, images: usize) {
+        if self.slots.len() < images {
+            self.slots.resize(images, [None; MAX_PER_IMAGE]);
+        }
+    }
+
+    /// Adds one read from a file: the oldest of its image's goes when it has
+    /// [`MAX_PER_IMAGE`]. `false` when its image is not one of the path's.
+    pub fn add(&mut self, experience: Experience) -> bool {
+        let session = experience.session;
+        let added = self.insert(experience).is_some();
+        if added {
+            self.session = self.session.max(session.saturating_add(1));
+        }
+        added
+    }
+
+    /// A repeat starts keeping experiences: room for one per image.
+    pub fn begin_session(&mut self) {
+        self.fresh.clear();
+        self.fresh.reserve(self.slots.len());
+        self.pool.reserve(self.slots.len());
+    }
+
+    /// The session a repeat keeps its experiences as: one after the newest read.
+    pub fn session(&self) -> u32 {
+        self.session.max(1)
+    }
+
+    /// Keeps `experience` as this session's, unless its image has one of this session
+    /// already; whether it was kept.
+    pub fn keep(&mut self, mut experience: Experience) -> bool {
+        experience.session = self.session();
+        let (image, session) = (experience.image as usize, experience.session);
+        if self.of(image).any(|e| e.session == session) {
+            return false;
+        }
+        match self.insert(experience) {
+            Some(id) => {
+                self.fresh.push(id);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Puts `experience` in its image's slots, in place of the oldest when they are full;
+    /// its index in the pool, `None` when its image is not one of the path's.
+    fn insert(&mut self, experience: Experience) -> Option<u32> {
+        let slots = self.slots.get_mut(experience.image as usize)?;
+        let pool = &self.pool;
+        let at = slots.iter().position(Option::is_none).unwrap_or_else(|| {
+            (0..MAX_PER_IMAGE)
+                .min_by_key(|&k| slots[k].map_or(0, |id| pool[id as usize].session))
+                .unwrap_or(0)
+        });
+        let id = self.pool.len() as u32;
+        slots[at] = Some(id);
+        self.pool.push(experience);
+        Some(id)
+    }
+
+    /// The experiences of image `i`, in no order.
+    pub fn of(&self, i: usize) -> impl Iterator<Item = &Experience> {
+        let slots = self.slots.get(i).into_iter().flatten();
+        slots.filter_map(|s| s.map(|id| &self.pool[id as usize]))
+    }
+
+    /// How many experiences image `i` has.
+    pub fn count(&self, i: usize) -> usize {
+        self.slots
+            .get(i)
+            .map_or(0, |s| s.iter().filter(|x| x.is_some()).count())
+    }
+
+    /// Every experience kept, over all images.
+    pub fn total(&self) -> usize {
+        (0..self.slots.len()).map(|i| self.count(i)).sum()
+    }
+
+    /// The experiences kept since the session began, oldest first (to append to the
+    /// path file).
+    pub fn fresh(&self) -> impl Iterator<Item = &Experience> {
+        self.fresh.iter().map(|&id| &self.pool[id as usize])
+    }
+}
+
+/// One thing a search may look for: a registered image as taught, or one of its
+/// experiences.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Candidate {
+    /// Its illuminances.
+    pub reference: [u8; PATCH_PIXELS],
+    /// Where they were taken.
+    pub pose: ImagePose,
+    /// Which it is.
+    pub source: Source,
+}
+
+/// Where a candidate comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Source {
+    /// The image as taught.
+    Taught,
+    /// An experience, kept on this session.
+    Experience {
+        /// See [`Experience::session`].
+        session: u32,
+    },
+}
+
+/// Levels this far apart (DN of the mean) count as as close as any: the search evens
+/// the levels out, so only a large change of the light makes a difference.
+const LEVEL_BAND_DN: f32 = 16.0;
+
+/// The candidates of image `i` of `path`, in the order to try them: its experiences,
+/// those of a level within [`LEVEL_BAND_DN`] bands nearer `level` (the frame's) first,
+/// then the most recent; then the image as taught.
+pub fn candidates(
+    experiences: &Experiences,
+    taught: Candidate,
+    i: usize,
+    level_now: f32,
+) -> [Option<Candidate>; MAX_CANDIDATES] {
+    let mut found: [Option<&Experience>; MAX_PER_IMAGE] = [None; MAX_PER_IMAGE];
+    for (slot, e) in found.iter_mut().zip(experiences.of(i)) {
+        *slot = Some(e);
+    }
+    let band = |e: &Experience| ((e.level() - level_now).abs() / LEVEL_BAND_DN) as u32;
+    found.sort_by_key(|e| e.map(|e| (band(e), std::cmp::Reverse(e.session))));
+    // `None` sorts first: the found ones follow.
+    let mut out: [Option<Candidate>; MAX_CANDIDATES] = Default::default();
+    let mut n = 0;
+    for e in found.iter().flatten() {
+        out[n] = Some(Candidate {
+            reference: e.pixels,
+            pose: e.pose,
+            source: Source::Experience { session: e.session },
+        });
+        n += 1;
+    }
+    out[n] = Some(taught);
+    out
+}
