@@ -370,6 +370,7 @@ fn frameless_log(file: &Path, path: Option<Vec<u8>>, jobs: u32) {
         relative: RelativeSearch::Ours,
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         heading: groundtrack_registry::HeadingFrom::Filtered,
+        experiences: groundtrack_registry::ExperienceMode::Learn,
         taught_here: path.is_none(),
         source: "test".into(),
         pace: Pace::LockStep,

@@ -36,6 +36,7 @@ fn info() -> RunInfo {
         relative: RelativeSearch::Ours,
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         heading: groundtrack_registry::HeadingFrom::Filtered,
+        experiences: groundtrack_registry::ExperienceMode::Learn,
         taught_here: true,
         source: "test".into(),
         pace: Pace::LockStep,

@@ -260,6 +260,7 @@ fn a_repeat_stops_when_the_port_closes_and_is_held_when_it_comes_back() {
             path: taught.clone(),
             legs: std::num::NonZeroU32::MIN,
             from: End::Start,
+            learn: None,
         };
         // The operator holds PLAY for the first 0.3 s; the pilot has gone home.
         let mut frames = 0;

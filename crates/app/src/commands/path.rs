@@ -1,12 +1,13 @@
 //! `groundtrack path info FILE`: what a recorded path holds (images, length, bytes per
-//! image, start and goal) and whether it is damaged; a damaged file exits 2 after the
+//! image, start and goal, the experiences of its stretches) and whether it is damaged; a damaged file exits 2 after the
 //! report, naming the offset of the first bad record. `groundtrack path list [DIR]`: the
 //! paths a vehicle keeps, with their length, image count and date.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow};
-use groundtrack_registry::{IMAGE_BYTES, path_file};
+use groundtrack_registry::experience::MAX_PER_IMAGE;
+use groundtrack_registry::{IMAGE_BYTES, TaughtPath, path_file};
 use groundtrack_tracker::ImagePose;
 
 use crate::cli::{PathArgs, PathCommand};
@@ -74,6 +75,50 @@ fn list(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Stretches `path info` counts the experiences in: at most this many.
+const STRETCHES: f64 = 20.0;
+
+/// How many experiences the path holds, in all and along it: per stretch of whole metres
+/// (at most [`STRETCHES`]), its images, their experiences and the images without any.
+fn experiences(path: &TaughtPath) {
+    let e = path.experiences();
+    let total = e.total();
+    outln!(
+        "experiences      {total} (at most {MAX_PER_IMAGE} an image, the newest; the next \
+         repeat keeps its as number {})",
+        e.session()
+    );
+    if total == 0 || path.is_empty() {
+        return;
+    }
+    let mm_per_px = path.params().mm_per_px;
+    let length_m = path.length_px() * mm_per_px / 1000.0;
+    let stretch_m = (length_m / STRETCHES).ceil().max(1.0);
+    outln!("  from      to  images  experiences  images without");
+    let poses = path.poses();
+    let mut along_m = 0.0;
+    let mut row = (0usize, 0usize, 0usize);
+    let mut from_m = 0.0;
+    for i in 0..path.len() {
+        if i > 0 {
+            let (a, b) = (&poses[i - 1], &poses[i]);
+            along_m += (b.x_px - a.x_px).hypot(b.y_px - a.y_px) * mm_per_px / 1000.0;
+        }
+        if along_m >= from_m + stretch_m && row.0 > 0 {
+            print_stretch(from_m, from_m + stretch_m, row);
+            from_m += stretch_m * ((along_m - from_m) / stretch_m).floor();
+            row = (0, 0, 0);
+        }
+        let n = e.count(i);
+        row = (row.0 + 1, row.1 + n, row.2 + usize::from(n == 0));
+    }
+    print_stretch(from_m, along_m.max(from_m), row);
+}
+
+fn print_stretch(from_m: f64, to_m: f64, (images, experiences, without): (usize, usize, usize)) {
+    outln!("{from_m:>4.0} m {to_m:>5.0} m  {images:>6}  {experiences:>11}  {without:>14}");
+}
+
 fn info(file: &std::path::Path) -> Result<()> {
     let loaded = path_file::load(file)?;
     let path = &loaded.path;
@@ -106,6 +151,7 @@ fn info(file: &std::path::Path) -> Result<()> {
         (true, Some(goal)) => outln!("goal             {}", pose(&goal)),
         _ => outln!("goal             not recorded (teaching was cut short)"),
     }
+    experiences(path);
     match &loaded.damage {
         None => {
             outln!("bad records      none");
@@ -113,6 +159,9 @@ fn info(file: &std::path::Path) -> Result<()> {
         }
         Some(d) => {
             outln!("bad records      at byte {}: {}", d.offset, d.what);
+            if loaded.whole() {
+                outln!("                 after the goal: experiences lost, the path whole");
+            }
             Err(anyhow!(
                 "{}",
                 loaded.damage_message(file).unwrap_or_default()

@@ -331,6 +331,15 @@ fn print_table(r: &Report) {
         a.accepted_three,
         a.false_accepted
     );
+    if a.experiences == ExperienceMode::Learn.name() {
+        outln!(
+            "of experiences / kept          {:>5} / {} ({} held before, {:.2} tried a search)",
+            a.accepted_experience,
+            a.experiences_kept,
+            a.experiences_before,
+            a.tries.mean
+        );
+    }
     outln!(
         "search time, mean / p99        {:8.2} / {:.2} ms",
         a.ms.mean,

@@ -772,6 +772,9 @@ mod tests {
                 found: None,
                 ms: 1.0,
                 applied: true,
+                source: Source::Taught,
+                tries: 1,
+                kept: false,
                 before: ImagePose::default(),
                 after: ImagePose {
                     y_px: 2.5,

@@ -40,8 +40,11 @@ pub struct SearchView {
     pub record: SearchRecord,
     /// The quadrants' minima and the rest, when the search ran.
     pub result: Option<SearchResult>,
-    /// The registered image searched for (44 × 44, half resolution).
+    /// What was found (44 × 44, half resolution): the registered image as taught, or the
+    /// experience of it that matched (the record says which).
     pub registered: Vec<u8>,
+    /// Where that was taken.
+    pub registered_pose: ImagePose,
     /// The frame it was searched in (full resolution).
     pub searched: Frame,
 }

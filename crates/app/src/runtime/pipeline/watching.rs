@@ -7,7 +7,8 @@
 use std::num::NonZeroU32;
 
 use groundtrack_control::Mode;
-use groundtrack_registry::SearchResult;
+use groundtrack_registry::{SearchResult, Source};
+use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::Frame;
 
 use groundtrack_localize::Localizer;
@@ -79,11 +80,22 @@ impl Watching {
             record: s,
             result,
             registered: Vec::new(),
+            registered_pose: ImagePose::default(),
             searched: Frame::new(frame.width, frame.height),
         });
         view.record = s;
         view.result = result;
-        copy_patch(&mut view.registered, path.pixels(s.image_index));
+        let experience = match s.source {
+            Source::Taught => None,
+            Source::Experience { session } => (path.experiences().of(s.image_index))
+                .find(|e| e.session == session),
+        };
+        let (pixels, pose) = match experience {
+            Some(e) => (&e.pixels, e.pose),
+            None => (path.pixels(s.image_index), path.poses()[s.image_index]),
+        };
+        copy_patch(&mut view.registered, pixels);
+        view.registered_pose = pose;
         copy_frame(&mut view.searched, frame);
     }
 
@@ -126,6 +138,7 @@ impl Watching {
                 slot.record = view.record;
                 slot.result = view.result;
                 slot.registered.clone_from(&view.registered);
+                slot.registered_pose = view.registered_pose;
                 copy_frame(&mut slot.searched, &view.searched);
             }
             // The buffer's first search: its room is made once.

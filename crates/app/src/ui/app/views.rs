@@ -5,7 +5,7 @@
 
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, Polygon};
-use groundtrack_registry::{PATCH_SIDE, Verdict};
+use groundtrack_registry::{PATCH_SIDE, Source, Verdict};
 use groundtrack_vehicle::Frame;
 
 use super::{Seen, Series, WorldView};
@@ -149,7 +149,13 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
     let f = &view.searched;
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
-            ui.label(format!("registered image {}", rec.image_index));
+            ui.label(match rec.source {
+                Source::Taught => format!("registered image {}", rec.image_index),
+                Source::Experience { session } => format!(
+                    "registered image {}, as repeat {session} found it",
+                    rec.image_index
+                ),
+            });
             let (painter, rect) = image_area(ui, 1, 1, 132.0);
             painter.image(registered.id(), rect, uv, Color32::WHITE);
         });
@@ -157,9 +163,9 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             ui.label(format!("found in frame {}", rec.searched_seq));
             let (painter, rect) = image_area(ui, f.width, f.height, 300.0);
             painter.image(searched.id(), rect, uv, Color32::WHITE);
-            let registered = seen.path.get(rec.image_index);
+            let registered = &view.registered_pose;
             let found = (view.result.as_ref()).and_then(|r| r.offset.map(|o| (r.verdict, o)));
-            if let (Some((verdict, offset)), Some(registered)) = (found, registered) {
+            if let Some((verdict, offset)) = found {
                 // Where the search found the registered image: its pixel o (from the
                 // centre) at c + R(θr − θ')·o + R(−θ')·(tr − test − T), θ' = θest + Δθ
                 // (the search's model, registry::search).
