@@ -71,7 +71,7 @@ fn a_quick_evaluation_writes_a_report_with_its_figures() {
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     println!("{md}");
     let t = tables(&md);
-    assert_eq!(t.len(), 4, "{:?}", t.keys());
+    assert_eq!(t.len(), 5, "{:?}", t.keys());
 
     // The fundamental test: seven floors (and the paper's row), four drives each. Measured
     // over 2 m: distance errors 0.11–0.15 %, heading drift up to 0.12 °/m.
@@ -133,6 +133,21 @@ fn a_quick_evaluation_writes_a_report_with_its_figures() {
         assert!(c[0] <= 0.14 && c[1] <= 0.6, "{curve:?}");
         assert!(p[0] >= 10.0 * c[0], "{curve:?} against {paper:?}");
     }
+
+    // Floors that change: 30 m taught, one leg on day 1 and on day 2 learning, day 2 with
+    // the taught images alone. Day 2 found most images in day 1's experiences; nothing
+    // accepted wrongly; the file grew by day 1's and day 2's experiences.
+    let (header, rows) = &t["Floors that change: the outdoor path (30 m) over days"];
+    assert_eq!(header.len(), 7);
+    let names: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(names, ["day 1", "day 2", "day 2, the search alone"]);
+    for r in rows {
+        assert_eq!(numbers(&r[1])[2], 0.0, "{r:?}");
+    }
+    let of_experiences = |r: &Vec<String>| numbers(&r[2]);
+    assert_eq!(of_experiences(&rows[0])[0], 0.0, "{:?}", rows[0]);
+    assert!(of_experiences(&rows[1])[0] >= 400.0, "{:?}", rows[1]);
+    assert_eq!(of_experiences(&rows[2]), [0.0, 0.0], "{:?}", rows[2]);
 
     // Processing: both searches timed, well inside the paper's.
     let (_, rows) = &t["Processing time and memory"];

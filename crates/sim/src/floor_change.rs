@@ -44,11 +44,13 @@ pub const LOOKS: [(f32, f32); 5] = [
 
 /// One wet patch every this many metres along the path.
 pub const WET_EVERY_M: f64 = 8.0;
-/// A wet patch's level and opacity: the floor below keeps 42 % of its contrast and is
-/// about a third darker (levels × 0.42 + 28).
-pub const WET_LEVEL: f32 = 48.0;
+/// A wet patch's level and opacity: the floor below keeps 65 % of its contrast and is a
+/// quarter darker (levels × 0.65 + 10). A thicker film (42 % of the contrast, levels ×
+/// 0.42 + 28) leaves smooth concrete too little texture for the relative search: the
+/// vehicle stopped safely on the first such patch there (measured, decision 0035).
+pub const WET_LEVEL: f32 = 29.0;
 /// See [`WET_LEVEL`].
-pub const WET_OPACITY: f32 = 0.58;
+pub const WET_OPACITY: f32 = 0.35;
 
 /// One stretch of sand every this many metres along the path (the outdoor pattern's
 /// period: it lies on each first straight).

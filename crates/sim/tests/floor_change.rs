@@ -93,8 +93,8 @@ fn a_wet_patch_is_darker_and_flatter_and_the_leds_glint_in_it() {
     scenario.floor.repeat_look = scenario.floor.teach_look;
     let wet = frame_at(&scenario, pose, Phase::Repeat);
     let ((dry_mean, dry_sd), (wet_mean, wet_sd)) = (level_and_spread(&dry), level_and_spread(&wet));
-    assert!(wet_mean < 0.75 * dry_mean, "{wet_mean:.0} against {dry_mean:.0}");
-    assert!(wet_sd < 0.5 * dry_sd, "{wet_sd:.1} against {dry_sd:.1}");
+    assert!(wet_mean < 0.8 * dry_mean, "{wet_mean:.0} against {dry_mean:.0}");
+    assert!(wet_sd < 0.7 * dry_sd, "{wet_sd:.1} against {dry_sd:.1}");
     // The glints: a quarter of the frame from its centre, wherever the camera is.
     for (u, v) in [(128, 120), (384, 120), (128, 360), (384, 360)] {
         let glint = f64::from(wet.get(u, v).unwrap());

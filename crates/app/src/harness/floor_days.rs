@@ -12,7 +12,8 @@ use groundtrack_sim::{FloorChange, Scenario, SimConfig};
 
 use crate::files::input_file::Budget;
 use crate::files::path_store;
-use crate::harness::sim_run::{SimRun, simulate};
+use crate::harness::sim_run::{Course, SimRun, simulate};
+use crate::report::trace::Trace;
 use crate::report::{Report, Taught};
 
 /// One repeat of the series.
@@ -33,6 +34,8 @@ pub struct Repeated {
     pub repeat: Repeat,
     /// Its report.
     pub report: Report,
+    /// Its course (for the intervals between corrections).
+    pub trace: Trace,
     /// The path file's size after it, bytes.
     pub file_bytes: u64,
     /// How long reading the file took before it, ms (0 for the first, taught in its run).
@@ -58,6 +61,7 @@ pub fn repeat_days(
         let mut run = SimRun {
             legs,
             search: repeat.search.clone(),
+            course: Course::Kept,
             ..SimRun::new(scenario_on(&repeat.change)?, config.clone())
         };
         let mut load_ms = 0.0;
@@ -84,6 +88,7 @@ pub fn repeat_days(
         let repeated = Repeated {
             repeat: repeat.clone(),
             report: outcome.report,
+            trace: outcome.trace.unwrap_or_default(),
             file_bytes,
             load_ms,
         };

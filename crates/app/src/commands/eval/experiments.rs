@@ -2,17 +2,21 @@
 //! fundamental test (open-loop odometry over 10 m on every floor), the carpet test (the
 //! four-quadrant rule on and off), the indoor course for 10.5 round trips and the outdoor
 //! path repeated the next day — and, beyond the paper, both steering laws on five imperfect
-//! vehicles indoors. A quick plan runs each shorter, for CI.
+//! vehicles indoors, and the outdoor path repeated over days as its floor changes, learning
+//! and not. A quick plan runs each shorter, for CI.
 
 use std::num::NonZeroU32;
+use std::path::Path;
 
 use anyhow::{Context, Result};
 use groundtrack_control::{ControlParams, Law};
-use groundtrack_registry::{QuadrantRule, SearchConfig};
+use groundtrack_registry::{ExperienceMode, HeadingFrom, QuadrantRule, SearchConfig};
 use groundtrack_sim::{
-    Floor, Material, Scenario, SimConfig, SimWorld, VehicleModel, VehicleParams,
+    Floor, FloorChange, Material, Scenario, SimConfig, SimWorld, VehicleModel, VehicleParams,
+    Weather,
 };
 
+use crate::harness::floor_days::{Repeat, Repeated, repeat_days};
 use crate::harness::open_loop::{self, Odometry, Script};
 use crate::harness::sim_run::{Course, SimRun, simulate};
 use crate::report::Report;
@@ -50,6 +54,37 @@ impl Plan {
         match self {
             Plan::Full => 5,
             Plan::Quick => 2,
+        }
+    }
+
+    /// The outdoor path's days (`floor_days`): its periods, and the repeats, one leg each.
+    pub fn days(self) -> (usize, Vec<Repeat>) {
+        let learn = |change, name: &str| day_repeat(change, learning(), name);
+        let alone = |change, name: &str| day_repeat(change, search_alone(), name);
+        let wet = FloorChange {
+            weather: Weather::Wet,
+            ..day(6)
+        };
+        match self {
+            Plan::Full => {
+                let mut repeats: Vec<Repeat> = (1..=5)
+                    .map(|n| learn(day(n), &format!("day {n}")))
+                    .collect();
+                repeats.push(learn(wet, "day 6, wet"));
+                repeats.push(alone(day(3), "day 3, the search alone"));
+                repeats.push(alone(day(5), "day 5, the search alone"));
+                repeats.push(alone(wet, "day 6, wet, the search alone"));
+                repeats.push(day_repeat(day(5), papers(), "day 5, the paper's search"));
+                (groundtrack_sim::OUTDOOR_PERIODS, repeats)
+            }
+            Plan::Quick => (
+                1,
+                vec![
+                    learn(day(1), "day 1"),
+                    learn(day(2), "day 2"),
+                    alone(day(2), "day 2, the search alone"),
+                ],
+            ),
         }
     }
 
@@ -198,6 +233,63 @@ pub fn outdoor(periods: usize, legs: u32) -> Result<Closed> {
         legs,
         SearchConfig::default(),
     )
+}
+
+/// The floor on day `n` after teaching.
+fn day(n: u32) -> FloorChange {
+    FloorChange {
+        day: NonZeroU32::new(n).unwrap_or(NonZeroU32::MIN),
+        ..FloorChange::default()
+    }
+}
+
+fn day_repeat(change: FloorChange, search: SearchConfig, name: &str) -> Repeat {
+    Repeat {
+        change,
+        search,
+        name: name.into(),
+    }
+}
+
+/// Ours, learning.
+fn learning() -> SearchConfig {
+    SearchConfig::default()
+}
+
+/// Ours, the taught images alone.
+fn search_alone() -> SearchConfig {
+    SearchConfig {
+        experiences: ExperienceMode::Off,
+        ..SearchConfig::default()
+    }
+}
+
+/// The paper's: all four quadrants, each turn taken whole, the taught images alone.
+fn papers() -> SearchConfig {
+    SearchConfig {
+        quadrant_rule: QuadrantRule::AllFour,
+        heading: HeadingFrom::Search,
+        ..search_alone()
+    }
+}
+
+/// The outdoor path over `periods` taught once by vehicle 1 into a path file in `dir`, then
+/// repeated one leg on each of `repeats` in turn, through the file (`floor_days`).
+pub fn days(periods: usize, repeats: &[Repeat], dir: &Path) -> Result<Vec<Repeated>> {
+    let file = dir.join("outdoor-days.gtpath");
+    // A file left by an eval cut short is the eval's own, not the user's: started afresh.
+    if file.exists() {
+        std::fs::remove_file(&file).with_context(|| file.display().to_string())?;
+    }
+    let outdoor = |change: &FloorChange| {
+        let mut s = Scenario::outdoor(1, periods)?;
+        s.change_floor(change, 1);
+        Ok(s)
+    };
+    let days = repeat_days(outdoor, &vehicle(1), NonZeroU32::MIN, repeats, &file, |_| {})
+        .context("the outdoor path's days")?;
+    std::fs::remove_file(&file).with_context(|| file.display().to_string())?;
+    Ok(days)
 }
 
 /// The two steering laws, in the tables' order: ours, then the paper's.

@@ -15,6 +15,7 @@ use plotters::style::FontStyle;
 
 use crate::files::output_file::{Overwrite, Staged};
 use crate::report::trace::{Stage, Trace};
+use crate::stats::{MeanMax, Stats};
 
 /// Every figure's size in pixels.
 pub const SIZE: (u32, u32) = (960, 640);
@@ -364,6 +365,15 @@ pub fn intervals(trace: &Trace, title: &str) -> Chart {
             correction_intervals(trace),
         )],
     }
+}
+
+/// The mean and longest interval between corrections, metres.
+pub fn correction_gaps(trace: &Trace) -> MeanMax {
+    let mut gaps = Stats::default();
+    for (_, gap) in correction_intervals(trace) {
+        gaps.add(gap);
+    }
+    gaps.mean_max()
 }
 
 /// Each accepted correction after the first: (distance since the repeat began, distance

@@ -22,7 +22,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cli::EvalArgs;
 use crate::files::output_file::{self, Named, Overwrite, Staged};
-use crate::stats::Stats;
+use crate::harness::floor_days::Repeated;
 use experiments::{Closed, Drive, Following, Plan, SPEEDS_MPS, Steering};
 use figures::{BLUE, RED};
 
@@ -46,6 +46,8 @@ pub struct Evaluation {
     pub outdoor: Closed,
     /// Each imperfect vehicle indoors with each law.
     pub following: Vec<Following>,
+    /// The outdoor path over days, as its floor changes.
+    pub days: Vec<Repeated>,
     /// The process's peak resident memory, when the system says.
     pub peak_rss_mb: Option<f64>,
     /// How long it all took.
@@ -82,7 +84,13 @@ const FIGURES: [&str; 8] = [
 const README_LIMIT: u64 = 4 << 20;
 
 /// The README's tables, by marker name.
-const README_TABLES: [&str; 4] = ["fundamental", "teach-and-repeat", "vehicles", "processing"];
+const README_TABLES: [&str; 5] = [
+    "fundamental",
+    "teach-and-repeat",
+    "vehicles",
+    "floor-days",
+    "processing",
+];
 
 /// Runs the experiments and writes the report, its figures and (when asked) the README.
 pub fn run(args: &EvalArgs) -> Result<()> {
@@ -106,7 +114,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out {}: cannot make the directory", args.out.display()))?;
-    let e = evaluate(plan)?;
+    let e = evaluate(plan, &args.out)?;
     // The report and its figures are one result: all written, or none replaced.
     let mut staged = Staged::default();
     let figures = draw_figures(&e, &args.out, &mut staged, overwrite)?;
@@ -117,6 +125,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         ("fundamental", tables::fundamental(&e)),
         ("teach-and-repeat", tables::teach_and_repeat(&e)),
         ("vehicles", tables::vehicles(&e)),
+        ("floor-days", tables::days(&e)),
         ("processing", tables::processing(&e)),
     ]
     .map(|(name, t)| (name, format!("{stamp}\n\n{}", t.markdown())));
@@ -179,6 +188,7 @@ enum Step {
     Indoor,
     Outdoor,
     Vehicles,
+    Days,
 }
 
 impl Step {
@@ -196,6 +206,14 @@ impl Step {
                 plan.vehicles(),
                 plan.indoor_legs()
             ),
+            Step::Days => {
+                let (periods, repeats) = plan.days();
+                format!(
+                    "outdoor, {:.0} m, {} repeats over days",
+                    periods as f64 * 30.4,
+                    repeats.len()
+                )
+            }
         }
     }
 
@@ -218,6 +236,10 @@ impl Step {
                 let runs = (2 * plan.vehicles() - 1) as f64;
                 cruise(runs * 13.4 * f64::from(1 + plan.indoor_legs()))
             }
+            Step::Days => {
+                let (periods, repeats) = plan.days();
+                cruise(periods as f64 * 30.4 * (1 + repeats.len()) as f64)
+            }
         }
     }
 }
@@ -228,8 +250,9 @@ fn drive_weight(plan: Plan, speed_mps: f64) -> u64 {
     (plan.drive_m() / speed_mps / 2.0) as u64
 }
 
-/// Runs every experiment of `plan` with a progress bar on stderr.
-pub fn evaluate(plan: Plan) -> Result<Evaluation> {
+/// Runs every experiment of `plan` with a progress bar on stderr (the path file of the
+/// days' experiment in `dir` while it runs).
+pub fn evaluate(plan: Plan, dir: &Path) -> Result<Evaluation> {
     let started = Instant::now();
     let steps = [
         Step::Drives,
@@ -238,6 +261,7 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
         Step::Indoor,
         Step::Outdoor,
         Step::Vehicles,
+        Step::Days,
     ];
     let bar = ProgressBar::new(steps.iter().map(|s| s.weight(plan)).sum());
     bar.set_style(
@@ -251,6 +275,7 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
     let mut drives = Vec::new();
     let mut closed = Vec::new();
     let mut following = Vec::new();
+    let mut days = Vec::new();
     let mut indoor_report = None;
     for step in &steps {
         bar.set_message(step.name(plan));
@@ -265,6 +290,10 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
             Step::Outdoor => {
                 let (periods, legs) = plan.outdoor();
                 closed.push(experiments::outdoor(periods, legs)?);
+            }
+            Step::Days => {
+                let (periods, repeats) = plan.days();
+                days = experiments::days(periods, &repeats, dir)?;
             }
             Step::Vehicles => {
                 for seed in 1..=plan.vehicles() {
@@ -302,6 +331,7 @@ pub fn evaluate(plan: Plan) -> Result<Evaluation> {
         indoor,
         outdoor,
         following,
+        days,
         peak_rss_mb: peak_rss_mb(),
         wall_s: started.elapsed().as_secs_f64(),
     })
@@ -360,11 +390,7 @@ fn draw_figures(
     let legs = e.indoor.report.repeat.legs;
     let indoor = &e.indoor.trace;
     let outdoor = &e.outdoor.trace;
-    let mut gaps = Stats::default();
-    for (_, gap) in figures::correction_intervals(outdoor) {
-        gaps.add(gap);
-    }
-    let gaps = gaps.mean_max();
+    let gaps = figures::correction_gaps(outdoor);
     let list = [
         (
             format!("Fig. 10: the {} points registered teaching the indoor course", indoor.registered.len()),

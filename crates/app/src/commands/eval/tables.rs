@@ -223,6 +223,40 @@ pub fn vehicles(e: &Evaluation) -> Table {
     t
 }
 
+/// The outdoor path over days as its floor changes: each repeat's searches, deviation,
+/// corrections' intervals, search time and path file.
+pub fn days(e: &Evaluation) -> Table {
+    let mut t = Table::new(&[
+        "repeat (one leg)",
+        "searches rejected / wrongly",
+        "of experiences / kept",
+        "deviation mean / max",
+        "interval between corrections mean / max",
+        "search mean / p99",
+        "path file, read in",
+    ]);
+    for d in &e.days {
+        let r = &d.report;
+        let a = &r.absolute_search;
+        let gaps = super::figures::correction_gaps(&d.trace);
+        let share = 100.0 * a.rejected as f64 / a.attempted.max(1) as f64;
+        let name = match &r.stopped {
+            Some(why) => format!("{} (stopped: {why})", d.repeat.name),
+            None => d.repeat.name.clone(),
+        };
+        t.row(vec![
+            name,
+            format!("{} ({share:.2} %) / {}", a.rejected, a.false_accepted),
+            format!("{} / {}", a.accepted_experience, a.experiences_kept),
+            mean_max(r.repeat.deviation_mm, "mm"),
+            format!("{:.3} / {:.2} m", gaps.mean, gaps.max),
+            format!("{:.2} / {:.2} ms", a.ms.mean, a.ms.p99),
+            format!("{:.1} MB, {:.0} ms", d.file_bytes as f64 / 1e6, d.load_ms),
+        ]);
+    }
+    t
+}
+
 /// The searches' times on this machine beside the paper's laptop, and the memory.
 pub fn processing(e: &Evaluation) -> Table {
     let mut t = Table::new(&[
@@ -292,6 +326,13 @@ pub fn report(e: &Evaluation, figures: &[(String, String)]) -> String {
         e.plan.indoor_legs()
     );
     md += &vehicles(e).markdown();
+    let (periods, _) = e.plan.days();
+    let _ = writeln!(
+        md,
+        "\n## Floors that change: the outdoor path ({:.0} m) over days\n",
+        periods as f64 * 30.4
+    );
+    md += &days(e).markdown();
     let _ = writeln!(md, "\n## Processing time and memory\n");
     md += &processing(e).markdown();
     let _ = writeln!(md, "\n## Figures\n");
