@@ -89,14 +89,20 @@ fn the_path_learns_the_floor_of_the_days_after() {
     // The file grew by one record of 1 988 bytes for each experience kept.
     let kept2 = day2.absolute_search.experiences_kept;
     assert_eq!(days[1].file_bytes - days[0].file_bytes, kept2 * 1988);
-    assert_eq!(days[2].file_bytes, days[1].file_bytes, "the search alone keeps none");
+    assert_eq!(
+        days[2].file_bytes, days[1].file_bytes,
+        "the search alone keeps none"
+    );
     let path = path_file::load(&file).unwrap().path;
     assert!((0..images).all(|i| path.experiences().count(i) <= MAX_PER_IMAGE));
     assert_eq!(path.experiences().total(), kept1 + kept2 as usize);
     // Day 2 tried day 1's experiences first and found most images in them.
     let (learnt, search_alone) = (&day2.absolute_search, &alone.absolute_search);
     assert_eq!(learnt.experiences_before, kept1);
-    assert!(learnt.accepted_experience * 10 >= learnt.accepted * 7, "{learnt:?}");
+    assert!(
+        learnt.accepted_experience * 10 >= learnt.accepted * 7,
+        "{learnt:?}"
+    );
     assert!(
         learnt.rejected <= search_alone.rejected,
         "{learnt:?} against {search_alone:?}"

@@ -63,7 +63,12 @@ impl std::str::FromStr for ExperienceMode {
 
     /// The mode of that name; the error lists the names.
     fn from_str(name: &str) -> Result<ExperienceMode, String> {
-        crate::named::parse(&ExperienceMode::ALL, ExperienceMode::name, name, "experiences")
+        crate::named::parse(
+            &ExperienceMode::ALL,
+            ExperienceMode::name,
+            name,
+            "experiences",
+        )
     }
 }
 

@@ -377,7 +377,9 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
 
 /// A named record's name and body.
 fn named(payload: &[u8]) -> Result<(&str, &[u8]), String> {
-    let (&len, rest) = payload.split_first().ok_or("a named record without a name")?;
+    let (&len, rest) = payload
+        .split_first()
+        .ok_or("a named record without a name")?;
     let len = usize::from(len);
     if rest.len() < len {
         return Err(format!("a name of {len} bytes in {} bytes", rest.len()));
@@ -867,7 +869,8 @@ mod tests {
         let mut w = PathWriter::append_to(&file, taught_bytes).unwrap();
         w.set_sync(false);
         for session in 1..=4 {
-            w.append_experience(&experience(2, session, &images)).unwrap();
+            w.append_experience(&experience(2, session, &images))
+                .unwrap();
         }
         w.append_experience(&experience(5, 1, &images)).unwrap();
         drop(w);
@@ -951,7 +954,10 @@ mod tests {
         // An experience of an image the path does not have, or far from its image, is
         // damage (the path itself whole).
         for (bad, expected) in [
-            (experience(0, 1, &images), "of image 7, of a path of 3 images"),
+            (
+                experience(0, 1, &images),
+                "of image 7, of a path of 3 images",
+            ),
             (experience(1, 1, &images), "mm from its image 1"),
         ] {
             let mut bad = bad;

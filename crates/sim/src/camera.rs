@@ -417,12 +417,7 @@ impl CameraRenderer {
                     .collect(),
             },
         };
-        floor.blobs_near(
-            mid.position(),
-            reach_mm / 1000.0,
-            phase,
-            &mut self.blobs,
-        );
+        floor.blobs_near(mid.position(), reach_mm / 1000.0, phase, &mut self.blobs);
         let job = FrameJob {
             geometry: Geometry {
                 width: w,
@@ -570,7 +565,15 @@ impl FrameJob<'_> {
         }
         for blob in self.blobs {
             let glints = (blob.finish == Finish::Glossy).then_some(self.glints);
-            paint_blob(g, rows.clone(), self.maps, &self.placement, blob, glints, radiance);
+            paint_blob(
+                g,
+                rows.clone(),
+                self.maps,
+                &self.placement,
+                blob,
+                glints,
+                radiance,
+            );
         }
         self.expose(rows.start, radiance, out, &mut scratch.noise_row);
     }

@@ -34,7 +34,11 @@ fn each_day_half_the_leaves_stay_and_new_ones_come() {
     let at = scenario.route.at(15.0).position();
     let next_day = leaves(&scenario, at);
     let facts = scenario.change_floor(&day(1), 1);
-    assert_eq!(leaves(&scenario, at), next_day, "day 1 is the scenario's own");
+    assert_eq!(
+        leaves(&scenario, at),
+        next_day,
+        "day 1 is the scenario's own"
+    );
     assert_eq!((facts.day, facts.leaves_per_m2), (1, 12.0));
     let mut before = next_day;
     for n in 2..=5 {
@@ -93,12 +97,18 @@ fn a_wet_patch_is_darker_and_flatter_and_the_leds_glint_in_it() {
     scenario.floor.repeat_look = scenario.floor.teach_look;
     let wet = frame_at(&scenario, pose, Phase::Repeat);
     let ((dry_mean, dry_sd), (wet_mean, wet_sd)) = (level_and_spread(&dry), level_and_spread(&wet));
-    assert!(wet_mean < 0.8 * dry_mean, "{wet_mean:.0} against {dry_mean:.0}");
+    assert!(
+        wet_mean < 0.8 * dry_mean,
+        "{wet_mean:.0} against {dry_mean:.0}"
+    );
     assert!(wet_sd < 0.7 * dry_sd, "{wet_sd:.1} against {dry_sd:.1}");
     // The glints: a quarter of the frame from its centre, wherever the camera is.
     for (u, v) in [(128, 120), (384, 120), (128, 360), (384, 360)] {
         let glint = f64::from(wet.get(u, v).unwrap());
-        assert!(glint > wet_mean + 100.0, "({u}, {v}): {glint} on {wet_mean:.0}");
+        assert!(
+            glint > wet_mean + 100.0,
+            "({u}, {v}): {glint} on {wet_mean:.0}"
+        );
     }
 }
 
@@ -117,7 +127,10 @@ fn sand_leaves_the_floor_showing_through_a_lighter_film() {
     let sand = frame_at(&scenario, pose, Phase::Repeat);
     let ((bare_mean, bare_sd), (sand_mean, sand_sd)) =
         (level_and_spread(&bare), level_and_spread(&sand));
-    assert!(sand_mean > bare_mean + 20.0, "{sand_mean:.0} against {bare_mean:.0}");
+    assert!(
+        sand_mean > bare_mean + 20.0,
+        "{sand_mean:.0} against {bare_mean:.0}"
+    );
     assert!(
         (0.35..0.9).contains(&(sand_sd / bare_sd)),
         "{sand_sd:.1} against {bare_sd:.1}"

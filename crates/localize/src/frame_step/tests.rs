@@ -9,7 +9,9 @@
 use std::num::NonZeroU32;
 
 use groundtrack_control::{Buttons, ControlParams, Drive, Link, Mode, StopReason};
-use groundtrack_registry::{GroundImage, HeadingFrom, PathParams, SearchConfig, Source, TaughtPath};
+use groundtrack_registry::{
+    GroundImage, HeadingFrom, PathParams, SearchConfig, Source, TaughtPath,
+};
 use groundtrack_tracker::{GrayImage, ImagePose, TrackerConfig};
 
 use super::*;
@@ -531,9 +533,15 @@ fn a_search_that_moves_the_estimate_far_from_the_odometry_teaches_nothing() {
     run.frame(PLAY, Link::Up);
     let steps = run.until_done(2000);
     let collected: Vec<&Collected> = steps.iter().filter_map(|s| s.collected.as_ref()).collect();
-    let wrong = collected.iter().find(|c| c.outcome.image_index == 3).unwrap();
+    let wrong = collected
+        .iter()
+        .find(|c| c.outcome.image_index == 3)
+        .unwrap();
     let moved_px = off(&wrong.outcome.estimate, &wrong.corrected_then);
-    assert!(wrong.applied && moved_px > 0.9 * aside_px, "moved {moved_px:.1} px");
+    assert!(
+        wrong.applied && moved_px > 0.9 * aside_px,
+        "moved {moved_px:.1} px"
+    );
     assert!(!wrong.kept);
     // The others, found where the odometry has them, are kept; image 4's search (the
     // estimate put back 3 mm by it) is not.
@@ -542,7 +550,11 @@ fn a_search_that_moves_the_estimate_far_from_the_odometry_teaches_nothing() {
         .map(|c| c.outcome.image_index)
         .collect();
     assert!(!kept.contains(&3) && !kept.contains(&4), "{kept:?}");
-    assert!(kept.len() + 2 >= collected.len(), "{kept:?} of {}", collected.len());
+    assert!(
+        kept.len() + 2 >= collected.len(),
+        "{kept:?} of {}",
+        collected.len()
+    );
     let path = run.step.into_localizer().into_path();
     assert_eq!(path.experiences().count(3), 0);
 }

@@ -286,8 +286,15 @@ pub fn days(periods: usize, repeats: &[Repeat], dir: &Path) -> Result<Vec<Repeat
         s.change_floor(change, 1);
         Ok(s)
     };
-    let days = repeat_days(outdoor, &vehicle(1), NonZeroU32::MIN, repeats, &file, |_| {})
-        .context("the outdoor path's days")?;
+    let days = repeat_days(
+        outdoor,
+        &vehicle(1),
+        NonZeroU32::MIN,
+        repeats,
+        &file,
+        |_| {},
+    )
+    .context("the outdoor path's days")?;
     std::fs::remove_file(&file).with_context(|| file.display().to_string())?;
     Ok(days)
 }

@@ -87,8 +87,9 @@ impl Watching {
         view.result = result;
         let experience = match s.source {
             Source::Taught => None,
-            Source::Experience { session } => (path.experiences().of(s.image_index))
-                .find(|e| e.session == session),
+            Source::Experience { session } => {
+                (path.experiences().of(s.image_index)).find(|e| e.session == session)
+            }
         };
         let (pixels, pose) = match experience {
             Some(e) => (&e.pixels, e.pose),
