@@ -2,7 +2,8 @@
 //! every 5 cm while recording, and while repeating an absolute search asked for near each
 //! registered image, on the searcher's pool, its result applied with eq. 5 on the frame
 //! where it is collected, its turn weighed against the relative search's heading
-//! ([`HeadingFilter`]).
+//! ([`HeadingFilter`]); a registered image's experiences are searched for before it, and
+//! a search accepted with a clear margin keeps the frame as another.
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -85,7 +86,7 @@ impl Localizer {
     /// `flat_field`, tracking with `tracker` (made for the path's frame size); the
     /// absolute search runs on `searching.threads` threads of its own.
     pub fn new(
-        path: TaughtPath,
+        mut path: TaughtPath,
         flat_field: &GrayImage,
         tracker: TrackerConfig,
         searching: Searching,
@@ -105,7 +106,6 @@ impl Localizer {
         let registrar = Registrar::new(path.params());
         let heading = HeadingFilter::new(searching.config.heading);
         let experiences = searching.config.experiences;
-        let mut path = path;
         if experiences == ExperienceMode::Learn {
             path.experiences_mut().begin_session();
         }
@@ -224,7 +224,7 @@ impl Localizer {
             source: Source::Taught,
         };
         let candidates = match self.experiences {
-            ExperienceMode::Off => [Some(taught), None, None, None],
+            ExperienceMode::Off => experience::taught_alone(taught),
             ExperienceMode::Learn => {
                 let level_now = experience::level(&image.patch());
                 experience::candidates(self.path.experiences(), taught, i, level_now)

@@ -242,6 +242,13 @@ pub enum Source {
     },
 }
 
+/// The image as taught alone, as the paper searches.
+pub fn taught_alone(taught: Candidate) -> [Option<Candidate>; MAX_CANDIDATES] {
+    let mut out: [Option<Candidate>; MAX_CANDIDATES] = Default::default();
+    out[0] = Some(taught);
+    out
+}
+
 /// Levels this far apart (DN of the mean) count as as close as any: the search evens
 /// the levels out, so only a large change of the light makes a difference.
 const LEVEL_BAND_DN: f32 = 16.0;
@@ -274,4 +281,70 @@ pub fn candidates(
     }
     out[n] = Some(taught);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn of(image: u32, session: u32, level: u8) -> Experience {
+        Experience {
+            image,
+            session,
+            pose: ImagePose::default(),
+            pixels: [level; PATCH_PIXELS],
+        }
+    }
+
+    fn taught() -> Candidate {
+        Candidate {
+            reference: [0; PATCH_PIXELS],
+            pose: ImagePose::default(),
+            source: Source::Taught,
+        }
+    }
+
+    fn order(e: &Experiences, level_now: f32) -> Vec<Source> {
+        let found = candidates(e, taught(), 0, level_now);
+        found.iter().flatten().map(|c| c.source).collect()
+    }
+
+    #[test]
+    fn each_image_keeps_its_newest_three_and_a_repeat_one() {
+        let mut e = Experiences::default();
+        e.grow_to(2);
+        for session in [1, 2, 3, 4] {
+            assert!(e.add(of(0, session, 100)));
+        }
+        assert!(!e.add(of(2, 1, 100)), "no image 2");
+        let mut kept: Vec<u32> = e.of(0).map(|x| x.session).collect();
+        kept.sort();
+        assert_eq!(kept, [2, 3, 4]);
+        // The next repeat is session 5: one an image, the oldest making way.
+        e.begin_session();
+        assert_eq!(e.session(), 5);
+        assert!(e.keep(of(0, 0, 100)));
+        assert!(!e.keep(of(0, 0, 100)), "one an image a repeat");
+        assert!(e.keep(of(1, 0, 100)));
+        let mut kept: Vec<u32> = e.of(0).map(|x| x.session).collect();
+        kept.sort();
+        assert_eq!(kept, [3, 4, 5]);
+        assert_eq!((e.total(), e.fresh().count()), (4, 2));
+        assert!(e.fresh().all(|x| x.session == 5));
+    }
+
+    #[test]
+    fn the_likeliest_are_tried_first_and_the_image_as_taught_last() {
+        let mut e = Experiences::default();
+        e.grow_to(1);
+        assert_eq!(order(&e, 100.0), [Source::Taught]);
+        // Session 1 as bright as the frame now, 2 and 3 darker by two bands.
+        e.add(of(0, 1, 100));
+        e.add(of(0, 2, 60));
+        e.add(of(0, 3, 64));
+        let exp = |session| Source::Experience { session };
+        assert_eq!(order(&e, 101.0), [exp(1), exp(3), exp(2), Source::Taught]);
+        // In the light of sessions 2 and 3: the more recent first.
+        assert_eq!(order(&e, 62.0), [exp(3), exp(2), exp(1), Source::Taught]);
+    }
 }

@@ -12,7 +12,7 @@ use std::time::Instant;
 use groundtrack_tracker::ImagePose;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
-use crate::experience::{Candidate, MAX_CANDIDATES, Source};
+use crate::experience::{Candidate, MAX_CANDIDATES, Source, taught_alone};
 use crate::geometry::PATCH_PIXELS;
 use crate::half::HalfImage;
 use crate::search::{Query, SearchConfig, SearchResult, Verdict, search};
@@ -44,8 +44,7 @@ impl SearchRequest {
         estimate: ImagePose,
         frame: HalfImage,
     ) -> SearchRequest {
-        let mut candidates: [Option<Candidate>; MAX_CANDIDATES] = Default::default();
-        candidates[0] = Some(Candidate {
+        let candidates = taught_alone(Candidate {
             reference,
             pose: registered,
             source: Source::Taught,
