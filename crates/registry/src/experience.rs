@@ -211,6 +211,11 @@ impl Experiences {
         (0..self.slots.len()).map(|i| self.count(i)).sum()
     }
 
+    /// Every experience kept, image by image.
+    pub fn all(&self) -> impl Iterator<Item = &Experience> {
+        (0..self.slots.len()).flat_map(move |i| self.of(i))
+    }
+
     /// The experiences kept since the session began, oldest first (to append to the
     /// path file).
     pub fn fresh(&self) -> impl Iterator<Item = &Experience> {

@@ -111,6 +111,8 @@ pub struct Loaded {
     pub damage: Option<Damage>,
     /// Where the good records end: the file's length, or the damage's offset.
     pub good_bytes: u64,
+    /// Experience records read (the path keeps the newest of them).
+    pub experience_records: usize,
 }
 
 impl Loaded {
@@ -270,6 +272,31 @@ impl PathWriter {
     }
 }
 
+/// Writes all of `path` into `out` (a file opened for writing by the caller; `file` is the
+/// name its errors give): the header, the images, the goal and the experiences kept,
+/// unsynced (the caller syncs and puts it in place). `path` must have its goal.
+pub fn write_whole(out: File, file: &Path, path: &TaughtPath) -> Result<File, PathFileError> {
+    let mut writer = PathWriter::new(out, file, path.params())?;
+    writer.set_sync(false);
+    for i in 0..path.len() {
+        writer.append(&GroundImage {
+            pose: path.poses()[i],
+            pixels: *path.pixels(i),
+        })?;
+    }
+    let goal = path.goal().unwrap_or_default();
+    writer.write_record(KIND_GOAL, &[&pose_bytes(&goal)])?;
+    for e in path.experiences().all() {
+        writer.append_experience(e)?;
+    }
+    writer.flush()?;
+    let file = writer.file;
+    writer
+        .out
+        .into_inner()
+        .map_err(|e| error(&file, PathFileErrorKind::Io(e.into_error())))
+}
+
 /// A path file can be at most this big: a million images, 50 km.
 pub const MAX_BYTES: u64 = 1 << 31;
 
@@ -307,6 +334,7 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
     let records = (bytes.len().saturating_sub(at) / (IMAGE_BYTES + FRAMING)) + 1;
     path.reserve(records);
     let mut damage = None;
+    let mut experience_records = 0;
     // The pose of the record before (image or goal), for the path's own sense.
     let mut last: Option<(u8, ImagePose)> = None;
     while at < bytes.len() {
@@ -345,7 +373,10 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
                 Ok(())
             }
             (KIND_NAMED, _) => match named(payload) {
-                Ok((EXPERIENCE, body)) => read_experience(body, &mut path),
+                Ok((EXPERIENCE, body)) => {
+                    experience_records += 1;
+                    read_experience(body, &mut path)
+                }
                 Ok((name, _)) => {
                     return Err(PathFileErrorKind::NewerKind {
                         name: name.chars().take(64).collect(),
@@ -372,6 +403,7 @@ pub fn parse(bytes: &[u8]) -> Result<Loaded, PathFileErrorKind> {
         path,
         damage,
         good_bytes,
+        experience_records,
     })
 }
 

@@ -204,13 +204,39 @@ pub struct Repeatable {
     pub file: PathBuf,
     /// Where the file's good records end.
     pub good_bytes: u64,
+    /// Experience records in the file (the path keeps the newest of them).
+    pub experience_records: usize,
 }
 
 impl Repeatable {
-    /// The file opened to append the experiences this repeat keeps.
+    /// The file opened to append the experiences this repeat keeps; first written anew
+    /// with those kept alone when it holds more than the path's images in records no
+    /// longer kept (so that it holds at most about five an image, however often it is
+    /// repeated: a new file put in place of the old when whole, as teaching's; if that
+    /// fails, said on stderr, the old one is appended to).
     pub fn learner(&self) -> Result<ExperienceOutput> {
-        ExperienceOutput::open(&self.file, self.good_bytes)
+        let superseded = (self.experience_records).saturating_sub(self.path.experiences().total());
+        let good_bytes = match superseded > self.path.len() && self.path.has_goal() {
+            true => compact(&self.file, &self.path).unwrap_or_else(|e| {
+                eprintln!("{e:#}; appending to it as it is");
+                self.good_bytes
+            }),
+            false => self.good_bytes,
+        };
+        ExperienceOutput::open(&self.file, good_bytes)
     }
+}
+
+/// Writes `path` (its images, goal and the experiences it keeps) anew into `file`; the
+/// file's new length.
+fn compact(file: &Path, path: &TaughtPath) -> Result<u64> {
+    let name = format!("path {}", file.display());
+    let (out, pending) =
+        output_file::create(file, "path", Overwrite::Replace, Unfinished::Removed)?;
+    let out = path_file::write_whole(out, pending.partial(), path)
+        .with_context(|| format!("{name}: writing it anew without the experiences let go"))?;
+    pending.commit(out)?;
+    Ok(std::fs::metadata(file).with_context(|| name.clone())?.len())
 }
 
 /// A path file being repeated and learnt from: each experience kept is appended to it,
@@ -246,11 +272,12 @@ pub fn load_for(file: &Path, params: &PathParams, budget: &mut Budget) -> Result
     let len = std::fs::metadata(file).map_or(0, |m| m.len());
     budget.take(&format!("path {}", file.display()), 2 * len)?;
     let loaded = path_file::load(file)?;
-    let good_bytes = loaded.good_bytes;
+    let (good_bytes, experience_records) = (loaded.good_bytes, loaded.experience_records);
     Ok(Repeatable {
         path: usable(loaded, &file.display().to_string(), params)?,
         file: file.to_owned(),
         good_bytes,
+        experience_records,
     })
 }
 
@@ -397,6 +424,72 @@ mod tests {
         );
         let e = store.selected(Some("path-009")).unwrap_err().to_string();
         assert!(e.contains("no path path-009"), "{e}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_of_many_repeats_is_written_anew_with_the_experiences_kept() {
+        let dir = std::env::temp_dir().join(format!("groundtrack-compact-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("p.gtpath");
+        let params = PathParams::new(512, 480, 0.390625);
+        let at = |i: usize| ImagePose {
+            x_px: -128.0 * i as f64,
+            ..ImagePose::default()
+        };
+        let mut w = PathWriter::create(&file, &params).unwrap();
+        w.set_sync(false);
+        for i in 0..4 {
+            w.append(&GroundImage {
+                pose: at(i),
+                pixels: [i as u8; groundtrack_registry::PATCH_PIXELS],
+            })
+            .unwrap();
+        }
+        drop(w.finish(&at(4)).unwrap());
+        let taught = fs::metadata(&file).unwrap().len();
+        // Five repeats, each keeping every image: 20 records, the newest 12 kept.
+        let mut w = PathWriter::append_to(&file, taught).unwrap();
+        w.set_sync(false);
+        for session in 1..=5 {
+            for image in 0..4 {
+                w.append_experience(&Experience {
+                    image,
+                    session,
+                    pose: at(image as usize),
+                    pixels: [session as u8; groundtrack_registry::PATCH_PIXELS],
+                })
+                .unwrap();
+            }
+        }
+        drop(w);
+        let record = 1988;
+        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 20 * record);
+        let kept = load_for(&file, &params, &mut Budget::default()).unwrap();
+        assert_eq!(
+            (kept.experience_records, kept.path.experiences().total()),
+            (20, 12)
+        );
+        // Learning writes it anew first: the 12 kept, nothing else lost.
+        drop(kept.learner().unwrap());
+        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 12 * record);
+        let again = load_for(&file, &params, &mut Budget::default()).unwrap();
+        assert_eq!(again.experience_records, 12);
+        assert_eq!(again.path.poses(), kept.path.poses());
+        assert_eq!(again.path.goal(), kept.path.goal());
+        for i in 0..4 {
+            let sessions = |p: &TaughtPath| {
+                let mut s: Vec<u32> = p.experiences().of(i).map(|e| e.session).collect();
+                s.sort();
+                s
+            };
+            assert_eq!(sessions(&again.path), [3, 4, 5]);
+            assert_eq!(sessions(&again.path), sessions(&kept.path));
+        }
+        // Fewer let go than the images: appended to as it is.
+        drop(again.learner().unwrap());
+        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 12 * record);
         fs::remove_dir_all(&dir).unwrap();
     }
 }
