@@ -63,6 +63,7 @@ fn setup(path: &TaughtPath, flat_field: &Frame, period: Duration, watch: Option<
             path: path.clone(),
             legs: NonZeroU32::MIN,
             from: End::Start,
+            learn: None,
         },
         clock: Clock::live(),
         flat_field: flat_field.clone(),

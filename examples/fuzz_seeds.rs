@@ -14,7 +14,7 @@ use groundtrack::relative_search::RelativeSearch;
 use groundtrack_control::Decision;
 use groundtrack_control::Mode as DriveMode;
 use groundtrack_link::wire::{self, Frame as WireFrame, MAX_FRAME, Message, Mode, Outputs};
-use groundtrack_registry::{GroundImage, PathParams, PathWriter};
+use groundtrack_registry::{Experience, GroundImage, PathParams, PathWriter};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{Frame, InputState};
 
@@ -40,6 +40,18 @@ fn main() -> Result<()> {
     }
     w.finish(&pose(-384.0))?;
     let path_bytes = std::fs::read(&path)?;
+    // The same path with an experience of its second image appended, as a repeat keeps it.
+    let learnt = dir("path_file")?.join("seed-experience.gtpath");
+    std::fs::write(&learnt, &path_bytes)?;
+    let mut w = PathWriter::append_to(&learnt, path_bytes.len() as u64)?;
+    w.set_sync(false);
+    w.append_experience(&Experience {
+        image: 1,
+        session: 1,
+        pose: pose(-130.0),
+        pixels: std::array::from_fn(|k| (k * 5) as u8),
+    })?;
+    drop(w);
     std::fs::write(
         dir("path_file")?.join("seed-header-only.gtpath"),
         &path_bytes[..60],
@@ -61,6 +73,7 @@ fn main() -> Result<()> {
             relative: RelativeSearch::Ours,
             quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
             heading: groundtrack_registry::HeadingFrom::Filtered,
+            experiences: groundtrack_registry::ExperienceMode::Learn,
             taught_here,
             source: "fuzz seed".into(),
             pace,

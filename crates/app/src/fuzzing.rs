@@ -9,6 +9,7 @@ use std::path::Path;
 
 use groundtrack_link::mcu::{Mcu, RawInputs};
 use groundtrack_link::wire::{self, Decoder, MAX_FRAME};
+use groundtrack_registry::experience::{self, Candidate, Source};
 use groundtrack_registry::path_file;
 use groundtrack_sim::Texture;
 use groundtrack_vehicle::png::decode_gray;
@@ -37,10 +38,16 @@ pub fn path_file(data: &[u8]) {
     };
     let path = &loaded.path;
     let radius = path.params().interval_px() * 2.0;
-    for pose in path.poses().iter().take(64) {
+    for (i, pose) in path.poses().iter().enumerate().take(64) {
         let _ = path.nearest(pose.x_px, pose.y_px, radius);
+        let taught = Candidate {
+            reference: *path.pixels(i),
+            pose: *pose,
+            source: Source::Taught,
+        };
+        let _ = experience::candidates(path.experiences(), taught, i, 128.0);
     }
-    let _ = path.length_px();
+    let _ = (path.length_px(), path.experiences().total());
 }
 
 /// An MCAP log, read as `replay` reads it.

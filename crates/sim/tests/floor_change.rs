@@ -1,6 +1,8 @@
 //! The floor days later, wet and under sand (`floor_change`): what stays from one day to
 //! the next, and what the camera sees on a wet patch and on sand.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 use std::num::NonZeroU32;
 
 use glam::DVec2;
