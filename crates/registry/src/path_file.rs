@@ -218,6 +218,14 @@ impl PathWriter {
         })
     }
 
+    /// Sets the file's modified time (a path file keeps its teaching's: learning appends
+    /// to it, and the paths are listed and chosen by when they were taught).
+    pub fn set_modified(&self, time: std::time::SystemTime) -> Result<(), PathFileError> {
+        let file = self.out.get_ref();
+        file.set_modified(time)
+            .map_err(|e| error(&self.file, PathFileErrorKind::Io(e)))
+    }
+
     /// Appends an experience (after the goal, while repeating).
     pub fn append_experience(&mut self, e: &Experience) -> Result<(), PathFileError> {
         let name = [EXPERIENCE.len() as u8];

@@ -206,6 +206,8 @@ pub struct Repeatable {
     pub good_bytes: u64,
     /// Experience records in the file (the path keeps the newest of them).
     pub experience_records: usize,
+    /// When the file was last written before: when it was taught (learning keeps it so).
+    pub taught_at: Option<SystemTime>,
 }
 
 impl Repeatable {
@@ -223,7 +225,7 @@ impl Repeatable {
             }),
             false => self.good_bytes,
         };
-        ExperienceOutput::open(&self.file, good_bytes)
+        ExperienceOutput::open(&self.file, good_bytes, self.taught_at)
     }
 }
 
@@ -240,21 +242,32 @@ fn compact(file: &Path, path: &TaughtPath) -> Result<u64> {
 }
 
 /// A path file being repeated and learnt from: each experience kept is appended to it,
-/// synced, after its good records.
+/// synced, after its good records; closed, it is given back the time it was taught (the
+/// paths are listed and chosen by it).
 #[derive(Debug)]
 pub struct ExperienceOutput {
     writer: PathWriter,
     /// "path FILE", for messages.
     name: String,
+    taught_at: Option<SystemTime>,
 }
 
 impl ExperienceOutput {
-    /// Opens `file`, whose good records end at `good_bytes`, to append to.
-    pub fn open(file: &Path, good_bytes: u64) -> Result<ExperienceOutput> {
+    /// Opens `file`, whose good records end at `good_bytes` and which was taught at
+    /// `taught_at` (if known), to append to.
+    pub fn open(
+        file: &Path,
+        good_bytes: u64,
+        taught_at: Option<SystemTime>,
+    ) -> Result<ExperienceOutput> {
         let name = format!("path {}", file.display());
         let writer = PathWriter::append_to(file, good_bytes)
             .with_context(|| format!("{name}: opening it to learn"))?;
-        Ok(ExperienceOutput { writer, name })
+        Ok(ExperienceOutput {
+            writer,
+            name,
+            taught_at,
+        })
     }
 
     /// Appends one experience.
@@ -262,6 +275,15 @@ impl ExperienceOutput {
         let name = &self.name;
         (self.writer.append_experience(experience))
             .with_context(|| format!("{name}: appending an experience"))
+    }
+}
+
+impl Drop for ExperienceOutput {
+    fn drop(&mut self) {
+        if let Some(time) = self.taught_at {
+            // A time not put back only reorders `path list`: nothing to stop for.
+            let _ = self.writer.set_modified(time);
+        }
     }
 }
 
@@ -273,11 +295,13 @@ pub fn load_for(file: &Path, params: &PathParams, budget: &mut Budget) -> Result
     budget.take(&format!("path {}", file.display()), 2 * len)?;
     let loaded = path_file::load(file)?;
     let (good_bytes, experience_records) = (loaded.good_bytes, loaded.experience_records);
+    let taught_at = std::fs::metadata(file).and_then(|m| m.modified()).ok();
     Ok(Repeatable {
         path: usable(loaded, &file.display().to_string(), params)?,
         file: file.to_owned(),
         good_bytes,
         experience_records,
+        taught_at,
     })
 }
 
@@ -466,6 +490,11 @@ mod tests {
         drop(w);
         let record = 1988;
         assert_eq!(fs::metadata(&file).unwrap().len(), taught + 20 * record);
+        // Taught a minute ago: learning keeps that time (paths are chosen by it).
+        let taught_at = SystemTime::now() - Duration::from_secs(60);
+        let opened = fs::File::options().append(true).open(&file).unwrap();
+        opened.set_modified(taught_at).unwrap();
+        drop(opened);
         let kept = load_for(&file, &params, &mut Budget::default()).unwrap();
         assert_eq!(
             (kept.experience_records, kept.path.experiences().total()),
@@ -474,6 +503,8 @@ mod tests {
         // Learning writes it anew first: the 12 kept, nothing else lost.
         drop(kept.learner().unwrap());
         assert_eq!(fs::metadata(&file).unwrap().len(), taught + 12 * record);
+        let modified = fs::metadata(&file).unwrap().modified().unwrap();
+        assert_eq!(modified, taught_at);
         let again = load_for(&file, &params, &mut Budget::default()).unwrap();
         assert_eq!(again.experience_records, 12);
         assert_eq!(again.path.poses(), kept.path.poses());

@@ -358,8 +358,10 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         (_, _, ExperienceMode::Off) => None,
         (Some(out), _, ExperienceMode::Learn) => Some(out),
         (None, Some(file), ExperienceMode::Learn) if taught_here => {
-            let len = std::fs::metadata(file).map_or(0, |m| m.len());
-            Some(ExperienceOutput::open(file, len)?)
+            let meta = std::fs::metadata(file).ok();
+            let len = meta.as_ref().map_or(0, |m| m.len());
+            let taught_at = meta.and_then(|m| m.modified().ok());
+            Some(ExperienceOutput::open(file, len, taught_at)?)
         }
         (None, _, ExperienceMode::Learn) => None,
     };
