@@ -46,7 +46,7 @@ fn print(r: &Repeated) {
     let dev = r.report.repeat.deviation_mm.unwrap_or_default();
     println!(
         "{}: {} searched, {} rejected, {} wrongly, {} of experiences ({} kept, {} before), \
-         tries {:.2} mean, {:.1} / {:.1} ms; deviation {:.3} / {:.2} mm; file {} bytes, \
+         looks {:.2} mean, {:.1} / {:.1} ms; deviation {:.3} / {:.2} mm; file {} bytes, \
          read in {:.1} ms",
         r.repeat.name,
         a.attempted,
@@ -55,7 +55,7 @@ fn print(r: &Repeated) {
         a.accepted_experience,
         a.experiences_kept,
         a.experiences_before,
-        a.tries.mean,
+        a.looks.mean,
         a.ms.mean,
         a.ms.p99,
         dev.mean,
@@ -96,7 +96,8 @@ fn the_path_learns_the_floor_of_the_days_after() {
     let path = path_file::load(&file).unwrap().path;
     assert!((0..images).all(|i| path.experiences().count(i) <= MAX_PER_IMAGE));
     assert_eq!(path.experiences().total(), kept1 + kept2 as usize);
-    // Day 2 tried day 1's experiences first and found most images in them.
+    // Day 2 searched each image with day 1's look beside it and took quadrants of it in 116
+    // of 194 accepted searches (measured).
     let (learnt, search_alone) = (&day2.absolute_search, &alone.absolute_search);
     assert_eq!(learnt.experiences_before, kept1);
     assert!(

@@ -45,7 +45,7 @@ pub fn path_file(data: &[u8]) {
             pose: *pose,
             source: Source::Taught,
         };
-        let _ = experience::candidates(path.experiences(), taught, i, 128.0);
+        let _ = experience::candidates(path.experiences(), taught, i);
     }
     let _ = (path.length_px(), path.experiences().total());
 }

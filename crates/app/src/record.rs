@@ -35,8 +35,8 @@ pub struct SearchRecord {
     pub applied: bool,
     /// What the result is of: the image as taught, or one of its experiences.
     pub source: Source,
-    /// How many candidates (experiences, then the image as taught) were tried.
-    pub tries: usize,
+    /// How many looks were searched at once (the image as taught and its experiences).
+    pub looks: usize,
     /// Whether the frame searched was kept as another experience of the image.
     pub kept: bool,
     /// The estimate at the searched frame, before and after the correction.

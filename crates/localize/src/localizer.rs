@@ -225,10 +225,7 @@ impl Localizer {
         };
         let candidates = match self.experiences {
             ExperienceMode::Off => experience::taught_alone(taught),
-            ExperienceMode::Learn => {
-                let level_now = experience::level(&image.patch());
-                experience::candidates(self.path.experiences(), taught, i, level_now)
-            }
+            ExperienceMode::Learn => experience::candidates(self.path.experiences(), taught, i),
         };
         let replaced = self.searcher.request(SearchRequest {
             frame_seq: seq,
@@ -338,10 +335,13 @@ impl Localizer {
             collected.corrected_then = then_corrected;
             collected.applied = true;
             if clear && self.experiences == ExperienceMode::Learn {
+                let i = collected.outcome.image_index;
+                // The ground at the image's own pose, as the frame shows it now.
+                let pose = self.path.poses()[i];
                 collected.kept = self.path.experiences_mut().keep(Experience {
-                    image: collected.outcome.image_index as u32,
+                    image: i as u32,
                     session: 0,
-                    pose: then_corrected,
+                    pose,
                     pixels: collected.outcome.seen,
                 });
             }

@@ -22,7 +22,7 @@ use crate::geometry::PATCH_PIXELS;
 use crate::search::SearchResult;
 
 /// Experiences kept per registered image.
-pub const MAX_PER_IMAGE: usize = 3;
+pub const MAX_PER_IMAGE: usize = 2;
 
 /// Candidates one search tries at most: the experiences, then the taught image.
 pub const MAX_CANDIDATES: usize = MAX_PER_IMAGE + 1;
@@ -83,18 +83,6 @@ pub struct Experience {
     pub pose: ImagePose,
     /// The 44 × 44 illuminances at the frame's centre.
     pub pixels: [u8; PATCH_PIXELS],
-}
-
-impl Experience {
-    /// The mean illuminance.
-    pub fn level(&self) -> f32 {
-        level(&self.pixels)
-    }
-}
-
-/// The mean of `pixels`.
-pub fn level(pixels: &[u8; PATCH_PIXELS]) -> f32 {
-    pixels.iter().map(|&v| u32::from(v)).sum::<u32>() as f32 / PATCH_PIXELS as f32
 }
 
 /// Whether an accepted search is clear enough to learn from: four quadrants within
@@ -254,37 +242,27 @@ pub fn taught_alone(taught: Candidate) -> [Option<Candidate>; MAX_CANDIDATES] {
     out
 }
 
-/// Levels this far apart (DN of the mean) count as as close as any: the search evens
-/// the levels out, so only a large change of the light makes a difference.
-const LEVEL_BAND_DN: f32 = 16.0;
-
-/// The candidates of image `i` of `path`, in the order to try them: its experiences,
-/// those of a level within [`LEVEL_BAND_DN`] bands nearer `level` (the frame's) first,
-/// then the most recent; then the image as taught.
+/// The looks to search for image `i`: the image as taught, then its experiences, the
+/// newest first.
 pub fn candidates(
     experiences: &Experiences,
     taught: Candidate,
     i: usize,
-    level_now: f32,
 ) -> [Option<Candidate>; MAX_CANDIDATES] {
     let mut found: [Option<&Experience>; MAX_PER_IMAGE] = [None; MAX_PER_IMAGE];
     for (slot, e) in found.iter_mut().zip(experiences.of(i)) {
         *slot = Some(e);
     }
-    let band = |e: &Experience| ((e.level() - level_now).abs() / LEVEL_BAND_DN) as u32;
-    found.sort_by_key(|e| e.map(|e| (band(e), std::cmp::Reverse(e.session))));
-    // `None` sorts first: the found ones follow.
-    let mut out: [Option<Candidate>; MAX_CANDIDATES] = Default::default();
-    let mut n = 0;
-    for e in found.iter().flatten() {
-        out[n] = Some(Candidate {
+    // The newest first; `None` (a free slot) last.
+    found.sort_by_key(|e| std::cmp::Reverse(e.map(|e| e.session)));
+    let mut out = taught_alone(taught);
+    for (slot, e) in out.iter_mut().skip(1).zip(found.iter().flatten()) {
+        *slot = Some(Candidate {
             reference: e.pixels,
             pose: e.pose,
             source: Source::Experience { session: e.session },
         });
-        n += 1;
     }
-    out[n] = Some(taught);
     out
 }
 
@@ -309,13 +287,13 @@ mod tests {
         }
     }
 
-    fn order(e: &Experiences, level_now: f32) -> Vec<Source> {
-        let found = candidates(e, taught(), 0, level_now);
+    fn order(e: &Experiences) -> Vec<Source> {
+        let found = candidates(e, taught(), 0);
         found.iter().flatten().map(|c| c.source).collect()
     }
 
     #[test]
-    fn each_image_keeps_its_newest_three_and_a_repeat_one() {
+    fn each_image_keeps_its_newest_two_and_a_repeat_one() {
         let mut e = Experiences::default();
         e.grow_to(2);
         for session in [1, 2, 3, 4] {
@@ -324,7 +302,7 @@ mod tests {
         assert!(!e.add(of(2, 1, 100)), "no image 2");
         let mut kept: Vec<u32> = e.of(0).map(|x| x.session).collect();
         kept.sort();
-        assert_eq!(kept, [2, 3, 4]);
+        assert_eq!(kept, [3, 4]);
         // The next repeat is session 5: one an image, the oldest making way.
         e.begin_session();
         assert_eq!(e.session(), 5);
@@ -333,23 +311,21 @@ mod tests {
         assert!(e.keep(of(1, 0, 100)));
         let mut kept: Vec<u32> = e.of(0).map(|x| x.session).collect();
         kept.sort();
-        assert_eq!(kept, [3, 4, 5]);
-        assert_eq!((e.total(), e.fresh().count()), (4, 2));
+        assert_eq!(kept, [4, 5]);
+        assert_eq!((e.total(), e.fresh().count()), (3, 2));
         assert!(e.fresh().all(|x| x.session == 5));
     }
 
     #[test]
-    fn the_likeliest_are_tried_first_and_the_image_as_taught_last() {
+    fn the_image_as_taught_is_searched_with_its_experiences_the_newest_first() {
         let mut e = Experiences::default();
         e.grow_to(1);
-        assert_eq!(order(&e, 100.0), [Source::Taught]);
-        // Session 1 as bright as the frame now, 2 and 3 darker by two bands.
-        e.add(of(0, 1, 100));
+        assert_eq!(order(&e), [Source::Taught]);
         e.add(of(0, 2, 60));
-        e.add(of(0, 3, 64));
+        e.add(of(0, 1, 100));
         let exp = |session| Source::Experience { session };
-        assert_eq!(order(&e, 101.0), [exp(1), exp(3), exp(2), Source::Taught]);
-        // In the light of sessions 2 and 3: the more recent first.
-        assert_eq!(order(&e, 62.0), [exp(3), exp(2), exp(1), Source::Taught]);
+        assert_eq!(order(&e), [Source::Taught, exp(2), exp(1)]);
+        e.add(of(0, 3, 64));
+        assert_eq!(order(&e), [Source::Taught, exp(3), exp(2)]);
     }
 }

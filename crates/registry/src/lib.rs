@@ -44,8 +44,8 @@ pub use path::{
 };
 pub use path_file::{Damage, Loaded, PathFileError, PathFileErrorKind, PathWriter};
 pub use search::{
-    Minimum, QuadrantRule, Query, SearchConfig, SearchResult, THREE_WITHIN_PX, Verdict, search,
-    search_with,
+    Minimum, QuadrantRule, Query, SearchConfig, SearchResult, THREE_WITHIN_PX, Verdict,
+    aligned_patch, search, search_among, search_with,
 };
 pub use searcher::{SearchOutcome, SearchRequest, Searcher};
 pub use trigger::{SEARCH_RADIUS_MM, SearchTrigger};

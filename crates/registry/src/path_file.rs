@@ -905,7 +905,7 @@ mod tests {
         let file = temp("experiences");
         let images = write(&file, 6, true);
         let taught_bytes = std::fs::metadata(&file).unwrap().len();
-        // Four sessions of image 2 (one more than it keeps), one of image 5.
+        // Four sessions of image 2 (two more than it keeps), one of image 5.
         let mut w = PathWriter::append_to(&file, taught_bytes).unwrap();
         w.set_sync(false);
         for session in 1..=4 {
@@ -923,9 +923,9 @@ mod tests {
         assert_eq!(path.len(), 6);
         let mut sessions: Vec<u32> = path.experiences().of(2).map(|e| e.session).collect();
         sessions.sort();
-        assert_eq!(sessions, [2, 3, 4], "the newest three");
+        assert_eq!(sessions, [3, 4], "the newest two");
         assert_eq!(path.experiences().count(5), 1);
-        assert_eq!(path.experiences().total(), 4);
+        assert_eq!(path.experiences().total(), 3);
         let e = path.experiences().of(5).next().unwrap();
         assert_eq!(e, &experience(5, 1, &images));
         // The next repeat keeps its experiences as session 5.

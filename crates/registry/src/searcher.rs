@@ -15,18 +15,20 @@ use rayon::{ThreadPool, ThreadPoolBuilder};
 use crate::experience::{Candidate, MAX_CANDIDATES, Source, taught_alone};
 use crate::geometry::PATCH_PIXELS;
 use crate::half::HalfImage;
-use crate::search::{Query, SearchConfig, SearchResult, Verdict, search};
+use crate::search::{Query, SearchConfig, SearchResult, Verdict, aligned_patch, search_among};
+use groundtrack_tracker::kernels::active_kernel;
 
 /// One search to run: the frame (half resolution, already corrected), what to look for
-/// in it (a registered image's experiences and the image as taught, in order: the first
-/// accepted is the result) and the estimate when the frame was taken.
+/// in it (a registered image as taught first, then its experiences, all at its pose:
+/// searched at once, each quadrant from the look that matches it best) and the estimate
+/// when the frame was taken.
 #[derive(Clone, Debug)]
 pub struct SearchRequest {
     /// Sequence number of the frame searched.
     pub frame_seq: u64,
     /// Which registered image.
     pub image_index: usize,
-    /// What to look for, in the order to try; the first `None` ends the list.
+    /// What to look for: the image as taught, then its experiences; `None`s after.
     pub candidates: [Option<Candidate>; MAX_CANDIDATES],
     /// The estimate when the frame was taken (P_SEARCH).
     pub estimate: ImagePose,
@@ -68,15 +70,14 @@ pub struct SearchOutcome {
     pub image_index: usize,
     /// The estimate when the frame was taken (P_SEARCH), for eq. 5.
     pub estimate: ImagePose,
-    /// The result (the first candidate accepted, else the last one tried), or why the
-    /// search could not run.
+    /// The result, or why the search could not run.
     pub result: Result<SearchResult, String>,
-    /// Which candidate the result is of.
+    /// The newest look a quadrant of the result was taken from (`search_among`).
     pub source: Source,
-    /// How many candidates were tried.
-    pub tries: usize,
-    /// The searched frame's centre, as a registered image would hold it (to keep as an
-    /// experience).
+    /// How many looks were searched at once (the image as taught and its experiences).
+    pub looks: usize,
+    /// Accepted: the registered image's pixels as the searched frame shows them where it
+    /// was found (to keep as an experience); else zeros.
     pub seen: [u8; PATCH_PIXELS],
     /// How long it took, all tries, milliseconds.
     pub ms: f64,
@@ -193,33 +194,53 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
             }
         };
         let started = Instant::now();
-        let mut result = Err("nothing to search for".to_string());
-        let (mut source, mut tries) = (Source::Taught, 0);
-        for candidate in request.candidates.iter().map_while(Option::as_ref) {
-            let query = Query {
-                reference: &candidate.reference,
-                registered: candidate.pose,
-                estimate: request.estimate,
-            };
-            result = pool
-                .install(|| search(&request.frame, &query, config))
-                .map_err(|e| e.to_string());
-            (source, tries) = (candidate.source, tries + 1);
-            if result
-                .as_ref()
-                .is_ok_and(|r| r.verdict == Verdict::Accepted)
-            {
-                break;
+        let looks: Vec<&Candidate> = request.candidates.iter().flatten().collect();
+        let (taught, others) = match looks.split_first() {
+            Some((first, rest)) => (*first, rest),
+            None => continue,
+        };
+        let query = Query {
+            reference: &taught.reference,
+            registered: taught.pose,
+            estimate: request.estimate,
+        };
+        let other_pixels: Vec<&[u8; PATCH_PIXELS]> = others.iter().map(|c| &c.reference).collect();
+        let found = pool.install(|| {
+            search_among(
+                active_kernel(),
+                &request.frame,
+                &query,
+                &other_pixels,
+                config,
+            )
+        });
+        let (result, source, seen) = match found {
+            Ok((result, chosen)) => {
+                // The newest look a quadrant was taken from.
+                let source = (chosen.iter().map(|&c| looks[c].source))
+                    .max_by_key(|s| match s {
+                        Source::Taught => 0,
+                        Source::Experience { session } => u64::from(*session) + 1,
+                    })
+                    .unwrap_or(Source::Taught);
+                let seen = match (result.verdict, &result.offset) {
+                    (Verdict::Accepted, Some(offset)) => {
+                        aligned_patch(&request.frame, &query, offset)
+                    }
+                    _ => [0; PATCH_PIXELS],
+                };
+                (Ok(result), source, seen)
             }
-        }
+            Err(e) => (Err(e.to_string()), Source::Taught, [0; PATCH_PIXELS]),
+        };
         let outcome = SearchOutcome {
             frame_seq: request.frame_seq,
             image_index: request.image_index,
             estimate: request.estimate,
             result,
             source,
-            tries,
-            seen: request.frame.patch(),
+            looks: looks.len(),
+            seen,
             ms: started.elapsed().as_secs_f64() * 1000.0,
             frame: Some(request.frame),
         };

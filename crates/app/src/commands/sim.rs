@@ -333,11 +333,11 @@ fn print_table(r: &Report) {
     );
     if a.experiences == ExperienceMode::Learn.name() {
         outln!(
-            "of experiences / kept          {:>5} / {} ({} held before, {:.2} tried a search)",
+            "of experiences / kept          {:>5} / {} ({} held before, {:.2} looks a search)",
             a.accepted_experience,
             a.experiences_kept,
             a.experiences_before,
-            a.tries.mean
+            a.looks.mean
         );
     }
     outln!(

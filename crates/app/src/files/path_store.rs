@@ -473,7 +473,7 @@ mod tests {
         }
         drop(w.finish(&at(4)).unwrap());
         let taught = fs::metadata(&file).unwrap().len();
-        // Five repeats, each keeping every image: 20 records, the newest 12 kept.
+        // Five repeats, each keeping every image: 20 records, the newest 8 kept.
         let mut w = PathWriter::append_to(&file, taught).unwrap();
         w.set_sync(false);
         for session in 1..=5 {
@@ -498,15 +498,15 @@ mod tests {
         let kept = load_for(&file, &params, &mut Budget::default()).unwrap();
         assert_eq!(
             (kept.experience_records, kept.path.experiences().total()),
-            (20, 12)
+            (20, 8)
         );
-        // Learning writes it anew first: the 12 kept, nothing else lost.
+        // Learning writes it anew first: the 8 kept, nothing else lost.
         drop(kept.learner().unwrap());
-        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 12 * record);
+        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 8 * record);
         let modified = fs::metadata(&file).unwrap().modified().unwrap();
         assert_eq!(modified, taught_at);
         let again = load_for(&file, &params, &mut Budget::default()).unwrap();
-        assert_eq!(again.experience_records, 12);
+        assert_eq!(again.experience_records, 8);
         assert_eq!(again.path.poses(), kept.path.poses());
         assert_eq!(again.path.goal(), kept.path.goal());
         for i in 0..4 {
@@ -515,12 +515,12 @@ mod tests {
                 s.sort();
                 s
             };
-            assert_eq!(sessions(&again.path), [3, 4, 5]);
+            assert_eq!(sessions(&again.path), [4, 5]);
             assert_eq!(sessions(&again.path), sessions(&kept.path));
         }
         // Fewer let go than the images: appended to as it is.
         drop(again.learner().unwrap());
-        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 12 * record);
+        assert_eq!(fs::metadata(&file).unwrap().len(), taught + 8 * record);
         fs::remove_dir_all(&dir).unwrap();
     }
 }

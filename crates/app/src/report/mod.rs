@@ -207,8 +207,8 @@ pub struct AbsoluteSearch {
     pub experiences_kept: u64,
     /// Experiences the path held when the repeat began.
     pub experiences_before: usize,
-    /// Candidates tried per search (experiences, then the image as taught).
-    pub tries: MeanMax,
+    /// Looks searched at once per search (the image as taught and its experiences).
+    pub looks: MeanMax,
     /// Rejected (quadrants disagreed, out of range, no texture, failed).
     pub rejected: u64,
     /// Replaced by a newer request before they ran.
@@ -272,7 +272,7 @@ pub struct ReportBuilder {
     accepted_three: u64,
     accepted_experience: u64,
     experiences_kept: u64,
-    tries: Stats,
+    looks: Stats,
     rejected: u64,
     false_accepted: u64,
     search_ms: Histogram,
@@ -372,7 +372,7 @@ impl ReportBuilder {
                 trace.searched((leg, direction), facts);
             }
         }
-        self.tries.add(s.tries as f64);
+        self.looks.add(s.looks as f64);
         self.experiences_kept += u64::from(s.kept);
         if !s.applied {
             self.rejected += 1;
@@ -509,7 +509,7 @@ impl ReportBuilder {
                 accepted_experience: self.accepted_experience,
                 experiences_kept: self.experiences_kept,
                 experiences_before: run.experiences_before,
-                tries: self.tries.mean_max(),
+                looks: self.looks.mean_max(),
                 rejected: self.rejected,
                 skipped: run.searches_skipped,
                 false_accepted: self.false_accepted,
@@ -773,7 +773,7 @@ mod tests {
                 ms: 1.0,
                 applied: true,
                 source: Source::Taught,
-                tries: 1,
+                looks: 1,
                 kept: false,
                 before: ImagePose::default(),
                 after: ImagePose {

@@ -486,7 +486,7 @@ fn the_link_and_the_tracking_stop_the_vehicle_the_link_first() {
 }
 
 #[test]
-fn an_image_found_clearly_is_kept_and_tried_first_the_next_time() {
+fn an_image_found_clearly_is_kept_at_its_pose_and_searched_with_it_the_next_time() {
     let mut run = repeat(2, (0.0, 0.0));
     run.frame(PLAY, Link::Up);
     let steps = run.until_done(4000);
@@ -496,18 +496,32 @@ fn an_image_found_clearly_is_kept_and_tried_first_the_next_time() {
     // The first leg: the taught images alone, each found clearly kept.
     assert!(legs[0].len() >= 6, "{} searches", legs[0].len());
     for c in &legs[0] {
-        assert_eq!((c.outcome.source, c.outcome.tries), (Source::Taught, 1));
+        assert_eq!((c.outcome.source, c.outcome.looks), (Source::Taught, 1));
         assert!(c.applied && c.kept, "image {}", c.outcome.image_index);
     }
-    // The way back: each image's experience tried first and found; none kept again (one an
-    // image a repeat).
+    // The way back: each image searched with its experience beside it; none kept again
+    // (one an image a repeat).
     for c in &legs[1] {
-        assert_eq!(c.outcome.source, Source::Experience { session: 1 });
+        assert_eq!(c.outcome.looks, 2);
         assert!(c.applied && !c.kept, "image {}", c.outcome.image_index);
     }
     let path = run.step.into_localizer().into_path();
     assert_eq!(path.experiences().total(), legs[0].len());
     assert_eq!(path.experiences().fresh().count(), legs[0].len());
+    // Each is the ground at its image's pose: the floor has not changed, so it is the
+    // registered image again, within the resampling's blur (0.76 DN a pixel at most, measured).
+    let mut worst: f64 = 0.0;
+    for e in path.experiences().all() {
+        let i = e.image as usize;
+        assert_eq!(e.pose, path.poses()[i]);
+        let taught = path.pixels(i);
+        let diff: u32 = (e.pixels.iter().zip(taught))
+            .map(|(&a, &b)| u32::from(a.abs_diff(b)))
+            .sum();
+        worst = worst.max(f64::from(diff) / e.pixels.len() as f64);
+    }
+    println!("experiences off their images by {worst:.2} DN a pixel at most");
+    assert!(worst < 1.2, "{worst:.2} DN a pixel");
 }
 
 #[test]

@@ -195,6 +195,22 @@ pub fn search_with(
     query: &Query,
     config: &SearchConfig,
 ) -> Result<SearchResult, KernelError> {
+    search_among(kernel, frame, query, &[], config).map(|(result, _)| result)
+}
+
+/// [`search_with`] for the registered image and `others`, looks of the same ground at the
+/// same pose (its experiences, `crate::experience`): each quadrant of each place and turn
+/// is taken from whichever of them matches it best, so that a quadrant a leaf has left
+/// since teaching matches the image as taught and one a leaf still lies on matches the
+/// look that has it. Also says, per quadrant at the minimum, which it was taken from (0
+/// the registered image, 1… `others`).
+pub fn search_among(
+    kernel: Kernel,
+    frame: &HalfImage,
+    query: &Query,
+    others: &[&[u8; PATCH_PIXELS]],
+    config: &SearchConfig,
+) -> Result<(SearchResult, [usize; 4]), KernelError> {
     let geometry = frame.geometry();
     let mut result = SearchResult {
         verdict: Verdict::NoTexture,
@@ -208,11 +224,35 @@ pub fn search_with(
         refined: false,
     };
     if texture_dn(query.reference) < config.min_texture_dn {
-        return Ok(result);
+        return Ok((result, [0; 4]));
     }
-    let quadrants = Quadrants::new(query.reference);
-    // surfaces[k][q][j·n + i]
-    let surfaces = all_surfaces(kernel, frame.padded(), &geometry, query, config, &quadrants)?;
+    let looks: Vec<&[u8; PATCH_PIXELS]> = std::iter::once(query.reference)
+        .chain(others.iter().copied())
+        .collect();
+    // each[look][k][q][j·n + i], and their least, quadrant by quadrant.
+    let mut each = looks
+        .iter()
+        .map(|&reference| {
+            let quadrants = Quadrants::new(reference);
+            let query = Query {
+                reference,
+                ..*query
+            };
+            all_surfaces(
+                kernel,
+                frame.padded(),
+                &geometry,
+                &query,
+                config,
+                &quadrants,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    // One look (the paper's search): its surfaces as they are, not copied.
+    let surfaces = match each.len() {
+        1 => each.pop().unwrap_or_default(),
+        _ => least_of(&each),
+    };
 
     let (mut whole, best_q, mean_sad) = minima(&surfaces, config);
     result.whole = whole;
@@ -265,7 +305,33 @@ pub fn search_with(
         t_px: t0,
         theta_rad: theta0,
     };
-    if let Some(refined) = refine(frame.padded(), &geometry, query, found, result.left_out) {
+    // Each quadrant refined on the look it was taken from at the minimum.
+    let n = (2 * config.range_px + 1) as usize;
+    let at = ((whole.j + config.range_px) as usize) * n + (whole.i + config.range_px) as usize;
+    let k = (whole.k + config.steps) as usize;
+    let chosen: [usize; 4] = std::array::from_fn(|q| {
+        (0..each.len())
+            .min_by_key(|&c| {
+                (each[c].get(k)).map_or(u32::MAX, |s| s[q].get(at).copied().unwrap_or(u32::MAX))
+            })
+            .unwrap_or(0)
+    });
+    let mut composite = *query.reference;
+    for (i, v) in composite.iter_mut().enumerate() {
+        let (a, b) = (i % PATCH_SIDE, i / PATCH_SIDE);
+        *v = looks[chosen[quadrant_of(a, b)]][i];
+    }
+    let refined_on = Query {
+        reference: &composite,
+        ..*query
+    };
+    if let Some(refined) = refine(
+        frame.padded(),
+        &geometry,
+        &refined_on,
+        found,
+        result.left_out,
+    ) {
         let moved_px = (refined.t_px.x - t0.x).hypot(refined.t_px.y - t0.y);
         if moved_px <= 4.0 && (refined.theta_rad - theta0).abs() <= 8.0 * config.step_rad {
             (found, result.refined) = (refined, true);
@@ -289,7 +355,34 @@ pub fn search_with(
     } else {
         Verdict::Accepted
     };
-    Ok(result)
+    Ok((result, chosen))
+}
+
+/// The least of several looks' surfaces, rotation by rotation and quadrant by quadrant.
+fn least_of(each: &[Vec<Surfaces>]) -> Vec<Surfaces> {
+    let mut out = each.first().cloned().unwrap_or_default();
+    for other in each.iter().skip(1) {
+        for (rotation, theirs) in out.iter_mut().zip(other) {
+            for (mine, theirs) in rotation.iter_mut().zip(theirs) {
+                for (m, t) in mine.iter_mut().zip(theirs) {
+                    *m = (*m).min(*t);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The registered image's pixels as `frame` shows them where `query` and the pose error
+/// `offset` put it (Catmull–Rom): the ground at the registered pose, as it looks now.
+pub fn aligned_patch(frame: &HalfImage, query: &Query, offset: &PoseOffset) -> [u8; PATCH_PIXELS] {
+    let geometry = frame.geometry();
+    let model = Model::new(&geometry, query, offset);
+    std::array::from_fn(|i| {
+        let p = Geometry::to_half(model.position(i % PATCH_SIDE, i / PATCH_SIDE));
+        let (v, _, _) = frame.padded().sample_with_gradient(p.x as f32, p.y as f32);
+        v.round().clamp(0.0, 255.0) as u8
+    })
 }
 
 /// How far apart the minima lie along one axis (`f` picks it).

@@ -327,7 +327,7 @@ fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
         ms: c.outcome.ms,
         applied: c.applied,
         source: c.outcome.source,
-        tries: c.outcome.tries,
+        looks: c.outcome.looks,
         kept: c.kept,
         before: c.outcome.estimate,
         after: c.corrected_then,
