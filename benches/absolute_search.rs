@@ -1,15 +1,20 @@
 //! The absolute search of one registered image over the full range (±32 half-resolution
 //! pixels, 31 rotations) on simulator frames (wood grain, realistic camera), on a rayon
 //! pool of two threads (this machine's cores) and of one; and once with a flat "leaf" over
-//! one quadrant, where the four disagree and three are taken (`three_of_four_2_threads`).
+//! one quadrant, where the four disagree and three are taken (`three_of_four_2_threads`);
+//! and the image searched together with two experiences of it, the most a search takes
+//! (`among_three_looks_2_threads`: three looks' surfaces, each quadrant the least).
 //! Budget: median ≤ 10 ms on two cores; goal ≤ 5 ms, inside the frame that asked for it
 //! (paper: 196 ms mean).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use groundtrack_registry::{Geometry, HalfImage, Query, SearchConfig, Verdict, search};
+use groundtrack_registry::{
+    Geometry, HalfImage, PATCH_SIDE, Query, SearchConfig, Verdict, search, search_among,
+};
 use groundtrack_sim::{
     CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
 };
+use groundtrack_tracker::kernels::active_kernel;
 use groundtrack_tracker::{GrayImage, ImagePose};
 use groundtrack_vehicle::{Frame, Pose2};
 
@@ -98,6 +103,25 @@ fn absolute_search(c: &mut Criterion) {
         .expect("pool");
     group.bench_function("three_of_four_2_threads", |b| {
         b.iter(|| pool.install(|| search(&leaf, &query, &config).expect("search")))
+    });
+    // Two experiences: the image with a leaf on one quadrant, then on another.
+    let with_leaf = |q: usize| {
+        let mut look = reference;
+        for (i, v) in look.iter_mut().enumerate() {
+            if (i / PATCH_SIDE / 22) * 2 + (i % PATCH_SIDE) / 22 == q {
+                *v = 90;
+            }
+        }
+        look
+    };
+    let (first, second) = (with_leaf(1), with_leaf(2));
+    let others = [&first, &second];
+    group.bench_function("among_three_looks_2_threads", |b| {
+        b.iter(|| {
+            pool.install(|| {
+                search_among(active_kernel(), &frame, &query, &others, &config).expect("search")
+            })
+        })
     });
     group.finish();
 }
