@@ -2,8 +2,8 @@
 //! every 5 cm while recording, and while repeating an absolute search asked for near each
 //! registered image, on the searcher's pool, its result applied with eq. 5 on the frame
 //! where it is collected, its turn weighed against the relative search's heading
-//! ([`HeadingFilter`]); a registered image's experiences are searched for before it, and
-//! a search accepted with a clear margin keeps the frame as another.
+//! ([`HeadingFilter`]); a registered image is searched for with its experiences beside
+//! it, and a search accepted with a clear margin keeps what it found as another.
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -46,7 +46,7 @@ pub struct Collected {
     pub corrected_then: ImagePose,
     /// Whether it was applied.
     pub applied: bool,
-    /// Whether the frame searched was kept as an experience of the image.
+    /// Whether the ground it found was kept as an experience of the image.
     pub kept: bool,
 }
 

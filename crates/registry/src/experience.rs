@@ -4,11 +4,12 @@
 //! A floor outdoors changes from day to day: leaves move, dirt shifts, spots get scuffed.
 //! A registered image taught on the first day matches worse every day. So, while
 //! repeating, an absolute search accepted with a clear margin ([`clear_margin`]) keeps the
-//! ground as the searched frame shows it, at the corrected pose, as another experience of
-//! that image; the next search there tries the experiences first, most likely to match
-//! first ([`Candidates`]), and stops at the first accepted. At most
-//! [`MAX_PER_IMAGE`] are kept per image, the newest; the path file keeps every one
-//! appended and its reader keeps the newest.
+//! ground at the image's pose as the searched frame shows it
+//! ([`crate::search::aligned_patch`]) as another experience of that image; the next search
+//! there searches the image as taught and its experiences at once ([`candidates`],
+//! [`crate::search::search_among`]), each quadrant from the look that matches it best. At
+//! most [`MAX_PER_IMAGE`] are kept per image, the newest; the path file keeps those
+//! appended, and its reader the newest.
 //!
 //! No poisoning: a search that was wrong must not teach. A wrong acceptance would move the
 //! estimate by more than the odometry drifts between two searches, or turn it by more than
@@ -24,7 +25,7 @@ use crate::search::SearchResult;
 /// Experiences kept per registered image.
 pub const MAX_PER_IMAGE: usize = 2;
 
-/// Candidates one search tries at most: the experiences, then the taught image.
+/// Looks one search takes at most: the image as taught and its experiences.
 pub const MAX_CANDIDATES: usize = MAX_PER_IMAGE + 1;
 
 /// An accepted correction this far (mm) from the odometry's estimate is not clear enough
@@ -41,7 +42,7 @@ pub const TIGHT_PX: i32 = 1;
 pub enum ExperienceMode {
     /// The taught images alone, as the paper.
     Off,
-    /// Try the experiences first, and keep new ones.
+    /// Search the experiences with the taught images, and keep new ones.
     Learn,
 }
 
@@ -79,9 +80,10 @@ pub struct Experience {
     pub image: u32,
     /// The repeat that kept it: 1 for the first repeat with learning, and so on.
     pub session: u32,
-    /// The estimate, corrected, of the frame it was taken from.
+    /// Where it lies: its image's pose (kept in the file for a later kind of experience
+    /// taken elsewhere).
     pub pose: ImagePose,
-    /// The 44 × 44 illuminances at the frame's centre.
+    /// The image's 44 × 44 illuminances as that repeat's frame showed them.
     pub pixels: [u8; PATCH_PIXELS],
 }
 
@@ -211,8 +213,7 @@ impl Experiences {
     }
 }
 
-/// One thing a search may look for: a registered image as taught, or one of its
-/// experiences.
+/// One look a search takes: a registered image as taught, or one of its experiences.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Candidate {
     /// Its illuminances.

@@ -79,7 +79,7 @@ pub struct SearchOutcome {
     /// Accepted: the registered image's pixels as the searched frame shows them where it
     /// was found (to keep as an experience); else zeros.
     pub seen: [u8; PATCH_PIXELS],
-    /// How long it took, all tries, milliseconds.
+    /// How long it took, all its looks, milliseconds.
     pub ms: f64,
     /// The frame searched, handed back for reuse (`None` once taken).
     pub frame: Option<HalfImage>,
@@ -195,43 +195,13 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
         };
         let started = Instant::now();
         let looks: Vec<&Candidate> = request.candidates.iter().flatten().collect();
-        let (taught, others) = match looks.split_first() {
-            Some((first, rest)) => (*first, rest),
-            None => continue,
-        };
-        let query = Query {
-            reference: &taught.reference,
-            registered: taught.pose,
-            estimate: request.estimate,
-        };
-        let other_pixels: Vec<&[u8; PATCH_PIXELS]> = others.iter().map(|c| &c.reference).collect();
-        let found = pool.install(|| {
-            search_among(
-                active_kernel(),
-                &request.frame,
-                &query,
-                &other_pixels,
-                config,
-            )
-        });
-        let (result, source, seen) = match found {
-            Ok((result, chosen)) => {
-                // The newest look a quadrant was taken from.
-                let source = (chosen.iter().map(|&c| looks[c].source))
-                    .max_by_key(|s| match s {
-                        Source::Taught => 0,
-                        Source::Experience { session } => u64::from(*session) + 1,
-                    })
-                    .unwrap_or(Source::Taught);
-                let seen = match (result.verdict, &result.offset) {
-                    (Verdict::Accepted, Some(offset)) => {
-                        aligned_patch(&request.frame, &query, offset)
-                    }
-                    _ => [0; PATCH_PIXELS],
-                };
-                (Ok(result), source, seen)
-            }
-            Err(e) => (Err(e.to_string()), Source::Taught, [0; PATCH_PIXELS]),
+        let (result, source, seen) = match looks.is_empty() {
+            false => search_looks(pool, config, &request, &looks),
+            true => (
+                Err("nothing to search for".to_string()),
+                Source::Taught,
+                [0; PATCH_PIXELS],
+            ),
         };
         let outcome = SearchOutcome {
             frame_seq: request.frame_seq,
@@ -246,6 +216,49 @@ fn run(slot: &Mutex<Slot>, pool: &ThreadPool, config: &SearchConfig, done: &Send
         };
         // The receiver is gone only when the searcher is dropped: nothing to tell.
         let _ = done.send(outcome);
+    }
+}
+
+/// One search of `looks` (the image as taught, then its experiences; at least one) in
+/// `request`'s frame: the result, the newest look a quadrant was taken from, and
+/// (accepted) the ground at the image's pose as the frame shows it.
+fn search_looks(
+    pool: &ThreadPool,
+    config: &SearchConfig,
+    request: &SearchRequest,
+    looks: &[&Candidate],
+) -> (Result<SearchResult, String>, Source, [u8; PATCH_PIXELS]) {
+    let (taught, others) = (looks[0], &looks[1..]);
+    let query = Query {
+        reference: &taught.reference,
+        registered: taught.pose,
+        estimate: request.estimate,
+    };
+    let other_pixels: Vec<&[u8; PATCH_PIXELS]> = others.iter().map(|c| &c.reference).collect();
+    let found = pool.install(|| {
+        search_among(
+            active_kernel(),
+            &request.frame,
+            &query,
+            &other_pixels,
+            config,
+        )
+    });
+    match found {
+        Ok((result, chosen)) => {
+            let source = (chosen.iter().map(|&c| looks[c].source))
+                .max_by_key(|s| match s {
+                    Source::Taught => 0,
+                    Source::Experience { session } => u64::from(*session) + 1,
+                })
+                .unwrap_or(Source::Taught);
+            let seen = match (result.verdict, &result.offset) {
+                (Verdict::Accepted, Some(offset)) => aligned_patch(&request.frame, &query, offset),
+                _ => [0; PATCH_PIXELS],
+            };
+            (Ok(result), source, seen)
+        }
+        Err(e) => (Err(e.to_string()), Source::Taught, [0; PATCH_PIXELS]),
     }
 }
 
