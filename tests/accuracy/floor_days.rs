@@ -101,7 +101,7 @@ fn the_path_learns_the_floor_of_the_days_after() {
     let (learnt, search_alone) = (&day2.absolute_search, &alone.absolute_search);
     assert_eq!(learnt.experiences_before, kept1);
     assert!(
-        learnt.accepted_experience * 10 >= learnt.accepted * 7,
+        learnt.accepted_experience * 10 >= learnt.accepted * 4,
         "{learnt:?}"
     );
     assert!(

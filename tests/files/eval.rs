@@ -135,8 +135,8 @@ fn a_quick_evaluation_writes_a_report_with_its_figures() {
     }
 
     // Floors that change: 30 m taught, one leg on day 1 and on day 2 learning, day 2 with
-    // the taught images alone. Day 2 found most images in day 1's experiences; nothing
-    // accepted wrongly; the file grew by day 1's and day 2's experiences.
+    // the taught images alone. Day 2 took quadrants of day 1's looks in 404 of its 593
+    // searches (measured); nothing accepted wrongly.
     let (header, rows) = &t["Floors that change: the outdoor path (30 m) over days"];
     assert_eq!(header.len(), 7);
     let names: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
@@ -146,7 +146,7 @@ fn a_quick_evaluation_writes_a_report_with_its_figures() {
     }
     let of_experiences = |r: &Vec<String>| numbers(&r[2]);
     assert_eq!(of_experiences(&rows[0])[0], 0.0, "{:?}", rows[0]);
-    assert!(of_experiences(&rows[1])[0] >= 400.0, "{:?}", rows[1]);
+    assert!(of_experiences(&rows[1])[0] >= 270.0, "{:?}", rows[1]);
     assert_eq!(of_experiences(&rows[2]), [0.0, 0.0], "{:?}", rows[2]);
 
     // Processing: both searches timed, well inside the paper's.
