@@ -156,10 +156,10 @@ pub struct SimArgs {
     #[arg(long, default_value = "filtered", value_name = "WAY",
           value_parser = |s: &str| s.parse::<HeadingFrom>())]
     pub heading: HeadingFrom,
-    /// Whether the path learns from the repeat: learn (try the ground as earlier repeats
-    /// found it first, and keep how it looks now; appended to --path's file) or off (the
-    /// taught images alone, as the paper).
-    #[arg(long, default_value = "learn", value_name = "MODE",
+    /// Whether the path learns from the repeat: off (the taught images alone, as the
+    /// paper) or learn (search with the ground as earlier repeats found it, and keep how it
+    /// looks now; appended to --path's file, or --save-path's).
+    #[arg(long, default_value = "off", value_name = "MODE",
           value_parser = |s: &str| s.parse::<ExperienceMode>())]
     pub experiences: ExperienceMode,
     /// The repeat's cruise speed, m/s (the paper's 0.26; the pilot teaches at that).

@@ -10,7 +10,7 @@ use std::num::NonZeroU32;
 
 use groundtrack_control::{Buttons, ControlParams, Drive, Link, Mode, StopReason};
 use groundtrack_registry::{
-    GroundImage, HeadingFrom, PathParams, SearchConfig, Source, TaughtPath,
+    ExperienceMode, GroundImage, HeadingFrom, PathParams, SearchConfig, Source, TaughtPath,
 };
 use groundtrack_tracker::{GrayImage, ImagePose, TrackerConfig};
 
@@ -116,6 +116,7 @@ fn localizer_taking(path: TaughtPath, heading: HeadingFrom) -> Localizer {
         Searching {
             config: SearchConfig {
                 heading,
+                experiences: ExperienceMode::Learn,
                 ..SearchConfig::default()
             },
             threads: 1,

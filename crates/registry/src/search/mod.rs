@@ -61,7 +61,7 @@ impl Default for SearchConfig {
             agree_steps: None,
             quadrant_rule: QuadrantRule::ThreeNearby,
             heading: HeadingFrom::Filtered,
-            experiences: ExperienceMode::Learn,
+            experiences: ExperienceMode::Off,
             min_texture_dn: 3.0,
         }
     }

@@ -253,15 +253,15 @@ fn day_repeat(change: FloorChange, search: SearchConfig, name: &str) -> Repeat {
 
 /// Ours, learning.
 fn learning() -> SearchConfig {
-    SearchConfig::default()
-}
-
-/// Ours, the taught images alone.
-fn search_alone() -> SearchConfig {
     SearchConfig {
-        experiences: ExperienceMode::Off,
+        experiences: ExperienceMode::Learn,
         ..SearchConfig::default()
     }
+}
+
+/// Ours, the taught images alone (the default).
+fn search_alone() -> SearchConfig {
+    SearchConfig::default()
 }
 
 /// The paper's: all four quadrants, each turn taken whole, the taught images alone.
