@@ -20,6 +20,7 @@
 use groundtrack_tracker::ImagePose;
 
 use crate::geometry::PATCH_PIXELS;
+pub use crate::learning::ExperienceMode;
 use crate::search::SearchResult;
 
 /// Experiences kept per registered image.
@@ -36,42 +37,6 @@ pub const CONSISTENT_MM: f64 = 1.5;
 /// The quadrants' placed minima must lie within this many half-resolution pixels of one
 /// another on each axis (the rule accepts 2).
 pub const TIGHT_PX: i32 = 1;
-
-/// Whether the path learns from its repeats.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ExperienceMode {
-    /// The taught images alone, as the paper.
-    Off,
-    /// Search the experiences with the taught images, and keep new ones.
-    Learn,
-}
-
-impl ExperienceMode {
-    /// Every mode, as named in the config and the log.
-    pub const ALL: [ExperienceMode; 2] = [ExperienceMode::Off, ExperienceMode::Learn];
-
-    /// Its name in the config (`search.experiences`) and the log.
-    pub fn name(self) -> &'static str {
-        match self {
-            ExperienceMode::Off => "off",
-            ExperienceMode::Learn => "learn",
-        }
-    }
-}
-
-impl std::str::FromStr for ExperienceMode {
-    type Err = String;
-
-    /// The mode of that name; the error lists the names.
-    fn from_str(name: &str) -> Result<ExperienceMode, String> {
-        crate::named::parse(
-            &ExperienceMode::ALL,
-            ExperienceMode::name,
-            name,
-            "experiences",
-        )
-    }
-}
 
 /// What the ground at one registered image looked like on one repeat.
 #[derive(Clone, Debug, PartialEq)]

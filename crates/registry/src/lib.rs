@@ -25,6 +25,7 @@ mod geometry;
 mod half;
 mod heading;
 mod index;
+mod learning;
 mod named;
 mod path;
 pub mod path_file;

@@ -1,7 +1,7 @@
 //! The simulated floor: a base texture, rectangular regions laid over it (a carpet tile, a
 //! stretch of asphalt), scattered objects (leaves, dirt, scuffs, sand grains), large
 //! patches (a wet patch, a film of sand), and an appearance (brightness) that can differ
-//! between teaching and repeating. [`crate::floor_change`] makes the changes of days.
+//! between teaching and repeating. The floor days later is made by `floor_change`.
 
 use glam::DVec2;
 

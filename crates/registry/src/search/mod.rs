@@ -15,10 +15,10 @@ use groundtrack_tracker::{ImagePose, PaddedImage};
 use rayon::prelude::*;
 
 use crate::correction::PoseOffset;
-use crate::experience::ExperienceMode;
 use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
 use crate::heading::HeadingFrom;
+use crate::learning::ExperienceMode;
 
 /// Parameters of the absolute search. The defaults are method.md §4's.
 #[derive(Clone, Debug, PartialEq)]
