@@ -1,7 +1,8 @@
 //! `groundtrack path info FILE`: what a recorded path holds (images, length, bytes per
-//! image, start and goal, the experiences of its stretches) and whether it is damaged; a damaged file exits 2 after the
-//! report, naming the offset of the first bad record. `groundtrack path list [DIR]`: the
-//! paths a vehicle keeps, with their length, image count and date.
+//! image, start and goal, the experiences of its stretches) and whether it is damaged; a
+//! damaged file exits 2 after the report, naming the offset of the first bad record.
+//! `groundtrack path list [DIR]`: the paths a vehicle keeps, with their length, image
+//! count and date.
 
 use std::path::{Path, PathBuf};
 
@@ -85,7 +86,7 @@ fn experiences(path: &TaughtPath) {
     let total = e.total();
     outln!(
         "experiences      {total} (at most {MAX_PER_IMAGE} an image, the newest; the next \
-         repeat keeps its as number {})",
+         repeat's are number {})",
         e.session()
     );
     if total == 0 || path.is_empty() {
