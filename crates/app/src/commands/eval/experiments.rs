@@ -10,7 +10,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use groundtrack_control::{ControlParams, Law};
-use groundtrack_registry::{ExperienceMode, HeadingFrom, QuadrantRule, SearchConfig};
+use groundtrack_registry::{ExperienceMode, QuadrantRule, SearchConfig};
 use groundtrack_sim::{
     Floor, FloorChange, Material, Scenario, SimConfig, SimWorld, VehicleModel, VehicleParams,
     Weather,
@@ -74,7 +74,6 @@ impl Plan {
                 repeats.push(alone(day(3), "day 3, the search alone"));
                 repeats.push(alone(day(5), "day 5, the search alone"));
                 repeats.push(alone(wet, "day 6, wet, the search alone"));
-                repeats.push(day_repeat(day(5), papers(), "day 5, the paper's search"));
                 (groundtrack_sim::OUTDOOR_PERIODS, repeats)
             }
             Plan::Quick => (
@@ -262,15 +261,6 @@ fn learning() -> SearchConfig {
 /// Ours, the taught images alone (the default).
 fn search_alone() -> SearchConfig {
     SearchConfig::default()
-}
-
-/// The paper's: all four quadrants, each turn taken whole, the taught images alone.
-fn papers() -> SearchConfig {
-    SearchConfig {
-        quadrant_rule: QuadrantRule::AllFour,
-        heading: HeadingFrom::Search,
-        ..search_alone()
-    }
 }
 
 /// The outdoor path over `periods` taught once by vehicle 1 into a path file in `dir`, then
