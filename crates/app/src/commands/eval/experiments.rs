@@ -6,7 +6,6 @@
 //! and not. A quick plan runs each shorter, for CI.
 
 use std::num::NonZeroU32;
-use std::path::Path;
 
 use anyhow::{Context, Result};
 use groundtrack_control::{ControlParams, Law};
@@ -263,11 +262,14 @@ fn search_alone() -> SearchConfig {
     SearchConfig::default()
 }
 
-/// The outdoor path over `periods` taught once by vehicle 1 into a path file in `dir`, then
-/// repeated one leg on each of `repeats` in turn, through the file (`floor_days`).
-pub fn days(periods: usize, repeats: &[Repeat], dir: &Path) -> Result<Vec<Repeated>> {
-    let file = dir.join("outdoor-days.gtpath");
-    // A file left by an eval cut short is the eval's own, not the user's: started afresh.
+/// The outdoor path over `periods` taught once by vehicle 1 into a path file of its own
+/// (in a directory of this process's under the system's temporary one, removed after),
+/// then repeated one leg on each of `repeats` in turn, through the file (`floor_days`).
+pub fn days(periods: usize, repeats: &[Repeat]) -> Result<Vec<Repeated>> {
+    let dir = std::env::temp_dir().join(format!("groundtrack-eval-days-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
+    let file = dir.join("outdoor.gtpath");
+    // Left by an earlier process of the same number: nobody's but an eval's.
     if file.exists() {
         std::fs::remove_file(&file).with_context(|| file.display().to_string())?;
     }
@@ -284,9 +286,10 @@ pub fn days(periods: usize, repeats: &[Repeat], dir: &Path) -> Result<Vec<Repeat
         &file,
         |_| {},
     )
-    .context("the outdoor path's days")?;
-    std::fs::remove_file(&file).with_context(|| file.display().to_string())?;
-    Ok(days)
+    .context("the outdoor path's days");
+    // Removed whatever became of the run.
+    let _ = std::fs::remove_dir_all(&dir);
+    days
 }
 
 /// The two steering laws, in the tables' order: ours, then the paper's.

@@ -114,7 +114,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("--out {}: cannot make the directory", args.out.display()))?;
-    let e = evaluate(plan, &args.out)?;
+    let e = evaluate(plan)?;
     // The report and its figures are one result: all written, or none replaced.
     let mut staged = Staged::default();
     let figures = draw_figures(&e, &args.out, &mut staged, overwrite)?;
@@ -250,9 +250,8 @@ fn drive_weight(plan: Plan, speed_mps: f64) -> u64 {
     (plan.drive_m() / speed_mps / 2.0) as u64
 }
 
-/// Runs every experiment of `plan` with a progress bar on stderr (the path file of the
-/// days' experiment in `dir` while it runs).
-pub fn evaluate(plan: Plan, dir: &Path) -> Result<Evaluation> {
+/// Runs every experiment of `plan` with a progress bar on stderr.
+pub fn evaluate(plan: Plan) -> Result<Evaluation> {
     let started = Instant::now();
     let steps = [
         Step::Drives,
@@ -293,7 +292,7 @@ pub fn evaluate(plan: Plan, dir: &Path) -> Result<Evaluation> {
             }
             Step::Days => {
                 let (periods, repeats) = plan.days();
-                days = experiments::days(periods, &repeats, dir)?;
+                days = experiments::days(periods, &repeats)?;
             }
             Step::Vehicles => {
                 for seed in 1..=plan.vehicles() {
