@@ -139,8 +139,16 @@ fn outdoor_over_five_days_and_in_the_wet() {
     repeats.push(repeat(wet, ExperienceMode::Learn, "day 6, wet"));
     let one_leg = NonZeroU32::MIN;
     let days = repeat_days(outdoor, &vehicle_1(), one_leg, &repeats, &file, print).unwrap();
+    // Measured on 2026-12-22 (days 1 to 4, then stopped for time): 112, 107, 133 and 118
+    // of 4 791 searches rejected, none wrongly, deviation at most 0.32–0.41 mm.
     for r in &days {
-        assert_eq!(r.report.absolute_search.false_accepted, 0);
+        let a = &r.report.absolute_search;
+        assert_eq!(a.false_accepted, 0, "{}", r.repeat.name);
+        if r.repeat.change.weather == Weather::Dry {
+            assert!(a.rejected <= 200, "{}: {a:?}", r.repeat.name);
+            let dev = r.report.repeat.deviation_mm.unwrap();
+            assert!(dev.max <= 0.62, "{}: {dev:?}", r.repeat.name);
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
