@@ -524,11 +524,17 @@ mod tests {
             path
         };
         let readme = file("README.md", &["teach-and-repeat"]);
-        let measured = file("measured.md", &["fundamental", "vehicles", "processing"]);
+        let measured = file(
+            "measured.md",
+            &["fundamental", "vehicles", "floor-days", "processing"],
+        );
         let both = [readme.clone(), measured.clone()];
         let marked = marked_tables(&both).expect("one file each");
         assert_eq!(marked[0].1, ["teach-and-repeat"]);
-        assert_eq!(marked[1].1, ["fundamental", "vehicles", "processing"]);
+        assert_eq!(
+            marked[1].1,
+            ["fundamental", "vehicles", "floor-days", "processing"]
+        );
         let alone = marked_tables(std::slice::from_ref(&readme)).expect_err("two tables unmarked");
         assert!(alone.to_string().contains("eval:fundamental"), "{alone}");
         let twice = marked_tables(&[readme.clone(), measured, readme]).expect_err("twice");
