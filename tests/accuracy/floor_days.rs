@@ -1,7 +1,7 @@
 //! A path that learns the floor's new looks: taught once, repeated on the days after as
 //! leaves move and come, dirt shifts and spots get scuffed (`groundtrack_sim::floor_change`),
-//! keeping an experience of each registered image it finds clearly and trying those first
-//! the next time — through the path file as `sim --path` and `run` use it
+//! keeping an experience of each registered image it finds clearly and searching with
+//! those the next time — through the path file as `sim --path` and `run` use it
 //! (`groundtrack::harness::floor_days`). On the 10 m straight (leaves on wood, to be
 //! quick); the outdoor path's days are `#[ignore]`d (about an hour), run by hand.
 
