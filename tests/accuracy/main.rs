@@ -1,7 +1,7 @@
 //! Accuracy: the algorithms on simulated drives, in lock-step (the same from their seed
 //! on any machine, whatever else runs): odometry, acquisition, lost tracking, the
-//! absolute search, registration, the control loop, teach and repeat, faults, flicker,
-//! calibration, the golden log.
+//! absolute search, registration, the control loop, teach and repeat, a path repeated
+//! over days as its floor changes, faults, flicker, calibration, the golden log.
 //!
 //! One test binary of several modules, so that a newcomer's `cargo test` links a few
 //! binaries, not one per file; a test that must run alone (real time, load) has a binary
