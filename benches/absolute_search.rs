@@ -3,7 +3,8 @@
 //! pool of two threads (this machine's cores) and of one; and once with a flat "leaf" over
 //! one quadrant, where the four disagree and three are taken (`three_of_four_2_threads`);
 //! and the image searched together with two experiences of it, the most a search takes
-//! (`among_three_looks_2_threads`: three looks' surfaces, each quadrant the least).
+//! (`among_three_looks_2_threads`: three looks' surfaces, each quadrant the least; 21.1 ms
+//! median against 4.28 for one look, 2026-12-22: learning is off by default).
 //! Budget: median ≤ 10 ms on two cores; goal ≤ 5 ms, inside the frame that asked for it
 //! (paper: 196 ms mean).
 
