@@ -3,10 +3,10 @@
 //!
 //! The outdoor scenario's repeat is day 1 of this model, the floor the next day; a later
 //! day is what the days between did to it. Any scenario's floor can be changed so (the
-//! tests change the 10 m straight's, to be quick). Each day, half the leaves and dirt still there
-//! go and new ones come, and a few spots get scuffed for good; which ones stay is a draw of
-//! each object's own ([`crate::floor::Overlay::keep`]), so that what lies on day 5 is a
-//! part of what lay on day 4 and a part new. A wet floor is darker and flatter in patches
+//! tests change the 10 m straight's, to be quick). Each day, half the leaves and dirt
+//! still there go and new ones come, and a few spots get scuffed for good; which ones stay
+//! is a draw of each object's own ([`crate::floor::Overlay::keep`]), so that what lies on
+//! day 5 is a part of what lay on day 4 and a part new. A wet floor is darker and flatter in patches
 //! along the path, with the camera's LEDs glinting in them; sand lies as a thin film with
 //! grains over stretches of the path. Whatever changes, it is in the repeat only: the
 //! path is taught on the floor as it was.
