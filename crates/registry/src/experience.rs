@@ -21,7 +21,7 @@ use groundtrack_tracker::ImagePose;
 
 use crate::geometry::PATCH_PIXELS;
 pub use crate::learning::ExperienceMode;
-use crate::search::SearchResult;
+use crate::search::{SearchResult, spread};
 
 /// Experiences kept per registered image.
 pub const MAX_PER_IMAGE: usize = 2;
@@ -59,13 +59,9 @@ pub fn clear_margin(result: &SearchResult, mm_per_px: f64, turn_consistent: bool
     let Some(offset) = result.offset else {
         return false;
     };
-    let spread = |f: fn(&crate::search::Minimum) -> i32| {
-        let values = result.placed.iter().map(f);
-        values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
-    };
     result.left_out.is_none()
-        && spread(|m| m.i) <= TIGHT_PX
-        && spread(|m| m.j) <= TIGHT_PX
+        && spread(&result.placed, |m| m.i) <= TIGHT_PX
+        && spread(&result.placed, |m| m.j) <= TIGHT_PX
         && offset.t_px.length() * mm_per_px <= CONSISTENT_MM
         && turn_consistent
 }

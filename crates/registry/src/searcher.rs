@@ -12,7 +12,7 @@ use std::time::Instant;
 use groundtrack_tracker::ImagePose;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
-use crate::experience::{Candidate, MAX_CANDIDATES, Source, taught_alone};
+use crate::experience::{Candidate, ExperienceMode, MAX_CANDIDATES, Source, taught_alone};
 use crate::geometry::PATCH_PIXELS;
 use crate::half::HalfImage;
 use crate::search::{Query, SearchConfig, SearchResult, Verdict, aligned_patch, search_among};
@@ -76,8 +76,8 @@ pub struct SearchOutcome {
     pub source: Source,
     /// How many looks were searched at once (the image as taught and its experiences).
     pub looks: usize,
-    /// Accepted: the registered image's pixels as the searched frame shows them where it
-    /// was found (to keep as an experience); else zeros.
+    /// Accepted and learning: the registered image's pixels as the searched frame shows
+    /// them where it was found (to keep as an experience); else zeros.
     pub seen: [u8; PATCH_PIXELS],
     /// How long it took, all its looks, milliseconds.
     pub ms: f64,
@@ -252,8 +252,11 @@ fn search_looks(
                     Source::Experience { session } => u64::from(*session) + 1,
                 })
                 .unwrap_or(Source::Taught);
-            let seen = match (result.verdict, &result.offset) {
-                (Verdict::Accepted, Some(offset)) => aligned_patch(&request.frame, &query, offset),
+            // Only a repeat that learns keeps what was found.
+            let seen = match (config.experiences, result.verdict, &result.offset) {
+                (ExperienceMode::Learn, Verdict::Accepted, Some(offset)) => {
+                    aligned_patch(&request.frame, &query, offset)
+                }
                 _ => [0; PATCH_PIXELS],
             };
             (Ok(result), source, seen)

@@ -386,7 +386,7 @@ pub fn aligned_patch(frame: &HalfImage, query: &Query, offset: &PoseOffset) -> [
 }
 
 /// How far apart the minima lie along one axis (`f` picks it).
-fn spread(minima: &[Minimum; 4], f: fn(&Minimum) -> i32) -> i32 {
+pub(crate) fn spread(minima: &[Minimum; 4], f: fn(&Minimum) -> i32) -> i32 {
     let values = minima.iter().map(f);
     values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
 }
