@@ -135,8 +135,8 @@ fn a_quick_evaluation_writes_a_report_with_its_figures() {
     }
 
     // Floors that change: 30 m taught, one leg on day 1 and on day 2 learning, day 2 with
-    // the taught images alone. Day 2 took quadrants of day 1's looks in 404 of its 593
-    // searches (measured); nothing accepted wrongly.
+    // the taught images alone. Day 2 took quadrants of day 1's looks in 404 searches
+    // (measured; the bound two thirds of it); nothing accepted wrongly.
     let (header, rows) = &t["Floors that change: the outdoor path (30 m) over days"];
     assert_eq!(header.len(), 7);
     let names: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
