@@ -10,7 +10,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use groundtrack_registry::{
-    Geometry, HalfImage, PATCH_SIDE, Query, SearchConfig, Verdict, search, search_among,
+    Geometry, HalfImage, PATCH_SIDE, Query, SearchConfig, Taken, Verdict, search, search_among,
 };
 use groundtrack_sim::{
     CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
@@ -95,7 +95,7 @@ fn absolute_search(c: &mut Criterion) {
     }
     let three = search(&leaf, &query, &config).expect("search");
     assert!(
-        three.verdict == Verdict::Accepted && three.left_out.is_some(),
+        three.verdict == Verdict::Accepted && matches!(three.taken, Taken::Three { .. }),
         "the leaf must make the search one of three quadrants: {three:?}"
     );
     let pool = rayon::ThreadPoolBuilder::new()

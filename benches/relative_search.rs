@@ -92,6 +92,7 @@ fn relative_search(c: &mut Criterion) {
                 refs: &refs,
                 nx: 17,
                 ny: 17,
+                cap: kernels::IN_FULL,
             };
             b.iter(|| {
                 for _ in 0..11 {

@@ -74,6 +74,7 @@ fn main() -> Result<()> {
             quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
             heading: groundtrack_registry::HeadingFrom::Filtered,
             experiences: groundtrack_registry::ExperienceMode::Learn,
+            cap_dn: groundtrack_registry::CAP_DN,
             taught_here,
             source: "fuzz seed".into(),
             pace,

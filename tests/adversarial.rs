@@ -371,6 +371,7 @@ fn frameless_log(file: &Path, path: Option<Vec<u8>>, jobs: u32) {
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         heading: groundtrack_registry::HeadingFrom::Filtered,
         experiences: groundtrack_registry::ExperienceMode::Learn,
+        cap_dn: groundtrack_registry::CAP_DN,
         taught_here: path.is_none(),
         source: "test".into(),
         pace: Pace::LockStep,

@@ -37,6 +37,7 @@ fn info() -> RunInfo {
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         heading: groundtrack_registry::HeadingFrom::Filtered,
         experiences: groundtrack_registry::ExperienceMode::Learn,
+        cap_dn: groundtrack_registry::CAP_DN,
         taught_here: true,
         source: "test".into(),
         pace: Pace::LockStep,

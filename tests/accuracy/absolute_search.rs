@@ -2,17 +2,19 @@
 //! LED fall-off with its flat field, distortion): a known pose error up to ±20 mm and ±6°
 //! is found to within 0.3 mm and 0.25° (0.3° in the next day's duller light); a changed
 //! floor is rejected by the quadrant rule and never accepted as a wrong correction; leaves
-//! fallen since teaching cost fewer searches when three quadrants may do. Run in release.
+//! fallen since teaching cost fewer searches with each pixel's difference capped and when
+//! three or two quadrants may do. Run in release.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 use groundtrack_registry::{
-    Geometry, HalfImage, QuadrantRule, Query, SearchConfig, Verdict, search,
+    Geometry, HalfImage, QuadrantRule, Query, SearchConfig, Taken, Verdict, search,
 };
 use groundtrack_sim::floor::{Overlay, OverlayKind, When};
 use groundtrack_sim::{
     Appearance, CameraConfig, CameraRenderer, Floor, Material, Phase, expected_image_motion,
 };
+use groundtrack_tracker::kernels::IN_FULL;
 use groundtrack_tracker::{GrayImage, ImagePose};
 use groundtrack_vehicle::Frame;
 use groundtrack_vehicle::Pose2;
@@ -183,14 +185,16 @@ fn find_known_errors(floor: &Floor, name: &str, rng: &mut Pcg64) -> (f64, f64) {
 fn a_changed_floor_is_rejected() {
     let mut camera = Camera::new();
     let mut rng = Pcg64::seed_from_u64(5);
-    let config = SearchConfig::default();
+    // The default, and the search for changing floors (two quadrants may do: decision
+    // 0036 ran this 3 000 times, none accepted; in full, one of 3 000 was, wrongly).
+    let configs = [SearchConfig::default(), SearchConfig::for_changing_floors()];
     let taught = Floor::uniform(Material::WoodGrain.generate(1, 2048).unwrap());
     let changed = [
         Floor::uniform(Material::CarpetTile.generate(2, 2048).unwrap()),
         Floor::uniform(Material::WoodGrain.generate(9, 2048).unwrap()),
         Floor::uniform(Material::Asphalt.generate(3, 2048).unwrap()),
     ];
-    let (mut trials, mut rejected, mut wrong) = (0, 0, 0);
+    let (mut trials, mut rejected, mut wrong) = (0, [0; 2], 0);
     for round in 0..150 {
         let at = somewhere(&mut rng);
         let reference = camera.taught(&taught, at).patch();
@@ -201,33 +205,49 @@ fn a_changed_floor_is_rejected() {
             estimate: image_pose(&at, &now),
         };
         let floor = &changed[round % changed.len()];
-        let result = search(camera.look(floor, now), &query, &config).unwrap();
+        let image = camera.look(floor, now);
         trials += 1;
-        if result.verdict != Verdict::Accepted {
-            rejected += 1;
-        } else if result.offset.unwrap().t_px.length() * MM_PER_PX > 2.0 {
-            wrong += 1;
+        for (config, rejected) in configs.iter().zip(&mut rejected) {
+            let result = search(image, &query, config).unwrap();
+            if result.verdict != Verdict::Accepted {
+                *rejected += 1;
+            } else if result.offset.unwrap().t_px.length() * MM_PER_PX > 2.0 {
+                wrong += 1;
+            }
         }
     }
-    println!("changed floor: {rejected} of {trials} rejected, {wrong} accepted wrongly");
-    assert!(f64::from(rejected) >= 0.99 * f64::from(trials));
+    println!(
+        "changed floor: {} and {} (for changing floors) of {trials} rejected, {wrong} \
+         accepted wrongly",
+        rejected[0], rejected[1]
+    );
+    for rejected in rejected {
+        assert!(f64::from(rejected) >= 0.99 * f64::from(trials));
+    }
     assert_eq!(wrong, 0);
 }
 
 /// Leaves (40 per m², the outdoor scenario's 12 made denser) and dirt over each floor
 /// since teaching, duller light, the estimate up to 5 mm off on each axis: the paper's rule
-/// rejects every search whose four quadrants do not all agree; three-nearby (the default)
-/// takes those whose other three agree near the estimate, each within 1.1 mm, none wrongly.
+/// (all four quadrants) rejects every search whose four quadrants do not all agree;
+/// three-nearby (the default) takes those whose other three agree near the estimate; the
+/// search for changing floors (differences capped, two-nearby) fewer still; each within
+/// 1.1 mm, none wrongly.
 #[test]
-fn leaves_since_teaching_cost_fewer_searches_with_three_quadrants() {
+fn leaves_since_teaching_cost_fewer_searches_with_capped_differences_and_fewer_quadrants() {
     let mut camera = Camera::new();
     let mut rng = Pcg64::seed_from_u64(6);
-    let four = SearchConfig {
-        quadrant_rule: QuadrantRule::AllFour,
-        ..SearchConfig::default()
-    };
-    let three = SearchConfig::default();
-    let (mut trials, mut rejected_four, mut rejected_three, mut wrong) = (0u32, 0u32, 0u32, 0);
+    let rules = [
+        SearchConfig {
+            quadrant_rule: QuadrantRule::AllFour,
+            ..SearchConfig::default()
+        },
+        SearchConfig::default(),
+        SearchConfig::for_changing_floors(),
+    ];
+    assert_eq!(rules[1].cap_dn, IN_FULL);
+    let names = ["the paper's rule", "three-nearby", "for changing floors"];
+    let (mut trials, mut rejected, mut wrong) = (0u32, [0u32; 3], 0);
     let mut worst_mm = 0.0f64;
     for material in Material::ALL {
         let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
@@ -247,7 +267,7 @@ fn leaves_since_teaching_cost_fewer_searches_with_three_quadrants() {
             gain: 0.85,
             offset: 6.0,
         };
-        let (mut by_four, mut by_three) = (0u32, 0u32);
+        let mut by = [0u32; 3];
         for _ in 0..80 {
             let at = somewhere(&mut rng);
             let reference = camera.taught(&floor, at).patch();
@@ -268,41 +288,141 @@ fn leaves_since_teaching_cost_fewer_searches_with_three_quadrants() {
             };
             let image = camera.look(&floor, now);
             trials += 1;
-            let r = search(image, &query, &four).unwrap();
-            by_four += u32::from(r.verdict != Verdict::Accepted);
-            let r = search(image, &query, &three).unwrap();
+            for (config, count) in rules.iter().zip(&mut by) {
+                let r = search(image, &query, config).unwrap();
+                if r.verdict != Verdict::Accepted {
+                    *count += 1;
+                    continue;
+                }
+                let found = r.offset.unwrap();
+                let mm = (found.t_px.x - ex).hypot(found.t_px.y - ey) * MM_PER_PX;
+                if mm > 2.0 {
+                    wrong += 1;
+                } else if r.taken != Taken::Four {
+                    worst_mm = worst_mm.max(mm);
+                }
+            }
+        }
+        println!(
+            "{:8}: rejected {} of 80 by the paper's rule, {} by three-nearby, {} capped by two",
+            material.name(),
+            by[0],
+            by[1],
+            by[2]
+        );
+        for (total, n) in rejected.iter_mut().zip(by) {
+            *total += n;
+        }
+    }
+    for (name, n) in names.iter().zip(rejected) {
+        println!("{name}: {n} of {trials} rejected");
+    }
+    println!(
+        "{wrong} accepted wrongly; the worst correction from fewer than four quadrants \
+         {worst_mm:.2} mm"
+    );
+    let [paper, three, changing] = rejected;
+    assert_eq!(wrong, 0);
+    assert!(
+        paper >= 5 * trials / 100,
+        "the floor changed too little to tell"
+    );
+    // Measured (2026-12-25): 96 of 560 rejected by the paper's rule, 42 by three-nearby,
+    // 23 capped by two-nearby; the worst correction from fewer than four quadrants 0.72 mm
+    // (one quadrant's fewer pixels, the leaf's edge in them).
+    assert!(
+        f64::from(three) <= 0.65 * f64::from(paper),
+        "{three} rejected by three-nearby, {paper} by the paper's rule"
+    );
+    assert!(changing <= 34, "{changing} rejected capped by two-nearby");
+    assert!(worst_mm <= 1.1, "{worst_mm:.2} mm");
+}
+
+/// Leaves and dirt dense enough to cover two quadrants now and then (80 leaves per m², the
+/// outdoor scenario's 12 made denser still), the estimate within 1.5 mm as between two
+/// searches outdoors: with the search for changing floors, a search taken from two
+/// quadrants finds the pose about as well as one from three, and none is wrong.
+#[test]
+fn two_quadrants_find_the_pose_over_leaves_near_the_estimate() {
+    let mut camera = Camera::new();
+    let mut rng = Pcg64::seed_from_u64(8);
+    let config = SearchConfig::for_changing_floors();
+    let (mut trials, mut rejected, mut wrong) = (0u32, 0u32, 0u32);
+    let mut by_taken: [Vec<(f64, f64)>; 3] = Default::default();
+    for material in Material::ALL {
+        let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
+        floor.overlays = [(OverlayKind::Leaves, 80.0), (OverlayKind::Dirt, 150.0)]
+            .into_iter()
+            .enumerate()
+            .map(|(k, (kind, per_m2))| Overlay {
+                kind,
+                area: None,
+                per_m2,
+                when: When::RepeatOnly,
+                seed: 11 + k as u64,
+                keep: 1.0,
+            })
+            .collect();
+        for _ in 0..120 {
+            let at = somewhere(&mut rng);
+            let reference = camera.taught(&floor, at).patch();
+            let now = near(&mut rng, &at, 7.0, 3.0);
+            let truth = image_pose(&at, &now);
+            let (ex, ey) = (
+                rng.random_range(-1.5..=1.5) / MM_PER_PX,
+                rng.random_range(-1.5..=1.5) / MM_PER_PX,
+            );
+            let query = Query {
+                reference: &reference,
+                registered: ImagePose::default(),
+                estimate: ImagePose {
+                    x_px: truth.x_px - ex,
+                    y_px: truth.y_px - ey,
+                    theta_rad: truth.theta_rad,
+                },
+            };
+            trials += 1;
+            let r = search(camera.look(&floor, now), &query, &config).unwrap();
             if r.verdict != Verdict::Accepted {
-                by_three += 1;
+                rejected += 1;
                 continue;
             }
             let found = r.offset.unwrap();
             let mm = (found.t_px.x - ex).hypot(found.t_px.y - ey) * MM_PER_PX;
             if mm > 2.0 {
                 wrong += 1;
-            } else if r.left_out.is_some() {
-                worst_mm = worst_mm.max(mm);
+                continue;
             }
+            by_taken[4 - r.taken.count()].push((mm, found.theta_rad.to_degrees().abs()));
         }
-        println!(
-            "{:8}: rejected {by_four} of 80 by all four, {by_three} by three-nearby",
-            material.name()
-        );
-        (rejected_four, rejected_three) = (rejected_four + by_four, rejected_three + by_three);
     }
-    println!(
-        "{rejected_four} of {trials} rejected by all four, {rejected_three} by three-nearby \
-         ({wrong} accepted wrongly); the worst correction from three quadrants {worst_mm:.2} mm"
-    );
+    let mut summary = Vec::new();
+    for (n, errors) in by_taken.iter_mut().enumerate() {
+        let mut mm: Vec<f64> = errors.iter().map(|e| e.0).collect();
+        let mut deg: Vec<f64> = errors.iter().map(|e| e.1).collect();
+        mm.sort_by(f64::total_cmp);
+        deg.sort_by(f64::total_cmp);
+        let at = |v: &[f64], p: f64| v.get(((v.len() as f64 - 1.0) * p) as usize).copied();
+        let rms = (deg.iter().map(|d| d * d).sum::<f64>() / deg.len().max(1) as f64).sqrt();
+        println!(
+            "from {} quadrants: {} searches, position error median {:.3} max {:.3} mm, \
+             heading error rms {rms:.3}° median {:.3}° 90th percentile {:.3}°",
+            4 - n,
+            errors.len(),
+            at(&mm, 0.5).unwrap_or(0.0),
+            at(&mm, 1.0).unwrap_or(0.0),
+            at(&deg, 0.5).unwrap_or(0.0),
+            at(&deg, 0.9).unwrap_or(0.0),
+        );
+        summary.push((errors.len(), at(&mm, 1.0).unwrap_or(0.0), rms));
+    }
+    println!("{rejected} of {trials} rejected, {wrong} accepted wrongly");
     assert_eq!(wrong, 0);
-    assert!(
-        rejected_four >= 5 * trials / 100,
-        "the floor changed too little to tell"
-    );
-    // Measured: 96 of 560 rejected by all four, 42 by three-nearby; the worst correction
-    // from three quadrants 0.72 mm (one quadrant's fewer pixels, the leaf's edge in them).
-    assert!(
-        f64::from(rejected_three) <= 0.65 * f64::from(rejected_four),
-        "{rejected_three} rejected by three-nearby, {rejected_four} by all four"
-    );
-    assert!(worst_mm <= 1.1, "{worst_mm:.2} mm");
+    // Measured (2026-12-25): 29 of 840 rejected; from two quadrants 38 searches, position
+    // error at most 0.92 mm, heading 0.94° rms (from three: 59, 0.90 mm, 0.49°).
+    let (two, two_worst_mm, two_rms_deg) = summary[2];
+    assert!(two >= 25, "the rule took {two} searches from two quadrants");
+    assert!(two_worst_mm <= 1.4, "{two_worst_mm:.2} mm");
+    assert!(two_rms_deg <= 1.4, "{two_rms_deg:.2}°");
+    assert!(rejected <= 44, "{rejected} rejected");
 }

@@ -3,7 +3,7 @@
 //! keeping an experience of each registered image it finds clearly and searching with
 //! those the next time — through the path file as `sim --path` and `run` use it
 //! (`groundtrack::harness::floor_days`). On the 10 m straight (leaves on wood, to be
-//! quick); the outdoor path's days are `#[ignore]`d (about an hour), run by hand.
+//! quick); the outdoor path's days are `#[ignore]`d (about 20 minutes), run by hand.
 
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
@@ -117,10 +117,10 @@ fn the_path_learns_the_floor_of_the_days_after() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The outdoor path (243 m) taught, then one leg a day for five days, learning, then in
-/// the wet (the sixth day); printed a line a day.
+/// The outdoor path (243 m) taught, then one leg a day for five days, learning with the
+/// search for changing floors, then in the wet (the sixth day); printed a line a day.
 #[test]
-#[ignore = "about an hour; run by hand"]
+#[ignore = "about 20 minutes; run by hand"]
 fn outdoor_over_five_days_and_in_the_wet() {
     let dir = temp_dir("floor-days-outdoor");
     let file = dir.join("outdoor.gtpath");
@@ -138,17 +138,27 @@ fn outdoor_over_five_days_and_in_the_wet() {
     };
     repeats.push(repeat(wet, ExperienceMode::Learn, "day 6, wet"));
     let one_leg = NonZeroU32::MIN;
+    // The search for changing floors (decision 0036), learning.
+    for r in &mut repeats {
+        r.search = SearchConfig {
+            experiences: ExperienceMode::Learn,
+            ..SearchConfig::for_changing_floors()
+        };
+    }
     let days = repeat_days(outdoor, &vehicle_1(), one_leg, &repeats, &file, print).unwrap();
-    // Measured on 2026-12-22 (days 1 to 4, then stopped for time): 112, 107, 133 and 118
-    // of 4 791 searches rejected, none wrongly, deviation at most 0.32–0.41 mm.
+    // Measured on 2026-12-25 (differences capped, two-nearby): 22, 22, 33, 26 and 33 of
+    // 4 791 searches rejected on days 1 to 5, 81 in the wet, none wrongly; deviation at
+    // most 0.41–0.61 mm dry, 0.87 mm wet.
     for r in &days {
         let a = &r.report.absolute_search;
         assert_eq!(a.false_accepted, 0, "{}", r.repeat.name);
-        if r.repeat.change.weather == Weather::Dry {
-            assert!(a.rejected <= 200, "{}: {a:?}", r.repeat.name);
-            let dev = r.report.repeat.deviation_mm.unwrap();
-            assert!(dev.max <= 0.62, "{}: {dev:?}", r.repeat.name);
-        }
+        let dev = r.report.repeat.deviation_mm.unwrap();
+        let (rejected, dev_mm) = match r.repeat.change.weather {
+            Weather::Dry => (50, 0.92),
+            Weather::Wet => (122, 1.3),
+        };
+        assert!(a.rejected <= rejected, "{}: {a:?}", r.repeat.name);
+        assert!(dev.max <= dev_mm, "{}: {dev:?}", r.repeat.name);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -122,6 +122,7 @@ fn a_log_whose_metadata_is_out_of_range_is_refused_naming_the_key() {
         quadrant_rule: groundtrack_registry::QuadrantRule::ThreeNearby,
         heading: groundtrack_registry::HeadingFrom::Filtered,
         experiences: groundtrack_registry::ExperienceMode::Learn,
+        cap_dn: groundtrack_registry::CAP_DN,
         taught_here: true,
         source: "test".into(),
         pace: Pace::LockStep,

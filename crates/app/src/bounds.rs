@@ -72,6 +72,8 @@ pub const EXPOSURE_US: Bound<u32> = bound(1, 1_000_000, "µs");
 pub const BAUD: Bound<u32> = bound(1200, 4_000_000, "baud");
 /// A real-time priority (SCHED_FIFO's; 0 in the config: none asked for).
 pub const PRIORITY: Bound<u8> = bound(0, 99, "(0: none)");
+/// The absolute search's cap on a pixel's difference (255: in full).
+pub const CAP_DN: Bound<u8> = bound(1, 255, "DN (255: in full)");
 /// A time given in seconds: how long a tool runs, when a script's event comes (a day).
 pub const DURATION_S: Bound<f64> = bound(0.0, 86_400.0, "s");
 /// The ground size of a pixel (as a path file's).

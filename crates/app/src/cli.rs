@@ -145,7 +145,8 @@ pub struct SimArgs {
           value_parser = clap::value_parser!(u32).range(0..=2000))]
     pub search_late_ms: u32,
     /// Which quadrants of an absolute search must agree: three-nearby (all four, or three
-    /// near the estimate when the floor changed under the fourth), all-four (the paper's)
+    /// near the estimate when the floor changed under the fourth), two-nearby (or else two
+    /// close to it, when it changed under two: with --cap-dn 25), all-four (the paper's)
     /// or off (to show what the rule prevents).
     #[arg(long, default_value = "three-nearby", value_name = "RULE",
           value_parser = |s: &str| s.parse::<QuadrantRule>())]
@@ -162,6 +163,11 @@ pub struct SimArgs {
     #[arg(long, default_value = "off", value_name = "MODE",
           value_parser = |s: &str| s.parse::<ExperienceMode>())]
     pub experiences: ExperienceMode,
+    /// Each pixel's difference counts at most this much in the absolute search, DN (255: in
+    /// full; 25 for floors that change, decision 0036).
+    #[arg(long, default_value_t = 255, value_name = "DN",
+          value_parser = clap::value_parser!(u8).range(1..=255))]
+    pub cap_dn: u8,
     /// The repeat's cruise speed, m/s (the paper's 0.26; the pilot teaches at that).
     #[arg(long, default_value_t = 0.26, value_name = "M/S", value_parser = cruise_mps)]
     pub cruise_mps: f64,

@@ -3,7 +3,7 @@
 //! MCAP log and replay read them, without any of them depending on another.
 
 use groundtrack_control::{Decision, Mode};
-use groundtrack_registry::{PoseOffset, Source, Verdict};
+use groundtrack_registry::{PoseOffset, Source, Taken, Verdict};
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{InputState, Truth};
 
@@ -15,9 +15,8 @@ pub struct Found {
     /// The pose error at the best match; `None` when the registered image had no texture
     /// to look for.
     pub offset: Option<PoseOffset>,
-    /// The quadrant left out, when three were taken without it (0 top-left … 3
-    /// bottom-right).
-    pub left_out: Option<usize>,
+    /// Which quadrants its pose was taken from.
+    pub taken: Taken,
 }
 
 /// One absolute search as it was collected.

@@ -318,10 +318,10 @@ impl Localizer {
                 result,
                 self.mm_per_px,
                 self.heading
-                    .within(found.theta_rad, result.left_out, LEARN_WITHIN_SIGMAS),
+                    .within(found.theta_rad, result.taken, LEARN_WITHIN_SIGMAS),
             );
             let offset = PoseOffset {
-                theta_rad: self.heading.take(found.theta_rad, result.left_out),
+                theta_rad: self.heading.take(found.theta_rad, result.taken),
                 ..*found
             };
             let (now, then_corrected) = self.corrections.apply(

@@ -22,6 +22,7 @@ use groundtrack_tracker::ImagePose;
 use crate::geometry::PATCH_PIXELS;
 pub use crate::learning::ExperienceMode;
 use crate::search::{SearchResult, spread};
+use crate::taken::Taken;
 
 /// Experiences kept per registered image.
 pub const MAX_PER_IMAGE: usize = 2;
@@ -59,7 +60,7 @@ pub fn clear_margin(result: &SearchResult, mm_per_px: f64, turn_consistent: bool
     let Some(offset) = result.offset else {
         return false;
     };
-    result.left_out.is_none()
+    result.taken == Taken::Four
         && spread(&result.placed, |m| m.i) <= TIGHT_PX
         && spread(&result.placed, |m| m.j) <= TIGHT_PX
         && offset.t_px.length() * mm_per_px <= CONSISTENT_MM

@@ -16,6 +16,8 @@
 //! could be kept, but is not (the first search of a leg takes its turn whole: the largest
 //! heading error after a search on vehicle 2's run outdoors, 0.34°, is one).
 
+use crate::taken::Taken;
+
 /// How an accepted search's turn Δθ is taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum HeadingFrom {
@@ -65,11 +67,16 @@ const AT_START: f64 = 3.0 * 3.0 * DEG2;
 /// A turn farther than this many standard deviations from the estimate's is not taken.
 const GATE_SIGMAS: f64 = 3.0;
 
-/// A search's heading variance, from three quadrants when one was `left_out`.
-fn search_variance(left_out: Option<usize>) -> f64 {
-    match left_out {
-        Some(_) => THREE_QUADRANTS,
-        None => FOUR_QUADRANTS,
+/// ... with two (half the texture; measured with the cap on the accuracy test's leaves:
+/// see `TWO_QUADRANTS`' figures in decision 0036).
+const TWO_QUADRANTS: f64 = 0.5 * 0.5 * DEG2;
+
+/// A search's heading variance, from the quadrants `taken`.
+fn search_variance(taken: Taken) -> f64 {
+    match taken {
+        Taken::Four => FOUR_QUADRANTS,
+        Taken::Three { .. } => THREE_QUADRANTS,
+        Taken::Two { .. } => TWO_QUADRANTS,
     }
 }
 
@@ -100,16 +107,16 @@ impl HeadingFilter {
         self.variance_rad2 += DRIFT_PER_M * metres.abs() + LOST_FRAME * f64::from(lost);
     }
 
-    /// The turn to apply of an accepted search's `theta_rad` (from three quadrants when one
-    /// was `left_out`), the variance updated.
-    pub fn take(&mut self, theta_rad: f64, left_out: Option<usize>) -> f64 {
+    /// The turn to apply of an accepted search's `theta_rad` (from the quadrants `taken`),
+    /// the variance updated.
+    pub fn take(&mut self, theta_rad: f64, taken: Taken) -> f64 {
         match self.from {
             HeadingFrom::Search => theta_rad,
             HeadingFrom::Filtered => {
-                if !self.within(theta_rad, left_out, GATE_SIGMAS) {
+                if !self.within(theta_rad, taken, GATE_SIGMAS) {
                     return 0.0;
                 }
-                let both = self.variance_rad2 + search_variance(left_out);
+                let both = self.variance_rad2 + search_variance(taken);
                 let gain = self.variance_rad2 / both;
                 self.variance_rad2 *= 1.0 - gain;
                 gain * theta_rad
@@ -117,11 +124,10 @@ impl HeadingFilter {
         }
     }
 
-    /// Whether a search's turn `theta_rad` (from three quadrants when one was `left_out`)
-    /// lies within `sigmas` standard deviations of the estimate's heading and the
-    /// search's together.
-    pub fn within(&self, theta_rad: f64, left_out: Option<usize>, sigmas: f64) -> bool {
-        let both = self.variance_rad2 + search_variance(left_out);
+    /// Whether a search's turn `theta_rad` (from the quadrants `taken`) lies within
+    /// `sigmas` standard deviations of the estimate's heading and the search's together.
+    pub fn within(&self, theta_rad: f64, taken: Taken, sigmas: f64) -> bool {
+        let both = self.variance_rad2 + search_variance(taken);
         theta_rad * theta_rad <= sigmas * sigmas * both
     }
 
@@ -140,7 +146,7 @@ mod tests {
     fn the_papers_way_takes_every_turn_whole() {
         let mut h = HeadingFilter::new(HeadingFrom::Search);
         for theta in [0.001, -0.05, 0.3] {
-            assert_eq!(h.take(theta, None), theta);
+            assert_eq!(h.take(theta, Taken::Four), theta);
         }
     }
 
@@ -149,7 +155,7 @@ mod tests {
         let mut h = HeadingFilter::new(HeadingFrom::Filtered);
         // Put down 2° off: the first search takes 99.9 % of it.
         let turn = 2f64.to_radians();
-        let taken = h.take(turn, None);
+        let taken = h.take(turn, Taken::Four);
         assert!((taken / turn - 1.0).abs() < 1e-3, "{taken}");
         assert!(h.sigma_deg() < 0.07, "{}", h.sigma_deg());
         h.restart();
@@ -159,27 +165,27 @@ mod tests {
     #[test]
     fn every_5_cm_it_takes_a_fifth_of_a_turn_and_none_of_an_outlier() {
         let mut h = HeadingFilter::new(HeadingFrom::Filtered);
-        h.take(0.0, None);
+        h.take(0.0, Taken::Four);
         // Searches 5 cm apart: the gain settles at P/(P + R) ≈ 0.2 (method.md §4).
         let mut gain = 0.0;
         for _ in 0..200 {
             h.tracked(0.05, 0);
             let small = 0.01f64.to_radians();
-            gain = h.take(small, None) / small;
+            gain = h.take(small, Taken::Four) / small;
         }
         assert!((0.18..0.22).contains(&gain), "{gain}");
         // The heading is known to 0.03°: a 2.6° turn is not taken, a 0.1° one is in part.
         assert!(h.sigma_deg() < 0.035, "{}", h.sigma_deg());
         h.tracked(0.05, 0);
-        assert_eq!(h.take(2.6f64.to_radians(), None), 0.0);
+        assert_eq!(h.take(2.6f64.to_radians(), Taken::Four), 0.0);
         let tenth = 0.1f64.to_radians();
-        assert!(h.take(tenth, None) > 0.1 * tenth);
+        assert!(h.take(tenth, Taken::Four) > 0.1 * tenth);
         // Three quadrants count less; a metre of lost frames lets a turn in again.
         h.tracked(0.05, 0);
-        let three = h.take(tenth, Some(0)) / tenth;
+        let three = h.take(tenth, Taken::Three { left_out: 0 }) / tenth;
         assert!(three < gain / 3.0, "{three}");
         h.tracked(0.05, 70);
-        assert!(h.take(2.6f64.to_radians(), None) > 0.0);
+        assert!(h.take(2.6f64.to_radians(), Taken::Four) > 0.0);
     }
 
     #[test]

@@ -10,14 +10,15 @@
 //! While repeating, the [`SearchTrigger`] says when a registered image is reached, and
 //! [`search()`] looks for a registered image in the current frame, ±32
 //! half-resolution pixels and ±15 rotation steps around where the estimate expects it,
-//! with the tracker's SAD kernels; the four quadrants' minima must agree before the
+//! with the tracker's SAD kernels, each pixel's difference capped; the four quadrants'
+//! minima must agree (or three, or two, near the estimate: [`Taken`]) before the
 //! correction (refined by Gauss–Newton below a pixel and a step) is accepted, and
 //! [`corrected`] applies it with the motion made meanwhile (eq. 5); [`Corrections`] does
 //! so for results that arrive late, after newer ones; a [`HeadingFilter`] says how much
 //! of its turn to take. The [`Searcher`] runs
 //! searches on a rayon pool of its own, one at a time, the newest request first; a search
-//! tries a registered image's [`experience`]s (how the ground there looked on later
-//! repeats) before the image as taught.
+//! looks for a registered image as taught and its [`experience`]s (how the ground there
+//! looked on later repeats) at once.
 
 mod correction;
 pub mod experience;
@@ -31,6 +32,7 @@ mod path;
 pub mod path_file;
 mod search;
 mod searcher;
+mod taken;
 mod trigger;
 
 pub use correction::{Corrections, PoseOffset, Rigid, corrected};
@@ -45,8 +47,9 @@ pub use path::{
 };
 pub use path_file::{Damage, Loaded, PathFileError, PathFileErrorKind, PathWriter};
 pub use search::{
-    Minimum, QuadrantRule, Query, SearchConfig, SearchResult, THREE_WITHIN_PX, Verdict,
-    aligned_patch, search, search_among, search_with,
+    CAP_DN, Minimum, QuadrantRule, Query, SearchConfig, SearchResult, THREE_WITHIN_PX,
+    TWO_MIN_DISTINCTNESS, TWO_WITHIN_PX, Verdict, aligned_patch, search, search_among, search_with,
 };
 pub use searcher::{SearchOutcome, SearchRequest, Searcher};
+pub use taken::Taken;
 pub use trigger::{SEARCH_RADIUS_MM, SearchTrigger};

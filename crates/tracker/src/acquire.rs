@@ -146,6 +146,7 @@ fn translation(
             refs,
             nx: n,
             ny: n,
+            cap: kernels::IN_FULL,
         },
         sad,
     )?;

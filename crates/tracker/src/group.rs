@@ -335,6 +335,7 @@ impl Group {
                 refs: &self.intensity,
                 nx: n,
                 ny: n,
+                cap: kernels::IN_FULL,
             };
             kernels::sad_grid(&grid, out)?;
         }

@@ -20,6 +20,7 @@ use groundtrack_control::{ControlParams, FollowParams, Law};
 use groundtrack_registry::{
     ExperienceMode, HeadingFrom, PathParams, QuadrantRule, SearchConfig, TaughtPath, path_file,
 };
+use groundtrack_tracker::kernels;
 use groundtrack_vehicle::{
     Camera, CameraError, Capture, Drive, DriveCommand, DriveError, Frame, InputError, InputState,
     Inputs,
@@ -347,6 +348,7 @@ pub fn replay_watched<L: LogSource + Send + Sync + ?Sized + 'static>(
         quadrant_rule: config.search.quadrant_rule.name(),
         heading: config.search.heading.name(),
         experiences: config.search.experiences.name(),
+        cap_dn: config.search.cap_dn,
         stopped: stopped.map(|r| r.to_string()),
         ..totals.facts()
     });
@@ -494,10 +496,16 @@ impl ReplayConfig {
             true => head.get("experiences")?,
             false => ExperienceMode::Off,
         };
+        // Logs written before the cap counted every difference in full.
+        let cap_dn = match head.info.contains_key("sad_cap_dn") {
+            true => head.get("sad_cap_dn")?,
+            false => kernels::IN_FULL,
+        };
         let search = SearchConfig {
             quadrant_rule,
             heading,
             experiences,
+            cap_dn,
             ..SearchConfig::default()
         };
         // Logs written before the key existed ran ours.

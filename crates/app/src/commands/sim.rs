@@ -212,6 +212,7 @@ fn repeat(
             quadrant_rule: args.quadrant_rule,
             heading: args.heading,
             experiences: args.experiences,
+            cap_dn: args.cap_dn,
             ..SearchConfig::default()
         },
         results: Results::no_sooner_than(
@@ -324,12 +325,18 @@ fn print_table(r: &Report) {
         "true error after correction    {} mm",
         mm(rp.true_localization_error_mm, |v| v.mean)
     );
+    // Wrong acceptances are known only against a path taught in this run (its truth).
+    let wrongly = match rp.true_localization_error_mm {
+        Some(_) => a.false_accepted.to_string(),
+        None => "-".into(),
+    };
     outln!(
-        "searches accepted / rejected   {:>5} / {} ({} of three quadrants, {} wrongly)",
+        "searches accepted / rejected   {:>5} / {} ({} of three quadrants, {} of two, {wrongly} \
+         wrongly)",
         a.accepted,
         a.rejected,
         a.accepted_three,
-        a.false_accepted
+        a.accepted_two,
     );
     if a.experiences == ExperienceMode::Learn.name() {
         outln!(

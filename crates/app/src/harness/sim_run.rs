@@ -391,6 +391,7 @@ pub fn simulate(run: SimRun) -> Result<SimOutcome> {
         quadrant_rule: search.quadrant_rule.name(),
         heading: search.heading.name(),
         experiences: search.experiences.name(),
+        cap_dn: search.cap_dn,
         experiences_before,
         stopped,
         ..totals.facts()
@@ -431,6 +432,7 @@ pub fn simulate_logged(
         quadrant_rule: run.search.quadrant_rule,
         heading: run.search.heading,
         experiences: run.search.experiences,
+        cap_dn: run.search.cap_dn,
         taught_here: run.path.is_none(),
         source: format!(
             "sim {} seed {} texture {}",

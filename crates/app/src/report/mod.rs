@@ -7,7 +7,7 @@ pub mod vehicle;
 
 use groundtrack_control::{Direction, Mode, Pose2, nearest_on};
 use groundtrack_geometry::wrap_angle;
-use groundtrack_registry::{IMAGE_BYTES, Source};
+use groundtrack_registry::{IMAGE_BYTES, Source, Taken};
 use groundtrack_sim::{ChangeFacts, expected_image_motion};
 use groundtrack_tracker::ImagePose;
 use serde::Serialize;
@@ -199,6 +199,8 @@ pub struct AbsoluteSearch {
     pub accepted: u64,
     /// Of those, accepted from three quadrants, the fourth left out.
     pub accepted_three: u64,
+    /// ... and from two, the other two left out.
+    pub accepted_two: u64,
     /// Whether the path learnt (`search.experiences`'s names).
     pub experiences: &'static str,
     /// Of the accepted, accepted against an experience (not the image as taught).
@@ -209,6 +211,9 @@ pub struct AbsoluteSearch {
     pub experiences_before: usize,
     /// Looks searched at once per search (the image as taught and its experiences).
     pub looks: MeanMax,
+    /// Each pixel's difference counted at most this much, DN (`search.cap_dn`: 255, in
+    /// full).
+    pub cap_dn: u8,
     /// Rejected (quadrants disagreed, out of range, no texture, failed).
     pub rejected: u64,
     /// Replaced by a newer request before they ran.
@@ -270,6 +275,7 @@ pub struct ReportBuilder {
     attempted: u64,
     accepted: u64,
     accepted_three: u64,
+    accepted_two: u64,
     accepted_experience: u64,
     experiences_kept: u64,
     looks: Stats,
@@ -382,8 +388,10 @@ impl ReportBuilder {
             self.accepted_experience += 1;
         }
         self.accepted += 1;
-        if s.found.is_some_and(|f| f.left_out.is_some()) {
-            self.accepted_three += 1;
+        match s.found.map(|f| f.taken) {
+            Some(Taken::Three { .. }) => self.accepted_three += 1,
+            Some(Taken::Two { .. }) => self.accepted_two += 1,
+            _ => {}
         }
         if let Some(at_m) = distance_m {
             let gap_m = self.corrected_at_m.map_or(0.0, |before| at_m - before);
@@ -505,11 +513,13 @@ impl ReportBuilder {
                 heading: run.heading,
                 accepted: self.accepted,
                 accepted_three: self.accepted_three,
+                accepted_two: self.accepted_two,
                 experiences: run.experiences,
                 accepted_experience: self.accepted_experience,
                 experiences_kept: self.experiences_kept,
                 experiences_before: run.experiences_before,
                 looks: self.looks.mean_max(),
+                cap_dn: run.cap_dn,
                 rejected: self.rejected,
                 skipped: run.searches_skipped,
                 false_accepted: self.false_accepted,
@@ -650,6 +660,8 @@ pub struct RunFacts {
     pub experiences: &'static str,
     /// Experiences the path held when the repeat began.
     pub experiences_before: usize,
+    /// The absolute search's cap on a pixel's difference, DN.
+    pub cap_dn: u8,
     /// Deadline misses.
     pub deadline_misses: u64,
     /// Deadline misses during machine stalls.

@@ -2,12 +2,13 @@
 //! half-resolution image around where the pose estimate expects it, ±32 pixels and ±15
 //! rotation steps of atan(1/128); the four 22 × 22 quadrants' own minima must agree before
 //! the whole image's minimum, refined below a pixel and a step, is taken as the pose error;
-//! or, by default, three of them near the estimate when the fourth disagrees
-//! ([`three_of_four`]).
+//! or, by default, three of them near the estimate when the fourth disagrees, or (the
+//! `two-nearby` rule) two close to it when the other two do ([`fewer`]). Each pixel's
+//! difference may be capped ([`SearchConfig::cap_dn`]: [`CAP_DN`] for floors that change).
 
-mod three_of_four;
+mod fewer;
 
-pub use three_of_four::THREE_WITHIN_PX;
+pub use fewer::{THREE_WITHIN_PX, TWO_MIN_DISTINCTNESS, TWO_WITHIN_PX};
 
 use glam::{DMat3, DVec2, DVec3};
 use groundtrack_tracker::kernels::{self, Grid, Kernel, KernelError, ROW_READ};
@@ -19,6 +20,14 @@ use crate::geometry::{Geometry, PATCH_PIXELS, PATCH_SIDE, QUADRANT_SIDE};
 use crate::half::HalfImage;
 use crate::heading::HeadingFrom;
 use crate::learning::ExperienceMode;
+use crate::taken::Taken;
+
+/// [`SearchConfig::cap_dn`] for floors that change: about the evened levels' spread (24 DN),
+/// so that a pixel of the same ground counts in full and one of a leaf as much as one a few
+/// pixels off. With [`QuadrantRule::TwoNearby`] it cut the rejections outdoors on the days
+/// after teaching from 2.3–2.8 % to 0.5–0.8 %; but it costs a floor of sharp edges
+/// accuracy (the brick photograph), so it is not the default (decision 0036).
+pub const CAP_DN: u8 = 25;
 
 /// Parameters of the absolute search. The defaults are method.md §4's.
 #[derive(Clone, Debug, PartialEq)]
@@ -45,10 +54,27 @@ pub struct SearchConfig {
     /// Whether the path learns from its repeats (the localizer's concern too: carried
     /// here as `heading` is).
     pub experiences: ExperienceMode,
+    /// Each pixel's absolute difference counts at most this much in the SAD (DN, of the
+    /// evened levels; 255, the default: in full): ground changed since teaching under part
+    /// of a quadrant (a leaf, wet, scuffed) then adds about the same at every translation
+    /// and leaves the minimum to the ground that did not change.
+    pub cap_dn: u8,
     /// Below this mean absolute deviation (DN, of the evened levels: a frame's spread is
     /// brought to 24 DN, scaled by 4 at most) the registered image shows no texture and is
     /// not searched.
     pub min_texture_dn: f32,
+}
+
+impl SearchConfig {
+    /// The search for floors that change from day to day (decision 0036): differences
+    /// capped at [`CAP_DN`], and two quadrants close to the estimate may do.
+    pub fn for_changing_floors() -> SearchConfig {
+        SearchConfig {
+            quadrant_rule: QuadrantRule::TwoNearby,
+            cap_dn: CAP_DN,
+            ..SearchConfig::default()
+        }
+    }
 }
 
 impl Default for SearchConfig {
@@ -62,6 +88,7 @@ impl Default for SearchConfig {
             quadrant_rule: QuadrantRule::ThreeNearby,
             heading: HeadingFrom::Filtered,
             experiences: ExperienceMode::Off,
+            cap_dn: kernels::IN_FULL,
             min_texture_dn: 3.0,
         }
     }
@@ -78,14 +105,18 @@ pub enum QuadrantRule {
     /// teaching: a leaf) and the three put the image within [`THREE_WITHIN_PX`] of where
     /// the estimate expects it. The pose is then the three's.
     ThreeNearby,
+    /// As [`QuadrantRule::ThreeNearby`], or else two that agree distinctly within
+    /// [`TWO_WITHIN_PX`] when no other two agree elsewhere. The pose is then the two's.
+    TwoNearby,
 }
 
 impl QuadrantRule {
     /// Every rule, as named in the config and the log.
-    pub const ALL: [QuadrantRule; 3] = [
+    pub const ALL: [QuadrantRule; 4] = [
         QuadrantRule::Off,
         QuadrantRule::AllFour,
         QuadrantRule::ThreeNearby,
+        QuadrantRule::TwoNearby,
     ];
 
     /// Its name in the config (`search.quadrant_rule`) and the log.
@@ -94,6 +125,7 @@ impl QuadrantRule {
             QuadrantRule::Off => "off",
             QuadrantRule::AllFour => "all-four",
             QuadrantRule::ThreeNearby => "three-nearby",
+            QuadrantRule::TwoNearby => "two-nearby",
         }
     }
 }
@@ -148,7 +180,7 @@ pub struct SearchResult {
     /// The pose error (T, Δθ) at the best match; `None` when the registered image has no
     /// texture to look for, and nothing was searched.
     pub offset: Option<PoseOffset>,
-    /// The whole image's minimum (the three quadrants' sum's, when one was left out).
+    /// The whole image's minimum (the sum's of the quadrants taken, when fewer than four).
     pub whole: Minimum,
     /// Each quadrant's own minimum over the whole search (top-left, top-right,
     /// bottom-left, bottom-right).
@@ -156,9 +188,8 @@ pub struct SearchResult {
     /// Each quadrant's minimum at the whole image's rotation: what the agreement rule
     /// compares.
     pub placed: [Minimum; 4],
-    /// The quadrant left out (top-left 0 … bottom-right 3), when the other three were
-    /// taken without it ([`QuadrantRule::ThreeNearby`]).
-    pub left_out: Option<usize>,
+    /// Which quadrants the pose and the measures were taken from.
+    pub taken: Taken,
     /// The whole image's best SAD per pixel, DN.
     pub sad_per_px: f32,
     /// How distinct the minimum is: 1 − best SAD / mean SAD over the search.
@@ -218,7 +249,7 @@ pub fn search_among(
         whole: Minimum::default(),
         quadrants: [Minimum::default(); 4],
         placed: [Minimum::default(); 4],
-        left_out: None,
+        taken: Taken::Four,
         sad_per_px: 0.0,
         distinctness: 0.0,
         refined: false,
@@ -279,21 +310,26 @@ pub fn search_among(
         && config
             .agree_steps
             .is_none_or(|s| spread(&best_q, |m| m.k) <= s);
+    let partial = match config.quadrant_rule {
+        QuadrantRule::Off | QuadrantRule::AllFour => None,
+        _ if all_four => None,
+        QuadrantRule::ThreeNearby => fewer::three_agree(&surfaces, config),
+        QuadrantRule::TwoNearby => {
+            fewer::three_agree(&surfaces, config).or_else(|| fewer::two_agree(&surfaces, config))
+        }
+    };
+    if let Some(part) = partial {
+        // The pose and the measures are those of the quadrants taken from here on.
+        let pixels = (PATCH_PIXELS / 4 * part.taken.count()) as f32;
+        result.taken = part.taken;
+        result.sad_per_px = part.minimum.sad as f32 / pixels;
+        result.distinctness = (1.0 - f64::from(part.minimum.sad) / part.mean.max(1.0)) as f32;
+        whole = part.minimum;
+    }
     let agree = match config.quadrant_rule {
         QuadrantRule::Off => true,
         QuadrantRule::AllFour => all_four,
-        QuadrantRule::ThreeNearby if all_four => true,
-        QuadrantRule::ThreeNearby => match three_of_four::three_agree(&surfaces, config) {
-            Some((quadrant, three, three_mean)) => {
-                // The pose and the measures are the three's from here on.
-                result.left_out = Some(quadrant);
-                result.sad_per_px = three.sad as f32 / (PATCH_PIXELS - PATCH_PIXELS / 4) as f32;
-                result.distinctness = (1.0 - f64::from(three.sad) / three_mean.max(1.0)) as f32;
-                whole = three;
-                true
-            }
-            None => false,
-        },
+        QuadrantRule::ThreeNearby | QuadrantRule::TwoNearby => all_four || partial.is_some(),
     };
     // The integer minimum as a pose error, then refined on the image itself. A quadrant
     // of wood grain barely sees a turn, and on smooth floors even the whole image's
@@ -325,13 +361,7 @@ pub fn search_among(
         reference: &composite,
         ..*query
     };
-    if let Some(refined) = refine(
-        frame.padded(),
-        &geometry,
-        &refined_on,
-        found,
-        result.left_out,
-    ) {
+    if let Some(refined) = refine(frame.padded(), &geometry, &refined_on, found, result.taken) {
         let moved_px = (refined.t_px.x - t0.x).hypot(refined.t_px.y - t0.y);
         if moved_px <= 4.0 && (refined.theta_rad - theta0).abs() <= 8.0 * config.step_rad {
             (found, result.refined) = (refined, true);
@@ -574,7 +604,8 @@ fn all_surfaces(
         )
     };
     let centre_bases = bases(0);
-    let centre = full_surfaces(kernel, image, &centre_bases, quadrants, range)?;
+    let cap = config.cap_dn;
+    let centre = full_surfaces(kernel, image, &centre_bases, quadrants, range, cap)?;
     let chain = |sign: i32| -> Result<Vec<Surfaces>, KernelError> {
         let mut out: Vec<Surfaces> = Vec::with_capacity(config.steps as usize);
         let mut last_bases = centre_bases.clone();
@@ -589,6 +620,7 @@ fn all_surfaces(
                 &next_bases,
                 quadrants,
                 range,
+                cap,
             )?;
             out.push(next);
             last_bases = next_bases;
@@ -633,6 +665,7 @@ fn full_surfaces(
     bases: &[Vec<u32>; 4],
     quadrants: &Quadrants,
     range: i32,
+    cap: u8,
 ) -> Result<Surfaces, KernelError> {
     let n = (2 * range + 1) as usize;
     let mut out: Surfaces = Default::default();
@@ -641,7 +674,15 @@ fn full_surfaces(
         .enumerate()
         .try_for_each(|(q, surface)| {
             surface.resize(n * n, 0);
-            add_sums(kernel, image, &bases[q], &quadrants.refs[q], n, surface)
+            add_sums(
+                kernel,
+                image,
+                &bases[q],
+                &quadrants.refs[q],
+                n,
+                cap,
+                surface,
+            )
         })?;
     Ok(out)
 }
@@ -658,6 +699,7 @@ fn stepped_surfaces(
     next_bases: &[Vec<u32>; 4],
     quadrants: &Quadrants,
     range: i32,
+    cap: u8,
 ) -> Result<Surfaces, KernelError> {
     let n = (2 * range + 1) as usize;
     let mut out: Surfaces = Default::default();
@@ -679,9 +721,9 @@ fn stepped_surfaces(
             }
         }
         let mut surface = last[q].clone();
-        add_sums(kernel, image, &new, &refs, n, &mut surface)?;
+        add_sums(kernel, image, &new, &refs, n, cap, &mut surface)?;
         removed.fill(0);
-        add_sums(kernel, image, &old, &refs, n, &mut removed)?;
+        add_sums(kernel, image, &old, &refs, n, cap, &mut removed)?;
         for (s, r) in surface.iter_mut().zip(&removed) {
             *s = s.wrapping_sub(*r);
         }
@@ -698,6 +740,7 @@ fn add_sums(
     bases: &[u32],
     refs: &[u8],
     n: usize,
+    cap: u8,
     surface: &mut [u32],
 ) -> Result<(), KernelError> {
     if bases.is_empty() {
@@ -718,6 +761,7 @@ fn add_sums(
             refs,
             nx,
             ny: n,
+            cap,
         };
         chunk[..nx * n].fill(0);
         kernels::sad_grid_with(kernel, &grid, &mut chunk)?;
@@ -739,15 +783,15 @@ const REFINE_ITERATIONS: usize = 20;
 const HUBER_DN: f64 = 15.0;
 
 /// Refines the pose error (T, Δθ) from the integer minimum by Gauss–Newton on the
-/// Catmull–Rom-interpolated half-resolution frame, over all 1936 pixels but those of the
-/// quadrant `left_out`. `None` when the normal equations are singular, it does not
+/// Catmull–Rom-interpolated half-resolution frame, over the pixels of the quadrants
+/// `taken`. `None` when the normal equations are singular, it does not
 /// converge, or it ends worse than it began.
 fn refine(
     image: &PaddedImage,
     geometry: &Geometry,
     query: &Query,
     start: PoseOffset,
-    left_out: Option<usize>,
+    taken: Taken,
 ) -> Option<PoseOffset> {
     let centre = geometry.centre();
     let mut start_loss = None;
@@ -761,7 +805,7 @@ fn refine(
         let mut loss = 0.0;
         for (n, &reference) in query.reference.iter().enumerate() {
             let (a, b) = (n % PATCH_SIDE, n / PATCH_SIDE);
-            if left_out == Some(quadrant_of(a, b)) {
+            if !taken.uses(quadrant_of(a, b)) {
                 continue;
             }
             let p = model.position(a, b);
@@ -877,8 +921,8 @@ mod tests {
                 &quadrants,
                 config.range_px,
             );
-            let fresh =
-                full_surfaces(Kernel::Scalar, image, &b, &quadrants, config.range_px).unwrap();
+            let (range, cap) = (config.range_px, config.cap_dn);
+            let fresh = full_surfaces(Kernel::Scalar, image, &b, &quadrants, range, cap).unwrap();
             assert!(fresh == *surfaces, "rotation {k}");
         }
     }
@@ -973,7 +1017,7 @@ mod tests {
         );
         let found = search(&near, &query, &three).unwrap();
         assert_eq!(found.verdict, Verdict::Accepted, "{found:?}");
-        assert_eq!(found.left_out, Some(0));
+        assert_eq!(found.taken, Taken::Three { left_out: 0 });
         assert_eq!((found.whole.i, found.whole.j), (6, 3));
         let offset = found.offset.unwrap();
         assert!(
@@ -989,7 +1033,7 @@ mod tests {
         let far = leaf(40, 6);
         let refused = search(&far, &query, &three).unwrap();
         assert_eq!(refused.verdict, Verdict::Disagree, "{refused:?}");
-        assert_eq!(refused.left_out, None);
+        assert_eq!(refused.taken, Taken::Four);
         let uncovered = half_of(&moved(&data, 40, 6));
         assert_eq!(
             search(&uncovered, &query, &three).unwrap().verdict,
@@ -1001,5 +1045,91 @@ mod tests {
             search(&other, &query, &three).unwrap().verdict,
             Verdict::Disagree
         );
+    }
+
+    /// A flat "leaf" over the top two quadrants: three-nearby rejects the search; two-nearby
+    /// takes it from the bottom two, as long as they put the image within TWO_WITHIN_PX of
+    /// the estimate.
+    #[test]
+    fn two_quadrants_are_taken_close_to_the_estimate_when_two_are_covered() {
+        let data = frame(1);
+        let reference = half_of(&data).patch();
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose::default(),
+            estimate: ImagePose::default(),
+        };
+        let leaf = |dx: usize, dy: usize| {
+            let mut frame = moved(&data, dx, dy);
+            for y in 196 + dy..240 + dy {
+                frame[y * 512 + 212 + dx..y * 512 + 300 + dx].fill(90);
+            }
+            half_of(&frame)
+        };
+        let three = SearchConfig::default();
+        assert_eq!(three.quadrant_rule, QuadrantRule::ThreeNearby);
+        let two = SearchConfig::for_changing_floors();
+        let near = leaf(4, 2);
+        assert_eq!(
+            search(&near, &query, &three).unwrap().verdict,
+            Verdict::Disagree
+        );
+        let found = search(&near, &query, &two).unwrap();
+        assert_eq!(found.verdict, Verdict::Accepted, "{found:?}");
+        assert_eq!(found.taken, Taken::Two { kept: [2, 3] });
+        assert_eq!((found.whole.i, found.whole.j), (2, 1));
+        // Half the pixels: 0.10 px off (measured), where three quadrants are within 0.05.
+        let offset = found.offset.unwrap();
+        assert!(
+            offset.t_px.distance(DVec2::new(-4.0, -2.0)) < 0.15,
+            "{found:?}"
+        );
+        assert_eq!(
+            found,
+            search_with(Kernel::Scalar, &near, &query, &two).unwrap()
+        );
+        // 6 and 3 half pixels from the estimate: beyond TWO_WITHIN_PX, not taken.
+        let far = leaf(12, 6);
+        let refused = search(&far, &query, &two).unwrap();
+        assert_eq!(refused.verdict, Verdict::Disagree, "{refused:?}");
+        assert_eq!(refused.taken, Taken::Four);
+        // Another frame altogether: no two agree distinctly near the estimate.
+        let other = half_of(&frame(2));
+        assert_eq!(
+            search(&other, &query, &two).unwrap().verdict,
+            Verdict::Disagree
+        );
+    }
+
+    /// A bright spot over half of the top-left quadrant of where the registered image now
+    /// lies: counted in full its differences pull that quadrant's minimum away from the
+    /// others' (the paper's rule rejects); capped, they weigh the same at every
+    /// translation, and all four agree.
+    #[test]
+    fn capped_differences_let_a_partly_covered_quadrant_agree() {
+        let data = frame(1);
+        let reference = half_of(&data).patch();
+        let query = Query {
+            reference: &reference,
+            registered: ImagePose::default(),
+            estimate: ImagePose::default(),
+        };
+        let mut covered = moved(&data, 4, 2);
+        let mut rng = Pcg64::seed_from_u64(3);
+        for y in 198..220 {
+            for x in 216..260 {
+                covered[y * 512 + x] = rng.random_range(200..=255);
+            }
+        }
+        let covered = half_of(&covered);
+        let paper = |cap_dn| SearchConfig {
+            quadrant_rule: QuadrantRule::AllFour,
+            cap_dn,
+            ..SearchConfig::default()
+        };
+        let capped = search(&covered, &query, &paper(CAP_DN)).unwrap();
+        assert_eq!(capped.verdict, Verdict::Accepted, "{capped:?}");
+        let in_full = search(&covered, &query, &paper(kernels::IN_FULL)).unwrap();
+        assert_eq!(in_full.verdict, Verdict::Disagree, "{in_full:?}");
     }
 }

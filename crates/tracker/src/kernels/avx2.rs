@@ -22,7 +22,9 @@ unsafe fn grid_rows(grid: &Grid, out: &mut [u32]) {
         refs,
         nx,
         ny,
+        cap,
     } = *grid;
+    let cap = _mm256_set1_epi8(cap as i8);
     // Two grid rows per pass share each pixel's broadcast and loop; an odd last row
     // repeats itself (its second sum is dropped).
     for j in (0..ny).step_by(2) {
@@ -45,6 +47,7 @@ unsafe fn grid_rows(grid: &Grid, out: &mut [u32]) {
                 let rv = _mm256_set1_epi8(r as i8);
                 let d0 = _mm256_sub_epi8(_mm256_max_epu8(c0, rv), _mm256_min_epu8(c0, rv));
                 let d1 = _mm256_sub_epi8(_mm256_max_epu8(c1, rv), _mm256_min_epu8(c1, rv));
+                let (d0, d1) = (_mm256_min_epu8(d0, cap), _mm256_min_epu8(d1, cap));
                 acc[0] = _mm256_add_epi16(acc[0], _mm256_unpacklo_epi8(d0, zero));
                 acc[1] = _mm256_add_epi16(acc[1], _mm256_unpackhi_epi8(d0, zero));
                 acc[2] = _mm256_add_epi16(acc[2], _mm256_unpacklo_epi8(d1, zero));

@@ -90,7 +90,14 @@ pub struct Grid<'a> {
     pub nx: usize,
     /// Translations down the rows.
     pub ny: usize,
+    /// Each absolute difference counts at most this much ([`IN_FULL`]: as it is). The
+    /// absolute search caps them so that ground changed since teaching (a leaf) weighs no
+    /// more at one translation than at another.
+    pub cap: u8,
 }
+
+/// A [`Grid::cap`] that leaves every difference as it is.
+pub const IN_FULL: u8 = u8::MAX;
 
 impl Grid<'_> {
     fn check(&self, out: &[u32]) -> Result<(), KernelError> {
@@ -101,6 +108,7 @@ impl Grid<'_> {
             refs,
             nx,
             ny,
+            cap: _,
         } = *self;
         if bases.len() != refs.len() {
             return Err(KernelError::Shape("bases and refs differ in length"));
@@ -122,7 +130,7 @@ impl Grid<'_> {
     }
 }
 
-/// `out[j·nx + i] += Σ_n |refs[n] − image[bases[n] + j·stride + i]|` for `i < nx`,
+/// `out[j·nx + i] += Σ_n min(|refs[n] − image[bases[n] + j·stride + i]|, cap)` for `i < nx`,
 /// `j < ny`, with the active kernel. Every base must leave `(ny − 1)·stride + 32` bytes
 /// after it (the SIMD kernels read 32 bytes per row even when `nx` is smaller).
 pub fn sad_grid(grid: &Grid, out: &mut [u32]) -> Result<(), KernelError> {
@@ -160,13 +168,14 @@ fn scalar(grid: &Grid, out: &mut [u32]) {
         refs,
         nx,
         ny,
+        cap,
     } = *grid;
     for j in 0..ny {
         let sums = &mut out[j * nx..(j + 1) * nx];
         for (&base, &r) in bases.iter().zip(refs) {
             let row = &image[base as usize + j * stride..][..nx];
             for (s, &c) in sums.iter_mut().zip(row) {
-                *s += u32::from(c.abs_diff(r));
+                *s += u32::from(c.abs_diff(r).min(cap));
             }
         }
     }
@@ -177,9 +186,12 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn case() -> impl Strategy<Value = (Vec<u8>, usize, Vec<u32>, Vec<u8>, usize, usize)> {
-        (8usize..80, 1usize..=MAX_NX, 1usize..20, 0usize..1200).prop_flat_map(
-            |(stride, nx, ny, n)| {
+    type Case = (Vec<u8>, usize, Vec<u32>, Vec<u8>, usize, usize, u8);
+
+    fn case() -> impl Strategy<Value = Case> {
+        let cap = prop_oneof![Just(IN_FULL), any::<u8>()];
+        (8usize..80, 1usize..=MAX_NX, 1usize..20, 0usize..1200, cap).prop_flat_map(
+            |(stride, nx, ny, n, cap)| {
                 let rows = ny + 8;
                 let len = rows * stride + ROW_READ;
                 let max_base = (len - (ny - 1) * stride - ROW_READ) as u32;
@@ -190,6 +202,7 @@ mod tests {
                     proptest::collection::vec(any::<u8>(), n),
                     Just(nx),
                     Just(ny),
+                    Just(cap),
                 )
             },
         )
@@ -200,8 +213,8 @@ mod tests {
         /// Every kernel this machine has gives the reference's sums, element for element,
         /// up to the last byte of the image (tails, odd sizes, more than 256 pixels).
         #[test]
-        fn simd_equals_scalar((image, stride, bases, refs, nx, ny) in case()) {
-            let grid = Grid { image: &image, stride, bases: &bases, refs: &refs, nx, ny };
+        fn simd_equals_scalar((image, stride, bases, refs, nx, ny, cap) in case()) {
+            let grid = Grid { image: &image, stride, bases: &bases, refs: &refs, nx, ny, cap };
             let mut want = vec![7u32; nx * ny];
             sad_grid_scalar(&grid, &mut want).unwrap();
             for kernel in [Kernel::Avx2, Kernel::Neon, active_kernel()] {
@@ -246,6 +259,7 @@ mod tests {
             refs: &refs,
             nx: 17,
             ny: 17,
+            cap: IN_FULL,
         };
         sad_grid(&grid, &mut out).unwrap();
         assert!(out.iter().all(|&v| v == 2000 * 255));
@@ -262,6 +276,7 @@ mod tests {
             refs,
             nx: 2,
             ny: 2,
+            cap: IN_FULL,
         };
         let err = sad_grid(&grid(&[69], &[1]), &mut out).unwrap_err();
         assert!(matches!(err, KernelError::OutOfBounds { .. }));

@@ -22,8 +22,10 @@ unsafe fn grid_rows(grid: &Grid, out: &mut [u32]) {
         refs,
         nx,
         ny,
+        cap,
     } = *grid;
     let mut lanes = [0u16; 32];
+    let cap = vdupq_n_u8(cap);
     for j in 0..ny {
         let mut totals = [0u32; 32];
         for (chunk_bases, chunk_refs) in bases.chunks(CHUNK).zip(refs.chunks(CHUNK)) {
@@ -36,6 +38,7 @@ unsafe fn grid_rows(grid: &Grid, out: &mut [u32]) {
                 };
                 let rv = vdupq_n_u8(r);
                 let (d0, d1) = (vabdq_u8(c0, rv), vabdq_u8(c1, rv));
+                let (d0, d1) = (vminq_u8(d0, cap), vminq_u8(d1, cap));
                 acc[0] = vaddw_u8(acc[0], vget_low_u8(d0));
                 acc[1] = vaddw_high_u8(acc[1], d0);
                 acc[2] = vaddw_u8(acc[2], vget_low_u8(d1));

@@ -20,7 +20,7 @@ use groundtrack_sim::{CameraConfig, Scenario, SimConfig, VehicleModel, VehiclePa
 use groundtrack_vehicle::v4l2::V4l2Settings;
 
 use crate::bounds::{
-    self, ACCEL_MPS2, BAUD, Bound, CAMERA_AHEAD_M, CRUISE_MPS, EXPOSURE_US, FRAME_RATE_HZ,
+    self, ACCEL_MPS2, BAUD, Bound, CAMERA_AHEAD_M, CAP_DN, CRUISE_MPS, EXPOSURE_US, FRAME_RATE_HZ,
     FRAME_SIDE, KP, KR, LAG_S, LATERAL_MPS2, MAX_STEER_DEG, MM_PER_PX, PER_M, PREDICT_S, PRIORITY,
     SEARCH_LATE_MS, STEER_LIMIT, WHEELBASE_M, creep,
 };
@@ -171,6 +171,8 @@ pub struct RunConfig {
     pub heading: HeadingFrom,
     /// Whether the path learns from its repeats.
     pub experiences: ExperienceMode,
+    /// The absolute search's cap on each pixel's difference, DN.
+    pub cap_dn: u8,
 }
 
 impl RunConfig {
@@ -180,6 +182,7 @@ impl RunConfig {
             quadrant_rule: self.quadrant_rule,
             heading: self.heading,
             experiences: self.experiences,
+            cap_dn: self.cap_dn,
             ..SearchConfig::default()
         }
     }
@@ -390,6 +393,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         .map_err(|e| anyhow::anyhow!("{}: search.heading: {e}", file.display()))?;
     let experiences: ExperienceMode = (raw.search.experiences.parse())
         .map_err(|e| anyhow::anyhow!("{}: search.experiences: {e}", file.display()))?;
+    let cap_dn = checked(file, "search.cap_dn", raw.search.cap_dn, CAP_DN)?;
     let priority = match checked(file, "realtime.priority", raw.realtime.priority, PRIORITY)? {
         0 => None,
         p => Some(p),
@@ -409,6 +413,7 @@ fn check(raw: RawConfig, file: &Path, base: &Path) -> Result<RunConfig> {
         quadrant_rule,
         heading,
         experiences,
+        cap_dn,
     })
 }
 
@@ -517,7 +522,7 @@ mod tests {
             (
                 "[search]\nquadrant_rule = \"three\"",
                 "search.quadrant_rule: no quadrant rule 'three' (one of off, all-four, \
-                 three-nearby)",
+                 three-nearby, two-nearby)",
             ),
             (
                 "[search]\nheading = \"kalman\"",

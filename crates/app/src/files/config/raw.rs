@@ -272,6 +272,7 @@ pub struct RawSearch {
     pub heading: String,
     /// A `groundtrack_registry::ExperienceMode`'s name.
     pub experiences: String,
+    pub cap_dn: u8,
 }
 
 impl Default for RawSearch {
@@ -281,6 +282,7 @@ impl Default for RawSearch {
             quadrant_rule: SearchConfig::default().quadrant_rule.name().into(),
             heading: SearchConfig::default().heading.name().into(),
             experiences: SearchConfig::default().experiences.name().into(),
+            cap_dn: SearchConfig::default().cap_dn,
         }
     }
 }

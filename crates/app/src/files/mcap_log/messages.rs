@@ -5,6 +5,7 @@
 //! replay can be compared with the log bit for bit; the times (`ms`) are wall-clock and
 //! left out of that comparison.
 
+use groundtrack_registry::Taken;
 use groundtrack_tracker::ImagePose;
 use groundtrack_vehicle::{DriveCommand, InputState, Link};
 use serde::{Deserialize, Serialize};
@@ -59,6 +60,10 @@ pub struct AbsoluteMsg {
     /// it; absent in logs before 2026-12-21.
     #[serde(default)]
     pub left_out: Option<usize>,
+    /// The quadrants its pose was taken from, when it ran (all four, three, or two);
+    /// absent in logs before 2026-12-25.
+    #[serde(default)]
+    pub taken: Option<Vec<usize>>,
     /// Whether it was applied.
     pub applied: bool,
     /// The estimate at the searched frame, before and after the correction.
@@ -141,7 +146,11 @@ impl AbsoluteMsg {
             error: (s.found)
                 .and_then(|f| f.offset)
                 .map(|o| [o.t_px.x, o.t_px.y, o.theta_rad]),
-            left_out: s.found.and_then(|f| f.left_out),
+            left_out: s.found.and_then(|f| match f.taken {
+                Taken::Three { left_out } => Some(left_out),
+                _ => None,
+            }),
+            taken: s.found.map(|f| f.taken.quadrants().collect()),
             applied: s.applied,
             before: pose(&s.before),
             after: pose(&s.after),
@@ -293,6 +302,7 @@ const ABSOLUTE_SCHEMA: &str = r#"{
     "verdict": {"type": ["string", "null"]},
     "error": {"type": ["array", "null"], "items": {"type": "number"}},
     "left_out": {"type": ["integer", "null"]},
+    "taken": {"type": ["array", "null"], "items": {"type": "integer"}},
     "applied": {"type": "boolean"},
     "before": {"type": "array", "items": {"type": "number"}},
     "after": {"type": "array", "items": {"type": "number"}},

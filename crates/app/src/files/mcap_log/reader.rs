@@ -160,6 +160,12 @@ impl Outputs {
                 s.ms = 0.0;
             }
         }
+        // Logs before 2026-12-25 did not say which quadrants a search was taken from.
+        if let (Some(logged), Some(replayed)) = (&a.absolute, &mut b.absolute)
+            && logged.taken.is_none()
+        {
+            replayed.taken = None;
+        }
         if a.relative != b.relative {
             Some("/search/relative")
         } else if a.absolute != b.absolute {

@@ -56,6 +56,8 @@ pub struct RunInfo {
     pub heading: HeadingFrom,
     /// Whether the path learnt from the repeat.
     pub experiences: ExperienceMode,
+    /// The absolute search's cap on each pixel's difference, DN (`SearchConfig::cap_dn`).
+    pub cap_dn: u8,
     /// Whether the path was taught in this run (else it is attached as `path.gtpath`).
     pub taught_here: bool,
     /// Free text: scenario, seed, texture.
@@ -82,6 +84,7 @@ impl RunInfo {
         m.insert("quadrant_rule".into(), self.quadrant_rule.name().into());
         m.insert("heading".into(), self.heading.name().into());
         m.insert("experiences".into(), self.experiences.name().into());
+        m.insert("sad_cap_dn".into(), self.cap_dn.to_string());
         m.insert("taught_here".into(), self.taught_here.to_string());
         m.insert("source".into(), self.source.clone());
         let pace = match self.pace {

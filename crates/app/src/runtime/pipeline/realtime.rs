@@ -322,7 +322,7 @@ fn search_record(c: Collected, truth: Option<Truth>) -> SearchRecord {
         found: c.outcome.result.as_ref().ok().map(|r| Found {
             verdict: r.verdict,
             offset: r.offset,
-            left_out: r.left_out,
+            taken: r.taken,
         }),
         ms: c.outcome.ms,
         applied: c.applied,

@@ -5,7 +5,7 @@
 
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, Polygon};
-use groundtrack_registry::{PATCH_SIDE, Source, Verdict};
+use groundtrack_registry::{PATCH_SIDE, Source, Taken, Verdict};
 use groundtrack_vehicle::Frame;
 
 use super::{Seen, Series, WorldView};
@@ -196,12 +196,20 @@ pub fn search(ui: &mut egui::Ui, ctx: &egui::Context, t: &mut Textures, seen: &S
             }
         });
     });
-    let verdict = match rec.found.map(|f| (f.verdict, f.left_out)) {
-        Some((Verdict::Accepted, None)) => "accepted".into(),
-        Some((Verdict::Accepted, Some(q))) => format!(
+    let name = |q: usize| QUADRANT_NAMES.get(q).copied().unwrap_or("other");
+    let verdict = match rec.found.map(|f| (f.verdict, f.taken)) {
+        Some((Verdict::Accepted, Taken::Four)) => "accepted".into(),
+        Some((Verdict::Accepted, Taken::Three { left_out })) => format!(
             "accepted from three quadrants, the {} left out",
-            QUADRANT_NAMES.get(q).unwrap_or(&"fourth")
+            name(left_out)
         ),
+        Some((Verdict::Accepted, Taken::Two { kept: [a, b] })) => {
+            format!(
+                "accepted from two quadrants, the {} and the {}",
+                name(a),
+                name(b)
+            )
+        }
         Some((verdict, _)) => rejection(verdict).into(),
         None => "could not run".into(),
     };
