@@ -24,9 +24,10 @@ pub const THREE_WITHIN_PX: i32 = 8;
 /// (2.3 mm: the corrections found outdoors are at most 1.1 mm).
 pub const TWO_WITHIN_PX: i32 = 3;
 
-/// ... and be at least this distinct (1 − best / mean SAD over the search): those that
-/// matched the same ground outdoors were 0.35–0.89, the two on floors that were not the
-/// same place that came within [`TWO_WITHIN_PX`] 0.15 and 0.19.
+/// ... and be at least this distinct (1 − best / mean SAD over the search; measured with
+/// differences capped at `CAP_DN`, as two-nearby is meant to run): those that matched the
+/// same ground outdoors were 0.35–0.89, the two on floors that were not the same place
+/// that came within [`TWO_WITHIN_PX`] 0.15 and 0.19.
 pub const TWO_MIN_DISTINCTNESS: f64 = 0.3;
 
 /// A search taken from fewer than four quadrants: which, their sum's minimum and its mean
