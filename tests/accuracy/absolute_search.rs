@@ -98,6 +98,36 @@ fn near(rng: &mut Pcg64, origin: &Pose2, mm: f64, deg: f64) -> Pose2 {
     }
 }
 
+/// `material` with leaves (`leaves_per_m2`) and dirt (150 per m²) that came since teaching.
+fn fallen_since_teaching(material: Material, leaves_per_m2: f64, seed: u64) -> Floor {
+    let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
+    floor.overlays = [
+        (OverlayKind::Leaves, leaves_per_m2),
+        (OverlayKind::Dirt, 150.0),
+    ]
+    .into_iter()
+    .enumerate()
+    .map(|(k, (kind, per_m2))| Overlay {
+        kind,
+        area: None,
+        per_m2,
+        when: When::RepeatOnly,
+        seed: seed + k as u64,
+        keep: 1.0,
+    })
+    .collect();
+    floor
+}
+
+/// The estimate `(ex, ey)` pixels short of `truth`, its heading true.
+fn off_by(truth: &ImagePose, ex: f64, ey: f64) -> ImagePose {
+    ImagePose {
+        x_px: truth.x_px - ex,
+        y_px: truth.y_px - ey,
+        theta_rad: truth.theta_rad,
+    }
+}
+
 #[test]
 fn a_known_pose_error_is_found() {
     let mut rng = Pcg64::seed_from_u64(3);
@@ -250,19 +280,7 @@ fn leaves_since_teaching_cost_fewer_searches_with_capped_differences_and_fewer_q
     let (mut trials, mut rejected, mut wrong) = (0u32, [0u32; 3], 0);
     let mut worst_mm = 0.0f64;
     for material in Material::ALL {
-        let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
-        floor.overlays = [(OverlayKind::Leaves, 40.0), (OverlayKind::Dirt, 150.0)]
-            .into_iter()
-            .enumerate()
-            .map(|(k, (kind, per_m2))| Overlay {
-                kind,
-                area: None,
-                per_m2,
-                when: When::RepeatOnly,
-                seed: 3 + k as u64,
-                keep: 1.0,
-            })
-            .collect();
+        let mut floor = fallen_since_teaching(material, 40.0, 3);
         floor.repeat_look = Appearance {
             gain: 0.85,
             offset: 6.0,
@@ -280,11 +298,7 @@ fn leaves_since_teaching_cost_fewer_searches_with_capped_differences_and_fewer_q
             let query = Query {
                 reference: &reference,
                 registered: ImagePose::default(),
-                estimate: ImagePose {
-                    x_px: truth.x_px - ex,
-                    y_px: truth.y_px - ey,
-                    theta_rad: truth.theta_rad,
-                },
+                estimate: off_by(&truth, ex, ey),
             };
             let image = camera.look(&floor, now);
             trials += 1;
@@ -350,19 +364,7 @@ fn two_quadrants_find_the_pose_over_leaves_near_the_estimate() {
     let (mut trials, mut rejected, mut wrong) = (0u32, 0u32, 0u32);
     let mut by_taken: [Vec<(f64, f64)>; 3] = Default::default();
     for material in Material::ALL {
-        let mut floor = Floor::uniform(material.generate(1, 2048).unwrap());
-        floor.overlays = [(OverlayKind::Leaves, 80.0), (OverlayKind::Dirt, 150.0)]
-            .into_iter()
-            .enumerate()
-            .map(|(k, (kind, per_m2))| Overlay {
-                kind,
-                area: None,
-                per_m2,
-                when: When::RepeatOnly,
-                seed: 11 + k as u64,
-                keep: 1.0,
-            })
-            .collect();
+        let floor = fallen_since_teaching(material, 80.0, 11);
         for _ in 0..120 {
             let at = somewhere(&mut rng);
             let reference = camera.taught(&floor, at).patch();
@@ -375,11 +377,7 @@ fn two_quadrants_find_the_pose_over_leaves_near_the_estimate() {
             let query = Query {
                 reference: &reference,
                 registered: ImagePose::default(),
-                estimate: ImagePose {
-                    x_px: truth.x_px - ex,
-                    y_px: truth.y_px - ey,
-                    theta_rad: truth.theta_rad,
-                },
+                estimate: off_by(&truth, ex, ey),
             };
             trials += 1;
             let r = search(camera.look(&floor, now), &query, &config).unwrap();
