@@ -67,8 +67,9 @@ const AT_START: f64 = 3.0 * 3.0 * DEG2;
 /// A turn farther than this many standard deviations from the estimate's is not taken.
 const GATE_SIGMAS: f64 = 3.0;
 
-/// ... with two (half the texture; measured with the cap on the accuracy test's leaves:
-/// see `TWO_QUADRANTS`' figures in decision 0036).
+/// ... with two (half the texture): on the accuracy test's dense leaves, capped, two
+/// quadrants' turns erred 0.94° rms where three's erred 0.49° (decision 0036), so twice
+/// three's.
 const TWO_QUADRANTS: f64 = 0.5 * 0.5 * DEG2;
 
 /// A search's heading variance, from the quadrants `taken`.
